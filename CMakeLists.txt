@@ -1,0 +1,37 @@
+# FlexLab: one build for the model, the controllers, the rigs and loops, the server and the tests.
+cmake_minimum_required(VERSION 3.22)
+project(FlexLab VERSION 0.1.0 LANGUAGES C CXX Fortran)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(FLEXLAB_BUILD_TESTS "Build the unit and integration tests" ON)
+option(FLEXLAB_BUILD_BENCHMARKS "Build the benchmarks (Google Benchmark)" ON)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+# Dependencies: all from Debian packages (scripts/setup installs them).
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(SUNDIALS 6 REQUIRED COMPONENTS cvode nvecserial sunmatrixdense sunlinsoldense)
+find_package(LAPACK REQUIRED)
+find_library(SLICOT_LIBRARY NAMES slicot REQUIRED)
+add_library(slicot::slicot UNKNOWN IMPORTED)
+set_target_properties(slicot::slicot PROPERTIES IMPORTED_LOCATION ${SLICOT_LIBRARY}
+  INTERFACE_LINK_LIBRARIES "${LAPACK_LIBRARIES};gfortran")
+
+set(FLEXLAB_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+add_subdirectory(model)
+add_subdirectory(control)
+add_subdirectory(hardware)
+add_subdirectory(server)
+
+if(FLEXLAB_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,5 @@
+# control/: controllers and LTI tools; knows matrices, not mechanisms.
+file(GLOB FLEXLAB_CONTROL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(flexlab_control STATIC ${FLEXLAB_CONTROL_SOURCES} ${FLEXLAB_SOURCE_DIR}/cmake/empty.cpp)
+target_include_directories(flexlab_control PUBLIC ${FLEXLAB_SOURCE_DIR})
+target_link_libraries(flexlab_control PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json slicot::slicot)

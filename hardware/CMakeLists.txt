@@ -1,0 +1,5 @@
+# hardware/: rigs and the control loop (Rig, SimRig, Controller contract, Scenario, Loop, Recorder).
+file(GLOB FLEXLAB_HARDWARE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(flexlab_hardware STATIC ${FLEXLAB_HARDWARE_SOURCES} ${FLEXLAB_SOURCE_DIR}/cmake/empty.cpp)
+target_include_directories(flexlab_hardware PUBLIC ${FLEXLAB_SOURCE_DIR})
+target_link_libraries(flexlab_hardware PUBLIC flexlab_control)

@@ -1,0 +1,42 @@
+// Rig: "sensors in, actuators out". The Loop talks to every rig — a simulated
+// one (SimRig) or, later, a real one over the network — only through this.
+//
+// Units: time [s], actuator commands [N·m], measurements in the units of their
+// labels (angles [rad], displacements [m]).
+#pragma once
+
+#include <Eigen/Dense>
+#include <string>
+#include <vector>
+
+#include "model/plant.h"
+
+namespace flexlab {
+
+/// One sensor sample: the values read and the rig time they were taken at.
+struct Measurement {
+  double t = 0.0;
+  Eigen::VectorXd y;
+};
+
+class Rig {
+ public:
+  virtual ~Rig() = default;
+  virtual std::vector<std::string> measurement_labels() const = 0;
+  virtual int num_actuators() const = 0;
+  /// Current rig time [s].
+  virtual double time() const = 0;
+  /// Reads the sensors now.
+  virtual Measurement read() = 0;
+  /// Sends actuator commands and external loads (simulation only; a real rig
+  /// ignores loads), held until the next write().
+  virtual void write(const Eigen::VectorXd& actuator_torque,
+                     const std::vector<NodalLoad>& loads) = 0;
+  /// Lets the rig run until time t: a simulated rig integrates, a real rig waits.
+  virtual void advance_to(double t) = 0;
+  /// The true plant state when the rig knows it (simulation); empty otherwise.
+  virtual Eigen::VectorXd true_state() const { return {}; }
+  virtual std::vector<std::string> true_state_labels() const { return {}; }
+};
+
+}  // namespace flexlab

@@ -1,0 +1,9 @@
+# server/: the `flexlab` executable (CLI now; HTTP/WebSocket server in the "server" issue).
+file(GLOB FLEXLAB_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+list(FILTER FLEXLAB_SERVER_SOURCES EXCLUDE REGEX ".*/main\\.cpp$")
+add_library(flexlab_app STATIC ${FLEXLAB_SERVER_SOURCES})
+target_include_directories(flexlab_app PUBLIC ${FLEXLAB_SOURCE_DIR})
+target_link_libraries(flexlab_app PUBLIC flexlab_hardware)
+target_compile_definitions(flexlab_app PUBLIC FLEXLAB_DEFAULT_CONFIG_DIR="${FLEXLAB_SOURCE_DIR}/config")
+add_executable(flexlab main.cpp)
+target_link_libraries(flexlab PRIVATE flexlab_app)
