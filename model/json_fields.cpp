@@ -1,0 +1,94 @@
+#include "model/json_fields.h"
+
+#include <cmath>
+#include <fstream>
+#include <stdexcept>
+
+namespace flexlab {
+
+void json_error(const std::string& path, const std::string& what) {
+  throw std::invalid_argument(path + ": " + what);
+}
+
+const nlohmann::json& json_require(const nlohmann::json& j, const std::string& key,
+                                   const std::string& path) {
+  if (!j.is_object()) json_error(path, "expected an object");
+  auto it = j.find(key);
+  if (it == j.end()) json_error(path + "." + key, "missing");
+  return *it;
+}
+
+double json_number(const nlohmann::json& j, const std::string& key, const std::string& path,
+                   double fallback, double min, double max) {
+  const std::string p = path + "." + key;
+  if (!j.is_object()) json_error(path, "expected an object");
+  auto it = j.find(key);
+  if (it == j.end()) {
+    if (std::isnan(fallback)) json_error(p, "missing");
+    return fallback;
+  }
+  if (!it->is_number()) json_error(p, "expected a number, got " + std::string(it->type_name()));
+  const double v = it->get<double>();
+  if (!std::isfinite(v)) json_error(p, "must be finite");
+  if (v < min) json_error(p, "must be >= " + std::to_string(min) + ", got " + std::to_string(v));
+  if (v > max) json_error(p, "must be <= " + std::to_string(max) + ", got " + std::to_string(v));
+  return v;
+}
+
+long json_integer(const nlohmann::json& j, const std::string& key, const std::string& path,
+                  long fallback, long min, long max) {
+  const std::string p = path + "." + key;
+  if (!j.is_object()) json_error(path, "expected an object");
+  auto it = j.find(key);
+  if (it == j.end()) {
+    if (fallback < min) json_error(p, "missing");
+    return fallback;
+  }
+  if (!it->is_number_integer()) json_error(p, "expected an integer");
+  const long v = it->get<long>();
+  if (v < min || v > max) {
+    json_error(p, "must be in [" + std::to_string(min) + ", " + std::to_string(max) + "], got " +
+                      std::to_string(v));
+  }
+  return v;
+}
+
+std::string json_string(const nlohmann::json& j, const std::string& key, const std::string& path,
+                        const std::string& fallback) {
+  const std::string p = path + "." + key;
+  if (!j.is_object()) json_error(path, "expected an object");
+  auto it = j.find(key);
+  if (it == j.end()) {
+    if (fallback == "\x01required") json_error(p, "missing");
+    return fallback;
+  }
+  if (!it->is_string()) json_error(p, "expected a string");
+  return it->get<std::string>();
+}
+
+Eigen::Vector3d json_vector3(const nlohmann::json& j, const std::string& key,
+                             const std::string& path) {
+  const std::string p = path + "." + key;
+  const nlohmann::json& a = json_require(j, key, path);
+  if (!a.is_array() || a.size() != 3) json_error(p, "expected 3 numbers");
+  Eigen::Vector3d v;
+  for (int i = 0; i < 3; ++i) {
+    if (!a[i].is_number() || !std::isfinite(a[i].get<double>())) {
+      json_error(p, "expected 3 finite numbers");
+    }
+    v[i] = a[i].get<double>();
+  }
+  return v;
+}
+
+nlohmann::json json_load_file(const std::string& file) {
+  std::ifstream in(file);
+  if (!in) throw std::invalid_argument(file + ": cannot open");
+  try {
+    return nlohmann::json::parse(in, nullptr, true, /*ignore_comments=*/true);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw std::invalid_argument(file + ": invalid JSON: " + e.what());
+  }
+}
+
+}  // namespace flexlab

@@ -1,0 +1,269 @@
+#include "model/mechanism.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "model/json_fields.h"
+
+namespace flexlab {
+
+std::string Mechanism::free_label(int i) const { return "u" + std::to_string(free_to_dof[i] + 1); }
+
+std::vector<std::string> Mechanism::state_labels() const {
+  std::vector<std::string> labels;
+  labels.reserve(2 * num_coords());
+  for (int i = 0; i < num_free(); ++i) labels.push_back("d" + free_label(i));
+  for (const auto& j : joints) labels.push_back("d" + j.name);
+  for (int i = 0; i < num_free(); ++i) labels.push_back(free_label(i));
+  for (const auto& j : joints) labels.push_back(j.name);
+  return labels;
+}
+
+int Mechanism::state_index(const std::string& label) const {
+  const auto labels = state_labels();
+  auto it = std::find(labels.begin(), labels.end(), label);
+  return it == labels.end() ? -1 : static_cast<int>(it - labels.begin());
+}
+
+namespace {
+
+using nlohmann::json;
+
+Material material_from_json(const json& j, const std::string& p, const MechanismOverrides& o) {
+  Material m;
+  m.E = json_number(j, "E", p, NAN, 1.0) * o.E_scale;
+  m.nu = json_number(j, "nu", p, 0.3, 0.0, 0.4999);
+  m.rho = json_number(j, "rho", p, NAN, 1e-6) * o.rho_scale;
+  return m;
+}
+
+Section section_from_json(const json& j, const std::string& p) {
+  const std::string type = json_string(j, "type", p, "rectangle");
+  if (type != "rectangle") json_error(p + ".type", "only \"rectangle\" is supported");
+  Section s;
+  s.width = json_number(j, "width", p, NAN, 1e-6, 10.0);
+  s.thickness = json_number(j, "thickness", p, NAN, 1e-6, 10.0);
+  return s;
+}
+
+// Element frame: x along the beam, y as close to `y_axis` as orthogonality allows.
+Eigen::Matrix3d element_frame(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
+                              const Eigen::Vector3d& y_hint, const std::string& p) {
+  const Eigen::Vector3d x = (to - from).normalized();
+  Eigen::Vector3d y = y_hint - y_hint.dot(x) * x;
+  if (y.norm() < 1e-6 * y_hint.norm() || y_hint.norm() == 0.0) {
+    json_error(p + ".y_axis", "must not be parallel to the beam");
+  }
+  y.normalize();
+  Eigen::Matrix3d R;
+  R.col(0) = x;
+  R.col(1) = y;
+  R.col(2) = x.cross(y);
+  return R;
+}
+
+}  // namespace
+
+Mechanism mechanism_from_json(const json& c, const MechanismOverrides& o) {
+  const std::string P = "mechanism";
+  if (!c.is_object()) json_error(P, "expected an object");
+  Mechanism m;
+  m.name = json_string(c, "name", P, "mechanism");
+
+  std::map<std::string, Material> materials;
+  const json& mats = json_require(c, "materials", P);
+  if (!mats.is_object() || mats.empty()) json_error(P + ".materials", "expected a non-empty object");
+  for (auto it = mats.begin(); it != mats.end(); ++it) {
+    materials[it.key()] = material_from_json(it.value(), P + ".materials." + it.key(), o);
+  }
+  std::map<std::string, Section> sections;
+  const json& secs = json_require(c, "sections", P);
+  if (!secs.is_object() || secs.empty()) json_error(P + ".sections", "expected a non-empty object");
+  for (auto it = secs.begin(); it != secs.end(); ++it) {
+    sections[it.key()] = section_from_json(it.value(), P + ".sections." + it.key());
+  }
+  std::map<std::string, Eigen::Vector3d> points;
+  const json& pts = json_require(c, "points", P);
+  if (!pts.is_object()) json_error(P + ".points", "expected an object");
+  for (auto it = pts.begin(); it != pts.end(); ++it) {
+    points[it.key()] = json_vector3(pts, it.key(), P + ".points") * o.length_scale;
+  }
+  auto point_ref = [&](const json& j, const std::string& key, const std::string& p) {
+    const std::string name = json_string(j, key, p);
+    if (!points.count(name)) json_error(p + "." + key, "unknown point \"" + name + "\"");
+    return name;
+  };
+  auto node_of_point = [&](const std::string& name) {
+    auto it = m.point_node.find(name);
+    if (it != m.point_node.end()) return it->second;
+    m.node_position0.push_back(points.at(name));
+    m.node_body.push_back(0);
+    const int n = m.num_nodes() - 1;
+    m.point_node[name] = n;
+    return n;
+  };
+
+  // Bodies and their beams → nodes and elements.
+  const json& bodies = json_require(c, "bodies", P);
+  if (!bodies.is_array() || bodies.empty()) json_error(P + ".bodies", "expected a non-empty array");
+  std::map<std::string, int> body_index;
+  for (size_t b = 0; b < bodies.size(); ++b) {
+    const std::string bp = P + ".bodies[" + std::to_string(b) + "]";
+    MechanismBody body;
+    body.name = json_string(bodies[b], "name", bp);
+    if (body_index.count(body.name) || body.name == "ground") {
+      json_error(bp + ".name", "duplicate or reserved body name \"" + body.name + "\"");
+    }
+    body_index[body.name] = static_cast<int>(b);
+    m.bodies.push_back(body);
+    const json& beams = json_require(bodies[b], "beams", bp);
+    if (!beams.is_array() || beams.empty()) json_error(bp + ".beams", "expected a non-empty array");
+    for (size_t k = 0; k < beams.size(); ++k) {
+      const std::string kp = bp + ".beams[" + std::to_string(k) + "]";
+      const json& beam = beams[k];
+      const std::string from = point_ref(beam, "from", kp);
+      const std::string to = point_ref(beam, "to", kp);
+      const Eigen::Vector3d a = points.at(from), e = points.at(to);
+      if ((e - a).norm() < 1e-9) json_error(kp, "beam has zero length");
+      int ne = static_cast<int>(json_integer(beam, "elements", kp, 2, 1, 1000));
+      if (o.elements_per_beam > 0) ne = o.elements_per_beam;
+      const std::string mat = json_string(beam, "material", kp);
+      if (!materials.count(mat)) json_error(kp + ".material", "unknown material \"" + mat + "\"");
+      const std::string sec = json_string(beam, "section", kp);
+      if (!sections.count(sec)) json_error(kp + ".section", "unknown section \"" + sec + "\"");
+      const Eigen::Matrix3d R0 = element_frame(a, e, json_vector3(beam, "y_axis", kp), kp);
+      const BeamElementMatrices mats_e =
+          beam_element_matrices((e - a).norm() / ne, sections.at(sec), materials.at(mat));
+      int prev = node_of_point(from);
+      for (int i = 1; i <= ne; ++i) {
+        int next;
+        if (i == ne) {
+          next = node_of_point(to);
+        } else {
+          m.node_position0.push_back(a + (e - a) * (double(i) / ne));
+          m.node_body.push_back(0);
+          next = m.num_nodes() - 1;
+        }
+        MechanismElement el;
+        el.node[0] = prev;
+        el.node[1] = next;
+        el.body = static_cast<int>(b);
+        el.R0 = R0;
+        el.mat = mats_e;
+        m.elements.push_back(el);
+        m.node_body[prev] = static_cast<int>(b);
+        m.node_body[next] = static_cast<int>(b);
+        prev = next;
+      }
+    }
+  }
+
+  // Joints, ordered so that a parent body's joint precedes its children's.
+  std::vector<MechanismJoint> joints;
+  if (c.contains("joints")) {
+    const json& js = c["joints"];
+    if (!js.is_array()) json_error(P + ".joints", "expected an array");
+    std::set<int> children;
+    for (size_t i = 0; i < js.size(); ++i) {
+      const std::string jp = P + ".joints[" + std::to_string(i) + "]";
+      MechanismJoint j;
+      j.name = json_string(js[i], "name", jp);
+      const std::string type = json_string(js[i], "type", jp, "revolute");
+      if (type != "revolute") json_error(jp + ".type", "only \"revolute\" joints are supported");
+      j.point0 = points.at(point_ref(js[i], "point", jp));
+      j.axis0 = json_vector3(js[i], "axis", jp);
+      if (j.axis0.norm() < 1e-12) json_error(jp + ".axis", "must be non-zero");
+      j.axis0.normalize();
+      const std::string parent = json_string(js[i], "parent", jp);
+      const std::string child = json_string(js[i], "child", jp);
+      if (parent == "ground") {
+        j.parent_body = -1;
+      } else if (body_index.count(parent)) {
+        j.parent_body = body_index[parent];
+      } else {
+        json_error(jp + ".parent", "unknown body \"" + parent + "\"");
+      }
+      if (!body_index.count(child)) json_error(jp + ".child", "unknown body \"" + child + "\"");
+      j.child_body = body_index[child];
+      if (children.count(j.child_body)) json_error(jp + ".child", "body already has a joint");
+      if (j.child_body == j.parent_body) json_error(jp + ".child", "a joint needs two bodies");
+      children.insert(j.child_body);
+      j.rotor_inertia = json_number(js[i], "rotor_inertia", jp, 0.0, 0.0);
+      joints.push_back(j);
+    }
+  }
+  std::vector<bool> placed(m.bodies.size(), false);
+  for (size_t b = 0; b < m.bodies.size(); ++b) {
+    bool has_joint = std::any_of(joints.begin(), joints.end(),
+                                 [&](const MechanismJoint& j) { return j.child_body == int(b); });
+    if (!has_joint) placed[b] = true;  // welded to the ground
+  }
+  while (m.joints.size() < joints.size()) {
+    bool progress = false;
+    for (const auto& j : joints) {
+      if (placed[j.child_body]) continue;
+      if (j.parent_body >= 0 && !placed[j.parent_body]) continue;
+      const int ji = static_cast<int>(m.joints.size());
+      m.joints.push_back(j);
+      m.bodies[j.child_body].chain =
+          j.parent_body >= 0 ? m.bodies[j.parent_body].chain : std::vector<int>{};
+      m.bodies[j.child_body].chain.push_back(ji);
+      placed[j.child_body] = true;
+      progress = true;
+    }
+    if (!progress) json_error(P + ".joints", "joints form a loop; only open chains are supported");
+  }
+
+  // Removed DOFs: all six at fixed points.
+  std::vector<bool> removed(6 * m.num_nodes(), false);
+  const json& fixed = json_require(c, "fixed_points", P);
+  if (!fixed.is_array() || fixed.empty()) json_error(P + ".fixed_points", "expected a non-empty array");
+  for (size_t i = 0; i < fixed.size(); ++i) {
+    const std::string fp = P + ".fixed_points[" + std::to_string(i) + "]";
+    if (!fixed[i].is_string() || !m.point_node.count(fixed[i].get<std::string>())) {
+      json_error(fp, "expected the name of a point used by a beam");
+    }
+    const int n = m.point_node.at(fixed[i].get<std::string>());
+    for (int d = 0; d < 6; ++d) removed[6 * n + d] = true;
+  }
+  m.dof_to_free.assign(6 * m.num_nodes(), -1);
+  for (int g = 0; g < 6 * m.num_nodes(); ++g) {
+    if (!removed[g]) {
+      m.dof_to_free[g] = m.num_free();
+      m.free_to_dof.push_back(g);
+    }
+  }
+
+  if (c.contains("lumped_masses")) {
+    const json& ls = c["lumped_masses"];
+    if (!ls.is_array()) json_error(P + ".lumped_masses", "expected an array");
+    for (size_t i = 0; i < ls.size(); ++i) {
+      const std::string lp = P + ".lumped_masses[" + std::to_string(i) + "]";
+      const std::string pt = point_ref(ls[i], "point", lp);
+      if (!m.point_node.count(pt)) json_error(lp + ".point", "point is not on a beam");
+      LumpedMass l;
+      l.node = m.point_node.at(pt);
+      l.body = m.node_body[l.node];
+      l.mass = json_number(ls[i], "mass", lp, NAN, 0.0);
+      if (ls[i].contains("inertia")) l.inertia = json_vector3(ls[i], "inertia", lp);
+      if (l.inertia.minCoeff() < 0) json_error(lp + ".inertia", "must be >= 0");
+      if (l.mass > 0 || l.inertia.maxCoeff() > 0) m.lumped.push_back(l);
+    }
+  }
+  if (c.contains("damping")) {
+    m.alpha = json_number(c["damping"], "alpha", P + ".damping", 0.0, 0.0);
+    m.beta = json_number(c["damping"], "beta", P + ".damping", 0.0, 0.0);
+  }
+  if (o.zero_damping) m.alpha = m.beta = 0.0;
+  m.gravity = c.contains("gravity") ? json_vector3(c, "gravity", P) : Eigen::Vector3d(0, -9.81, 0);
+  if (o.zero_gravity) m.gravity.setZero();
+  m.tip_node = m.point_node.count("tip") ? m.point_node.at("tip") : -1;
+  return m;
+}
+
+Mechanism load_mechanism(const std::string& path, const MechanismOverrides& o) {
+  return mechanism_from_json(json_load_file(path), o);
+}
+
+}  // namespace flexlab

@@ -1,0 +1,79 @@
+// CvodeIntegrator: a thin wrapper over SUNDIALS CVODE (v6) for stiff ODEs
+// x' = f(t, x): variable-order, variable-step BDF with Newton iterations and a
+// dense direct linear solver (analytic Jacobian if given, else CVODE's
+// difference quotients). Time in [s]; state units are the caller's.
+//
+// advance_to(t) never steps past t (CVODE stop time), so the caller can change
+// inputs between calls. Continuing after an input change is valid (CVODE keeps
+// its step size and order); reset() restarts at order 1 and is only needed
+// after a jump in the state itself. advance_to() does not allocate.
+#pragma once
+
+#include <Eigen/Dense>
+#include <functional>
+#include <memory>
+
+#include "model/plant.h"  // DivergenceError
+
+namespace flexlab {
+
+struct OdeOptions {
+  double rtol = 1e-6;             // relative tolerance
+  double atol = 1e-9;             // scalar absolute tolerance, used when atol_vector is empty
+  Eigen::VectorXd atol_vector;    // per-component absolute tolerances (optional, size n)
+  double max_step = 0.0;          // largest step [s]; 0 = no limit
+  long max_steps = 500000;        // internal steps allowed per advance_to() call
+  int max_order = 5;              // BDF order, 1..5
+  double divergence_bound = 1e8;  // |x|_inf above this on an accepted step is divergence
+};
+
+/// Writes xdot = f(t, x). May throw; the exception comes back out of advance_to().
+using OdeRhs = std::function<void(double t, const Eigen::Ref<const Eigen::VectorXd>& x,
+                                  Eigen::Ref<Eigen::VectorXd> xdot)>;
+/// Writes J = df/dx (n x n, zeroed on entry). Optional.
+using OdeJacobian = std::function<void(double t, const Eigen::Ref<const Eigen::VectorXd>& x,
+                                       Eigen::Ref<Eigen::MatrixXd> J)>;
+
+/// Counters, cumulative since construction (across reset()). rhs_evals counts
+/// every call of the RHS, including those for difference-quotient Jacobians.
+struct OdeStats {
+  long steps = 0;
+  long rhs_evals = 0;
+  long jac_evals = 0;
+  long newton_iters = 0;
+  long error_test_fails = 0;
+  long nonlinear_conv_fails = 0;
+};
+
+class CvodeIntegrator {
+ public:
+  /// n states; starts at t = 0, x = 0. Throws std::invalid_argument on bad
+  /// options (naming the field), std::runtime_error if CVODE cannot be set up.
+  CvodeIntegrator(int n, OdeRhs rhs, OdeOptions opt = {}, OdeJacobian jac = {});
+  ~CvodeIntegrator();
+  CvodeIntegrator(const CvodeIntegrator&) = delete;
+  CvodeIntegrator& operator=(const CvodeIntegrator&) = delete;
+  CvodeIntegrator(CvodeIntegrator&&) noexcept;  // the moved-from object may only be destroyed or assigned
+  CvodeIntegrator& operator=(CvodeIntegrator&&) noexcept;
+
+  /// Full restart at (t0, x0) (CVodeReInit). Throws std::invalid_argument on a
+  /// wrong size or a non-finite x0.
+  void reset(double t0, const Eigen::VectorXd& x0);
+  /// Integrates to exactly t_out (>= time(), else std::invalid_argument). On
+  /// failure throws DivergenceError naming the time and the cause (CVODE flag
+  /// and message, NaN/Inf from the RHS, divergence_bound exceeded, max_steps,
+  /// or an exception from the RHS/Jacobian, which is nested inside it);
+  /// time()/state() are then the last accepted step; call reset() to go on.
+  void advance_to(double t_out);
+
+  int size() const;
+  double time() const;
+  const Eigen::VectorXd& state() const;
+  OdeStats stats() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace flexlab
