@@ -2,4 +2,4 @@
 file(GLOB FLEXLAB_HARDWARE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(flexlab_hardware STATIC ${FLEXLAB_HARDWARE_SOURCES} ${FLEXLAB_SOURCE_DIR}/cmake/empty.cpp)
 target_include_directories(flexlab_hardware PUBLIC ${FLEXLAB_SOURCE_DIR})
-target_link_libraries(flexlab_hardware PUBLIC flexlab_control)
+target_link_libraries(flexlab_hardware PUBLIC flexlab_control flexlab_model)

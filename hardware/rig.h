@@ -32,6 +32,10 @@ class Rig {
   /// ignores loads), held until the next write().
   virtual void write(const Eigen::VectorXd& actuator_torque,
                      const std::vector<NodalLoad>& loads) = 0;
+  /// The actuator torque [N·m] in effect since the last write(), after the
+  /// rig's own limits (saturation). Empty when the rig cannot tell; the Loop
+  /// then records what it wrote.
+  virtual Eigen::VectorXd applied_torque() const { return {}; }
   /// Lets the rig run until time t: a simulated rig integrates, a real rig waits.
   virtual void advance_to(double t) = 0;
   /// The true plant state when the rig knows it (simulation); empty otherwise.

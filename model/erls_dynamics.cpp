@@ -17,6 +17,9 @@ ErlsWorkspace::ErlsWorkspace(const Mechanism& m)
       S6(6, m.num_joints()),
       C(12, m.num_joints()),
       MS(12, m.num_joints()),
+      SM(m.num_joints(), 12),
+      dS(6, m.num_joints()),
+      acc(m.num_coords()),
       lu(m.num_coords()) {}
 
 void validate_erls_input(const Mechanism& m, const ErlsInput& in) {
@@ -137,19 +140,21 @@ void erls_mass_and_force(const Mechanism& m, const Eigen::VectorXd& x, const Erl
     node_sensitivity(m, ws.kin, el.node[0], el.body, ws.S.topRows(6));
     node_sensitivity(m, ws.kin, el.node[1], el.body, ws.S.bottomRows(6));
     Vec12 sdq;  // Ṡ q̇: ERLS nodal acceleration at q̈ = 0
-    sdq.head<6>() = node_sensitivity_rate_times_qd(m, ws.kin, el.node[0], el.body, ws.qd);
-    sdq.tail<6>() = node_sensitivity_rate_times_qd(m, ws.kin, el.node[1], el.body, ws.qd);
+    sdq.head<6>() = node_sensitivity_rate_times_qd(m, ws.kin, el.node[0], el.body, ws.qd, ws.dS);
+    sdq.tail<6>() = node_sensitivity_rate_times_qd(m, ws.kin, el.node[1], el.body, ws.qd, ws.dS);
 
     const Vec12 Wu = cross_triples(wb, ub);
     const Vec12 Wud = cross_triples(wb, udb);
-    // Local element force: everything but the ü and q̈ terms (eq. 2-20 moved to one side).
-    Vec12 h = X.M * to_local(R, sdq);                                   // M r̈ (q̈ = 0 part)
-    h.noalias() += 2.0 * gyro(X, wb, udb) - 2.0 * (X.M * Wud);            // 2 (M_G1 + M_G2) u̇
-    h.noalias() += gyro(X, ab0, ub) + centripetal(X, wb, ub) -
-                   wb.squaredNorm() * (X.M * ub);                         // M_C1 u
-    h.noalias() -= 2.0 * gyro(X, wb, Wu);                                 // 2 M_C2 u
-    h.noalias() += X.M * (cross_triples(wb, Wu) - cross_triples(ab0, ub));  // M_C3 u
-    h.noalias() += m.alpha * (X.M * udb) + m.beta * (X.K * udb) + X.K * ub;
+    // Local element force: everything but the ü and q̈ terms of eq. 2-20,
+    // grouped by the matrix they multiply:
+    //   M r̈|q̈=0 + 2(M_G1 + M_G2) u̇ + (M_C1 + 2M_C2 + M_C3) u + αM u̇ + βK u̇ + K u − f_g
+    // with M_G1 u̇ = Ḡ(ω̄) u̇, M_G2 u̇ = −M̄ Ω̂ u̇, M_C1 u = (Ḡ(ω̇) + ∫ρNᵀωωᵀN − |ω|²M̄) u,
+    // 2M_C2 u = −2 Ḡ(ω̄) Ω̂ u, M_C3 u = M̄ (Ω̂Ω̂ − [ω̇]×̂) u (all in the element frame).
+    const Vec12 m_arg = to_local(R, sdq) - 2.0 * Wud - wb.squaredNorm() * ub +
+                        cross_triples(wb, Wu) - cross_triples(ab0, ub) + m.alpha * udb;
+    Vec12 h = X.M * m_arg;
+    h.noalias() += X.K * (m.beta * udb + ub);
+    h.noalias() += gyro(X, wb, 2.0 * (udb - Wu)) + gyro(X, ab0, ub) + centripetal(X, wb, ub);
     h.noalias() -= X.Nrho * (R.transpose() * m.gravity);
     const Vec12 hg = to_global(R, h);
 
@@ -181,8 +186,9 @@ void erls_mass_and_force(const Mechanism& m, const Eigen::VectorXd& x, const Erl
       }
       ws.M.block(idx[a], nf, 1, nq) += ws.MS.row(a);
     }
+    ws.SM.noalias() = ws.S.transpose() * Mg;
     for (int b = 0; b < 12; ++b) {
-      if (idx[b] >= 0) ws.M.block(nf, idx[b], nq, 1).noalias() += ws.S.transpose() * Mg.col(b);
+      if (idx[b] >= 0) ws.M.block(nf, idx[b], nq, 1) += ws.SM.col(b);
     }
     ws.M.block(nf, nf, nq, nq).noalias() += ws.S.transpose() * ws.MS;
     ws.r.tail(nq).noalias() -= ws.S.transpose() * hg;
@@ -193,7 +199,7 @@ void erls_mass_and_force(const Mechanism& m, const Eigen::VectorXd& x, const Erl
     Mp.diagonal() << l.mass, l.mass, l.mass, l.inertia;
     node_sensitivity(m, ws.kin, l.node, l.body, ws.S6);
     Eigen::Matrix<double, 6, 1> hp =
-        Mp * node_sensitivity_rate_times_qd(m, ws.kin, l.node, l.body, ws.qd);
+        Mp * node_sensitivity_rate_times_qd(m, ws.kin, l.node, l.body, ws.qd, ws.dS);
     hp.head<3>() -= l.mass * m.gravity;
     scatter_node(m, l.node, Mp, hp, ws);
   }
@@ -217,7 +223,8 @@ void erls_state_derivative(const Mechanism& m, const Eigen::VectorXd& x, const E
   const int n = m.num_coords();
   erls_mass_and_force(m, x, in, ws);
   ws.lu.compute(ws.M);
-  xdot.head(n) = ws.lu.solve(ws.r);
+  ws.acc.noalias() = ws.lu.solve(ws.r);
+  xdot.head(n) = ws.acc;
   xdot.tail(n) = x.head(n);
 }
 

@@ -38,6 +38,9 @@ struct ErlsWorkspace {
   Eigen::MatrixXd S6; // 6 × nq, node sensitivity
   Eigen::MatrixXd C;  // 12 × nq, angular-acceleration coupling of M_C1/M_C3
   Eigen::MatrixXd MS; // 12 × nq, M_i S_i + C_i
+  Eigen::MatrixXd SM; // nq × 12, S_iᵀ M_i
+  Eigen::MatrixXd dS; // 6 × nq scratch
+  Eigen::VectorXd acc; // num_coords, [ü; q̈]
   Eigen::PartialPivLU<Eigen::MatrixXd> lu;
 };
 

@@ -70,10 +70,10 @@ void node_sensitivity_dq(const Mechanism& m, const ErlsKinematics& k, int node, 
 
 Eigen::Matrix<double, 6, 1> node_sensitivity_rate_times_qd(const Mechanism& m,
                                                            const ErlsKinematics& k, int node,
-                                                           int body, const Eigen::VectorXd& qd) {
+                                                           int body, const Eigen::VectorXd& qd,
+                                                           Eigen::MatrixXd& dS) {
   Eigen::Matrix<double, 6, 1> out = Eigen::Matrix<double, 6, 1>::Zero();
-  const int nq = m.num_joints();
-  Eigen::MatrixXd dS(6, nq);
+  dS.resize(6, m.num_joints());
   for (int j : m.bodies[body].chain) {
     if (qd[j] == 0.0) continue;
     node_sensitivity_dq(m, k, node, body, j, dS);

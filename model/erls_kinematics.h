@@ -44,8 +44,10 @@ void node_sensitivity_dq(const Mechanism& m, const ErlsKinematics& k, int node, 
                          Eigen::Ref<Eigen::MatrixXd> dS);
 
 /// Ṡ q̇ (6) of node n riding on body b: the ERLS nodal acceleration at q̈ = 0.
+/// `scratch` is a 6 × nq work matrix (no allocation when sized right).
 Eigen::Matrix<double, 6, 1> node_sensitivity_rate_times_qd(const Mechanism& m,
                                                            const ErlsKinematics& k, int node,
-                                                           int body, const Eigen::VectorXd& qd);
+                                                           int body, const Eigen::VectorXd& qd,
+                                                           Eigen::MatrixXd& scratch);
 
 }  // namespace flexlab

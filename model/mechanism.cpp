@@ -151,6 +151,8 @@ Mechanism mechanism_from_json(const json& c, const MechanismOverrides& o) {
         el.body = static_cast<int>(b);
         el.R0 = R0;
         el.mat = mats_e;
+        el.section = sections.at(sec);
+        el.rho = materials.at(mat).rho;
         m.elements.push_back(el);
         m.node_body[prev] = static_cast<int>(b);
         m.node_body[next] = static_cast<int>(b);

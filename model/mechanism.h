@@ -27,6 +27,8 @@ struct MechanismElement {
   int body = 0;             // owning body
   Eigen::Matrix3d R0;       // element frame (columns x, y, z) at q = 0
   BeamElementMatrices mat;  // local volume integrals
+  Section section;          // for point-wise evaluations (energy, drawing)
+  double rho = 0;           // density [kg/m³]
 };
 
 struct MechanismJoint {

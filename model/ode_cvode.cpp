@@ -215,14 +215,17 @@ CvodeIntegrator::CvodeIntegrator(int n, OdeRhs rhs, OdeOptions opt, OdeJacobian 
   if (s.jac) s.check_setup(CVodeSetJacFn(s.mem, &Impl::jac_cb), "CVodeSetJacFn");
   if (s.opt.max_step > 0.0) s.check_setup(CVodeSetMaxStep(s.mem, s.opt.max_step), "CVodeSetMaxStep");
   if (s.opt.max_order != 5) s.check_setup(CVodeSetMaxOrd(s.mem, s.opt.max_order), "CVodeSetMaxOrd");
+  if (s.opt.stability_limit_detection) s.check_setup(CVodeSetStabLimDet(s.mem, SUNTRUE), "CVodeSetStabLimDet");
 }
 
 CvodeIntegrator::~CvodeIntegrator() = default;
 CvodeIntegrator::CvodeIntegrator(CvodeIntegrator&&) noexcept = default;
 CvodeIntegrator& CvodeIntegrator::operator=(CvodeIntegrator&&) noexcept = default;
 
-void CvodeIntegrator::reset(double t0, const Eigen::VectorXd& x0) {
+void CvodeIntegrator::reset(double t0, const Eigen::VectorXd& x0, double initial_step) {
   Impl& s = *impl_;
+  if (!(initial_step >= 0) || !std::isfinite(initial_step))
+    throw std::invalid_argument("CvodeIntegrator::reset: initial_step must be >= 0");
   if (x0.size() != s.n)
     throw std::invalid_argument("CvodeIntegrator::reset: x0 has size " + std::to_string(x0.size()) +
                                 ", expected " + std::to_string(s.n));
@@ -238,6 +241,7 @@ void CvodeIntegrator::reset(double t0, const Eigen::VectorXd& x0) {
   s.t = t0;
   s.cvode_msg[0] = '\0';
   s.check_setup(CVodeReInit(s.mem, t0, s.y), "CVodeReInit");
+  s.check_setup(CVodeSetInitStep(s.mem, initial_step), "CVodeSetInitStep");
   s.fresh = true;
 }
 
@@ -289,6 +293,12 @@ void CvodeIntegrator::advance_to(double t_out) {
 int CvodeIntegrator::size() const { return impl_->n; }
 double CvodeIntegrator::time() const { return impl_->t; }
 const Eigen::VectorXd& CvodeIntegrator::state() const { return impl_->x; }
+
+double CvodeIntegrator::last_step() const {
+  double h = 0.0;
+  if (impl_->mem) CVodeGetLastStep(impl_->mem, &h);
+  return h;
+}
 
 OdeStats CvodeIntegrator::stats() const {
   const Impl& s = *impl_;

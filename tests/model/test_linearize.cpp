@@ -17,6 +17,7 @@ namespace {
 struct JacobianCheck {
   double max_rel_error = 0;
   int compared = 0;
+  std::string worst;  // where the largest error is
 };
 
 // Compares F and G with central differences of ẋ = f(x, v). Entries whose
@@ -39,30 +40,40 @@ JacobianCheck compare_with_central_differences(const Mechanism& m, const LinearM
   EXPECT_LT(f(xe, ve).head(ns / 2).cwiseAbs().maxCoeff(), 1e-6);
 
   JacobianCheck out;
-  auto check_column = [&](const Eigen::VectorXd& numeric, const Eigen::VectorXd& analytic) {
+  auto check_column = [&](const Eigen::VectorXd& numeric, const Eigen::VectorXd& analytic,
+                          const std::string& col) {
     const double scale = std::max(numeric.cwiseAbs().maxCoeff(), analytic.cwiseAbs().maxCoeff());
     if (scale == 0) return;
     for (int i = 0; i < numeric.size(); ++i) {
       const double a = analytic[i], b = numeric[i];
       if (std::max(std::abs(a), std::abs(b)) < floor * scale) continue;
-      out.max_rel_error = std::max(out.max_rel_error, std::abs(a - b) / std::max(std::abs(a), std::abs(b)));
+      const double rel = std::abs(a - b) / std::max(std::abs(a), std::abs(b));
+      if (rel > out.max_rel_error) {
+        out.max_rel_error = rel;
+        out.worst = "row " + lm.state_labels[i] + ", column " + col + ": analytic " +
+                    std::to_string(a) + ", numeric " + std::to_string(b) + ", column scale " +
+                    std::to_string(scale);
+      }
       ++out.compared;
     }
   };
   for (int j = 0; j < ns; ++j) {
-    const bool is_u = (j >= ns / 2) && (j < ns / 2 + m.num_free());
-    const double h = is_u ? 1e-7 : 1e-5;
+    // Velocities enter at most quadratically, so a central difference is exact
+    // for any step there: a large one keeps round-off out. u and q: small steps.
+    const bool is_velocity = j < ns / 2;
+    const bool is_u = !is_velocity && (j < ns / 2 + m.num_free());
+    const double h = is_velocity ? 1e-2 : is_u ? 1e-7 : 1e-5;
     Eigen::VectorXd xp = xe, xm = xe;
     xp[j] += h;
     xm[j] -= h;
-    check_column((f(xp, ve) - f(xm, ve)) / (2 * h), lm.F.col(j));
+    check_column((f(xp, ve) - f(xm, ve)) / (2 * h), lm.F.col(j), lm.state_labels[j]);
   }
   for (int j = 0; j < lm.G.cols(); ++j) {
     const double h = 1e-3;
     Eigen::VectorXd vp = ve, vm = ve;
     vp[j] += h;
     vm[j] -= h;
-    check_column((f(xe, vp) - f(xe, vm)) / (2 * h), lm.G.col(j));
+    check_column((f(xe, vp) - f(xe, vm)) / (2 * h), lm.G.col(j), lm.input_labels[j]);
   }
   return out;
 }
@@ -79,7 +90,7 @@ TEST_P(LShapeLinearization, MatchesCentralDifferenceJacobian) {
   ASSERT_EQ(lm.F.rows(), 50);
   const JacobianCheck c = compare_with_central_differences(m, lm, 1e-7);
   EXPECT_GT(c.compared, 500);
-  EXPECT_LT(c.max_rel_error, 1e-5) << "q = " << GetParam() << " deg";
+  EXPECT_LT(c.max_rel_error, 1e-5) << "q = " << GetParam() << " deg; " << c.worst;
 }
 
 INSTANTIATE_TEST_SUITE_P(Angles, LShapeLinearization, ::testing::Values(0.0, 45.0, 90.0));
@@ -95,7 +106,7 @@ TEST_P(TwoLinkLinearization, MatchesCentralDifferenceJacobian) {
   const LinearModel lm = linearize(m, q);
   const JacobianCheck c = compare_with_central_differences(m, lm, 1e-7);
   EXPECT_GT(c.compared, 500);
-  EXPECT_LT(c.max_rel_error, 1e-5);
+  EXPECT_LT(c.max_rel_error, 1e-5) << c.worst;
 }
 
 INSTANTIATE_TEST_SUITE_P(Angles, TwoLinkLinearization,

@@ -1,0 +1,364 @@
+#include "hardware/experiment.h"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+
+#include "control/kalman.h"
+#include "control/open_loop.h"
+#include "hardware/sim_rig.h"
+#include "model/equilibrium.h"
+#include "model/erls_plant.h"
+#include "model/json_fields.h"
+#include "model/linear_plant.h"
+#include "model/linearize.h"
+
+namespace flexlab {
+
+bool ExperimentResult::ok() const {
+  for (const auto& r : runs) {
+    if (!r.result.ok) return false;
+  }
+  return !runs.empty();
+}
+
+namespace {
+
+using nlohmann::json;
+const std::string P = "experiment";
+
+MechanismOverrides overrides_from_json(const json& c) {
+  MechanismOverrides o;
+  if (!c.contains("mechanism_overrides")) return o;
+  const json& j = c["mechanism_overrides"];
+  const std::string p = P + ".mechanism_overrides";
+  o.E_scale = json_number(j, "E_scale", p, 1.0, 1e-6, 1e9);
+  o.rho_scale = json_number(j, "rho_scale", p, 1.0, 1e-6, 1e6);
+  o.length_scale = json_number(j, "length_scale", p, 1.0, 1e-3, 1e3);
+  o.elements_per_beam = static_cast<int>(json_integer(j, "elements_per_beam", p, 0, 0, 64));
+  if (j.contains("zero_gravity")) o.zero_gravity = j["zero_gravity"].get<bool>();
+  if (j.contains("zero_damping")) o.zero_damping = j["zero_damping"].get<bool>();
+  return o;
+}
+
+Eigen::VectorXd q0_from_json(const json& c, int nq) {
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(nq);
+  if (!c.contains("q0_deg")) return q;
+  const json& j = c["q0_deg"];
+  if (j.is_number() && nq == 1) {
+    q[0] = j.get<double>();
+  } else if (j.is_array() && static_cast<int>(j.size()) == nq) {
+    for (int i = 0; i < nq; ++i) {
+      if (!j[i].is_number()) json_error(P + ".q0_deg[" + std::to_string(i) + "]", "expected a number");
+      q[i] = j[i].get<double>();
+    }
+  } else {
+    json_error(P + ".q0_deg", "expected " + std::to_string(nq) + " angles in degrees");
+  }
+  if (!q.allFinite()) json_error(P + ".q0_deg", "must be finite");
+  return q * std::numbers::pi / 180.0;
+}
+
+int state_of(const Mechanism& m, const std::string& label, const std::string& path) {
+  const int k = m.state_index(label);
+  if (k < 0) json_error(path, "unknown state \"" + label + "\" (use u7 … u30, q, du7 …, dq)");
+  return k;
+}
+
+std::vector<SensorSpec> sensors_from_json(const json& c, const Mechanism& m) {
+  std::vector<SensorSpec> out;
+  if (c.contains("sensors")) {
+    const json& s = c["sensors"];
+    if (!s.is_array()) json_error(P + ".sensors", "expected an array");
+    for (size_t i = 0; i < s.size(); ++i) {
+      const std::string p = P + ".sensors[" + std::to_string(i) + "]";
+      SensorSpec spec;
+      spec.state_index = state_of(m, json_string(s[i], "state", p), p + ".state");
+      spec.model.noise_std = json_number(s[i], "noise_std", p, 0.0, 0.0);
+      spec.model.quantum = json_number(s[i], "quantum", p, 0.0, 0.0);
+      spec.model.delay_samples = static_cast<int>(json_integer(s[i], "delay_samples", p, 0, 0, 10000));
+      out.push_back(spec);
+    }
+  } else if (c.contains("observer")) {
+    for (const char* l : {"q", "u19"}) {
+      SensorSpec spec;
+      spec.state_index = state_of(m, l, P + ".sensors");
+      out.push_back(spec);
+    }
+  }
+  return out;
+}
+
+std::shared_ptr<Estimator> observer_from_json(const json& c, const Mechanism& m,
+                                              const LinearModel& lm, const SimRig& rig,
+                                              const std::vector<SensorSpec>& sensors, double Ts,
+                                              Eigen::VectorXd& x0_hat) {
+  if (!c.contains("observer")) return nullptr;
+  const json& o = c["observer"];
+  const std::string p = P + ".observer";
+  if (json_string(o, "type", p, "kalman") != "kalman") json_error(p + ".type", "only \"kalman\"");
+  const int ns = static_cast<int>(lm.F.rows());
+  const int nq = m.num_joints();
+  const int ny = static_cast<int>(sensors.size());
+  if (ny == 0) json_error(p, "needs at least one sensor");
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(ny, ns);
+  for (int i = 0; i < ny; ++i) H(i, sensors[i].state_index) = 1.0;
+  const Eigen::MatrixXd Gtau = lm.G.leftCols(nq);
+  const double qn = json_number(o, "process_noise", p, 1.0, 1e-300);
+  Eigen::MatrixXd Rn = Eigen::MatrixXd::Zero(ny, ny);
+  const json& rn = json_require(o, "measurement_noise", p);
+  if (!rn.is_array() || static_cast<int>(rn.size()) != ny) {
+    json_error(p + ".measurement_noise", "expected " + std::to_string(ny) + " variances, one per sensor");
+  }
+  for (int i = 0; i < ny; ++i) {
+    if (!rn[i].is_number() || !(rn[i].get<double>() > 0) || !std::isfinite(rn[i].get<double>())) {
+      json_error(p + ".measurement_noise[" + std::to_string(i) + "]", "must be a finite number > 0");
+    }
+    Rn(i, i) = rn[i].get<double>();
+  }
+  const KalmanGain kg = kalman_gain(lm.F, Gtau, H, Eigen::MatrixXd::Constant(nq, nq, qn), Rn);
+  KalmanObserverParams kp;
+  kp.F = lm.F;
+  kp.G = Gtau;
+  kp.H = H;
+  kp.L = kg.L;
+  kp.x_e = lm.equilibrium.x;
+  kp.u_e = lm.equilibrium.torque;
+  kp.y_e = H * lm.equilibrium.x;
+  kp.Ts = Ts;
+  kp.state_labels = lm.state_labels;
+  x0_hat = lm.equilibrium.x;
+  if (o.contains("initial_error")) {
+    const json& ie = o["initial_error"];
+    if (!ie.is_object()) json_error(p + ".initial_error", "expected {\"label\": offset}");
+    for (auto it = ie.begin(); it != ie.end(); ++it) {
+      const std::string ip = p + ".initial_error." + it.key();
+      const int k = state_of(m, it.key(), ip);
+      if (!it->is_number() || !std::isfinite(it->get<double>())) json_error(ip, "expected a number");
+      x0_hat[k] += it->get<double>();
+    }
+  }
+  (void)rig;
+  return std::make_shared<KalmanObserver>(kp);
+}
+
+struct Built {
+  Mechanism mech;
+  Eigen::VectorXd q0;
+  std::vector<std::string> plants;
+  ErlsPlantOptions solver;
+  Scenario scenario;
+  std::vector<SensorSpec> sensors;
+};
+
+Built parse(const json& c, const std::string& config_dir) {
+  if (!c.is_object()) json_error(P, "expected an object");
+  Built b;
+  const std::string mech_file = json_string(c, "mechanism", P);
+  try {
+    b.mech = load_mechanism(config_dir + "/" + mech_file, overrides_from_json(c));
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(P + ".mechanism (" + mech_file + "): " + e.what());
+  }
+  b.q0 = q0_from_json(c, b.mech.num_joints());
+  b.plants = {"nonlinear"};
+  if (c.contains("plants")) {
+    const json& pl = c["plants"];
+    if (!pl.is_array() || pl.empty()) json_error(P + ".plants", "expected [\"nonlinear\", \"linear\"] or a subset");
+    b.plants.clear();
+    for (size_t i = 0; i < pl.size(); ++i) {
+      if (!pl[i].is_string() || (pl[i] != "nonlinear" && pl[i] != "linear")) {
+        json_error(P + ".plants[" + std::to_string(i) + "]", "expected \"nonlinear\" or \"linear\"");
+      }
+      b.plants.push_back(pl[i].get<std::string>());
+    }
+  }
+  if (c.contains("solver")) {
+    const json& s = c["solver"];
+    const std::string p = P + ".solver";
+    b.solver.rtol = json_number(s, "rtol", p, b.solver.rtol, 1e-14, 1e-2);
+    b.solver.atol_position = json_number(s, "atol_position", p, b.solver.atol_position, 1e-20, 1.0);
+    b.solver.atol_velocity = json_number(s, "atol_velocity", p, b.solver.atol_velocity, 1e-20, 1.0);
+    b.solver.max_step = json_number(s, "max_step", p, 0.0, 0.0, 1e3);
+  }
+  try {
+    b.scenario = scenario_from_json(json_require(c, "scenario", P));
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(P + "." + e.what());
+  }
+  b.sensors = sensors_from_json(c, b.mech);
+  return b;
+}
+
+// Sample index nearest to scenario time t.
+long sample_at(const Scenario& s, double t, long n) {
+  long k = std::lround(t / s.Ts);
+  return std::clamp(k, 0L, n - 1);
+}
+
+json compare_report(const json& spec, const Mechanism& m, const Eigen::VectorXd& xe,
+                    const ExperimentRun& a, const ExperimentRun& b, const Scenario& s) {
+  json out = json::object();
+  out["a"] = a.plant;
+  out["b"] = b.plant;
+  const Recorder& ra = a.loop->recorder();
+  const Recorder& rb = b.loop->recorder();
+  const long n = std::min(ra.samples(), rb.samples());
+  if (n == 0) return out;
+  for (const auto& sig : spec.value("signals", json::array())) {
+    const std::string l = sig.get<std::string>();
+    const int k = state_of(m, l, P + ".report.compare.signals");
+    const Eigen::VectorXd va = ra.column("true." + l).head(n), vb = rb.column("true." + l).head(n);
+    const double peak = (va.array() - xe[k]).abs().maxCoeff();
+    json js;
+    js["max_abs_error"] = (va - vb).cwiseAbs().maxCoeff();
+    js["peak_deviation"] = peak;
+    json at = json::array();
+    for (const auto& t : spec.value("at", json::array())) {
+      const long i = sample_at(s, t.get<double>(), n);
+      const double e = std::abs(va[i] - vb[i]);
+      json row = {{"t", ra.value(i, "t")}, {"abs_error", e},
+                    {"percent_of_value", std::abs(va[i]) > 0 ? 100 * e / std::abs(va[i]) : 0.0},
+                    {"percent_of_peak_deviation", peak > 0 ? 100 * e / peak : 0.0}};
+      row[a.plant] = va[i];
+      row[b.plant] = vb[i];
+      at.push_back(row);
+    }
+    js["at"] = at;
+    out[l] = js;
+  }
+  return out;
+}
+
+json observer_report(const json& spec, const Mechanism& m, const Eigen::VectorXd& xe,
+                     const ExperimentRun& r, const Scenario& s) {
+  json out = json::object();
+  out["plant"] = r.plant;
+  const Recorder& rec = r.loop->recorder();
+  const long n = rec.samples();
+  if (n == 0) return out;
+  const double tol = spec.value("tolerance", 0.01);
+  out["tolerance_of_peak"] = tol;
+  const Eigen::VectorXd t = rec.column("t");
+  for (const auto& sig : spec.value("signals", json::array())) {
+    const std::string l = sig.get<std::string>();
+    const int k = state_of(m, l, P + ".report.observer.signals");
+    const Eigen::VectorXd truth = rec.column("true." + l), est = rec.column("est." + l);
+    const Eigen::VectorXd err = (est - truth).cwiseAbs();
+    const double peak = (truth.array() - xe[k]).abs().maxCoeff();
+    long last_bad = -1;
+    for (long i = 0; i < n; ++i) {
+      if (err[i] >= tol * peak) last_bad = i;
+    }
+    json js;
+    js["peak_response"] = peak;
+    js["max_error"] = err.maxCoeff();
+    js["settle_time"] = last_bad + 1 < n ? t[last_bad + 1] : -1.0;  // −1: never settles
+    json at = json::array();
+    for (const auto& tt : spec.value("at", json::array())) {
+      const long i = sample_at(s, tt.get<double>(), n);
+      json row = {{"t", t[i]}, {"true", truth[i]}, {"estimate", est[i]}, {"abs_error", err[i]},
+                  {"percent_of_peak", peak > 0 ? 100 * err[i] / peak : 0.0}};
+      at.push_back(row);
+    }
+    js["at"] = at;
+    out[l] = js;
+  }
+  return out;
+}
+
+}  // namespace
+
+ExperimentResult run_experiment(const json& c, const std::string& config_dir) {
+  Built b = parse(c, config_dir);
+  const Mechanism& m = b.mech;
+  const LinearModel lm = linearize(m, b.q0);
+  const Eigen::VectorXd& xe = lm.equilibrium.x;
+
+  ExperimentResult res;
+  res.name = json_string(c, "name", P);
+  res.summary["name"] = res.name;
+  res.summary["title"] = c.value("title", "");
+  res.summary["mechanism"] = m.name;
+  res.summary["q0_rad"] = std::vector<double>(b.q0.data(), b.q0.data() + b.q0.size());
+  res.summary["equilibrium_torque"] =
+      std::vector<double>(lm.equilibrium.torque.data(), lm.equilibrium.torque.data() + m.num_joints());
+
+  for (const std::string& kind : b.plants) {
+    std::shared_ptr<Plant> plant;
+    if (kind == "nonlinear") {
+      plant = std::make_shared<ErlsPlant>(m, b.solver);
+    } else {
+      plant = std::make_shared<LinearPlant>(lm, m.tip_node + 1);
+    }
+    SimRigConfig rc;
+    rc.sensors = b.sensors;
+    auto rig = std::make_shared<SimRig>(plant, rc);
+    rig->reset(0.0, xe);
+
+    std::shared_ptr<Controller> ctrl;
+    const json cc = c.value("controller", json{{"type", "open_loop"}});
+    const std::string cp = P + ".controller";
+    if (json_string(cc, "type", cp, "open_loop") != "open_loop") {
+      json_error(cp + ".type", "this build knows \"open_loop\"");
+    }
+    Eigen::VectorXd tau = lm.equilibrium.torque;
+    if (cc.contains("torque") && cc["torque"].is_array()) {
+      if (static_cast<int>(cc["torque"].size()) != m.num_joints()) json_error(cp + ".torque", "one value per joint");
+      for (int i = 0; i < m.num_joints(); ++i) tau[i] = cc["torque"][i].get<double>();
+    } else if (cc.contains("torque") && cc["torque"] != "equilibrium") {
+      json_error(cp + ".torque", "expected \"equilibrium\" or one torque per joint [N·m]");
+    }
+    ctrl = std::make_shared<OpenLoopController>(tau);
+
+    LoopSetup setup;
+    setup.rig = rig;
+    setup.controller = ctrl;
+    setup.scenario = b.scenario;
+    setup.estimator = observer_from_json(c, m, lm, *rig, b.sensors, b.scenario.Ts, setup.x0_hat);
+    ExperimentRun run;
+    run.plant = kind;
+    run.loop = std::make_shared<Loop>(setup);
+    const auto t0 = std::chrono::steady_clock::now();
+    run.result = run.loop->run_batch();
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    json rs = {{"plant", kind}, {"ok", run.result.ok}, {"error", run.result.error},
+               {"samples", run.result.samples}, {"t_end", run.result.t_end},
+               {"wall_time_s", wall},
+               {"real_time_factor", wall > 0 ? run.result.t_end / wall : 0.0}};
+    res.summary["runs"].push_back(rs);
+    res.runs.push_back(std::move(run));
+  }
+
+  if (c.contains("report")) {
+    const json& rep = c["report"];
+    if (rep.contains("compare") && res.runs.size() >= 2) {
+      res.summary["compare"] = compare_report(rep["compare"], m, xe, res.runs[0], res.runs[1], b.scenario);
+    }
+    if (rep.contains("observer")) {
+      for (const auto& r : res.runs) {
+        res.summary["observer"][r.plant] = observer_report(rep["observer"], m, xe, r, b.scenario);
+      }
+    }
+  }
+  return res;
+}
+
+std::vector<std::string> write_experiment_outputs(const ExperimentResult& r,
+                                                  const std::string& out_dir) {
+  std::filesystem::create_directories(out_dir);
+  std::vector<std::string> paths;
+  for (const auto& run : r.runs) {
+    const std::string p = out_dir + "/" + r.name + "_" + run.plant + ".csv";
+    run.loop->recorder().write_csv(p);
+    paths.push_back(p);
+  }
+  const std::string s = out_dir + "/" + r.name + "_summary.json";
+  std::ofstream(s) << r.summary.dump(2) << "\n";
+  paths.push_back(s);
+  return paths;
+}
+
+}  // namespace flexlab

@@ -1,0 +1,177 @@
+#include "hardware/loop.h"
+
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <stdexcept>
+#include <utility>
+
+#include "control/estimator.h"
+
+namespace flexlab {
+
+namespace {
+
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+}  // namespace
+
+Loop::Loop(LoopSetup setup)
+    : rig_(std::move(setup.rig)),
+      controller_(std::move(setup.controller)),
+      estimator_(std::move(setup.estimator)),
+      clock_(std::move(setup.clock)),
+      scenario_(std::move(setup.scenario)),
+      x0_hat_(std::move(setup.x0_hat)) {
+  if (!rig_) throw std::invalid_argument("loop.rig: required");
+  if (!controller_) throw std::invalid_argument("loop.controller: required");
+  if (!clock_) clock_ = std::make_shared<BatchClock>();
+
+  num_actuators_ = rig_->num_actuators();
+  if (controller_->num_actuators() != num_actuators_) {
+    throw std::invalid_argument("loop: controller '" + controller_->name() + "' has " +
+                                std::to_string(controller_->num_actuators()) +
+                                " actuators but the rig has " + std::to_string(num_actuators_));
+  }
+  validate(scenario_);
+  for (std::size_t i = 0; i < scenario_.torque_pulses.size(); ++i) {
+    const auto size = scenario_.torque_pulses[i].torque.size();
+    if (size != num_actuators_) {
+      throw std::invalid_argument("scenario.torque_pulses[" + std::to_string(i) +
+                                  "].torque: has " + std::to_string(size) +
+                                  " entries but the rig has " + std::to_string(num_actuators_) +
+                                  " actuators");
+    }
+  }
+
+  if (estimator_) {
+    // An estimator may only know its size after reset(); check what it can tell now.
+    const auto n = static_cast<Eigen::Index>(estimator_->labels().size());
+    if (x0_hat_.size() == 0) x0_hat_ = Eigen::VectorXd::Zero(n);
+    if (n != 0 && x0_hat_.size() != n) {
+      throw std::invalid_argument("loop.x0_hat: has " + std::to_string(x0_hat_.size()) +
+                                  " entries but estimator '" + estimator_->name() + "' has " +
+                                  std::to_string(n) + " labels");
+    }
+  } else if (x0_hat_.size() != 0) {
+    throw std::invalid_argument("loop.x0_hat: given without an estimator");
+  }
+  n_ = sample_count(scenario_);
+  recorder_ = Recorder(make_layout(), 0);  // columns now, room at start()
+  has_true_state_ = !recorder_.layout().true_state.empty();
+  t0_ = rig_->time();
+  result_.t_end = t0_;
+}
+
+RecorderLayout Loop::make_layout() const {
+  RecorderLayout layout;
+  layout.true_state = rig_->true_state_labels();
+  layout.measurements = rig_->measurement_labels();
+  layout.reference_size = reference_size(scenario_);
+  layout.num_actuators = num_actuators_;
+  layout.controller_signals = controller_->signal_labels();
+  if (estimator_) layout.estimate = estimator_->labels();
+  return layout;
+}
+
+double Loop::next_time() const { return t0_ + static_cast<double>(k_) * scenario_.Ts; }
+
+void Loop::start() {
+  t0_ = rig_->time();
+  controller_->reset(t0_);
+  if (estimator_) estimator_->reset(t0_, x0_hat_);
+  // Labels may depend on the reset (e.g. an estimator sized by x0_hat).
+  recorder_ = Recorder(make_layout(), n_);
+  has_true_state_ = !recorder_.layout().true_state.empty();
+  clock_->start(t0_);
+  started_ = true;
+}
+
+bool Loop::step() {
+  if (finished()) return false;
+  const char* phase = "start";
+  const double tau = static_cast<double>(k_) * scenario_.Ts;
+  double t = t0_ + tau;
+  try {
+    if (!started_) {
+      start();
+      t = t0_ + tau;
+    }
+    phase = "rig.read";
+    const Measurement m = rig_->read();
+
+    phase = "reference";
+    const Eigen::VectorXd r = reference_at(scenario_, tau);
+
+    phase = "controller.update";
+    const Eigen::VectorXd u = controller_->update(t, m.y, r);
+    if (u.size() != num_actuators_) {
+      throw std::runtime_error("controller '" + controller_->name() + "' returned " +
+                               std::to_string(u.size()) + " values for " +
+                               std::to_string(num_actuators_) + " actuators");
+    }
+    if (!u.allFinite()) {
+      throw std::runtime_error("controller '" + controller_->name() +
+                               "' returned a non-finite command");
+    }
+
+    phase = "rig.write";
+    const Eigen::VectorXd d = disturbance_torque_at(scenario_, tau, num_actuators_);
+    const Eigen::VectorXd u_cmd = u + d;
+    rig_->write(u_cmd, loads_at(scenario_, tau));
+    Eigen::VectorXd u_applied = rig_->applied_torque();
+    if (u_applied.size() == 0) u_applied = u_cmd;
+
+    // The estimator is predictive: estimate() is x̂(t_k) until update() makes it x̂(t_{k+1}).
+    const Eigen::VectorXd x_hat = estimator_ ? estimator_->estimate() : Eigen::VectorXd();
+    phase = "estimator.update";
+    if (estimator_) estimator_->update(t, m.y, u_applied);
+
+    phase = "record";
+    const Eigen::VectorXd x = has_true_state_ ? rig_->true_state() : Eigen::VectorXd();
+    const Eigen::VectorXd signals = controller_->signals();
+    RecordedSample s;
+    s.t = t;
+    s.true_state = has_true_state_ ? &x : nullptr;
+    s.measurements = &m.y;
+    s.reference = &r;
+    s.command = &u;
+    s.disturbance = &d;
+    s.applied = &u_applied;
+    s.controller_signals = &signals;
+    s.estimate = estimator_ ? &x_hat : nullptr;
+    recorder_.record(s);
+    ++k_;
+    result_.samples = k_;
+
+    const double t_next = next_time();
+    phase = "rig.advance_to";
+    t = t_next;
+    rig_->advance_to(t_next);
+    phase = "clock.wait_until";
+    clock_->wait_until(t_next);
+  } catch (const std::exception& e) {
+    failed_ = true;
+    result_.ok = false;
+    result_.error = std::string(phase) + "(" + num(t) + "): " + e.what();
+  }
+  try {
+    result_.t_end = rig_->time();
+  } catch (const std::exception&) {
+    // Keep the last known time; the error (if any) is already recorded.
+  }
+  result_.overruns = clock_->overruns();
+  return !failed_;
+}
+
+LoopResult Loop::run_batch() {
+  while (step()) {
+  }
+  return result_;
+}
+
+}  // namespace flexlab

@@ -1,0 +1,106 @@
+// Loop: runs a Controller against a Rig through a Scenario, records every period,
+// and is paced by a Clock. The batch run (BatchClock), the live run (WallClock,
+// the server calling step()) and a hardware run (a network Rig) are this one Loop.
+//
+// Period k (k = 0 … N−1, N = sample_count(scenario)), τ_k = k·Ts, t_k = t0 + τ_k
+// (computed, never accumulated; t0 = the rig's time at the first step):
+//   y        = rig.read()
+//   r        = reference_at(scenario, τ_k)
+//   u        = controller.update(t_k, y, r)            (checked: size, finite)
+//   d        = disturbance_torque_at(scenario, τ_k)
+//   rig.write(u + d, loads_at(scenario, τ_k));  u_applied = rig.applied_torque()
+//             (after the rig's saturation; u + d if the rig cannot tell)
+//   x̂_k = estimator.estimate();  estimator.update(t_k, y, u_applied)   (if any)
+//   record t_k, true state, y, r, u, d, u_applied, controller signals, x̂_k
+//             (the estimator is predictive, so x̂_k — taken before update — is
+//             its estimate of the state at t_k, aligned with true.* in the row)
+//   rig.advance_to(t_{k+1});  clock.wait_until(t_{k+1})
+// Any exception inside a period (DivergenceError from the plant, a rejected
+// input, a non-finite command) ends the run: the samples recorded so far are
+// kept (sample k is kept if it failed only while advancing to t_{k+1}) and
+// LoopResult says what happened. Units: time [s], torques [N·m].
+#pragma once
+
+#include <Eigen/Dense>
+#include <memory>
+#include <string>
+
+#include "control/controller.h"
+#include "hardware/clock.h"
+#include "hardware/recorder.h"
+#include "hardware/rig.h"
+#include "hardware/scenario.h"
+
+namespace flexlab {
+
+class Estimator;
+
+/// Everything a Loop runs. rig and controller are required.
+struct LoopSetup {
+  std::shared_ptr<Rig> rig{};
+  std::shared_ptr<Controller> controller{};
+  Scenario scenario{};
+  std::shared_ptr<Estimator> estimator{};  // optional: recorded as est.<label>
+  Eigen::VectorXd x0_hat{};              // estimator's x̂(t0); empty = zeros of labels().size()
+  std::shared_ptr<Clock> clock{};        // empty = BatchClock (as fast as possible)
+};
+
+struct LoopResult {
+  bool ok = true;      // false if the run stopped on an error
+  std::string error{};  // what stopped it ("rig.advance_to(0.31): ..."), empty if ok
+  double t_end = 0.0;  // the rig's time when the run stopped or finished [s]
+  long samples = 0;    // periods recorded
+  long overruns = 0;   // the clock's missed deadlines
+};
+
+class Loop {
+ public:
+  /// Checks the parts fit: throws std::invalid_argument naming what does not
+  /// (missing rig/controller, controller vs rig actuator counts, the scenario's
+  /// fields, torque pulse sizes, x0_hat size).
+  explicit Loop(LoopSetup setup);
+
+  /// Runs one control period (starting the run on the first call). Returns true
+  /// if the period completed; false once the run has finished or failed.
+  bool step();
+  /// Runs every remaining period, paced only by the clock (BatchClock: as fast
+  /// as possible), and returns the result.
+  LoopResult run_batch();
+
+  bool finished() const { return failed_ || k_ >= n_; }
+  const LoopResult& result() const { return result_; }
+  /// Periods in the whole run (N).
+  long total_samples() const { return n_; }
+  /// Periods done so far (k).
+  long samples_done() const { return k_; }
+  /// Start time of the next period, t0 + k·Ts [s].
+  double next_time() const;
+
+  const Recorder& recorder() const { return recorder_; }
+  const Scenario& scenario() const { return scenario_; }
+  Rig& rig() { return *rig_; }
+  Controller& controller() { return *controller_; }
+  Clock& clock() { return *clock_; }
+
+ private:
+  void start();
+  RecorderLayout make_layout() const;
+
+  std::shared_ptr<Rig> rig_;
+  std::shared_ptr<Controller> controller_;
+  std::shared_ptr<Estimator> estimator_;
+  std::shared_ptr<Clock> clock_;
+  Scenario scenario_;
+  Eigen::VectorXd x0_hat_;
+  Recorder recorder_;
+  int num_actuators_ = 0;
+  bool has_true_state_ = false;
+  bool started_ = false;
+  bool failed_ = false;
+  double t0_ = 0.0;
+  long k_ = 0;
+  long n_ = 0;
+  LoopResult result_;
+};
+
+}  // namespace flexlab

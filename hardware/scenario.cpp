@@ -1,0 +1,384 @@
+#include "hardware/scenario.h"
+
+#include <algorithm>
+#include <cfloat>
+#include <cmath>
+#include <cstdio>
+#include <initializer_list>
+#include <stdexcept>
+
+namespace flexlab {
+
+using nlohmann::json;
+
+namespace {
+
+[[noreturn]] void field_error(const std::string& path, const std::string& what) {
+  throw std::invalid_argument(path + ": " + what);
+}
+
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+std::string idx(const std::string& path, std::size_t i) {
+  return path + "[" + std::to_string(i) + "]";
+}
+
+// ---- sampling -------------------------------------------------------------
+
+double tolerance(double tau, double edge, double Ts) {
+  return std::max(1e-9 * Ts, 16.0 * DBL_EPSILON * std::max(std::abs(tau), std::abs(edge)));
+}
+
+bool at_or_after(double tau, double edge, double Ts) {
+  return tau >= edge - tolerance(tau, edge, Ts);
+}
+
+// ---- value checks ---------------------------------------------------------
+
+void check_finite(double v, const std::string& path) {
+  if (!std::isfinite(v)) field_error(path, "must be finite, got " + num(v));
+}
+
+void check_positive(double v, const std::string& path) {
+  check_finite(v, path);
+  if (v <= 0.0) field_error(path, "must be > 0, got " + num(v));
+}
+
+void check_non_negative(double v, const std::string& path) {
+  check_finite(v, path);
+  if (v < 0.0) field_error(path, "must be >= 0, got " + num(v));
+}
+
+void check_vector(const Eigen::VectorXd& v, const std::string& path) {
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    check_finite(v[i], idx(path, static_cast<std::size_t>(i)));
+  }
+}
+
+void check_size(const Eigen::VectorXd& v, Eigen::Index n, const std::string& path,
+                const std::string& what) {
+  if (v.size() != n) {
+    field_error(path, "has " + std::to_string(v.size()) + " entries, expected " +
+                          std::to_string(n) + " (" + what + ")");
+  }
+}
+
+// ---- JSON reading ---------------------------------------------------------
+
+void check_object(const json& j, const std::string& path,
+                  std::initializer_list<const char*> allowed) {
+  if (!j.is_object()) field_error(path, std::string("must be an object, got ") + j.type_name());
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    bool ok = false;
+    for (const char* a : allowed) ok = ok || it.key() == a;
+    if (!ok) {
+      std::string list;
+      for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
+      field_error(path + "." + it.key(), "unknown field (expected one of: " + list + ")");
+    }
+  }
+}
+
+const json* member(const json& j, const char* key) {
+  auto it = j.find(key);
+  return it == j.end() ? nullptr : &*it;
+}
+
+const json& required(const json& j, const char* key, const std::string& path) {
+  const json* m = member(j, key);
+  if (!m) field_error(path + "." + key, "missing (required)");
+  return *m;
+}
+
+double to_number(const json& j, const std::string& path) {
+  if (!j.is_number()) field_error(path, std::string("must be a number, got ") + j.type_name());
+  const double v = j.get<double>();
+  check_finite(v, path);
+  return v;
+}
+
+double number_or(const json& j, const char* key, const std::string& path, double fallback) {
+  const json* m = member(j, key);
+  return m ? to_number(*m, path + "." + key) : fallback;
+}
+
+Eigen::VectorXd to_vector(const json& j, const std::string& path) {
+  if (j.is_number()) return Eigen::VectorXd::Constant(1, to_number(j, path));
+  if (!j.is_array()) {
+    field_error(path, std::string("must be an array of numbers, got ") + j.type_name());
+  }
+  Eigen::VectorXd v(static_cast<Eigen::Index>(j.size()));
+  for (std::size_t i = 0; i < j.size(); ++i) v[static_cast<Eigen::Index>(i)] = to_number(j[i], idx(path, i));
+  return v;
+}
+
+Eigen::Vector3d to_vector3(const json& j, const std::string& path) {
+  const Eigen::VectorXd v = to_vector(j, path);
+  if (v.size() != 3) {
+    field_error(path, "must have 3 entries (x, y, z), got " + std::to_string(v.size()));
+  }
+  return v;
+}
+
+const json& array_member(const json& j, const char* key, const std::string& path) {
+  const json& a = *member(j, key);
+  if (!a.is_array()) field_error(path + "." + key, std::string("must be an array, got ") + a.type_name());
+  return a;
+}
+
+json to_json_vector(const Eigen::VectorXd& v) {
+  json a = json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v[i]);
+  return a;
+}
+
+}  // namespace
+
+// ---- validation -----------------------------------------------------------
+
+void validate(const Scenario& s) {
+  const std::string root = "scenario";
+  check_positive(s.duration, root + ".duration");
+  check_positive(s.Ts, root + ".Ts");
+  if (s.duration / s.Ts > kMaxScenarioSamples) {
+    field_error(root + ".duration", "duration / Ts = " + num(s.duration / s.Ts) +
+                                        " samples exceeds the limit of " +
+                                        num(kMaxScenarioSamples));
+  }
+
+  // Reference.
+  check_vector(s.reference_initial, root + ".reference.initial");
+  const Eigen::Index nr = s.reference_initial.size() != 0 || s.reference.empty()
+                              ? s.reference_initial.size()
+                              : s.reference.front().value.size();
+  for (std::size_t i = 0; i < s.reference.size(); ++i) {
+    const ReferenceChange& c = s.reference[i];
+    const std::string p = idx(root + ".reference.changes", i);
+    check_non_negative(c.t, p + ".t");
+    check_non_negative(c.ramp, p + ".ramp");
+    check_vector(c.value, p + ".value");
+    if (c.value.size() == 0) field_error(p + ".value", "must not be empty");
+    check_size(c.value, nr, p + ".value",
+               s.reference_initial.size() != 0 ? "the size of reference.initial"
+                                               : "the size of reference.changes[0].value");
+    if (i > 0) {
+      const ReferenceChange& prev = s.reference[i - 1];
+      if (c.t <= prev.t) {
+        field_error(p + ".t", "must be > reference.changes[" + std::to_string(i - 1) +
+                                  "].t = " + num(prev.t) + ", got " + num(c.t));
+      }
+      if (c.t < prev.t + prev.ramp) {
+        field_error(p + ".t", "must be >= the end of the previous ramp (" +
+                                  num(prev.t + prev.ramp) + "), got " + num(c.t));
+      }
+    }
+  }
+
+  // Torque pulses: all the same size (the Loop checks it against the actuators).
+  for (std::size_t i = 0; i < s.torque_pulses.size(); ++i) {
+    const TorquePulse& p = s.torque_pulses[i];
+    const std::string path = idx(root + ".torque_pulses", i);
+    check_non_negative(p.t_start, path + ".t_start");
+    check_positive(p.duration, path + ".duration");
+    if (p.torque.size() == 0) field_error(path + ".torque", "must not be empty");
+    check_vector(p.torque, path + ".torque");
+    check_size(p.torque, s.torque_pulses.front().torque.size(), path + ".torque",
+               "the size of torque_pulses[0].torque");
+  }
+
+  for (std::size_t i = 0; i < s.load_pulses.size(); ++i) {
+    const LoadPulse& p = s.load_pulses[i];
+    const std::string path = idx(root + ".load_pulses", i);
+    check_non_negative(p.t_start, path + ".t_start");
+    check_positive(p.duration, path + ".duration");
+    if (p.load.node < 1) {
+      field_error(path + ".node", "must be a node number >= 1, got " + std::to_string(p.load.node));
+    }
+    check_vector(p.load.force, path + ".force");
+    check_vector(p.load.moment, path + ".moment");
+  }
+}
+
+// ---- sampling -------------------------------------------------------------
+
+long sample_count(const Scenario& s) {
+  const double r = s.duration / s.Ts;
+  const double tol = std::max(1e-9, 16.0 * DBL_EPSILON * r);
+  return static_cast<long>(std::ceil(r - tol));
+}
+
+bool pulse_active(double t_start, double duration, double tau, double Ts) {
+  return at_or_after(tau, t_start, Ts) && !at_or_after(tau, t_start + duration, Ts);
+}
+
+int reference_size(const Scenario& s) {
+  if (s.reference_initial.size() != 0) return static_cast<int>(s.reference_initial.size());
+  return s.reference.empty() ? 0 : static_cast<int>(s.reference.front().value.size());
+}
+
+Eigen::VectorXd reference_at(const Scenario& s, double tau) {
+  Eigen::VectorXd r = s.reference_initial.size() != 0
+                          ? s.reference_initial
+                          : Eigen::VectorXd::Zero(reference_size(s)).eval();
+  for (const ReferenceChange& c : s.reference) {
+    if (!at_or_after(tau, c.t, s.Ts)) break;
+    if (c.ramp > 0.0 && !at_or_after(tau, c.t + c.ramp, s.Ts)) {
+      const double frac = std::clamp((tau - c.t) / c.ramp, 0.0, 1.0);
+      r += frac * (c.value - r);
+    } else {
+      r = c.value;
+    }
+  }
+  return r;
+}
+
+Eigen::VectorXd disturbance_torque_at(const Scenario& s, double tau, int num_actuators) {
+  Eigen::VectorXd d = Eigen::VectorXd::Zero(num_actuators);
+  for (std::size_t i = 0; i < s.torque_pulses.size(); ++i) {
+    const TorquePulse& p = s.torque_pulses[i];
+    if (p.torque.size() != num_actuators) {
+      field_error(idx("scenario.torque_pulses", i) + ".torque",
+                  "has " + std::to_string(p.torque.size()) + " entries, the rig has " +
+                      std::to_string(num_actuators) + " actuators");
+    }
+    if (pulse_active(p.t_start, p.duration, tau, s.Ts)) d += p.torque;
+  }
+  return d;
+}
+
+std::vector<NodalLoad> loads_at(const Scenario& s, double tau) {
+  std::vector<NodalLoad> out;
+  for (const LoadPulse& p : s.load_pulses) {
+    if (!pulse_active(p.t_start, p.duration, tau, s.Ts)) continue;
+    auto it = std::find_if(out.begin(), out.end(),
+                           [&](const NodalLoad& l) { return l.node == p.load.node; });
+    if (it == out.end()) {
+      out.push_back(p.load);
+    } else {
+      it->force += p.load.force;
+      it->moment += p.load.moment;
+    }
+  }
+  return out;
+}
+
+// ---- JSON -----------------------------------------------------------------
+
+Scenario scenario_from_json(const json& j) {
+  const std::string root = "scenario";
+  check_object(j, root,
+               {"name", "description", "duration", "Ts", "reference", "torque_pulses",
+                "load_pulses"});
+  Scenario s;
+  if (const json* n = member(j, "name")) {
+    if (!n->is_string()) field_error(root + ".name", std::string("must be a string, got ") + n->type_name());
+    s.name = n->get<std::string>();
+  }
+  if (const json* d = member(j, "description")) {
+    if (!d->is_string()) field_error(root + ".description", std::string("must be a string, got ") + d->type_name());
+    s.description = d->get<std::string>();
+  }
+  s.duration = to_number(required(j, "duration", root), root + ".duration");
+  s.Ts = to_number(required(j, "Ts", root), root + ".Ts");
+
+  if (const json* ref = member(j, "reference")) {
+    const std::string rp = root + ".reference";
+    check_object(*ref, rp, {"initial", "changes"});
+    if (const json* init = member(*ref, "initial")) s.reference_initial = to_vector(*init, rp + ".initial");
+    if (member(*ref, "changes")) {
+      const json& a = array_member(*ref, "changes", rp);
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        const std::string p = idx(rp + ".changes", i);
+        check_object(a[i], p, {"t", "value", "ramp"});
+        ReferenceChange c;
+        c.t = to_number(required(a[i], "t", p), p + ".t");
+        c.value = to_vector(required(a[i], "value", p), p + ".value");
+        c.ramp = number_or(a[i], "ramp", p, 0.0);
+        s.reference.push_back(std::move(c));
+      }
+    }
+  }
+
+  if (member(j, "torque_pulses")) {
+    const json& a = array_member(j, "torque_pulses", root);
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const std::string p = idx(root + ".torque_pulses", i);
+      check_object(a[i], p, {"t_start", "duration", "torque"});
+      TorquePulse tp;
+      tp.t_start = to_number(required(a[i], "t_start", p), p + ".t_start");
+      tp.duration = to_number(required(a[i], "duration", p), p + ".duration");
+      tp.torque = to_vector(required(a[i], "torque", p), p + ".torque");
+      s.torque_pulses.push_back(std::move(tp));
+    }
+  }
+
+  if (member(j, "load_pulses")) {
+    const json& a = array_member(j, "load_pulses", root);
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const std::string p = idx(root + ".load_pulses", i);
+      check_object(a[i], p, {"t_start", "duration", "node", "force", "moment"});
+      LoadPulse lp;
+      lp.t_start = to_number(required(a[i], "t_start", p), p + ".t_start");
+      lp.duration = to_number(required(a[i], "duration", p), p + ".duration");
+      const json& node = required(a[i], "node", p);
+      if (!node.is_number_integer()) {
+        field_error(p + ".node", std::string("must be an integer node number, got ") +
+                                     (node.is_number() ? "a fractional number" : node.type_name()));
+      }
+      const long long n = node.get<long long>();
+      if (n < 1 || n > 1000000) field_error(p + ".node", "must be in [1, 1000000], got " + std::to_string(n));
+      lp.load.node = static_cast<int>(n);
+      if (const json* f = member(a[i], "force")) lp.load.force = to_vector3(*f, p + ".force");
+      if (const json* m = member(a[i], "moment")) lp.load.moment = to_vector3(*m, p + ".moment");
+      if (!member(a[i], "force") && !member(a[i], "moment")) {
+        field_error(p, "needs a \"force\" or a \"moment\"");
+      }
+      s.load_pulses.push_back(std::move(lp));
+    }
+  }
+
+  validate(s);
+  return s;
+}
+
+json scenario_to_json(const Scenario& s) {
+  json j;
+  if (!s.name.empty()) j["name"] = s.name;
+  if (!s.description.empty()) j["description"] = s.description;
+  j["duration"] = s.duration;
+  j["Ts"] = s.Ts;
+  if (s.reference_initial.size() != 0 || !s.reference.empty()) {
+    json ref = json::object();
+    if (s.reference_initial.size() != 0) ref["initial"] = to_json_vector(s.reference_initial);
+    json changes = json::array();
+    for (const ReferenceChange& c : s.reference) {
+      json e = {{"t", c.t}, {"value", to_json_vector(c.value)}};
+      if (c.ramp != 0.0) e["ramp"] = c.ramp;
+      changes.push_back(std::move(e));
+    }
+    ref["changes"] = std::move(changes);
+    j["reference"] = std::move(ref);
+  }
+  json tps = json::array();
+  for (const TorquePulse& p : s.torque_pulses) {
+    tps.push_back({{"t_start", p.t_start}, {"duration", p.duration},
+                   {"torque", to_json_vector(p.torque)}});
+  }
+  j["torque_pulses"] = std::move(tps);
+  json lps = json::array();
+  for (const LoadPulse& p : s.load_pulses) {
+    lps.push_back({{"t_start", p.t_start},
+                   {"duration", p.duration},
+                   {"node", p.load.node},
+                   {"force", to_json_vector(p.load.force)},
+                   {"moment", to_json_vector(p.load.moment)}});
+  }
+  j["load_pulses"] = std::move(lps);
+  return j;
+}
+
+}  // namespace flexlab

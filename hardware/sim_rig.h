@@ -1,0 +1,90 @@
+// SimRig: a Rig made of a simulated Plant plus sensor and actuator models.
+//
+// Sensors measure chosen plant states. Each sensor sample, in this order:
+//   value = x[state_index]            (true state, SI units of the state label)
+//         + N(0, noise_std²)          (additive Gaussian noise, seeded: deterministic)
+//   value = quantum · round(value / quantum)   (quantisation, e.g. encoder counts)
+//   returned d = delay_samples reads later     (pure delay; the Loop reads once
+//                                               per control period, so d periods)
+// Until d samples have been taken a delayed sensor returns its first sample.
+// Measurement.t is the time of the read (a delayed value is d reads older).
+// Actuators: optional symmetric saturation |τ_i| <= torque_limit_i [N·m].
+// read()/write()/advance_to() forward to the plant; its errors propagate
+// (std::invalid_argument from set_input, DivergenceError from advance_to).
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "hardware/rig.h"
+#include "model/plant.h"
+
+namespace flexlab {
+
+/// How one sensor corrupts the true value. Ideal by default.
+struct SensorModel {
+  double noise_std = 0.0;  // standard deviation of additive Gaussian noise (>= 0)
+  double quantum = 0.0;    // quantisation step (> 0), 0 = none
+  int delay_samples = 0;   // pure delay in samples (>= 0)
+};
+
+/// One sensor: which plant state it measures, and how.
+struct SensorSpec {
+  int state_index = 0;  // 0-based index into plant->state()
+  SensorModel model{};
+  std::string label{};  // measurement label; empty = plant->state_labels()[state_index]
+};
+
+struct SimRigConfig {
+  /// The sensors, in measurement order. Empty = every state, ideal.
+  std::vector<SensorSpec> sensors{};
+  /// Per-actuator saturation [N·m] (> 0; +inf = none). Empty = no saturation.
+  Eigen::VectorXd torque_limit{};
+  /// Seed of the noise generator (std::mt19937_64).
+  std::uint64_t seed = 0;
+};
+
+class SimRig : public Rig {
+ public:
+  /// Full-state, ideal sensors, no saturation.
+  explicit SimRig(std::shared_ptr<Plant> plant);
+  /// Throws std::invalid_argument naming the field ("sim_rig.sensors[1].quantum: ...").
+  SimRig(std::shared_ptr<Plant> plant, SimRigConfig config);
+
+  std::vector<std::string> measurement_labels() const override { return labels_; }
+  int num_actuators() const override { return plant_->num_actuators(); }
+  double time() const override { return plant_->time(); }
+  Measurement read() override;
+  /// Saturates, then holds the torque and loads on the plant.
+  void write(const Eigen::VectorXd& actuator_torque,
+             const std::vector<NodalLoad>& loads) override;
+  void advance_to(double t) override { plant_->advance_to(t); }
+  Eigen::VectorXd applied_torque() const override { return applied_; }
+  Eigen::VectorXd true_state() const override { return plant_->state(); }
+  std::vector<std::string> true_state_labels() const override {
+    return plant_->state_labels();
+  }
+
+  /// Resets the plant, the delay lines, the applied torque and the noise generator.
+  void reset(double t0, const Eigen::VectorXd& x0);
+
+  const SimRigConfig& config() const { return config_; }
+  Plant& plant() { return *plant_; }
+  const Plant& plant() const { return *plant_; }
+
+ private:
+  void clear_sensor_state();
+
+  std::shared_ptr<Plant> plant_;
+  SimRigConfig config_;
+  std::vector<std::string> labels_;
+  std::mt19937_64 rng_;
+  std::vector<std::deque<double>> delay_lines_;  // per sensor, newest at the back
+  Eigen::VectorXd applied_;
+};
+
+}  // namespace flexlab

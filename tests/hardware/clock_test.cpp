@@ -1,0 +1,86 @@
+// Clocks: a BatchClock never waits; a WallClock never lets simulated time run
+// ahead of speed × wall time, and counts missed deadlines. Only lower bounds on
+// elapsed time are checked (a loaded machine is slower, never faster).
+#include "hardware/clock.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <thread>
+
+#include "control/open_loop.h"
+#include "hardware/loop.h"
+#include "hardware/sim_rig.h"
+#include "tests/hardware/test_plants.h"
+
+namespace flexlab {
+namespace {
+
+using steady = std::chrono::steady_clock;
+
+double seconds_since(steady::time_point t) {
+  return std::chrono::duration<double>(steady::now() - t).count();
+}
+
+TEST(WallClock, PacesTheLoopAtItsSpeed) {
+  auto clock = std::make_shared<WallClock>(10.0);
+  Loop loop({.rig = std::make_shared<SimRig>(test::free_mass(1.0)),
+             .controller = std::make_shared<OpenLoopController>(1),
+             .scenario = {.duration = 0.2, .Ts = 0.01},
+             .clock = clock});
+  const auto t0 = steady::now();
+  while (loop.step()) {
+  }  // as the live server will drive it
+  const double elapsed = seconds_since(t0);
+  ASSERT_TRUE(loop.result().ok) << loop.result().error;
+  EXPECT_EQ(loop.result().samples, 20);
+  // 0.2 s simulated at 10× is 0.02 s of wall time; it can never be less.
+  EXPECT_GE(elapsed, 0.02 * 0.99);
+}
+
+TEST(WallClock, CountsOverruns) {
+  // A rig that takes longer than a period to advance misses every deadline.
+  class SlowRig : public SimRig {
+   public:
+    using SimRig::SimRig;
+    void advance_to(double t) override {
+      std::this_thread::sleep_for(std::chrono::milliseconds(3));
+      SimRig::advance_to(t);
+    }
+  };
+  auto clock = std::make_shared<WallClock>(1.0);
+  Loop loop({.rig = std::make_shared<SlowRig>(test::free_mass(1.0)),
+             .controller = std::make_shared<OpenLoopController>(1),
+             .scenario = {.duration = 0.005, .Ts = 0.001},
+             .clock = clock});
+  const LoopResult r = loop.run_batch();
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(r.overruns, 5);
+  EXPECT_EQ(clock->overruns(), 5);
+  EXPECT_GT(clock->max_lateness(), 0.002 * 5 - 0.001);
+}
+
+TEST(WallClock, DirectUseAndRestart) {
+  WallClock clock(2.0);
+  clock.start(10.0);
+  const auto t0 = steady::now();
+  clock.wait_until(10.02);  // 0.01 s of wall time at 2×
+  EXPECT_GE(seconds_since(t0), 0.01 * 0.99);
+  EXPECT_EQ(clock.overruns(), 0);
+  clock.wait_until(10.0);  // already past: an overrun, no wait
+  EXPECT_EQ(clock.overruns(), 1);
+  clock.start(20.0);  // e.g. after a pause
+  EXPECT_EQ(clock.overruns(), 0);
+  EXPECT_THROW(WallClock(0.0), std::invalid_argument);
+  EXPECT_THROW(WallClock(-1.0), std::invalid_argument);
+}
+
+TEST(BatchClock, NeverWaits) {
+  BatchClock clock;
+  clock.start(0.0);
+  clock.wait_until(1e9);
+  EXPECT_EQ(clock.overruns(), 0);
+}
+
+}  // namespace
+}  // namespace flexlab
