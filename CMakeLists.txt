@@ -1,6 +1,6 @@
 # FlexLab: one build for the model, the controllers, the rigs and loops, the server and the tests.
 cmake_minimum_required(VERSION 3.22)
-project(FlexLab VERSION 0.1.0 LANGUAGES C CXX Fortran)
+project(FlexLab VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -13,6 +13,10 @@ option(FLEXLAB_BUILD_TESTS "Build the unit and integration tests" ON)
 option(FLEXLAB_BUILD_BENCHMARKS "Build the benchmarks (Google Benchmark)" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# GCC 12 reports a false -Wrestrict inside std::string concatenation (GCC bug 105329).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  add_compile_options(-Wno-restrict)
+endif()
 
 # Dependencies: all from Debian packages (scripts/setup installs them).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -22,7 +26,7 @@ find_package(LAPACK REQUIRED)
 find_library(SLICOT_LIBRARY NAMES slicot REQUIRED)
 add_library(slicot::slicot UNKNOWN IMPORTED)
 set_target_properties(slicot::slicot PROPERTIES IMPORTED_LOCATION ${SLICOT_LIBRARY}
-  INTERFACE_LINK_LIBRARIES "${LAPACK_LIBRARIES};gfortran")
+  INTERFACE_LINK_LIBRARIES "${LAPACK_LIBRARIES}")
 
 set(FLEXLAB_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 add_subdirectory(model)

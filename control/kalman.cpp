@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include "control/balance.h"
+#include "control/eigenvalues.h"
 #include "control/matrix_checks.h"
 #include "control/riccati.h"
 
@@ -62,15 +64,15 @@ KalmanGain kalman_gain(const MatrixXd& F, const MatrixXd& Gw, const MatrixXd& H,
   } catch (const std::runtime_error& e) {
     throw std::runtime_error(
         std::string(where) +
-        ": no stabilizing solution of the filter Riccati equation: (F,H) not detectable, or "
-        "(F, Gw Qn^1/2) has an uncontrollable mode on the imaginary axis [dual problem: " +
-        e.what() + "]");
+        ": no acceptable solution of the filter Riccati equation F P + P F^T - P H^T Rn^-1 H P "
+        "+ Gw Qn Gw^T = 0. It is solved as the dual CARE with A = F^T, B = H^T, Q = Gw Qn Gw^T, "
+        "so '(A,B) not stabilizable' means (F,H) not detectable and '(Q,A) unobservable' means "
+        "(F, Gw Qn^1/2) uncontrollable. Dual solver: " + e.what());
   }
   KalmanGain g;
   g.P = dual.X;
   g.L = dual.K.transpose();  // K_dual = Rn⁻¹ H P  ⇒  L = P Hᵀ Rn⁻¹
-  Eigen::EigenSolver<MatrixXd> es(F - g.L * H, false);
-  g.observer_poles = es.eigenvalues();
+  g.observer_poles = dual.closed_loop_poles;  // eig(Fᵀ − HᵀLᵀ) = eig(F − LH)
   const double a = g.observer_poles.real().maxCoeff();
   if (!(a < 0))
     throw std::runtime_error(std::string(where) + ": observer F - L H is not stable (max Re eig = " +
@@ -109,8 +111,7 @@ KalmanObserver::KalmanObserver(KalmanObserverParams params) : p_(std::move(param
                                 std::to_string(n_) + " (" + nf + ")");
 
   const MatrixXd Fo = p_.F - p_.L * p_.H;
-  Eigen::EigenSolver<MatrixXd> es(Fo, false);
-  const double a = es.eigenvalues().real().maxCoeff();
+  const double a = eigenvalues(Fo).real().maxCoeff();
   if (!(a < 0))
     throw std::invalid_argument(std::string(where) +
                                 ": L gives an unstable observer, max Re eig(F - L H) = " + num(a));
@@ -121,7 +122,13 @@ KalmanObserver::KalmanObserver(KalmanObserverParams params) : p_(std::move(param
   Aug.block(0, 0, n_, n_) = Fo;
   Aug.block(0, n_, n_, m_) = p_.G;
   Aug.block(0, n_ + m_, n_, q_) = p_.L;
-  const MatrixXd E = (Aug * p_.Ts).exp();
+  // exp(D⁻¹MD) = D⁻¹ exp(M) D exactly for diagonal D: balancing first shrinks ‖M‖
+  // (stiff physical models: 1e10·Ts → 1e5·Ts), so scaling-and-squaring needs far fewer
+  // squarings and loses far less accuracy.
+  const MatrixXd M = Aug * p_.Ts;
+  const VectorXd d = balancing_scaling(M);
+  const MatrixXd Eb = (d.cwiseInverse().asDiagonal() * M * d.asDiagonal()).exp();
+  const MatrixXd E = d.asDiagonal() * Eb * d.cwiseInverse().asDiagonal();
   if (!E.allFinite())
     throw std::invalid_argument(std::string(where) + ": matrix exponential over Ts overflowed");
   M_ = E.topRows(n_);

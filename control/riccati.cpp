@@ -5,12 +5,15 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "control/balance.h"
 #include "control/eigenvalues.h"
+#include "control/lyapunov.h"
 #include "control/matrix_checks.h"
 
 // SLICOT 5.0 and LAPACK, Fortran calling convention: every argument by pointer,
@@ -27,13 +30,6 @@ void sb02od_(const char* dico, const char* jobb, const char* fact, const char* u
              int* bwork, int* info, std::size_t dico_len, std::size_t jobb_len,
              std::size_t fact_len, std::size_t uplo_len, std::size_t jobl_len,
              std::size_t sort_len);
-void sb03md_(const char* dico, const char* job, const char* fact, const char* trana,
-             const int* n, double* a, const int* lda, double* u, const int* ldu, double* c,
-             const int* ldc, double* scale, double* sep, double* ferr, double* wr, double* wi,
-             int* iwork, double* dwork, const int* ldwork, int* info, std::size_t dico_len,
-             std::size_t job_len, std::size_t fact_len, std::size_t trana_len);
-void dgebal_(const char* job, const int* n, double* a, const int* lda, int* ilo, int* ihi,
-             double* scale, int* info, std::size_t job_len);
 }
 
 namespace flexlab {
@@ -124,12 +120,8 @@ VectorXd symplectic_scaling(const Problem& p) {
   MatrixXd M(2 * n, 2 * n);
   M << At.cwiseAbs(), G.cwiseAbs(), Qt.cwiseAbs(), At.transpose().cwiseAbs();
   M.diagonal().setZero();
-  const int n2 = static_cast<int>(2 * n);
-  int ilo = 0, ihi = 0, info = 0;
-  VectorXd d(2 * n);
-  dgebal_("S", &n2, M.data(), &n2, &ilo, &ihi, d.data(), &info, 1);
+  const VectorXd d = balancing_scaling(M);
   VectorXd s = VectorXd::Ones(n);
-  if (info != 0) return s;  // balancing is an optimisation; never fatal
   for (Index i = 0; i < n; ++i) {
     if (!(d(i) > 0) || !(d(n + i) > 0)) continue;
     const double e = std::round(0.5 * (std::log2(d(i)) - std::log2(d(n + i))));
@@ -203,32 +195,24 @@ MatrixXd call_sb02od(const char* where, RiccatiKind kind, const MatrixXd& A, con
   return X;
 }
 
-/// The equation's residual at X, the gain K(X), and the componentwise relative
-/// residual  max_ij |Res_ij| / (sum of |terms|)_ij, e.g. for the CARE
-///   |Res| / (|Aᵀ||X| + |X||A| + |XB+N||R⁻¹||XB+N|ᵀ + |Q|).
-/// Unlike a normwise ratio this is invariant under diagonal state scaling, so it
-/// measures the same thing in physical and in balanced coordinates: how many digits
-/// of each entry of the equation hold, given the size of what is being added up.
+/// The equation's residual at X and the gain K(X), with two scale-aware sizes:
+///   mixed          ‖Res‖_F / ‖Mag‖_F
+///   componentwise  max_ij |Res_ij| / Mag_ij
+/// where Mag is the sum of the magnitudes of the terms, for the CARE
+///   Mag = |Aᵀ||X| + |X||A| + |XB+N| |R⁻¹| |XB+N|ᵀ + |Q|,
+/// for the DARE  |Aᵀ||X||A| + |X| + |AᵀXB+N| |W⁻¹| |AᵀXB+N|ᵀ + |Q|,  W = R + BᵀXB.
+/// Rounding the exact solution to doubles leaves both at ~ε whatever the scaling of
+/// the state (a plain ‖Res‖/Σ‖term‖ does not: with entries of A from 1 to 1e10 its
+/// floor is ε‖A‖‖X‖/‖AᵀX‖ ≈ 1e-6); a wrong solution makes both O(1).
 struct Residual {
   MatrixXd res, K;
-  double rel = 0;
+  double mixed = INFINITY, componentwise = INFINITY;
 };
-
-double componentwise(const MatrixXd& res, const MatrixXd& mag) {
-  double worst = 0;
-  for (Index j = 0; j < res.cols(); ++j)
-    for (Index i = 0; i < res.rows(); ++i) {
-      const double r = std::abs(res(i, j));
-      if (r == 0) continue;
-      worst = std::max(worst, mag(i, j) > 0 ? r / mag(i, j)
-                                            : std::numeric_limits<double>::infinity());
-    }
-  return worst;
-}
 
 Residual evaluate(RiccatiKind kind, const Problem& p, const MatrixXd& X) {
   Residual out;
   const MatrixXd aA = p.A.cwiseAbs(), aX = X.cwiseAbs();
+  MatrixXd mag;
   if (kind == RiccatiKind::continuous) {
     const MatrixXd XBN = X * p.B + p.N;
     out.K = p.R_llt.solve(XBN.transpose());
@@ -236,114 +220,196 @@ Residual evaluate(RiccatiKind kind, const Problem& p, const MatrixXd& X) {
     out.res = AtX + AtX.transpose() - XBN * out.K + p.Q;
     const MatrixXd aXBN = XBN.cwiseAbs();
     const MatrixXd aAtX = aA.transpose() * aX;
-    const MatrixXd mag = aAtX + aAtX.transpose() + aXBN * p.R_inv.cwiseAbs() * aXBN.transpose() +
-                         p.Q.cwiseAbs();
-    out.rel = componentwise(out.res, mag);
+    mag = aAtX + aAtX.transpose() + aXBN * p.R_inv.cwiseAbs() * aXBN.transpose() + p.Q.cwiseAbs();
   } else {
     const MatrixXd XB = X * p.B;
     const MatrixXd W = p.R + p.B.transpose() * XB;
     const MatrixXd AtXBN = p.A.transpose() * XB + p.N;
-    Eigen::LDLT<MatrixXd> W_ldlt(0.5 * (W + W.transpose()));
+    const Eigen::LDLT<MatrixXd> W_ldlt(0.5 * (W + W.transpose()));
     out.K = W_ldlt.solve(AtXBN.transpose());
     out.res = p.A.transpose() * X * p.A - X - AtXBN * out.K + p.Q;
     const MatrixXd Winv = W_ldlt.solve(MatrixXd::Identity(W.rows(), W.cols()));
-    const MatrixXd aT = (aA.transpose() * aX * p.B.cwiseAbs() + p.N.cwiseAbs());
-    const MatrixXd mag = aA.transpose() * aX * aA + aX + aT * Winv.cwiseAbs() * aT.transpose() +
-                         p.Q.cwiseAbs();
-    out.rel = componentwise(out.res, mag);
+    const MatrixXd aT = aA.transpose() * aX * p.B.cwiseAbs() + p.N.cwiseAbs();
+    mag = aA.transpose() * aX * aA + aX + aT * Winv.cwiseAbs() * aT.transpose() + p.Q.cwiseAbs();
   }
   out.res = 0.5 * (out.res + out.res.transpose());
+  if (!out.res.allFinite() || !mag.allFinite() || !out.K.allFinite()) return out;  // ∞, ∞
+  const double mnorm = mag.norm();
+  out.mixed = mnorm > 0 ? out.res.norm() / mnorm : (out.res.norm() > 0 ? INFINITY : 0.0);
+  double worst = 0;
+  for (Index j = 0; j < mag.cols(); ++j)
+    for (Index i = 0; i < mag.rows(); ++i) {
+      const double r = std::abs(out.res(i, j));
+      if (r > 0) worst = std::max(worst, mag(i, j) > 0 ? r / mag(i, j) : INFINITY);
+    }
+  out.componentwise = worst;
   return out;
 }
 
-/// Newton correction steps X ← X + Δ with Ac = A − BK(X):
-///   continuous  Acᵀ Δ + Δ Ac = −Res(X),   discrete  Acᵀ Δ Ac − Δ = −Res(X)
-/// (SLICOT SB03MD, Bartels–Stewart, solved in the balanced coordinates x = diag(s) x̃:
-/// Ãc = S⁻¹AcS, right side −S Res S, Δ = S⁻¹Δ̃S⁻¹). Stops when the componentwise
-/// residual no longer halves or the Lyapunov solve fails; never makes X worse.
-void newton_refine(RiccatiKind kind, const Problem& p, const VectorXd& s, MatrixXd& X,
-                   Residual& cur, int max_steps) {
-  const int n = static_cast<int>(p.A.rows());
-  const char dico = kind == RiccatiKind::continuous ? 'C' : 'D';
+/// Lyapunov (continuous) / Stein (discrete) solve  Acᵀ Y + Y Ac = C  /  Acᵀ Y Ac − Y = C
+/// in the coordinates x = diag(s) x̃ (Ãc = S⁻¹AcS, C̃ = SCS, Y = S⁻¹ỸS⁻¹).
+bool lyap_scaled(RiccatiKind kind, const MatrixXd& Ac, const MatrixXd& C, const VectorXd& s,
+                 MatrixXd& Y) {
   const VectorXd si = s.cwiseInverse();
-  std::vector<double> wr(n), wi(n), dwork(std::max(n * n, 3 * n) + 64 * n);
-  const int ldwork = static_cast<int>(dwork.size());
-  MatrixXd U(n, n);
-  for (int step = 0; step < max_steps && cur.rel > 0; ++step) {
-    if (!cur.K.allFinite()) return;
-    MatrixXd Ac = si.asDiagonal() * (p.A - p.B * cur.K) * s.asDiagonal();
-    MatrixXd D = -(s.asDiagonal() * cur.res * s.asDiagonal());
-    double scale = 1, sep = 0, ferr = 0;
-    int info = 0, idum = 0;
-    sb03md_(&dico, "X", "N", "N", &n, Ac.data(), &n, U.data(), &n, D.data(), &n, &scale, &sep,
-            &ferr, wr.data(), wi.data(), &idum, dwork.data(), &ldwork, &info, 1, 1, 1, 1);
-    if (info != 0 || !(scale > 0) || !D.allFinite()) return;
-    MatrixXd Xn = X + si.asDiagonal() * (D / scale) * si.asDiagonal();
+  const MatrixXd As = si.asDiagonal() * Ac * s.asDiagonal();
+  Y = s.asDiagonal() * C * s.asDiagonal();
+  if (!detail::sb03md_solve(kind == RiccatiKind::discrete, As, Y)) return false;
+  Y = si.asDiagonal() * Y * si.asDiagonal();
+  return true;
+}
+
+/// Newton correction steps X ← X + Δ with Ac = A − BK(X) (K from the current X):
+///   continuous  Acᵀ Δ + Δ Ac = −Res(X),   discrete  Acᵀ Δ Ac − Δ = −Res(X)
+/// (exact linearisation of the residual), solved in the balanced coordinates. A step is
+/// kept only if it lowers the mixed residual; stops once a step fails to halve it.
+void newton_polish(RiccatiKind kind, const Problem& p, const VectorXd& s, MatrixXd& X,
+                   Residual& cur, int max_steps) {
+  for (int step = 0; step < max_steps && cur.mixed > 0 && std::isfinite(cur.mixed); ++step) {
+    MatrixXd D;
+    if (!lyap_scaled(kind, p.A - p.B * cur.K, -cur.res, s, D)) return;
+    MatrixXd Xn = X + D;
     Xn = 0.5 * (Xn + Xn.transpose());
     Residual next = evaluate(kind, p, Xn);
-    if (!(next.rel < cur.rel)) return;
-    const bool stalled = next.rel > 0.5 * cur.rel;
+    if (!(next.mixed < cur.mixed)) return;
+    const bool stalled = next.mixed > 0.5 * cur.mixed;
     X = std::move(Xn);
     cur = std::move(next);
     if (stalled) return;
   }
 }
 
-RiccatiSolution solve_impl(const char* where, RiccatiKind kind, const MatrixXd& A0,
-                           const MatrixXd& B0, const MatrixXd& Q0, const MatrixXd& R0,
-                           const MatrixXd& N0, const RiccatiOptions& opt) {
-  const Problem p = check_inputs(where, A0, B0, Q0, R0, N0);
-  const Index n = p.A.rows();
+/// Newton–Kleinman (continuous) / Hewer (discrete) iteration from a stabilizing K0:
+///   X_k from  Acᵀ X + X Ac = −Q_k  /  Acᵀ X Ac − X = −Q_k,
+///   Ac = A − B K_k,  Q_k = Q − N K_k − K_kᵀ Nᵀ + K_kᵀ R K_k  (cost of u = −K_k x),
+///   K_{k+1} = K(X_k).
+/// Every iterate stays stabilizing and X_k decreases monotonically to the stabilizing
+/// solution; it does not rely on the Hamiltonian eigenproblem, whose eigenvalue spread
+/// (slow modes of 1e-3 next to fast ones of 1e5) is what defeats SB02OD on some stiff
+/// filter problems. Keeps the iterate with the smallest mixed residual.
+bool kleinman(RiccatiKind kind, const Problem& p, const VectorXd& s, MatrixXd K, MatrixXd& X,
+              Residual& best, int max_iter) {
+  bool any = false;
+  int since_best = 0;
+  for (int it = 0; it < max_iter; ++it) {
+    const MatrixXd Ac = p.A - p.B * K;
+    const MatrixXd NK = p.N * K;
+    const MatrixXd Qk = p.Q - NK - NK.transpose() + K.transpose() * p.R * K;
+    MatrixXd Xk;
+    if (!lyap_scaled(kind, Ac, -Qk, s, Xk)) break;
+    Residual r = evaluate(kind, p, Xk);
+    if (!std::isfinite(r.mixed)) break;
+    const double dK = (r.K - K).norm() / std::max(r.K.norm(), 1e-300);
+    K = r.K;
+    if (!any || r.mixed < best.mixed) {
+      X = std::move(Xk);
+      best = std::move(r);
+      any = true;
+      since_best = 0;
+    } else if (++since_best >= 5) {
+      break;
+    }
+    if (dK < 1e-14) break;
+  }
+  return any;
+}
+
+/// Why X is not acceptable (empty if it is); fills the poles.
+std::string check_solution(RiccatiKind kind, const Problem& p, const VectorXd& s,
+                           const MatrixXd& X, const Residual& r, const RiccatiOptions& opt,
+                           double rcond, Eigen::VectorXcd& poles) {
   const bool cont = kind == RiccatiKind::continuous;
-
-  // x = S x̃:  Ã = S⁻¹AS, B̃ = S⁻¹B, Q̃ = SQS, Ñ = SN, X = S⁻¹X̃S⁻¹ (all exact).
-  const VectorXd s = opt.balance ? symplectic_scaling(p) : VectorXd::Ones(n);
-  const VectorXd si = s.cwiseInverse();
-  const MatrixXd As = si.asDiagonal() * p.A * s.asDiagonal();
-  const MatrixXd Bs = si.asDiagonal() * p.B;
-  const MatrixXd Qs = s.asDiagonal() * p.Q * s.asDiagonal();
-  const MatrixXd Ns = s.asDiagonal() * p.N;
-
-  RiccatiSolution sol;
-  const MatrixXd Xs = call_sb02od(where, kind, As, Bs, Qs, p.R, Ns, p.has_N, sol.rcond);
-  MatrixXd X = si.asDiagonal() * Xs * si.asDiagonal();
-  if (!X.allFinite()) solver_fail(where, "SB02OD returned a non-finite solution");
-  if (!is_symmetric(X)) solver_fail(where, "SB02OD returned a non-symmetric solution");
-  X = 0.5 * (X + X.transpose());
-
-  Residual r = evaluate(kind, p, X);
-  if (opt.newton_steps > 0) newton_refine(kind, p, s, X, r, opt.newton_steps);
+  if (!X.allFinite()) return "the computed X is not finite";
   if (!r.K.allFinite())
-    solver_fail(where, cont ? "the gain R^-1 (B^T X + N^T) is not finite"
-                            : "R + B^T X B is singular at the computed X");
-
-  // Closed loop, eigenvalues in the balanced coordinates (exact similarity).
-  sol.closed_loop_poles = eigenvalues(si.asDiagonal() * (p.A - p.B * r.K) * s.asDiagonal());
-  const double margin = cont ? sol.closed_loop_poles.real().maxCoeff()
-                             : sol.closed_loop_poles.cwiseAbs().maxCoeff() - 1.0;
-  if (!(margin < 0))
-    solver_fail(where,
-                std::string("the computed X does not stabilize the closed loop (") +
-                    (cont ? "max Re eig(A-BK) = " : "max |eig(A-BK)| = ") +
-                    num(cont ? margin : margin + 1.0) +
-                    "): no stabilizing solution: (A,B) not stabilizable or (Q,A) has an "
-                    "unobservable mode on the " +
-                    (cont ? "imaginary axis" : "unit circle"));
-
-  sol.residual = r.rel;
-  if (!(sol.residual <= opt.max_residual))
-    solver_fail(where, "componentwise relative residual " + num(sol.residual) +
-                           " of the computed X exceeds " + num(opt.max_residual) +
-                           " (problem too ill-conditioned; SB02OD rcond " + num(sol.rcond) + ")");
-
+    return cont ? "the gain R^-1 (B^T X + N^T) is not finite"
+                : "R + B^T X B is singular at the computed X";
+  const VectorXd si = s.cwiseInverse();
+  // closed loop, eigenvalues in the balanced coordinates (an exact similarity)
+  poles = eigenvalues(si.asDiagonal() * (p.A - p.B * r.K) * s.asDiagonal());
+  const double worst = cont ? poles.real().maxCoeff() : poles.cwiseAbs().maxCoeff();
+  if (!(cont ? worst < 0 : worst < 1))
+    return std::string("the computed X does not stabilize the closed loop (") +
+           (cont ? "max Re eig(A-BK) = " : "max |eig(A-BK)| = ") + num(worst) +
+           "): no stabilizing solution: (A,B) not stabilizable or (Q,A) has an unobservable "
+           "mode on the " + (cont ? "imaginary axis" : "unit circle");
+  if (!(r.mixed <= opt.max_residual))
+    return "relative residual " + num(r.mixed) + " of the computed X exceeds " +
+           num(opt.max_residual) + " (problem too ill-conditioned; SB02OD rcond " + num(rcond) + ")";
   Eigen::SelfAdjointEigenSolver<MatrixXd> xs(s.asDiagonal() * X * s.asDiagonal(),
                                              Eigen::EigenvaluesOnly);
   const double xmin = xs.eigenvalues().minCoeff();
   const double xmag = xs.eigenvalues().cwiseAbs().maxCoeff();
   if (xmin < -1e-8 * xmag)
-    solver_fail(where, "the computed X is not positive semidefinite (smallest eigenvalue " +
-                           num(xmin) + ", largest " + num(xmag) + ", balanced coordinates)");
+    return "the computed X is not positive semidefinite (smallest eigenvalue " + num(xmin) +
+           ", largest " + num(xmag) + ", balanced coordinates)";
+  return {};
+}
 
+RiccatiSolution solve_impl(const char* where, RiccatiKind kind, const MatrixXd& A0,
+                           const MatrixXd& B0, const MatrixXd& Q0, const MatrixXd& R0,
+                           const MatrixXd& N0, const RiccatiOptions& opt) {
+  const Problem p = check_inputs(where, A0, B0, Q0, R0, N0);
+  const Index n = p.A.rows(), m = p.B.cols();
+  const bool cont = kind == RiccatiKind::continuous;
+
+  // x = S x̃:  Ã = S⁻¹AS, B̃ = S⁻¹B, Q̃ = SQS, Ñ = SN, X = S⁻¹X̃S⁻¹ (all exact).
+  const VectorXd s = opt.balance ? symplectic_scaling(p) : VectorXd::Ones(n);
+  const VectorXd si = s.cwiseInverse();
+
+  RiccatiSolution sol;
+  std::string primary_error;
+  MatrixXd X;
+  Residual r;
+  try {
+    const MatrixXd Xs = call_sb02od(where, kind, si.asDiagonal() * p.A * s.asDiagonal(),
+                                    si.asDiagonal() * p.B, s.asDiagonal() * p.Q * s.asDiagonal(),
+                                    p.R, s.asDiagonal() * p.N, p.has_N, sol.rcond);
+    X = si.asDiagonal() * Xs * si.asDiagonal();
+    X = 0.5 * (X + X.transpose());  // SB02OD symmetrizes; the scaling is exact
+    r = evaluate(kind, p, X);
+    if (opt.newton_steps > 0 && X.allFinite())
+      newton_polish(kind, p, s, X, r, opt.newton_steps);
+    primary_error = check_solution(kind, p, s, X, r, opt, sol.rcond, sol.closed_loop_poles);
+  } catch (const std::runtime_error& e) {
+    primary_error = e.what();
+  }
+  if (primary_error.empty()) {
+    sol.method = "SB02OD";
+  } else {
+    // Fallback: Newton–Kleinman from a stabilizing gain — K = 0 if A itself is stable,
+    // else SB02OD's gain if that one stabilizes.
+    std::optional<MatrixXd> K0;
+    const Eigen::VectorXcd ol = eigenvalues(si.asDiagonal() * p.A * s.asDiagonal());
+    if (cont ? ol.real().maxCoeff() < 0 : ol.cwiseAbs().maxCoeff() < 1) {
+      K0 = MatrixXd::Zero(m, n);
+    } else if (r.K.size() && r.K.allFinite()) {
+      const Eigen::VectorXcd cl = eigenvalues(si.asDiagonal() * (p.A - p.B * r.K) * s.asDiagonal());
+      if (cont ? cl.real().maxCoeff() < 0 : cl.cwiseAbs().maxCoeff() < 1) K0 = r.K;
+    }
+    std::string fallback_error = "no stabilizing initial gain for a Newton-Kleinman fallback";
+    if (K0 && opt.kleinman_iterations > 0) {
+      MatrixXd Xk;
+      Residual rk;
+      // Lyapunov solves in the user's coordinates: in the Hamiltonian-balanced ones the
+      // iteration was seen to lose stability on stiff filter problems.
+      if (kleinman(kind, p, VectorXd::Ones(n), *K0, Xk, rk, opt.kleinman_iterations)) {
+        if (opt.newton_steps > 0) newton_polish(kind, p, s, Xk, rk, opt.newton_steps);
+        fallback_error = check_solution(kind, p, s, Xk, rk, opt, sol.rcond, sol.closed_loop_poles);
+        if (fallback_error.empty()) {
+          X = std::move(Xk);
+          r = std::move(rk);
+          sol.method = "Newton-Kleinman";
+        }
+      } else {
+        fallback_error = "Newton-Kleinman fallback: a Lyapunov solve failed";
+      }
+    }
+    if (!fallback_error.empty()) {
+      if (primary_error.rfind(where, 0) != 0) primary_error = std::string(where) + ": " + primary_error;
+      throw std::runtime_error(primary_error + (K0 ? " [fallback: " + fallback_error + "]" : ""));
+    }
+  }
+  sol.residual = r.mixed;
+  sol.componentwise_residual = r.componentwise;
   sol.X = std::move(X);
   sol.K = std::move(r.K);
   return sol;
@@ -359,14 +425,14 @@ double care_residual(const MatrixXd& A, const MatrixXd& B, const MatrixXd& Q, co
                      const MatrixXd& N, const MatrixXd& X) {
   const Problem p = check_inputs("care_residual", A, B, Q, R, N);
   require_shape("care_residual", "X", X, A.rows(), A.rows(), "A is n x n");
-  return evaluate(RiccatiKind::continuous, p, X).rel;
+  return evaluate(RiccatiKind::continuous, p, X).mixed;
 }
 
 double dare_residual(const MatrixXd& A, const MatrixXd& B, const MatrixXd& Q, const MatrixXd& R,
                      const MatrixXd& N, const MatrixXd& X) {
   const Problem p = check_inputs("dare_residual", A, B, Q, R, N);
   require_shape("dare_residual", "X", X, A.rows(), A.rows(), "A is n x n");
-  return evaluate(RiccatiKind::discrete, p, X).rel;
+  return evaluate(RiccatiKind::discrete, p, X).mixed;
 }
 
 RiccatiSolution solve_riccati(RiccatiKind kind, const MatrixXd& A, const MatrixXd& B,

@@ -14,17 +14,20 @@
 // entries, Q − N R⁻¹ Nᵀ symmetric ≥ 0, R symmetric > 0. Solver failures and results
 // that fail the checks below throw std::runtime_error explaining why (e.g. "(A,B) not
 // stabilizable"); a returned X is always symmetric, ≥ 0, stabilizing, and has a small
-// componentwise relative residual: max_ij |Res_ij| / (Σ |terms|)_ij, e.g. for the CARE
-// |Res| / (|Aᵀ||X| + |X||A| + |XB+N||R⁻¹||XB+N|ᵀ + |Q|) — how many digits of every
-// entry of the equation hold; invariant under diagonal scaling of the state.
+// relative residual ‖Res‖_F / ‖Mag‖_F, Mag the sum of the terms' magnitudes, e.g. for
+// the CARE Mag = |Aᵀ||X| + |X||A| + |XB+N||R⁻¹||XB+N|ᵀ + |Q|. Rounding the exact X to
+// doubles leaves it at ~ε however the state is scaled; a wrong X makes it O(1).
 //
 // Method: symplectic state scaling x = S x̃ (S diagonal powers of two, exact; chosen by
-// LAPACK dgebal on the Hamiltonian's magnitude pattern), SLICOT SB02OD (generalized
-// Schur method on the extended pencil; it normalises Q, R, N itself), then Newton
-// refinement steps (SB03MD Lyapunov/Stein solves) until the residual stops halving.
-// This is what makes stiff models work: 50 states with eigenvalues 1e-1…1e5 rad/s in
-// physical coordinates (entries of A from 1 to 1e10) reach componentwise residuals
-// ~1e-15, where plain SB02OD gives ~1e-6 or fails outright (INFO=4).
+// LAPACK dgebal on the Hamiltonian's magnitude pattern); SLICOT SB02OD (generalized
+// Schur method on the extended pencil; it normalises Q, R, N itself, there is no
+// scaling switch); Newton correction steps (SB03MD Lyapunov/Stein solves) while the
+// residual halves. If that fails the checks and a stabilizing gain is at hand (K = 0
+// for a stable A, or SB02OD's own K), Newton–Kleinman iteration from it is tried.
+// Stiff models need all of this: 50 states with eigenvalues 1e-1…1e5 rad/s in physical
+// coordinates (entries of A up to 1e10) make plain SB02OD fail (INFO=4) or return
+// residuals of 1e-6…1; filter problems with noise on every DOF can defeat SB02OD even
+// balanced, and are then solved by the Kleinman fallback.
 #pragma once
 
 #include <Eigen/Dense>
@@ -35,16 +38,19 @@ enum class RiccatiKind { continuous, discrete };
 
 struct RiccatiOptions {
   bool balance = true;          // symplectic power-of-two state scaling before SB02OD
-  int newton_steps = 4;         // at most this many Newton refinement steps after SB02OD
-  double max_residual = 1e-8;   // reject X whose componentwise residual exceeds this
+  int newton_steps = 4;         // at most this many Newton correction steps after SB02OD
+  int kleinman_iterations = 60; // fallback Newton–Kleinman iterations (0: no fallback)
+  double max_residual = 1e-8;   // reject X whose relative residual exceeds this
 };
 
 struct RiccatiSolution {
   Eigen::MatrixXd X;                   // stabilizing solution, n×n symmetric ≥ 0
   Eigen::MatrixXd K;                   // optimal gain, m×n, u = −Kx
   Eigen::VectorXcd closed_loop_poles;  // eig(A − BK) by LAPACK dgeev (not SB02OD's pencil)
-  double residual = 0;                 // componentwise relative residual at X
+  double residual = 0;                 // relative residual ‖Res‖_F/‖Mag‖_F at X
+  double componentwise_residual = 0;   // max_ij |Res_ij| / Mag_ij (stricter, diagnostic)
   double rcond = 0;                    // SB02OD's reciprocal condition of U₁ (X = U₂U₁⁻¹)
+  const char* method = "";             // "SB02OD" or "Newton-Kleinman" (the fallback)
 };
 
 /// The full solve: X, K, poles and diagnostics. N may be empty (0×0) for no cross term.
@@ -69,7 +75,7 @@ Eigen::MatrixXd solve_dare(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
                            const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R,
                            const Eigen::MatrixXd& N, const RiccatiOptions& options = {});
 
-/// Componentwise relative residual of the CARE / DARE at a given X (N may be empty);
+/// Relative residual ‖Res‖_F/‖Mag‖_F of the CARE / DARE at a given X (N may be empty);
 /// inputs are validated as for the solvers. For tests and diagnostics.
 double care_residual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
                      const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R,

@@ -113,6 +113,7 @@ BeamElementMatrices beam_element_matrices(double L, const Section& s, const Mate
   out.K.setZero();
   out.Nrho.setZero();
   for (auto& P : out.P) P.setZero();
+  for (auto& v : out.Nr) v.setZero();
 
   double xg[4], wg[4], sg[2], sw[2];
   gauss_legendre_01(4, xg, wg);
@@ -131,6 +132,10 @@ BeamElementMatrices beam_element_matrices(double L, const Section& s, const Mate
           }
         }
         out.Nrho.noalias() += m.rho * dV * N.transpose();
+        const double r[3] = {xg[i] * L, y, z};
+        for (int a = 0; a < 3; ++a) {
+          for (int b = 0; b < 3; ++b) out.Nr[3 * a + b] += m.rho * dV * r[b] * N.row(a).transpose();
+        }
         // Axial strain ε = u′ − y v″ − z w″ (bending and extension).
         const Eigen::Matrix<double, 1, 12> B = f.du - y * f.ddv - z * f.ddw;
         out.K.noalias() += m.E * dV * B.transpose() * B;

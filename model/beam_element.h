@@ -30,6 +30,8 @@ struct BeamElementMatrices {
   std::array<Mat12, 9> P;              // P[3k+l] = ∫ ρ N_kᵀ N_l dV (N_k: row k of N)
   std::array<Mat12, 3> G;              // G[k] = ∫ ρ Nᵀ [e_k]× N dV  (gyroscopic, eq. 2-14)
   Eigen::Matrix<double, 12, 3> Nrho;   // ∫ ρ Nᵀ dV                   (gravity, eq. 2-13)
+  std::array<Vec12, 9> Nr;             // Nr[3k+l] = ∫ ρ N_kᵀ r_l dV, r = (x, y, z) from node 0:
+                                       // the load of any affine acceleration field
   Mat12 K;                             // ∫ Bᵀ D B dV + G J ∫ φ′ᵀ φ′ dx  [N/m]
 };
 

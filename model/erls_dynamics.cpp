@@ -1,5 +1,7 @@
 #include "model/erls_dynamics.h"
 
+#include "model/skew.h"
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -150,9 +152,24 @@ void erls_mass_and_force(const Mechanism& m, const Eigen::VectorXd& x, const Erl
     //   M r̈|q̈=0 + 2(M_G1 + M_G2) u̇ + (M_C1 + 2M_C2 + M_C3) u + αM u̇ + βK u̇ + K u − f_g
     // with M_G1 u̇ = Ḡ(ω̄) u̇, M_G2 u̇ = −M̄ Ω̂ u̇, M_C1 u = (Ḡ(ω̇) + ∫ρNᵀωωᵀN − |ω|²M̄) u,
     // 2M_C2 u = −2 Ḡ(ω̄) Ω̂ u, M_C3 u = M̄ (Ω̂Ω̂ − [ω̇]×̂) u (all in the element frame).
-    const Vec12 m_arg = to_local(R, sdq) - 2.0 * Wud - wb.squaredNorm() * ub +
+    const Vec12 m_arg = -2.0 * Wud - wb.squaredNorm() * ub +
                         cross_triples(wb, Wu) - cross_triples(ab0, ub) + m.alpha * udb;
     Vec12 h = X.M * m_arg;
+    // ERLS inertia at q̈ = 0, exactly: the rigid acceleration field
+    // a(r) = a₀ + ω̇ × r + ω × (ω × r) is affine in the element point r, so its
+    // load is Σ G_kl ∫ρ N_kᵀ r_l dV. (Interpolating the nodal Ṡ q̇ with N, as
+    // M̄ T Ṡ q̇ does, misses the shear-like part of ω×(ω×r) that Euler–Bernoulli
+    // kinematics cannot represent, and with it the Coriolis coupling of
+    // non-parallel joints.)
+    {
+      const Eigen::Vector3d a0 = R.transpose() * sdq.head<3>();
+      const Eigen::Matrix3d Ga = skew(ab0) + wb * wb.transpose() -
+                                 wb.squaredNorm() * Eigen::Matrix3d::Identity();
+      h.noalias() += X.Nrho * a0;
+      for (int k = 0; k < 3; ++k) {
+        for (int l = 0; l < 3; ++l) h.noalias() += Ga(k, l) * X.Nr[3 * k + l];
+      }
+    }
     h.noalias() += X.K * (m.beta * udb + ub);
     h.noalias() += gyro(X, wb, 2.0 * (udb - Wu)) + gyro(X, ab0, ub) + centripetal(X, wb, ub);
     h.noalias() -= X.Nrho * (R.transpose() * m.gravity);

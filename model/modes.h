@@ -18,6 +18,7 @@ struct Mode {
   double frequency = 0;   // |λ| [rad/s]
   double damping = 0;     // ζ = −Re λ / |λ| (1 for a stable real pole, −1 unstable)
   bool oscillatory = false;
+  bool rigid = false;     // |λ| ≈ 0: a free rigid coordinate (split Jordan pair)
   Eigen::VectorXd shape;  // [u (free DOFs); q], real, max |entry| = 1
 };
 

@@ -13,6 +13,7 @@
 #include <string>
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include "control/eigenvalues.h"
 #include "control/kalman.h"
 #include "control/riccati.h"
 #include "lti_fixtures.h"
@@ -311,27 +312,53 @@ TEST(KalmanObserver, LabelsAndName) {
   EXPECT_EQ(base.estimate().size(), 2);
 }
 
-// 50-state stiff structure (modes 0.1 … 1e5 rad/s), two displacement sensors, Ts = 1 ms
-// (ω_max Ts = 100: any explicit discretization would explode). The observer must be
-// stable, Φ's eigenvalues must be e^{λ Ts} of F − LH, and update() must not allocate.
+// 50-state stiff structure (modes 0.1 … 1e5 rad/s), force noise on every DOF, two
+// displacement sensors (1 mm), Ts = 1 ms (ω_max Ts = 100: any explicit discretization
+// would explode). The filter ARE must hold, the observer be stable, Φ's eigenvalues
+// be e^{λ Ts} of F − LH, and update() must not allocate.
 TEST(KalmanObserver, Stiff50StatesExactAndAllocationFree) {
   const test::StiffStructure s = test::stiff_structure(25, 0.1, 1e5, 0.01, 21);
   const Eigen::Index n = s.A.rows();
-  const KalmanGain k = kalman_gain(s.A, s.B, s.H, M1(1.0), 1e-8 * MatrixXd::Identity(2, 2));
+  MatrixXd Gw = MatrixXd::Zero(n, n / 2);
+  Gw.bottomRows(n / 2).setIdentity();
+  const MatrixXd Qn = MatrixXd::Identity(n / 2, n / 2), Rn = 1e-6 * MatrixXd::Identity(2, 2);
+  const KalmanGain k = kalman_gain(s.A, Gw, s.H, Qn, Rn);
   EXPECT_LT(k.observer_poles.real().maxCoeff(), 0);
+  {  // filter ARE, residual relative to the magnitudes of its terms
+    const MatrixXd W = Gw * Qn * Gw.transpose(), Ri = Rn.inverse();
+    const MatrixXd FP = s.A * k.P, PHt = k.P * s.H.transpose();
+    const MatrixXd res = FP + FP.transpose() - PHt * Ri * PHt.transpose() + W;
+    const MatrixXd aFP = s.A.cwiseAbs() * k.P.cwiseAbs();
+    const MatrixXd mag = aFP + aFP.transpose() +
+                         PHt.cwiseAbs() * Ri.cwiseAbs() * PHt.cwiseAbs().transpose() + W.cwiseAbs();
+    EXPECT_LT(res.norm() / mag.norm(), 1e-12);
+  }
   const double Ts = 1e-3;
   KalmanObserverParams p;
   p.F = s.A, p.G = s.B, p.H = s.H, p.L = k.L;
   p.x_e = VectorXd::Zero(n), p.u_e = VectorXd::Zero(1), p.y_e = VectorXd::Zero(2), p.Ts = Ts;
   KalmanObserver obs(p);
 
-  const Eigen::VectorXcd ephi = obs.Phi().eigenvalues();
+  // Spectrum: eig(Φ) = e^{λ Ts}. The eigenvalues λ of F − LH are themselves only known
+  // to ~1e-6 rad/s in these coordinates (entries of 1e10), i.e. e^{λTs} to ~1e-9.
+  const Eigen::VectorXcd ephi = eigenvalues(obs.Phi());  // balanced QR (dgeev)
   EXPECT_LT(ephi.cwiseAbs().maxCoeff(), 1.0);
   for (Eigen::Index i = 0; i < n; ++i) {
     const std::complex<double> z = std::exp(k.observer_poles(i) * Ts);
     double best = INFINITY;
     for (Eigen::Index j = 0; j < n; ++j) best = std::min(best, std::abs(ephi(j) - z));
-    EXPECT_LT(best, 1e-9) << "lambda = " << k.observer_poles(i);
+    EXPECT_LT(best, 1e-8) << "lambda = " << k.observer_poles(i);
+  }
+  // Semigroup: two half periods make one period, Φ(Ts) = Φ(Ts/2)², Γ(Ts) = (I + Φ(Ts/2)) Γ(Ts/2).
+  {
+    KalmanObserverParams ph = p;
+    ph.Ts = Ts / 2;
+    const KalmanObserver half(ph);
+    const MatrixXd Ph = half.Phi();
+    EXPECT_LT((Ph * Ph - obs.Phi()).norm(), 1e-10 * obs.Phi().norm());
+    const MatrixXd I = MatrixXd::Identity(n, n);
+    EXPECT_LT(((I + Ph) * half.Gamma_u() - obs.Gamma_u()).norm(), 1e-10 * obs.Gamma_u().norm());
+    EXPECT_LT(((I + Ph) * half.Gamma_y() - obs.Gamma_y()).norm(), 1e-10 * obs.Gamma_y().norm());
   }
 
   const VectorXd y = (VectorXd(2) << 1e-3, -2e-3).finished();

@@ -13,6 +13,8 @@
 
 #include "control/eigenvalues.h"
 #include "control/riccati.h"
+#include <unsupported/Eigen/MatrixFunctions>
+
 #include "lti_fixtures.h"
 
 namespace flexlab {
@@ -301,6 +303,54 @@ TEST(Riccati, Stiff50StateIsCoordinateInvariant) {
     EXPECT_LT(std::abs(pa[i] - pb[i]), 20 * delta + 1e-12 * std::abs(pa[i])) << i;
   // Stabilizing, and no mode less damped than in open loop (Re λ ≤ −ζω_min).
   EXPECT_LT(a.closed_loop_poles.real().maxCoeff(), -0.01 * s.omega.minCoeff());
+}
+
+// The Kalman-filter dual of the stiff structure with force noise on every DOF: the
+// Hamiltonian's eigenvalues run from ~1e-2 to 1e5, and SB02OD, even balanced, loses
+// the stable subspace (INFO=4 or a non-stabilizing X). The A here (= Fᵀ) is stable, so
+// Newton–Kleinman from K = 0 must take over and deliver a verified solution.
+TEST(Riccati, StiffFilterDualFallsBackToKleinman) {
+  const test::StiffStructure s = test::stiff_structure(25, 0.1, 1e5, 0.01, 21);
+  const Eigen::Index n = s.A.rows();
+  MatrixXd W = MatrixXd::Zero(n, n);
+  W.bottomRightCorner(n / 2, n / 2).setIdentity();
+  const MatrixXd A = s.A.transpose(), B = s.H.transpose(), R = 1e-2 * MatrixXd::Identity(2, 2);
+  const RiccatiSolution sol = solve_riccati(RiccatiKind::continuous, A, B, W, R, MatrixXd());
+  EXPECT_STREQ(sol.method, "Newton-Kleinman");
+  const MatrixXd Ri = R.inverse(), AtX = A.transpose() * sol.X, XB = sol.X * B;
+  const MatrixXd res = AtX + AtX.transpose() - XB * Ri * XB.transpose() + W;
+  const MatrixXd aAtX = A.cwiseAbs().transpose() * sol.X.cwiseAbs();
+  const MatrixXd mag = aAtX + aAtX.transpose() +
+                       XB.cwiseAbs() * Ri.cwiseAbs() * XB.cwiseAbs().transpose() + W;
+  EXPECT_LT(res.norm() / mag.norm(), 1e-12);
+  EXPECT_LT(eigenvalues(A - B * sol.K).real().maxCoeff(), 0);
+  // Without the fallback the same problem must be refused, not answered wrongly.
+  RiccatiOptions no_fallback;
+  no_fallback.kleinman_iterations = 0;
+  EXPECT_THROW(solve_riccati(RiccatiKind::continuous, A, B, W, R, MatrixXd(), no_fallback),
+               std::runtime_error);
+}
+
+// The same structure sampled at 1 ms (exact ZOH): dlqr on 50 states whose eigenvalues
+// crowd the unit circle (|z| from 0.37 to 1 − 1e-6).
+TEST(Riccati, Stiff50StateDiscreteAgreesWithDifferenceIteration) {
+  const test::StiffStructure s = test::stiff_structure(25, 0.1, 1e5, 0.01, 5);
+  const Eigen::Index n = s.A.rows();
+  const double Ts = 1e-3;
+  MatrixXd M = MatrixXd::Zero(n + 1, n + 1);
+  M.topLeftCorner(n, n) = s.A * Ts;
+  M.topRightCorner(n, 1) = s.B * Ts;
+  const MatrixXd E = M.exp();
+  const MatrixXd Ad = E.topLeftCorner(n, n), Bd = E.topRightCorner(n, 1);
+  const MatrixXd Q = MatrixXd::Identity(n, n), R = M1(1e-2);
+  const LqrGain g = dlqr(Ad, Bd, Q, R);
+  EXPECT_LT(g.closed_loop_poles.cwiseAbs().maxCoeff(), 1.0);
+  // One step of the Riccati difference equation must map X to itself.
+  const MatrixXd W = R + Bd.transpose() * g.X * Bd;
+  const MatrixXd next = Ad.transpose() * g.X * Ad -
+                        Ad.transpose() * g.X * Bd * W.ldlt().solve(Bd.transpose() * g.X * Ad) + Q;
+  EXPECT_LT((next - g.X).norm(), 1e-12 * (Ad.transpose() * g.X * Ad).norm());
+  EXPECT_LT((g.K - W.ldlt().solve(Bd.transpose() * g.X * Ad)).norm(), 1e-10 * g.K.norm());
 }
 
 // ------------------------------------------------------------- invalid inputs

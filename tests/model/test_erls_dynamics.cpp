@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "model/energy.h"
 #include "model/equilibrium.h"
@@ -87,7 +88,12 @@ TEST(ErlsDynamics, FreeVibrationConservesEnergyWithoutDampingAndGravity) {
     ++used;
   }
   ASSERT_EQ(used, 2);
-  ErlsPlant plant(m, {1e-9, 1e-12, 1e-9, 0.0});
+  ErlsPlantOptions opt;
+  opt.rtol = 1e-8;
+  opt.atol_position = 1e-10;
+  opt.atol_velocity = 1e-7;
+  opt.max_order = 5;  // no damping: BDF2's numerical dissipation would show in the energy
+  ErlsPlant plant(m, opt);
   plant.reset(0.0, x0);
   const double E0 = mechanical_energy(m, x0).total();
   ASSERT_GT(E0, 1e-3);
@@ -96,6 +102,7 @@ TEST(ErlsDynamics, FreeVibrationConservesEnergyWithoutDampingAndGravity) {
     plant.advance_to(0.01 * k);
     worst = std::max(worst, std::abs(mechanical_energy(m, plant.state()).total() - E0) / E0);
   }
+  std::printf("free vibration: worst relative energy error over 2 s = %.3e\n", worst);
   EXPECT_LT(worst, 1e-3);
   // The hub is free: the arm must have swung (angular momentum exchange).
   EXPECT_GT(std::abs(plant.state()[49]) + std::abs(plant.state()[24]), 1e-6);

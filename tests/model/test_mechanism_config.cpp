@@ -1,0 +1,85 @@
+// The mechanism config: the thesis's DOF numbering and state layout, and bad
+// configs rejected with the field named.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "model/json_fields.h"
+#include "test_support.h"
+
+using namespace flexlab;
+
+TEST(MechanismConfig, LShapeHasThesisNumbering) {
+  const Mechanism m = test::load("lshape");
+  EXPECT_EQ(m.num_nodes(), 5);
+  EXPECT_EQ(m.elements.size(), 4u);
+  EXPECT_EQ(m.num_free(), 24);
+  EXPECT_EQ(m.num_joints(), 1);
+  EXPECT_EQ(m.free_label(0), "u7");
+  EXPECT_EQ(m.free_label(23), "u30");
+  EXPECT_EQ(m.tip_node, 4);  // node 5
+  const auto labels = m.state_labels();
+  ASSERT_EQ(labels.size(), 50u);
+  EXPECT_EQ(labels[43], "u25");  // state 44, as in the thesis
+  EXPECT_EQ(labels[49], "q");    // state 50
+  EXPECT_EQ(labels[24], "dq");
+  EXPECT_EQ(m.state_index("u19"), 37);
+  // Table 2.1: rectangle 30 x 10 mm, link masses ρ a b L.
+  EXPECT_NEAR(m.elements[0].mat.mass * 2, 7850 * 0.03 * 0.01 * 0.5, 1e-12);
+  EXPECT_NEAR(m.alpha, 7e-4, 0);
+  EXPECT_NEAR(m.beta, 2.13e-7, 0);
+  // Section orientation: the 30 mm side (local y) tangential (+Y at q = 0) on both links.
+  for (const auto& el : m.elements) EXPECT_NEAR(el.R0.col(1).dot(Eigen::Vector3d::UnitY()), 1.0, 1e-12);
+  EXPECT_NEAR(m.elements[2].R0.col(0).dot(Eigen::Vector3d::UnitZ()), 1.0, 1e-12);
+}
+
+namespace {
+
+nlohmann::json lshape_json() { return json_load_file(test::config_path("mechanisms/lshape.json")); }
+
+std::string error_of(const nlohmann::json& j) {
+  try {
+    mechanism_from_json(j);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(MechanismConfig, BadFieldsAreNamed) {
+  auto j = lshape_json();
+  j["materials"]["steel"]["E"] = -1;
+  EXPECT_NE(error_of(j).find("mechanism.materials.steel.E"), std::string::npos) << error_of(j);
+
+  j = lshape_json();
+  j["bodies"][0]["beams"][1]["to"] = "nowhere";
+  EXPECT_NE(error_of(j).find("mechanism.bodies[0].beams[1].to: unknown point"), std::string::npos);
+
+  j = lshape_json();
+  j["joints"][0]["axis"] = {0, 0};
+  EXPECT_NE(error_of(j).find("mechanism.joints[0].axis"), std::string::npos);
+
+  j = lshape_json();
+  j["bodies"][0]["beams"][0]["y_axis"] = {1, 0, 0};
+  EXPECT_NE(error_of(j).find("y_axis: must not be parallel"), std::string::npos);
+
+  j = lshape_json();
+  j["bodies"][0]["beams"][0]["elements"] = 0;
+  EXPECT_NE(error_of(j).find("mechanism.bodies[0].beams[0].elements"), std::string::npos);
+
+  j = lshape_json();
+  j.erase("fixed_points");
+  EXPECT_NE(error_of(j).find("mechanism.fixed_points: missing"), std::string::npos);
+
+  j = lshape_json();
+  j["sections"]["bar_30x10"]["width"] = "wide";
+  EXPECT_NE(error_of(j).find("mechanism.sections.bar_30x10.width: expected a number"), std::string::npos);
+
+  EXPECT_NE(error_of(nlohmann::json::array()).find("mechanism: expected an object"), std::string::npos);
+}
+
+TEST(MechanismConfig, MalformedFileIsReportedWithItsName) {
+  EXPECT_THROW(load_mechanism("/nonexistent.json"), std::invalid_argument);
+}
