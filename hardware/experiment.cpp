@@ -240,7 +240,9 @@ json observer_report(const json& spec, const Mechanism& m, const Eigen::VectorXd
   const long n = rec.samples();
   if (n == 0) return out;
   const double tol = spec.value("tolerance", 0.01);
+  const double window = spec.value("window", 1e300);  // settle time is judged on t <= window
   out["tolerance_of_peak"] = tol;
+  out["window"] = spec.value("window", -1.0);
   const Eigen::VectorXd t = rec.column("t");
   for (const auto& sig : spec.value("signals", json::array())) {
     const std::string l = sig.get<std::string>();
@@ -248,14 +250,15 @@ json observer_report(const json& spec, const Mechanism& m, const Eigen::VectorXd
     const Eigen::VectorXd truth = rec.column("true." + l), est = rec.column("est." + l);
     const Eigen::VectorXd err = (est - truth).cwiseAbs();
     const double peak = (truth.array() - xe[k]).abs().maxCoeff();
-    long last_bad = -1;
-    for (long i = 0; i < n; ++i) {
+    long last_bad = -1, last = -1;
+    for (long i = 0; i < n && t[i] <= window + 1e-12; ++i) {
       if (err[i] >= tol * peak) last_bad = i;
+      last = i;
     }
     json js;
     js["peak_response"] = peak;
     js["max_error"] = err.maxCoeff();
-    js["settle_time"] = last_bad + 1 < n ? t[last_bad + 1] : -1.0;  // −1: never settles
+    js["settle_time"] = last_bad < last ? t[last_bad + 1] : -1.0;  // −1: never settles
     json at = json::array();
     for (const auto& tt : spec.value("at", json::array())) {
       const long i = sample_at(s, tt.get<double>(), n);

@@ -13,7 +13,8 @@
 //                   "initial_error": { "q": 0.01 } },   (measures the sensors)
 //     "scenario": { … scenario_from_json … },
 //     "report": { "compare": { "signals": ["q", "u11"], "at": [0.4] },
-//                 "observer": { "signals": ["q", "u19"], "at": [0.2, 0.4], "tolerance": 0.01 } } }
+//                 "observer": { "signals": ["q", "u19"], "at": [0.2, 0.4], "tolerance": 0.01,
+//                               "window": 0.4 } } }   (settle time judged on t <= window)
 //
 // Paths are relative to the config directory. The summary (JSON) holds the
 // figures the report asks for, computed from the recorded samples.

@@ -22,3 +22,9 @@ if(FLEXLAB_BUILD_BENCHMARKS)
     target_compile_definitions(flexlab_bench PRIVATE FLEXLAB_CONFIG_DIR="${FLEXLAB_SOURCE_DIR}/config")
   endif()
 endif()
+
+# The installed command itself, as a person runs it.
+add_test(NAME flexlab_cli_help COMMAND flexlab help)
+add_test(NAME flexlab_cli_bad_args COMMAND flexlab linearize --mechanism lshape)
+set_tests_properties(flexlab_cli_bad_args PROPERTIES WILL_FAIL TRUE)
+add_test(NAME flexlab_cli_modes COMMAND flexlab modes --mechanism lshape --q 90 --count 3)

@@ -345,11 +345,15 @@ TEST(Riccati, Stiff50StateDiscreteAgreesWithDifferenceIteration) {
   const MatrixXd Q = MatrixXd::Identity(n, n), R = M1(1e-2);
   const LqrGain g = dlqr(Ad, Bd, Q, R);
   EXPECT_LT(g.closed_loop_poles.cwiseAbs().maxCoeff(), 1.0);
-  // One step of the Riccati difference equation must map X to itself.
+  // One step of the Riccati difference equation must map X to itself, to rounding of
+  // the terms being added (their magnitudes; entries of X span many decades here).
   const MatrixXd W = R + Bd.transpose() * g.X * Bd;
-  const MatrixXd next = Ad.transpose() * g.X * Ad -
-                        Ad.transpose() * g.X * Bd * W.ldlt().solve(Bd.transpose() * g.X * Ad) + Q;
-  EXPECT_LT((next - g.X).norm(), 1e-12 * (Ad.transpose() * g.X * Ad).norm());
+  const MatrixXd AtXB = Ad.transpose() * g.X * Bd;
+  const MatrixXd next = Ad.transpose() * g.X * Ad - AtXB * W.ldlt().solve(AtXB.transpose()) + Q;
+  const MatrixXd aX = g.X.cwiseAbs(), aAtXB = AtXB.cwiseAbs();
+  const MatrixXd mag = Ad.cwiseAbs().transpose() * aX * Ad.cwiseAbs() + aX +
+                       aAtXB * W.inverse().cwiseAbs() * aAtXB.transpose() + Q;
+  EXPECT_LT((next - g.X).norm() / mag.norm(), 1e-13);
   EXPECT_LT((g.K - W.ldlt().solve(Bd.transpose() * g.X * Ad)).norm(), 1e-10 * g.K.norm());
 }
 
