@@ -1,6 +1,5 @@
 #include "control/kalman.h"
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -62,12 +61,21 @@ KalmanGain kalman_gain(const MatrixXd& F, const MatrixXd& Gw, const MatrixXd& H,
   try {
     dual = solve_riccati(RiccatiKind::continuous, F.transpose(), H.transpose(), W, Rn, MatrixXd());
   } catch (const std::runtime_error& e) {
+    // Translate the dual problem's diagnosis back: (Fᵀ, Hᵀ) stabilizable ⇔ (F, H)
+    // detectable; (W, Fᵀ) observable ⇔ (F, Gw Qn^½) controllable.
+    const std::string inner = e.what();
+    std::string why;
+    if (inner.find("not stabilizable") != std::string::npos)
+      why = "(F,H) not detectable: an unstable or undamped mode of F is invisible in y";
+    if (inner.find("unobservable mode") != std::string::npos)
+      why += std::string(why.empty() ? "" : ", or ") +
+             "(F, Gw Qn^1/2) has a mode on the imaginary axis that the process noise does not excite";
+    if (why.empty()) why = "numerical failure";
     throw std::runtime_error(
         std::string(where) +
         ": no acceptable solution of the filter Riccati equation F P + P F^T - P H^T Rn^-1 H P "
-        "+ Gw Qn Gw^T = 0. It is solved as the dual CARE with A = F^T, B = H^T, Q = Gw Qn Gw^T, "
-        "so '(A,B) not stabilizable' means (F,H) not detectable and '(Q,A) unobservable' means "
-        "(F, Gw Qn^1/2) uncontrollable. Dual solver: " + e.what());
+        "+ Gw Qn Gw^T = 0: " + why + " [dual CARE with A = F^T, B = H^T, Q = Gw Qn Gw^T: " +
+        inner + "]");
   }
   KalmanGain g;
   g.P = dual.X;

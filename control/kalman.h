@@ -11,9 +11,11 @@
 // observer ODE is integrated exactly (zero-order hold, matrix exponential):
 //     exp([F−LH  G  L; 0 0 0; 0 0 0] Ts) = [Φ Γu Γy; 0 I 0; 0 0 I],
 //     Δx̂(t+Ts) = Φ Δx̂(t) + Γu Δu + Γy Δy(t).
-// Φ = e^{(F−LH)Ts} is stable for every Ts (stiff models are fine). Because the
-// measurement is held rather than known over the period, a moving plant is tracked
-// with an O(Ts) lag even with a perfect model; a plant at rest is tracked exactly.
+// Φ = e^{(F−LH)Ts} is stable for every Ts (stiff models are fine; the exponential is
+// taken after an exact power-of-two balancing, so entries of 1e10 cost no accuracy).
+// Because the measurement is held rather than known over the period, a moving plant
+// is tracked with an O(Ts) lag even with a perfect model and a perfect initial
+// estimate; a plant at rest (or settled under constant input) is tracked exactly.
 // Units: those of the model (SI); Ts in s, L in [x]/[y], P in [x]².
 #pragma once
 

@@ -38,7 +38,7 @@ enum class RiccatiKind { continuous, discrete };
 
 struct RiccatiOptions {
   bool balance = true;          // symplectic power-of-two state scaling before SB02OD
-  int newton_steps = 0;         // at most this many Newton correction steps after SB02OD
+  int newton_steps = 10;        // at most this many Newton correction steps after SB02OD
   int kleinman_iterations = 60; // fallback Newton–Kleinman iterations (0: no fallback)
   double max_residual = 1e-8;   // reject X whose relative residual exceeds this
 };

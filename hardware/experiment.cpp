@@ -98,7 +98,9 @@ std::shared_ptr<Estimator> observer_from_json(const json& c, const Mechanism& m,
   if (!c.contains("observer")) return nullptr;
   const json& o = c["observer"];
   const std::string p = P + ".observer";
-  if (json_string(o, "type", p, "kalman") != "kalman") json_error(p + ".type", "only \"kalman\"");
+  if (json_string(o, "type", p, "kalman") != "kalman") {
+    json_error(p + ".type", "expected \"kalman\" (the continuous observer of eqs. 2-34…2-37)");
+  }
   const int ns = static_cast<int>(lm.F.rows());
   const int nq = m.num_joints();
   const int ny = static_cast<int>(sensors.size());
@@ -118,17 +120,6 @@ std::shared_ptr<Estimator> observer_from_json(const json& c, const Mechanism& m,
     }
     Rn(i, i) = rn[i].get<double>();
   }
-  const KalmanGain kg = kalman_gain(lm.F, Gtau, H, Eigen::MatrixXd::Constant(nq, nq, qn), Rn);
-  KalmanObserverParams kp;
-  kp.F = lm.F;
-  kp.G = Gtau;
-  kp.H = H;
-  kp.L = kg.L;
-  kp.x_e = lm.equilibrium.x;
-  kp.u_e = lm.equilibrium.torque;
-  kp.y_e = H * lm.equilibrium.x;
-  kp.Ts = Ts;
-  kp.state_labels = lm.state_labels;
   x0_hat = lm.equilibrium.x;
   if (o.contains("initial_error")) {
     const json& ie = o["initial_error"];
@@ -140,6 +131,18 @@ std::shared_ptr<Estimator> observer_from_json(const json& c, const Mechanism& m,
       x0_hat[k] += it->get<double>();
     }
   }
+  const Eigen::MatrixXd Qn = Eigen::MatrixXd::Identity(nq, nq) * qn;
+  const KalmanGain kg = kalman_gain(lm.F, Gtau, H, Qn, Rn);
+  KalmanObserverParams kp;
+  kp.F = lm.F;
+  kp.G = Gtau;
+  kp.H = H;
+  kp.L = kg.L;
+  kp.x_e = lm.equilibrium.x;
+  kp.u_e = lm.equilibrium.torque;
+  kp.y_e = H * lm.equilibrium.x;
+  kp.Ts = Ts;
+  kp.state_labels = lm.state_labels;
   (void)rig;
   return std::make_shared<KalmanObserver>(kp);
 }

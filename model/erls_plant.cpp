@@ -7,7 +7,7 @@ namespace flexlab {
 
 ErlsPlant::ErlsPlant(Mechanism m, ErlsPlantOptions opt)
     : mech_(std::move(m)), ws_(mech_), opt_(opt) {
-  if (!(opt.rtol > 0) || !(opt.atol_position > 0) || !(opt.atol_velocity > 0)) {
+  if (!(opt.rtol > 0) || !(opt.atol_position > 0) || !(opt.atol_velocity > 0) || !(opt.rotation_length >= 0)) {
     throw std::invalid_argument("solver: rtol, atol_position and atol_velocity must be > 0");
   }
   const int n = mech_.num_coords();
@@ -20,11 +20,35 @@ ErlsPlant::ErlsPlant(Mechanism m, ErlsPlantOptions opt)
   o.atol_vector.resize(2 * n);
   o.atol_vector.head(n).setConstant(opt.atol_velocity);
   o.atol_vector.tail(n).setConstant(opt.atol_position);
-  auto rhs = [this](double, const Eigen::Ref<const Eigen::VectorXd>& x,
-                    Eigen::Ref<Eigen::VectorXd> xdot) {
-    erls_state_derivative(mech_, x, input_, ws_, xdot);
-  };
-  ode_ = std::make_unique<CvodeIntegrator>(2 * n, rhs, o);
+  const int nf = mech_.num_free(), nq = mech_.num_joints();
+  if (opt.rotation_length > 0) {
+    for (int f = 0; f < nf; ++f) {
+      if (mech_.free_to_dof[f] % 6 < 3) continue;
+      o.atol_vector[f] /= opt.rotation_length;
+      o.atol_vector[n + f] /= opt.rotation_length;
+    }
+  }
+  if (opt.atol_joint_velocity > 0) o.atol_vector.segment(nf, nq).setConstant(opt.atol_joint_velocity);
+  if (opt.atol_joint_position > 0) o.atol_vector.segment(n + nf, nq).setConstant(opt.atol_joint_position);
+  o.second_order = opt.second_order_newton;
+  o.max_steps_between_jacobians = opt.max_steps_between_jacobians;
+  OdeRhs rhs;
+  OdeJacobian jac;
+  if (opt.rotating_frame && rotating_frame_obstacle(mech_).empty()) {
+    rf_ = std::make_unique<RotatingFrameModel>(rotating_frame_model(mech_));
+    rws_ = std::make_unique<RotatingFrameWorkspace>(*rf_);
+    rhs = [this](double, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> xdot) {
+      rotating_frame_state_derivative(*rf_, mech_, x, input_, *rws_, xdot);
+    };
+    jac = [this](double, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::MatrixXd> J) {
+      rotating_frame_jacobian(*rf_, mech_, x, input_, *rws_, J);
+    };
+  } else {
+    rhs = [this](double, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> xdot) {
+      erls_state_derivative(mech_, x, input_, ws_, xdot);
+    };
+  }
+  ode_ = std::make_unique<CvodeIntegrator>(2 * n, rhs, o, jac);
 }
 
 void ErlsPlant::reset(double t0, const Eigen::VectorXd& x0) {
@@ -51,7 +75,9 @@ void ErlsPlant::set_input(const Eigen::VectorXd& torque, const std::vector<Nodal
   // Restart with the step size it had: the jump is in the accelerations only.
   if (changed && opt_.reset_on_input_change) {
     const Eigen::VectorXd x = ode_->state();
-    ode_->reset(ode_->time(), x, ode_->last_step());
+    ode_->reset(ode_->time(), x, opt_.input_change_step > 0 ? opt_.input_change_step : ode_->last_step());
+  } else if (changed && opt_.input_change_step > 0) {
+    ode_->shorten_next_step(opt_.input_change_step);
   }
 }
 

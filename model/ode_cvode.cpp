@@ -14,6 +14,8 @@
 #include <string>
 #include <utility>
 
+#include "model/second_order_linear_solver.h"
+
 namespace flexlab {
 
 namespace {
@@ -54,6 +56,7 @@ struct CvodeIntegrator::Impl {
   OdeStats base;
   long rhs_count = 0;  // every RHS call, including difference-quotient Jacobians
   bool fresh = true;   // no CVode() call since (re)init
+  double short_step = 0.0;  // > 0: the next internal step ends at t + short_step
 
   // Failure report, filled by the C callbacks (fixed buffers: nothing may throw there).
   bool failed = false;
@@ -94,6 +97,7 @@ struct CvodeIntegrator::Impl {
     CVodeGetNumNonlinSolvIters(mem, &s.newton_iters);
     CVodeGetNumErrTestFails(mem, &s.error_test_fails);
     CVodeGetNumNonlinSolvConvFails(mem, &s.nonlinear_conv_fails);
+    CVodeGetNumLinSolvSetups(mem, &s.linear_setups);
     return s;
   }
 
@@ -142,17 +146,53 @@ struct CvodeIntegrator::Impl {
     return 0;
   }
 
-  static int jac_cb(sunrealtype t, N_Vector yv, N_Vector, SUNMatrix J, void* data, N_Vector, N_Vector,
-                    N_Vector) {
+  // Forward difference quotients of the v' rows only (second-order systems), with
+  // CVODE's own increments (cvLsDenseDQJac): max(√ε|y_j|, minInc/w_j).
+  int dq_upper_rows(sunrealtype t, N_Vector yv, N_Vector fy, Eigen::Map<Eigen::MatrixXd>& Jm, N_Vector ewt,
+                    N_Vector ftmp) {
+    const int m = n / 2;
+    CVodeGetErrWeights(mem, ewt);
+    double h = 0.0;
+    CVodeGetCurrentStep(mem, &h);
+    const double uround = std::numeric_limits<double>::epsilon();
+    const double fnorm = N_VWrmsNorm(fy, ewt);
+    const double min_inc = fnorm != 0.0 ? 1000.0 * std::abs(h) * uround * n * fnorm : 1.0;
+    double* y = NV_DATA_S(yv);
+    const double* w = NV_DATA_S(ewt);
+    Eigen::Map<const Eigen::VectorXd> f0(NV_DATA_S(fy), n), f1(NV_DATA_S(ftmp), n);
+    for (int j = 0; j < n; ++j) {
+      const double yj = y[j];
+      const double inc = std::max(std::sqrt(uround) * std::abs(yj), min_inc / w[j]);
+      y[j] = yj + inc;
+      const int flag = rhs_cb(t, yv, ftmp, this);
+      y[j] = yj;
+      if (flag != 0) return flag;
+      Jm.col(j).head(m) = (f1.head(m) - f0.head(m)) / inc;
+    }
+    return 0;
+  }
+
+  static int jac_cb(sunrealtype t, N_Vector yv, N_Vector fy, SUNMatrix J, void* data, N_Vector tmp1,
+                    N_Vector tmp2, N_Vector) {
     auto* s = static_cast<Impl*>(data);
     Eigen::Map<const Eigen::VectorXd> xs(NV_DATA_S(yv), s->n);
     Eigen::Map<Eigen::MatrixXd> Jm(SM_DATA_D(J), s->n, s->n);  // column-major, zeroed by CVODE
     try {
-      s->jac(t, xs, Jm);
+      if (s->jac) {
+        s->jac(t, xs, Jm);
+      } else {
+        const int flag = s->dq_upper_rows(t, yv, fy, Jm, tmp1, tmp2);
+        if (flag != 0) return flag;
+      }
     } catch (...) {
       s->user_error = std::current_exception();
       s->fail("Jacobian threw at t = %.9g", t);
       return -1;
+    }
+    if (s->opt.second_order) {
+      const int m = s->n / 2;
+      Jm.bottomRows(m).setZero();
+      Jm.bottomLeftCorner(m, m).setIdentity();
     }
     for (Eigen::Index k = 0; k < Jm.size(); ++k)
       if (!std::isfinite(Jm.data()[k])) {
@@ -187,6 +227,8 @@ CvodeIntegrator::CvodeIntegrator(int n, OdeRhs rhs, OdeOptions opt, OdeJacobian 
   if (opt.max_steps < 1) bad("max_steps must be >= 1");
   if (opt.max_order < 1 || opt.max_order > 5) bad("max_order must be in 1..5");
   if (!(opt.divergence_bound > 0.0)) bad("divergence_bound must be > 0");
+  if (opt.second_order && n % 2 != 0) bad("second_order needs an even n");
+  if (opt.max_steps_between_jacobians < 0) bad("max_steps_between_jacobians must be >= 0");
 
   impl_ = std::make_unique<Impl>(n, std::move(rhs), std::move(opt), std::move(jac));
   Impl& s = *impl_;
@@ -209,10 +251,12 @@ CvodeIntegrator::CvodeIntegrator(int n, OdeRhs rhs, OdeOptions opt, OdeJacobian 
   }
   s.A = SUNDenseMatrix(n, n, s.ctx);
   if (!s.A) throw std::runtime_error("CVODE setup: SUNDenseMatrix failed");
-  s.LS = SUNLinSol_Dense(s.y, s.A, s.ctx);
-  if (!s.LS) throw std::runtime_error("CVODE setup: SUNLinSol_Dense failed");
+  s.LS = s.opt.second_order ? second_order_linear_solver(n / 2, s.ctx) : SUNLinSol_Dense(s.y, s.A, s.ctx);
+  if (!s.LS) throw std::runtime_error("CVODE setup: creating the linear solver failed");
   s.check_setup(CVodeSetLinearSolver(s.mem, s.LS, s.A), "CVodeSetLinearSolver");
-  if (s.jac) s.check_setup(CVodeSetJacFn(s.mem, &Impl::jac_cb), "CVodeSetJacFn");
+  if (s.jac || s.opt.second_order) s.check_setup(CVodeSetJacFn(s.mem, &Impl::jac_cb), "CVodeSetJacFn");
+  if (s.opt.max_steps_between_jacobians > 0)
+    s.check_setup(CVodeSetJacEvalFrequency(s.mem, s.opt.max_steps_between_jacobians), "CVodeSetJacEvalFrequency");
   if (s.opt.max_step > 0.0) s.check_setup(CVodeSetMaxStep(s.mem, s.opt.max_step), "CVodeSetMaxStep");
   if (s.opt.max_order != 5) s.check_setup(CVodeSetMaxOrd(s.mem, s.opt.max_order), "CVodeSetMaxOrd");
   if (s.opt.stability_limit_detection) s.check_setup(CVodeSetStabLimDet(s.mem, SUNTRUE), "CVodeSetStabLimDet");
@@ -237,6 +281,7 @@ void CvodeIntegrator::reset(double t0, const Eigen::VectorXd& x0, double initial
   s.base.newton_iters += c.newton_iters;
   s.base.error_test_fails += c.error_test_fails;
   s.base.nonlinear_conv_fails += c.nonlinear_conv_fails;
+  s.base.linear_setups += c.linear_setups;
   s.x = x0;  // same size: no reallocation, y still wraps x
   s.t = t0;
   s.cvode_msg[0] = '\0';
@@ -257,7 +302,10 @@ void CvodeIntegrator::advance_to(double t_out) {
   s.failed = false;
   s.user_error = nullptr;
   s.cvode_msg[0] = '\0';
-  int flag = CVodeSetStopTime(s.mem, t_out);
+  double t_stop = t_out;
+  if (s.short_step > 0.0 && !s.fresh && s.t + s.short_step < t_out) t_stop = s.t + s.short_step;
+  s.short_step = 0.0;
+  int flag = CVodeSetStopTime(s.mem, t_stop);
   if (flag < 0) s.throw_failure(flag);
 
   // One internal step per call so every accepted step is checked against the bound;
@@ -282,12 +330,23 @@ void CvodeIntegrator::advance_to(double t_out) {
         throw DivergenceError(buf);
       }
     }
-    if (flag == CV_TSTOP_RETURN) break;
+    if (flag == CV_TSTOP_RETURN) {
+      if (t_stop == t_out) break;
+      t_stop = t_out;
+      flag = CVodeSetStopTime(s.mem, t_stop);
+      if (flag < 0) s.throw_failure(flag);
+    }
     if (++taken >= s.opt.max_steps)
       throw DivergenceError("CVODE: max_steps = " + std::to_string(s.opt.max_steps) + " taken before t_out = " +
                             fmt_time(t_out) + " (reached t = " + fmt_time(s.t) + ")");
   }
   s.t = t_out;  // CVODE returns exactly the stop time
+}
+
+void CvodeIntegrator::shorten_next_step(double h) {
+  if (!(h > 0.0) || !std::isfinite(h))
+    throw std::invalid_argument("CvodeIntegrator::shorten_next_step: h must be finite and > 0");
+  impl_->short_step = h;
 }
 
 int CvodeIntegrator::size() const { return impl_->n; }
@@ -310,6 +369,7 @@ OdeStats CvodeIntegrator::stats() const {
   r.newton_iters += c.newton_iters;
   r.error_test_fails += c.error_test_fails;
   r.nonlinear_conv_fails += c.nonlinear_conv_fails;
+  r.linear_setups += c.linear_setups;
   return r;
 }
 

@@ -1,7 +1,10 @@
 // CvodeIntegrator: a thin wrapper over SUNDIALS CVODE (v6) for stiff ODEs
 // x' = f(t, x): variable-order, variable-step BDF with Newton iterations and a
 // dense direct linear solver (analytic Jacobian if given, else CVODE's
-// difference quotients). Time in [s]; state units are the caller's.
+// difference quotients). For second-order systems x = [v; p], p' = v
+// (OdeOptions::second_order) the Newton systems are solved at half size
+// (second_order_linear_solver.h) and the difference-quotient Jacobian only
+// perturbs for the v' rows. Time in [s]; state units are the caller's.
 //
 // advance_to(t) never steps past t (CVODE stop time), so the caller can change
 // inputs between calls. Both ways are correct after an input change: continuing
@@ -29,6 +32,10 @@ struct OdeOptions {
   int max_order = 5;              // BDF order, 1..5
   bool stability_limit_detection = false;  // CVodeSetStabLimDet: lower the order when BDF is unstable for lightly damped modes
   double divergence_bound = 1e8;  // |x|_inf above this on an accepted step is divergence
+  // x = [v; p] with p' = v exactly (n even): Newton systems reduced to n/2 unknowns.
+  // The Jacobian's lower half rows are then set to [I 0], whatever jac wrote there.
+  bool second_order = false;
+  int max_steps_between_jacobians = 0;  // CVodeSetJacEvalFrequency; 0 = CVODE's default (51)
 };
 
 /// Writes xdot = f(t, x). May throw; the exception comes back out of advance_to().
@@ -47,6 +54,7 @@ struct OdeStats {
   long newton_iters = 0;
   long error_test_fails = 0;
   long nonlinear_conv_fails = 0;
+  long linear_setups = 0;  // factorizations of the Newton matrix
 };
 
 class CvodeIntegrator {
@@ -67,6 +75,10 @@ class CvodeIntegrator {
   void reset(double t0, const Eigen::VectorXd& x0, double initial_step = 0.0);
   /// Size of the last step taken [s] (0 before the first).
   double last_step() const;
+  /// Makes the next internal step end at time() + h (h > 0) without a restart:
+  /// after a jump of the RHS (an input change) the BDF history then straddles
+  /// the kink by only h, instead of by a whole step.
+  void shorten_next_step(double h);
   /// Integrates to exactly t_out (>= time(), else std::invalid_argument). On
   /// failure throws DivergenceError naming the time and the cause (CVODE flag
   /// and message, NaN/Inf from the RHS, divergence_bound exceeded, max_steps,

@@ -133,7 +133,7 @@ TEST(KalmanGain, UndetectableSystemThrows) {
     kalman_gain(F, Gw, H, MatrixXd::Identity(2, 2), M1(1));
     ADD_FAILURE() << "no exception";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("not detectable"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("(F,H) not detectable"), std::string::npos) << e.what();
   }
 }
 
