@@ -45,8 +45,8 @@ struct RotatingFrameModel {
 /// or a lumped inertia that is not symmetric about the axis.
 std::string rotating_frame_obstacle(const Mechanism& m);
 
-/// Builds the operators (2·nf + 2 calls of erls_mass_and_force at q = 0 and a
-/// few more). Throws std::invalid_argument with rotating_frame_obstacle(m).
+/// Builds the operators (about 6·nf calls of erls_mass_and_force at q = 0, a
+/// millisecond). Throws std::invalid_argument with rotating_frame_obstacle(m).
 RotatingFrameModel rotating_frame_model(const Mechanism& m);
 
 /// Scratch of one evaluation (no allocation per call).

@@ -35,12 +35,37 @@ std::string flag_name(int flag) {
 
 const char* nan_or_inf(double v) { return std::isnan(v) ? "NaN" : "Inf"; }
 
+// Weighted sums of squares with four partial sums: SUNDIALS' serial loop is
+// one chain of dependent adds, and CVODE takes several norms per step.
+sunrealtype wsqrsum_local(N_Vector xv, N_Vector wv) {
+  const sunindextype n = NV_LENGTH_S(xv);
+  const double* x = NV_DATA_S(xv);
+  const double* w = NV_DATA_S(wv);
+  double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+  sunindextype i = 0;
+  for (; i + 4 <= n; i += 4) {
+    const double a = x[i] * w[i], b = x[i + 1] * w[i + 1], c = x[i + 2] * w[i + 2], d = x[i + 3] * w[i + 3];
+    s0 += a * a;
+    s1 += b * b;
+    s2 += c * c;
+    s3 += d * d;
+  }
+  for (; i < n; ++i) s0 += (x[i] * w[i]) * (x[i] * w[i]);
+  return (s0 + s1) + (s2 + s3);
+}
+
+sunrealtype wrms_norm(N_Vector x, N_Vector w) {
+  return std::sqrt(wsqrsum_local(x, w) / static_cast<double>(NV_LENGTH_S(x)));
+}
+
 }  // namespace
 
 struct CvodeIntegrator::Impl {
   int n;
   OdeRhs rhs;
   OdeJacobian jac;
+  OdeToleranceMap tol_map;
+  OdeJacobianValid jac_valid;
   OdeOptions opt;
 
   SUNContext ctx = nullptr;
@@ -51,12 +76,20 @@ struct CvodeIntegrator::Impl {
 
   Eigen::VectorXd x;
   double t = 0.0;
+  Eigen::VectorXd y_tol;  // tol_map's output
 
   // Counters: CVODE's restart at CVodeReInit, so completed runs go into base.
   OdeStats base;
   long rhs_count = 0;  // every RHS call, including difference-quotient Jacobians
   bool fresh = true;   // no CVode() call since (re)init
-  double short_step = 0.0;  // > 0: the next internal step ends at t + short_step
+
+  // Second-order mode: the v' rows of J (m × n), kept between Newton setups.
+  Eigen::MatrixXd Jfull, Jtop;
+  Eigen::VectorXd x_jac;      // where Jtop was made
+  bool have_jac = false;
+  long steps_at_jac = 0;      // total steps when Jtop was computed
+  long etf_seen = 0;          // error-test failures (total) at the last setup
+  bool restarted = false;     // reset() since the last setup
 
   // Failure report, filled by the C callbacks (fixed buffers: nothing may throw there).
   bool failed = false;
@@ -64,8 +97,9 @@ struct CvodeIntegrator::Impl {
   char reason[256] = {};
   char cvode_msg[512] = {};
 
-  Impl(int n_, OdeRhs r, OdeOptions o, OdeJacobian j)
-      : n(n_), rhs(std::move(r)), jac(std::move(j)), opt(std::move(o)), x(Eigen::VectorXd::Zero(n_)) {}
+  Impl(int n_, OdeRhs r, OdeOptions o, OdeJacobian j, OdeToleranceMap m, OdeJacobianValid v)
+      : n(n_), rhs(std::move(r)), jac(std::move(j)), tol_map(std::move(m)), jac_valid(std::move(v)),
+        opt(std::move(o)), x(Eigen::VectorXd::Zero(n_)), y_tol(n_), x_jac(n_) {}
 
   ~Impl() {
     if (mem) CVodeFree(&mem);
@@ -87,6 +121,15 @@ struct CvodeIntegrator::Impl {
     if (failed) return;
     failed = true;
     std::snprintf(reason, sizeof reason, format, args...);
+  }
+
+  // CVODE's counters since the last (re)init, also in the middle of a CVode() call.
+  OdeStats cvode_counters_now() const {
+    OdeStats s;
+    CVodeGetNumSteps(mem, &s.steps);
+    CVodeGetNumErrTestFails(mem, &s.error_test_fails);
+    CVodeGetNumNonlinSolvConvFails(mem, &s.nonlinear_conv_fails);
+    return s;
   }
 
   OdeStats cvode_counters() const {
@@ -148,7 +191,7 @@ struct CvodeIntegrator::Impl {
 
   // Forward difference quotients of the v' rows only (second-order systems), with
   // CVODE's own increments (cvLsDenseDQJac): max(√ε|y_j|, minInc/w_j).
-  int dq_upper_rows(sunrealtype t, N_Vector yv, N_Vector fy, Eigen::Map<Eigen::MatrixXd>& Jm, N_Vector ewt,
+  int dq_upper_rows(sunrealtype t, N_Vector yv, N_Vector fy, Eigen::Ref<Eigen::MatrixXd> Jm, N_Vector ewt,
                     N_Vector ftmp) {
     const int m = n / 2;
     CVodeGetErrWeights(mem, ewt);
@@ -172,34 +215,97 @@ struct CvodeIntegrator::Impl {
     return 0;
   }
 
-  static int jac_cb(sunrealtype t, N_Vector yv, N_Vector fy, SUNMatrix J, void* data, N_Vector tmp1,
-                    N_Vector tmp2, N_Vector) {
-    auto* s = static_cast<Impl*>(data);
-    Eigen::Map<const Eigen::VectorXd> xs(NV_DATA_S(yv), s->n);
-    Eigen::Map<Eigen::MatrixXd> Jm(SM_DATA_D(J), s->n, s->n);  // column-major, zeroed by CVODE
+  // J (n × n, zeroed first) from the user's function or, in second-order
+  // mode without one, from difference quotients of the v' rows.
+  int evaluate_jacobian(sunrealtype t, N_Vector yv, N_Vector fy, Eigen::Ref<Eigen::MatrixXd> Jm, N_Vector tmp1,
+                        N_Vector tmp2) {
+    Eigen::Map<const Eigen::VectorXd> xs(NV_DATA_S(yv), n);
     try {
-      if (s->jac) {
-        s->jac(t, xs, Jm);
+      if (jac) {
+        jac(t, xs, Jm);
       } else {
-        const int flag = s->dq_upper_rows(t, yv, fy, Jm, tmp1, tmp2);
+        const int flag = dq_upper_rows(t, yv, fy, Jm, tmp1, tmp2);
         if (flag != 0) return flag;
       }
     } catch (...) {
-      s->user_error = std::current_exception();
-      s->fail("Jacobian threw at t = %.9g", t);
+      user_error = std::current_exception();
+      fail("Jacobian threw at t = %.9g", t);
       return -1;
     }
-    if (s->opt.second_order) {
-      const int m = s->n / 2;
-      Jm.bottomRows(m).setZero();
-      Jm.bottomLeftCorner(m, m).setIdentity();
+    const Eigen::Index rows = opt.second_order ? n / 2 : n;
+    for (Eigen::Index j = 0; j < n; ++j)
+      for (Eigen::Index i = 0; i < rows; ++i)
+        if (!std::isfinite(Jm(i, j))) {
+          fail("Jacobian returned %s at (%d, %d) at t = %.9g", nan_or_inf(Jm(i, j)), static_cast<int>(i),
+               static_cast<int>(j), t);
+          return -1;
+        }
+    return 0;
+  }
+
+  static int jac_cb(sunrealtype t, N_Vector yv, N_Vector fy, SUNMatrix J, void* data, N_Vector tmp1,
+                    N_Vector tmp2, N_Vector) {
+    auto* s = static_cast<Impl*>(data);
+    Eigen::Map<Eigen::MatrixXd> Jm(SM_DATA_D(J), s->n, s->n);  // column-major, zeroed by CVODE
+    return s->evaluate_jacobian(t, yv, fy, Jm, tmp1, tmp2);
+  }
+
+  // Second-order mode: CVODE's linear-system function. Keeps the v' rows of J
+  // itself (CVODE's own copy of the whole J and its I − γJ would cost more
+  // than the half-size factorization) and writes R, Q, γ for the solver.
+  // jok: CVODE allows the old J. CVODE also asks for a new J at the first
+  // setup after a restart and after every error-test failure, where J (a
+  // function of the state, not of h) is still good: it is kept then too if
+  // younger than the usual age. Not after a Newton failure: then J is redone.
+  static int linsys_cb(sunrealtype t, N_Vector yv, N_Vector fy, SUNMatrix A, booleantype jok, booleantype* jcur,
+                       sunrealtype gamma, void* data, N_Vector tmp1, N_Vector tmp2, N_Vector) {
+    auto* s = static_cast<Impl*>(data);
+    const OdeStats c = s->cvode_counters_now();
+    const long steps = s->base.steps + c.steps;
+    const long etf = s->base.error_test_fails + c.error_test_fails;
+    const long max_age = s->opt.max_steps_between_jacobians > 0 ? s->opt.max_steps_between_jacobians : 51;
+    const bool cvode_only = s->restarted || etf != s->etf_seen;  // CVODE's reasons, not the Newton iteration's
+    Eigen::Map<const Eigen::VectorXd> xs(NV_DATA_S(yv), s->n);
+    const bool reuse = s->have_jac && (jok || (cvode_only && steps - s->steps_at_jac < max_age)) &&
+                       (!s->jac_valid || s->jac_valid(s->x_jac, xs));
+    s->restarted = false;
+    s->etf_seen = etf;
+    if (reuse) {
+      *jcur = SUNFALSE;
+    } else {
+      s->Jfull.setZero();
+      const int flag = s->evaluate_jacobian(t, yv, fy, s->Jfull, tmp1, tmp2);
+      if (flag != 0) return flag;
+      s->Jtop = s->Jfull.topRows(s->n / 2);
+      s->x_jac = xs;
+      s->have_jac = true;
+      s->steps_at_jac = steps;
+      *jcur = SUNTRUE;
     }
-    for (Eigen::Index k = 0; k < Jm.size(); ++k)
-      if (!std::isfinite(Jm.data()[k])) {
-        s->fail("Jacobian returned %s at (%d, %d) at t = %.9g", nan_or_inf(Jm.data()[k]),
-                static_cast<int>(k % s->n), static_cast<int>(k / s->n), t);
-        return -1;
-      }
+    second_order_newton_matrix(s->Jtop, gamma, A);
+    return 0;
+  }
+
+  // Error weights 1/(rtol |y_i| + atol_i) with y = tol_map(t, x).
+  static int ewt_cb(N_Vector xv, N_Vector wv, void* data) {
+    auto* s = static_cast<Impl*>(data);
+    double t = 0.0;
+    CVodeGetCurrentTime(s->mem, &t);
+    Eigen::Map<const Eigen::VectorXd> xs(NV_DATA_S(xv), s->n);
+    Eigen::Map<Eigen::VectorXd> w(NV_DATA_S(wv), s->n);
+    try {
+      s->tol_map(t, xs, s->y_tol);
+    } catch (...) {
+      s->user_error = std::current_exception();
+      s->fail("tolerance map threw at t = %.9g", t);
+      return -1;
+    }
+    for (int i = 0; i < s->n; ++i) {
+      const double atol = s->opt.atol_vector.size() ? s->opt.atol_vector[i] : s->opt.atol;
+      const double d = s->opt.rtol * std::abs(s->y_tol[i]) + atol;
+      if (!(d > 0.0) || !std::isfinite(d)) return -1;
+      w[i] = 1.0 / d;
+    }
     return 0;
   }
 
@@ -211,7 +317,8 @@ struct CvodeIntegrator::Impl {
   }
 };
 
-CvodeIntegrator::CvodeIntegrator(int n, OdeRhs rhs, OdeOptions opt, OdeJacobian jac) {
+CvodeIntegrator::CvodeIntegrator(int n, OdeRhs rhs, OdeOptions opt, OdeJacobian jac, OdeToleranceMap tol_map,
+                                 OdeJacobianValid jac_valid) {
   auto bad = [](const std::string& what) { throw std::invalid_argument("CvodeIntegrator: " + what); };
   if (n < 1) bad("n must be >= 1");
   if (!rhs) bad("rhs is empty");
@@ -229,8 +336,10 @@ CvodeIntegrator::CvodeIntegrator(int n, OdeRhs rhs, OdeOptions opt, OdeJacobian 
   if (!(opt.divergence_bound > 0.0)) bad("divergence_bound must be > 0");
   if (opt.second_order && n % 2 != 0) bad("second_order needs an even n");
   if (opt.max_steps_between_jacobians < 0) bad("max_steps_between_jacobians must be >= 0");
+  if (opt.max_steps_between_setups < 0) bad("max_steps_between_setups must be >= 0");
 
-  impl_ = std::make_unique<Impl>(n, std::move(rhs), std::move(opt), std::move(jac));
+  impl_ = std::make_unique<Impl>(n, std::move(rhs), std::move(opt), std::move(jac), std::move(tol_map),
+                                 std::move(jac_valid));
   Impl& s = *impl_;
   if (SUNContext_Create(nullptr, &s.ctx) != 0) throw std::runtime_error("CVODE setup: SUNContext_Create failed");
   s.mem = CVodeCreate(CV_BDF, s.ctx);
@@ -238,9 +347,13 @@ CvodeIntegrator::CvodeIntegrator(int n, OdeRhs rhs, OdeOptions opt, OdeJacobian 
   s.check_setup(CVodeSetErrHandlerFn(s.mem, &Impl::err_cb, &s), "CVodeSetErrHandlerFn");
   s.y = N_VMake_Serial(n, s.x.data(), s.ctx);
   if (!s.y) throw std::runtime_error("CVODE setup: N_VMake_Serial failed");
+  s.y->ops->nvwrmsnorm = wrms_norm;  // CVODE's vectors are clones of y: they inherit these
+  s.y->ops->nvwsqrsumlocal = wsqrsum_local;
   s.check_setup(CVodeInit(s.mem, &Impl::rhs_cb, 0.0, s.y), "CVodeInit");
   s.check_setup(CVodeSetUserData(s.mem, &s), "CVodeSetUserData");
-  if (s.opt.atol_vector.size() == 0) {
+  if (s.tol_map) {
+    s.check_setup(CVodeWFtolerances(s.mem, &Impl::ewt_cb), "CVodeWFtolerances");
+  } else if (s.opt.atol_vector.size() == 0) {
     s.check_setup(CVodeSStolerances(s.mem, s.opt.rtol, s.opt.atol), "CVodeSStolerances");
   } else {
     N_Vector av = N_VMake_Serial(n, s.opt.atol_vector.data(), s.ctx);  // CVODE copies it
@@ -254,7 +367,15 @@ CvodeIntegrator::CvodeIntegrator(int n, OdeRhs rhs, OdeOptions opt, OdeJacobian 
   s.LS = s.opt.second_order ? second_order_linear_solver(n / 2, s.ctx) : SUNLinSol_Dense(s.y, s.A, s.ctx);
   if (!s.LS) throw std::runtime_error("CVODE setup: creating the linear solver failed");
   s.check_setup(CVodeSetLinearSolver(s.mem, s.LS, s.A), "CVodeSetLinearSolver");
-  if (s.jac || s.opt.second_order) s.check_setup(CVodeSetJacFn(s.mem, &Impl::jac_cb), "CVodeSetJacFn");
+  if (s.opt.second_order) {
+    s.Jfull.resize(n, n);
+    s.Jtop.resize(n / 2, n);
+    s.check_setup(CVodeSetLinSysFn(s.mem, &Impl::linsys_cb), "CVodeSetLinSysFn");
+  } else if (s.jac) {
+    s.check_setup(CVodeSetJacFn(s.mem, &Impl::jac_cb), "CVodeSetJacFn");
+  }
+  if (s.opt.max_steps_between_setups > 0)
+    s.check_setup(CVodeSetLSetupFrequency(s.mem, s.opt.max_steps_between_setups), "CVodeSetLSetupFrequency");
   if (s.opt.max_steps_between_jacobians > 0)
     s.check_setup(CVodeSetJacEvalFrequency(s.mem, s.opt.max_steps_between_jacobians), "CVodeSetJacEvalFrequency");
   if (s.opt.max_step > 0.0) s.check_setup(CVodeSetMaxStep(s.mem, s.opt.max_step), "CVodeSetMaxStep");
@@ -282,6 +403,8 @@ void CvodeIntegrator::reset(double t0, const Eigen::VectorXd& x0, double initial
   s.base.error_test_fails += c.error_test_fails;
   s.base.nonlinear_conv_fails += c.nonlinear_conv_fails;
   s.base.linear_setups += c.linear_setups;
+  if (x0 != s.x) s.have_jac = false;  // a new state: the old Jacobian means nothing
+  s.restarted = true;
   s.x = x0;  // same size: no reallocation, y still wraps x
   s.t = t0;
   s.cvode_msg[0] = '\0';
@@ -302,10 +425,7 @@ void CvodeIntegrator::advance_to(double t_out) {
   s.failed = false;
   s.user_error = nullptr;
   s.cvode_msg[0] = '\0';
-  double t_stop = t_out;
-  if (s.short_step > 0.0 && !s.fresh && s.t + s.short_step < t_out) t_stop = s.t + s.short_step;
-  s.short_step = 0.0;
-  int flag = CVodeSetStopTime(s.mem, t_stop);
+  int flag = CVodeSetStopTime(s.mem, t_out);
   if (flag < 0) s.throw_failure(flag);
 
   // One internal step per call so every accepted step is checked against the bound;
@@ -330,23 +450,12 @@ void CvodeIntegrator::advance_to(double t_out) {
         throw DivergenceError(buf);
       }
     }
-    if (flag == CV_TSTOP_RETURN) {
-      if (t_stop == t_out) break;
-      t_stop = t_out;
-      flag = CVodeSetStopTime(s.mem, t_stop);
-      if (flag < 0) s.throw_failure(flag);
-    }
+    if (flag == CV_TSTOP_RETURN) break;
     if (++taken >= s.opt.max_steps)
       throw DivergenceError("CVODE: max_steps = " + std::to_string(s.opt.max_steps) + " taken before t_out = " +
                             fmt_time(t_out) + " (reached t = " + fmt_time(s.t) + ")");
   }
   s.t = t_out;  // CVODE returns exactly the stop time
-}
-
-void CvodeIntegrator::shorten_next_step(double h) {
-  if (!(h > 0.0) || !std::isfinite(h))
-    throw std::invalid_argument("CvodeIntegrator::shorten_next_step: h must be finite and > 0");
-  impl_->short_step = h;
 }
 
 int CvodeIntegrator::size() const { return impl_->n; }

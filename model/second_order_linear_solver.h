@@ -1,21 +1,30 @@
-// A direct SUNDIALS (v6) linear solver for CVODE's Newton systems when the ODE
-// is second order: x = [v; p] (m entries each) with p' = v. Then the Jacobian is
-// J = [[A_v, A_p], [I, 0]] and the Newton matrix I − γJ = [[P, Q], [−γI, I]]
-// with P = I − γA_v, Q = −γA_p, so its systems reduce to one of size m:
-//   (P + γQ) dv = b_v − Q b_p,   dp = b_p + γ dv,
-// whose LU costs an eighth of the 2m × 2m one. The solver reads P, Q and γ off
-// CVODE's dense matrix (γ = −(I − γJ)(m, 0)), so the Jacobian it is given must
-// have the lower rows [I 0] exactly; CvodeIntegrator with OdeOptions::second_order
-// guarantees that. Dimensionless: it solves whatever units the state has.
+// Half-size Newton systems for CVODE when the ODE is second order: x = [v; p]
+// (m entries each) with p' = v. The Jacobian is J = [[A_v, A_p], [I, 0]], so
+// the Newton matrix I − γJ = [[I − γA_v, −γA_p], [−γI, I]] and its systems
+// reduce to one of size m:
+//   R dv = b_v − Q b_p,   dp = b_p + γ dv,   R = I − γA_v − γ²A_p,  Q = −γA_p,
+// whose LU costs an eighth of the 2m × 2m one. CvodeIntegrator installs both
+// halves: second_order_newton_matrix() as CVODE's linear-system function writes
+// R, Q and γ into the dense 2m × 2m SUNMatrix (not I − γJ itself), and the
+// SUNDIALS (v6) linear solver below factors and solves from that layout.
+// Dimensionless: it solves whatever units the state has.
 #pragma once
 
 #include <sundials/sundials_context.h>
 #include <sundials/sundials_linearsolver.h>
+#include <sundials/sundials_matrix.h>
+
+#include <Eigen/Dense>
 
 namespace flexlab {
 
-/// A new solver for states of size 2m, to pass to CVodeSetLinearSolver with a
-/// 2m × 2m dense SUNMatrix; free it with SUNLinSolFree. nullptr if out of memory.
+/// Writes, into the 2m × 2m dense matrix A, R (top left), Q (top right) and
+/// −γ at (m, 0), from Jtop = [A_v, A_p] (m × 2m, the v' rows of J).
+void second_order_newton_matrix(const Eigen::Ref<const Eigen::MatrixXd>& Jtop, double gamma, SUNMatrix A);
+
+/// A new solver for states of size 2m that reads A as written above; pass it to
+/// CVodeSetLinearSolver with that matrix, free it with SUNLinSolFree.
+/// nullptr if out of memory.
 SUNLinearSolver second_order_linear_solver(int m, SUNContext ctx);
 
 }  // namespace flexlab
