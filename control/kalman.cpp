@@ -19,13 +19,6 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-std::string num(double v) {
-  std::ostringstream os;
-  os.precision(3);
-  os << v;
-  return os.str();
-}
-
 std::string dim_note(const char* what, Index k) {
   return std::string(what) + " " + std::to_string(k);
 }

@@ -8,6 +8,13 @@
 
 namespace flexlab {
 
+std::string num(double v, int digits) {
+  std::ostringstream os;
+  os.precision(digits);
+  os << v;
+  return os.str();
+}
+
 namespace {
 
 [[noreturn]] void fail(const char* where, const std::string& what) {
@@ -18,20 +25,13 @@ std::string dims(const Eigen::MatrixXd& M) {
   return std::to_string(M.rows()) + "x" + std::to_string(M.cols());
 }
 
-std::string num(double v) {
-  std::ostringstream os;
-  os.precision(6);
-  os << v;
-  return os.str();
-}
-
 }  // namespace
 
 void require_finite(const char* where, const char* name, const Eigen::MatrixXd& M) {
   for (Eigen::Index j = 0; j < M.cols(); ++j)
     for (Eigen::Index i = 0; i < M.rows(); ++i)
       if (!std::isfinite(M(i, j)))
-        fail(where, std::string(name) + " has a non-finite entry (" + num(M(i, j)) + ") at (" +
+        fail(where, std::string(name) + " has a non-finite entry (" + num(M(i, j), 6) + ") at (" +
                         std::to_string(i) + "," + std::to_string(j) + ")");
 }
 
@@ -69,7 +69,7 @@ void require_symmetric_psd(const char* where, const char* name, const Eigen::Mat
   const double lmag = es.eigenvalues().cwiseAbs().maxCoeff();
   if (lmin < -1e-10 * lmag)
     fail(where, std::string(name) + " must be symmetric positive semidefinite (smallest eigenvalue " +
-                    num(lmin) + ")");
+                    num(lmin, 6) + ")");
 }
 
 void require_symmetric_pd(const char* where, const char* name, const Eigen::MatrixXd& M) {
@@ -81,7 +81,7 @@ void require_symmetric_pd(const char* where, const char* name, const Eigen::Matr
   const double lmax = es.eigenvalues().maxCoeff();
   const double eps = std::numeric_limits<double>::epsilon();
   if (!(lmax > 0) || !(lmin > static_cast<double>(M.rows()) * eps * lmax))
-    fail(where, std::string(name) + " must be positive definite (smallest eigenvalue " + num(lmin) +
+    fail(where, std::string(name) + " must be positive definite (smallest eigenvalue " + num(lmin, 6) +
                     ", largest " + num(lmax) + ")");
 }
 

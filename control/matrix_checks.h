@@ -13,6 +13,9 @@
 
 namespace flexlab {
 
+/// A number in `digits` significant digits, for error messages.
+std::string num(double v, int digits = 3);
+
 /// All entries finite (no NaN, no ±Inf).
 void require_finite(const char* where, const char* name, const Eigen::MatrixXd& M);
 

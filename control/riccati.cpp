@@ -40,13 +40,6 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-std::string num(double v) {
-  std::ostringstream os;
-  os.precision(3);
-  os << v;
-  return os.str();
-}
-
 [[noreturn]] void solver_fail(const char* where, const std::string& what) {
   throw std::runtime_error(std::string(where) + ": " + what);
 }

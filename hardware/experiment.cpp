@@ -92,7 +92,7 @@ std::vector<SensorSpec> sensors_from_json(const json& c, const Mechanism& m) {
 }
 
 std::shared_ptr<Estimator> observer_from_json(const json& c, const Mechanism& m,
-                                              const LinearModel& lm, const SimRig& rig,
+                                              const LinearModel& lm,
                                               const std::vector<SensorSpec>& sensors, double Ts,
                                               Eigen::VectorXd& x0_hat) {
   if (!c.contains("observer")) return nullptr;
@@ -143,7 +143,6 @@ std::shared_ptr<Estimator> observer_from_json(const json& c, const Mechanism& m,
   kp.y_e = H * lm.equilibrium.x;
   kp.Ts = Ts;
   kp.state_labels = lm.state_labels;
-  (void)rig;
   return std::make_shared<KalmanObserver>(kp);
 }
 
@@ -154,6 +153,7 @@ struct Built {
   ErlsPlantOptions solver;
   Scenario scenario;
   std::vector<SensorSpec> sensors;
+  Eigen::VectorXd hold_torque;  // open-loop torque [N·m]; empty = the equilibrium torque
 };
 
 Built parse(const json& c, const std::string& config_dir) {
@@ -192,6 +192,25 @@ Built parse(const json& c, const std::string& config_dir) {
     throw std::invalid_argument(P + "." + e.what());
   }
   b.sensors = sensors_from_json(c, b.mech);
+  const json cc = c.value("controller", json{{"type", "open_loop"}});
+  const std::string cp = P + ".controller";
+  if (json_string(cc, "type", cp, "open_loop") != "open_loop") {
+    json_error(cp + ".type", "this build knows \"open_loop\"");
+  }
+  if (cc.contains("torque") && cc["torque"].is_array()) {
+    const int nq = b.mech.num_joints();
+    if (static_cast<int>(cc["torque"].size()) != nq) json_error(cp + ".torque", "one value per joint");
+    b.hold_torque.resize(nq);
+    for (int i = 0; i < nq; ++i) {
+      const json& v = cc["torque"][i];
+      if (!v.is_number() || !std::isfinite(v.get<double>())) {
+        json_error(cp + ".torque[" + std::to_string(i) + "]", "expected a finite number [N·m]");
+      }
+      b.hold_torque[i] = v.get<double>();
+    }
+  } else if (cc.contains("torque") && cc["torque"] != "equilibrium") {
+    json_error(cp + ".torque", "expected \"equilibrium\" or one torque per joint [N·m]");
+  }
   return b;
 }
 
@@ -304,26 +323,12 @@ ExperimentResult run_experiment(const json& c, const std::string& config_dir) {
     auto rig = std::make_shared<SimRig>(plant, rc);
     rig->reset(0.0, xe);
 
-    std::shared_ptr<Controller> ctrl;
-    const json cc = c.value("controller", json{{"type", "open_loop"}});
-    const std::string cp = P + ".controller";
-    if (json_string(cc, "type", cp, "open_loop") != "open_loop") {
-      json_error(cp + ".type", "this build knows \"open_loop\"");
-    }
-    Eigen::VectorXd tau = lm.equilibrium.torque;
-    if (cc.contains("torque") && cc["torque"].is_array()) {
-      if (static_cast<int>(cc["torque"].size()) != m.num_joints()) json_error(cp + ".torque", "one value per joint");
-      for (int i = 0; i < m.num_joints(); ++i) tau[i] = cc["torque"][i].get<double>();
-    } else if (cc.contains("torque") && cc["torque"] != "equilibrium") {
-      json_error(cp + ".torque", "expected \"equilibrium\" or one torque per joint [N·m]");
-    }
-    ctrl = std::make_shared<OpenLoopController>(tau);
-
     LoopSetup setup;
     setup.rig = rig;
-    setup.controller = ctrl;
+    setup.controller = std::make_shared<OpenLoopController>(
+        b.hold_torque.size() ? b.hold_torque : lm.equilibrium.torque);
     setup.scenario = b.scenario;
-    setup.estimator = observer_from_json(c, m, lm, *rig, b.sensors, b.scenario.Ts, setup.x0_hat);
+    setup.estimator = observer_from_json(c, m, lm, b.sensors, b.scenario.Ts, setup.x0_hat);
     ExperimentRun run;
     run.plant = kind;
     run.loop = std::make_shared<Loop>(setup);

@@ -29,8 +29,7 @@ MechanicalEnergy mechanical_energy(const Mechanism& m, const Eigen::VectorXd& x)
     const Vec12 ub = to_local(R, gather_element(m, e, u));
     const Vec12 vb = to_local(R, rd + gather_element(m, e, ud));
     const Eigen::Vector3d w = R.transpose() * B.omega;
-    Vec12 wu;
-    for (int t = 0; t < 4; ++t) wu.segment<3>(3 * t) = w.cross(ub.segment<3>(3 * t));
+    const Vec12 wu = cross_triples(w, ub);
     const Eigen::Vector3d x0 = erls_node_position(m, kin, el.node[0], el.body);
     const double L = el.mat.length;
     const Section& s = el.section;

@@ -17,15 +17,10 @@ Eigen::MatrixXd assemble_stiffness(const Mechanism& m, const Eigen::VectorXd& q)
     for (int a = 0; a < 2; ++a) {
       for (int d = 0; d < 6; ++d) idx[6 * a + d] = m.dof_to_free[6 * el.node[a] + d];
     }
-    for (int a = 0; a < 4; ++a) {
-      for (int b = 0; b < 4; ++b) {
-        const Eigen::Matrix3d Kab = R * el.mat.K.block<3, 3>(3 * a, 3 * b) * R.transpose();
-        for (int i = 0; i < 3; ++i) {
-          for (int k = 0; k < 3; ++k) {
-            const int fi = idx[3 * a + i], fk = idx[3 * b + k];
-            if (fi >= 0 && fk >= 0) K(fi, fk) += Kab(i, k);
-          }
-        }
+    const Mat12 Kg = element_to_global(R, el.mat.K);
+    for (int a = 0; a < 12; ++a) {
+      for (int b = 0; b < 12; ++b) {
+        if (idx[a] >= 0 && idx[b] >= 0) K(idx[a], idx[b]) += Kg(a, b);
       }
     }
   }

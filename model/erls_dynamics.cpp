@@ -67,14 +67,23 @@ Vec12 to_global(const Eigen::Matrix3d& R, const Vec12& v) {
   return out;
 }
 
-namespace {
-
-// ω × v for each of the four triples of a 12-vector: Ω̂ v.
 Vec12 cross_triples(const Eigen::Vector3d& w, const Vec12& v) {
   Vec12 out;
   for (int t = 0; t < 4; ++t) out.segment<3>(3 * t) = w.cross(v.segment<3>(3 * t));
   return out;
 }
+
+Mat12 element_to_global(const Eigen::Matrix3d& R, const Mat12& X) {
+  Mat12 G;
+  for (int a = 0; a < 4; ++a) {
+    for (int b = 0; b < 4; ++b) {
+      G.block<3, 3>(3 * a, 3 * b) = R * X.block<3, 3>(3 * a, 3 * b) * R.transpose();
+    }
+  }
+  return G;
+}
+
+namespace {
 
 // Ḡ(w) v = ∫ ρ Nᵀ [w]× N dV · v.
 Vec12 gyro(const BeamElementMatrices& X, const Eigen::Vector3d& w, const Vec12& v) {
@@ -181,13 +190,7 @@ void erls_mass_and_force(const Mechanism& m, const Eigen::VectorXd& x, const Erl
       const Eigen::Vector3d ak = R.transpose() * ws.kin.axis[k];
       ws.C.col(k) = to_global(R, gyro(X, ak, ub) - X.M * cross_triples(ak, ub));
     }
-    // Global element mass Tᵀ M̄ T, block by block.
-    Mat12 Mg;
-    for (int a = 0; a < 4; ++a) {
-      for (int b = 0; b < 4; ++b) {
-        Mg.block<3, 3>(3 * a, 3 * b) = R * X.M.block<3, 3>(3 * a, 3 * b) * R.transpose();
-      }
-    }
+    const Mat12 Mg = element_to_global(R, X.M);  // Tᵀ M̄ T
     ws.MS.noalias() = Mg * ws.S;
     ws.MS += ws.C;
 

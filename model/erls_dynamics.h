@@ -62,5 +62,9 @@ Vec12 gather_element(const Mechanism& m, int e, const Eigen::VectorXd& v);
 /// Element rotation R = R_body · R0 and T·v (each triple rotated by Rᵀ).
 Vec12 to_local(const Eigen::Matrix3d& R, const Vec12& v);
 Vec12 to_global(const Eigen::Matrix3d& R, const Vec12& v);
+/// Ω̂ v: each of the four triples of v crossed by w.
+Vec12 cross_triples(const Eigen::Vector3d& w, const Vec12& v);
+/// Tᵀ X T: an element-frame 12×12 matrix in the global frame, block by block.
+Mat12 element_to_global(const Eigen::Matrix3d& R, const Mat12& X);
 
 }  // namespace flexlab

@@ -7,17 +7,6 @@
 
 namespace flexlab {
 
-namespace {
-
-// Â v: each triple of v crossed by a (the rotation generator of T).
-Vec12 cross_triples(const Eigen::Vector3d& a, const Vec12& v) {
-  Vec12 out;
-  for (int t = 0; t < 4; ++t) out.segment<3>(3 * t) = a.cross(v.segment<3>(3 * t));
-  return out;
-}
-
-}  // namespace
-
 LinearModel linearize(const Mechanism& m, const Eigen::VectorXd& q,
                       const std::vector<std::string>& outputs) {
   const int nf = m.num_free();
@@ -53,17 +42,8 @@ LinearModel linearize(const Mechanism& m, const Eigen::VectorXd& q,
       node_sensitivity(m, kin, el.node[1], el.body, S.bottomRows(6).leftCols(nq));
     }
     // Element damping and stiffness in the global frame: Tᵀ X T.
-    auto to_global_matrix = [&](const Mat12& L) {
-      Mat12 G;
-      for (int a = 0; a < 4; ++a) {
-        for (int b = 0; b < 4; ++b) {
-          G.block<3, 3>(3 * a, 3 * b) = R * L.block<3, 3>(3 * a, 3 * b) * R.transpose();
-        }
-      }
-      return G;
-    };
-    const Mat12 Cg = to_global_matrix(m.alpha * X.M + m.beta * X.K);
-    const Mat12 Kg = to_global_matrix(X.K);
+    const Mat12 Cg = element_to_global(R, m.alpha * X.M + m.beta * X.K);
+    const Mat12 Kg = element_to_global(R, X.K);
 
     // Static element force h̄ = K̄ ū − ∫ρNᵀ Rᵀ g and its q-derivatives.
     const Vec12 ub = to_local(R, gather_element(m, e, ue));
