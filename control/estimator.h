@@ -24,6 +24,15 @@ class Estimator {
   virtual void update(double t, const Eigen::VectorXd& y, const Eigen::VectorXd& u_applied) = 0;
   /// Current estimate (valid at the time of the next sample after update()).
   virtual const Eigen::VectorXd& estimate() const = 0;
+  /// The estimate of x(t) that also uses the measurement y taken at t (a "current"
+  /// estimator's measurement update). A controller calls filtered(t, y), computes its
+  /// command u, then update(t, y, u), which then only predicts. Default: an estimator
+  /// without a measurement update returns estimate(), ignoring y.
+  virtual const Eigen::VectorXd& filtered(double t, const Eigen::VectorXd& y) {
+    (void)t;
+    (void)y;
+    return estimate();
+  }
   /// Names of the estimated states; default "x_hat[0]", "x_hat[1]", ...
   virtual std::vector<std::string> labels() const {
     std::vector<std::string> out;

@@ -1,5 +1,6 @@
 #include "hardware/experiment.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -7,8 +8,9 @@
 #include <numbers>
 
 #include "control/kalman.h"
-#include "control/open_loop.h"
+#include "hardware/controller_design.h"
 #include "hardware/sim_rig.h"
+#include "hardware/step_metrics.h"
 #include "model/equilibrium.h"
 #include "model/erls_plant.h"
 #include "model/json_fields.h"
@@ -29,15 +31,23 @@ namespace {
 using nlohmann::json;
 const std::string P = "experiment";
 
-MechanismOverrides overrides_from_json(const json& c) {
-  MechanismOverrides o;
-  if (!c.contains("mechanism_overrides")) return o;
-  const json& j = c["mechanism_overrides"];
-  const std::string p = P + ".mechanism_overrides";
-  o.E_scale = json_number(j, "E_scale", p, 1.0, 1e-6, 1e9);
-  o.rho_scale = json_number(j, "rho_scale", p, 1.0, 1e-6, 1e6);
-  o.length_scale = json_number(j, "length_scale", p, 1.0, 1e-3, 1e3);
-  o.elements_per_beam = static_cast<int>(json_integer(j, "elements_per_beam", p, 0, 0, 64));
+MechanismOverrides overrides_from_json(const json& c, const std::string& key, const std::string& path,
+                                       MechanismOverrides o = {}) {
+  if (!c.contains(key)) return o;
+  const json& j = c[key];
+  const std::string p = path + "." + key;
+  if (!j.is_object()) json_error(p, "expected an object");
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    static const char* known[] = {"E_scale", "rho_scale", "length_scale", "elements_per_beam",
+                                  "zero_gravity", "zero_damping"};
+    if (std::find(std::begin(known), std::end(known), it.key()) == std::end(known)) {
+      json_error(p + "." + it.key(), "unknown override");
+    }
+  }
+  o.E_scale = json_number(j, "E_scale", p, o.E_scale, 1e-6, 1e9);
+  o.rho_scale = json_number(j, "rho_scale", p, o.rho_scale, 1e-6, 1e6);
+  o.length_scale = json_number(j, "length_scale", p, o.length_scale, 1e-3, 1e3);
+  o.elements_per_beam = static_cast<int>(json_integer(j, "elements_per_beam", p, o.elements_per_beam, 0, 64));
   if (j.contains("zero_gravity")) o.zero_gravity = j["zero_gravity"].get<bool>();
   if (j.contains("zero_damping")) o.zero_damping = j["zero_damping"].get<bool>();
   return o;
@@ -146,22 +156,35 @@ std::shared_ptr<Estimator> observer_from_json(const json& c, const Mechanism& m,
   return std::make_shared<KalmanObserver>(kp);
 }
 
+// One controller/plant variant of an experiment (a sweep point, a perturbed plant).
+struct Variant {
+  std::string label;             // "" for the single run of an experiment without variants
+  json controller;               // the merged controller spec
+  MechanismOverrides plant;      // the plant's overrides (on top of mechanism_overrides)
+  double Ts = 0;                 // the loop period
+};
+
 struct Built {
+  std::string mech_file;
+  MechanismOverrides overrides;
   Mechanism mech;
   Eigen::VectorXd q0;
   std::vector<std::string> plants;
   ErlsPlantOptions solver;
   Scenario scenario;
   std::vector<SensorSpec> sensors;
-  Eigen::VectorXd hold_torque;  // open-loop torque [N·m]; empty = the equilibrium torque
+  double torque_limit = 0;       // rig saturation [N·m], 0 = none
+  std::vector<Variant> variants;
 };
 
 Built parse(const json& c, const std::string& config_dir) {
   if (!c.is_object()) json_error(P, "expected an object");
   Built b;
   const std::string mech_file = json_string(c, "mechanism", P);
+  b.mech_file = config_dir + "/" + mech_file;
+  b.overrides = overrides_from_json(c, "mechanism_overrides", P);
   try {
-    b.mech = load_mechanism(config_dir + "/" + mech_file, overrides_from_json(c));
+    b.mech = load_mechanism(b.mech_file, b.overrides);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(P + ".mechanism (" + mech_file + "): " + e.what());
   }
@@ -192,24 +215,33 @@ Built parse(const json& c, const std::string& config_dir) {
     throw std::invalid_argument(P + "." + e.what());
   }
   b.sensors = sensors_from_json(c, b.mech);
-  const json cc = c.value("controller", json{{"type", "open_loop"}});
-  const std::string cp = P + ".controller";
-  if (json_string(cc, "type", cp, "open_loop") != "open_loop") {
-    json_error(cp + ".type", "this build knows \"open_loop\"");
-  }
-  if (cc.contains("torque") && cc["torque"].is_array()) {
-    const int nq = b.mech.num_joints();
-    if (static_cast<int>(cc["torque"].size()) != nq) json_error(cp + ".torque", "one value per joint");
-    b.hold_torque.resize(nq);
-    for (int i = 0; i < nq; ++i) {
-      const json& v = cc["torque"][i];
-      if (!v.is_number() || !std::isfinite(v.get<double>())) {
-        json_error(cp + ".torque[" + std::to_string(i) + "]", "expected a finite number [N·m]");
+  b.torque_limit = json_number(c, "torque_limit", P, 0.0, 0.0);
+  const json base = c.value("controller", json{{"type", "open_loop"}});
+  if (!base.is_object()) json_error(P + ".controller", "expected an object");
+  const MechanismOverrides plant0 = overrides_from_json(c, "plant_overrides", P, b.overrides);
+  if (!c.contains("variants")) {
+    b.variants.push_back({"", base, plant0, b.scenario.Ts});
+  } else {
+    const json& vs = c["variants"];
+    if (!vs.is_array() || vs.empty()) json_error(P + ".variants", "expected a non-empty array");
+    for (std::size_t i = 0; i < vs.size(); ++i) {
+      const std::string vp = P + ".variants[" + std::to_string(i) + "]";
+      Variant v;
+      v.label = json_string(vs[i], "label", vp);
+      v.controller = base;
+      // A variant's controller patches the base one, or replaces it when it names another type.
+      if (vs[i].contains("controller")) {
+        const json& vc = vs[i]["controller"];
+        if (vc.is_object() && vc.contains("type") && vc["type"] != base.value("type", json())) {
+          v.controller = vc;
+        } else {
+          v.controller.merge_patch(vc);
+        }
       }
-      b.hold_torque[i] = v.get<double>();
+      v.plant = overrides_from_json(vs[i], "plant_overrides", vp, plant0);
+      v.Ts = json_number(vs[i], "Ts", vp, b.scenario.Ts, 1e-6, 1.0);
+      b.variants.push_back(std::move(v));
     }
-  } else if (cc.contains("torque") && cc["torque"] != "equilibrium") {
-    json_error(cp + ".torque", "expected \"equilibrium\" or one torque per joint [N·m]");
   }
   return b;
 }
@@ -294,13 +326,60 @@ json observer_report(const json& spec, const Mechanism& m, const Eigen::VectorXd
   return out;
 }
 
+json step_report(const json& spec, const Mechanism& m, const LinearModel& lm, const ExperimentRun& r,
+                 const Scenario& s) {
+  json out = json::object();
+  const Recorder& rec = r.loop->recorder();
+  const long n = rec.samples();
+  if (n < 2 || s.reference.empty()) return out;
+  const std::string sig = spec.value("signal", "q");
+  state_of(m, sig, P + ".report.step.signal");
+  const double tol = spec.value("tolerance", 0.02);
+  const double t_step = s.reference.front().t;
+  const double y0 = reference_at(s, 0.0)[0];
+  const double y1 = s.reference.back().value[0];
+  const Eigen::VectorXd t = rec.column("t");
+  const Eigen::VectorXd y = rec.column("true." + sig);
+  const StepMetrics sm = step_metrics(t, y, t_step, y0, y1, tol);
+  out["signal"] = sig;
+  out["step_deg"] = (y1 - y0) * 180.0 / std::numbers::pi;
+  out["rise_time_s"] = sm.rise_time;
+  out["settling_time_s"] = sm.settling_time;
+  out["settling_tolerance"] = tol;
+  out["overshoot_percent"] = sm.overshoot_percent;
+  out["final_error_deg"] = sm.final_error * 180.0 / std::numbers::pi;
+  const Eigen::VectorXd tau = rec.column("tau.0");
+  const double te = lm.equilibrium.torque[0];
+  out["torque_min"] = tau.minCoeff();
+  out["torque_max"] = tau.maxCoeff();
+  out["peak_abs_torque"] = tau.cwiseAbs().maxCoeff();
+  out["peak_torque_deviation"] = (tau.array() - te).abs().maxCoeff();
+  for (const auto& v : spec.value("vibration", json::array())) {
+    const std::string l = v.get<std::string>();
+    state_of(m, l, P + ".report.step.vibration");
+    const DecayMetrics dm = decay_metrics(t, rec.column("true." + l), t_step, spec.value("decay_fraction", 0.05));
+    out["vibration"][l] = {{"peak_m_or_rad", dm.peak}, {"decay_time_s", dm.decay_time}};
+  }
+  if (rec.has_column("ctrl.mpc.solve_us")) {
+    const Eigen::VectorXd us = rec.column("ctrl.mpc.solve_us");
+    Eigen::VectorXd sorted = us;
+    std::sort(sorted.data(), sorted.data() + sorted.size());
+    out["mpc_solve_us_median"] = sorted[sorted.size() / 2];
+    out["mpc_solve_us_max"] = sorted[sorted.size() - 1];
+    const Eigen::VectorXd st = rec.column("ctrl.mpc.status");
+    out["mpc_failed_periods"] = (st.array() != 0).count();
+  }
+  return out;
+}
+
 }  // namespace
 
 ExperimentResult run_experiment(const json& c, const std::string& config_dir) {
   Built b = parse(c, config_dir);
   const Mechanism& m = b.mech;
-  const LinearModel lm = linearize(m, b.q0);
+  const LinearModel lm = linearize(m, b.q0);  // the design model (nominal mechanism)
   const Eigen::VectorXd& xe = lm.equilibrium.x;
+  const int nq = m.num_joints();
 
   ExperimentResult res;
   res.name = json_string(c, "name", P);
@@ -309,33 +388,85 @@ ExperimentResult run_experiment(const json& c, const std::string& config_dir) {
   res.summary["mechanism"] = m.name;
   res.summary["q0_rad"] = std::vector<double>(b.q0.data(), b.q0.data() + b.q0.size());
   res.summary["equilibrium_torque"] =
-      std::vector<double>(lm.equilibrium.torque.data(), lm.equilibrium.torque.data() + m.num_joints());
+      std::vector<double>(lm.equilibrium.torque.data(), lm.equilibrium.torque.data() + nq);
 
-  for (const std::string& kind : b.plants) {
+  // Every controller is designed before anything runs, so a bad variant fails the
+  // whole config up front with its field named.
+  std::vector<int> measured;
+  for (const auto& sp : b.sensors) measured.push_back(sp.state_index);
+  if (measured.empty()) {
+    for (int i = 0; i < static_cast<int>(xe.size()); ++i) measured.push_back(i);
+  }
+  struct Planned {
+    const Variant* v;
+    std::string plant;
+    std::shared_ptr<Controller> controller;
+  };
+  std::vector<Planned> plan;
+  for (std::size_t vi = 0; vi < b.variants.size(); ++vi) {
+    const Variant& v = b.variants[vi];
+    const std::string path =
+        v.label.empty() ? P + ".controller" : P + ".variants[" + std::to_string(vi) + "].controller";
+    DesignContext ctx{&m, &lm, v.Ts, measured};
+    for (const std::string& kind : b.plants) {
+      // A fresh controller per run: controllers keep state.
+      plan.push_back({&v, kind, design_controller(v.controller, ctx, path)});
+    }
+  }
+
+  for (Planned& pl : plan) {
+    const Variant& v = *pl.v;
+    const std::string& kind = pl.plant;
+    // The plant may differ from the design model (robustness): its own mechanism,
+    // started at its own equilibrium at q0.
     std::shared_ptr<Plant> plant;
+    Eigen::VectorXd x0 = xe;
+    const bool perturbed = v.plant.E_scale != b.overrides.E_scale || v.plant.rho_scale != b.overrides.rho_scale ||
+                           v.plant.length_scale != b.overrides.length_scale ||
+                           v.plant.elements_per_beam != b.overrides.elements_per_beam ||
+                           v.plant.zero_gravity != b.overrides.zero_gravity ||
+                           v.plant.zero_damping != b.overrides.zero_damping;
     if (kind == "nonlinear") {
-      plant = std::make_shared<ErlsPlant>(m, b.solver);
+      if (perturbed) {
+        const Mechanism pm = load_mechanism(b.mech_file, v.plant);
+        if (pm.state_labels() != m.state_labels()) {
+          throw std::invalid_argument(P + ".plant_overrides: the plant must keep the design model's mesh");
+        }
+        x0 = static_equilibrium(pm, b.q0).x;
+        plant = std::make_shared<ErlsPlant>(pm, b.solver);
+      } else {
+        plant = std::make_shared<ErlsPlant>(m, b.solver);
+      }
     } else {
-      plant = std::make_shared<LinearPlant>(lm, m.tip_node + 1);
+      if (perturbed) {
+        const Mechanism pm = load_mechanism(b.mech_file, v.plant);
+        const LinearModel plm = linearize(pm, b.q0);
+        x0 = plm.equilibrium.x;
+        plant = std::make_shared<LinearPlant>(plm, pm.tip_node + 1);
+      } else {
+        plant = std::make_shared<LinearPlant>(lm, m.tip_node + 1);
+      }
     }
     SimRigConfig rc;
     rc.sensors = b.sensors;
+    if (b.torque_limit > 0) rc.torque_limit = Eigen::VectorXd::Constant(nq, b.torque_limit);
     auto rig = std::make_shared<SimRig>(plant, rc);
-    rig->reset(0.0, xe);
+    rig->reset(0.0, x0);
 
     LoopSetup setup;
     setup.rig = rig;
-    setup.controller = std::make_shared<OpenLoopController>(
-        b.hold_torque.size() ? b.hold_torque : lm.equilibrium.torque);
+    setup.controller = pl.controller;
     setup.scenario = b.scenario;
-    setup.estimator = observer_from_json(c, m, lm, b.sensors, b.scenario.Ts, setup.x0_hat);
+    setup.scenario.Ts = v.Ts;
+    setup.estimator = observer_from_json(c, m, lm, b.sensors, v.Ts, setup.x0_hat);
     ExperimentRun run;
-    run.plant = kind;
+    run.plant = v.label.empty() ? kind : v.label + "_" + kind;
     run.loop = std::make_shared<Loop>(setup);
     const auto t0 = std::chrono::steady_clock::now();
     run.result = run.loop->run_batch();
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    json rs = {{"plant", kind}, {"ok", run.result.ok}, {"error", run.result.error},
+    json rs = {{"run", run.plant}, {"plant", kind}, {"variant", v.label}, {"controller", v.controller},
+               {"Ts", v.Ts}, {"ok", run.result.ok}, {"error", run.result.error},
                {"samples", run.result.samples}, {"t_end", run.result.t_end},
                {"wall_time_s", wall},
                {"real_time_factor", wall > 0 ? run.result.t_end / wall : 0.0}};
@@ -351,6 +482,11 @@ ExperimentResult run_experiment(const json& c, const std::string& config_dir) {
     if (rep.contains("observer")) {
       for (const auto& r : res.runs) {
         res.summary["observer"][r.plant] = observer_report(rep["observer"], m, xe, r, b.scenario);
+      }
+    }
+    if (rep.contains("step")) {
+      for (const auto& r : res.runs) {
+        res.summary["step"][r.plant] = step_report(rep["step"], m, lm, r, b.scenario);
       }
     }
   }

@@ -1,24 +1,17 @@
 #include "hardware/loop.h"
 
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
+#include <limits>
 #include <exception>
 #include <stdexcept>
 #include <utility>
 
 #include "control/estimator.h"
+#include "control/matrix_checks.h"
 
 namespace flexlab {
-
-namespace {
-
-std::string num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
-}
-
-}  // namespace
 
 Loop::Loop(LoopSetup setup)
     : rig_(std::move(setup.rig)),
@@ -27,6 +20,10 @@ Loop::Loop(LoopSetup setup)
       clock_(std::move(setup.clock)),
       scenario_(std::move(setup.scenario)),
       x0_hat_(std::move(setup.x0_hat)) {
+  bumpless_.T = setup.bumpless_time_constant;
+  if (!(bumpless_.T >= 0) || !std::isfinite(bumpless_.T)) {
+    throw std::invalid_argument("loop.bumpless_time_constant: must be a finite number >= 0");
+  }
   if (!rig_) throw std::invalid_argument("loop.rig: required");
   if (!controller_) throw std::invalid_argument("loop.controller: required");
   if (!clock_) clock_ = std::make_shared<BatchClock>();
@@ -87,8 +84,43 @@ void Loop::start() {
   // Labels may depend on the reset (e.g. an estimator sized by x0_hat).
   recorder_ = Recorder(make_layout(), n_);
   has_true_state_ = !recorder_.layout().true_state.empty();
+  signal_map_.clear();
+  for (std::size_t i = 0; i < recorder_.layout().controller_signals.size(); ++i) {
+    signal_map_.push_back(static_cast<int>(i));
+  }
+  signals_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(signal_map_.size()));
   clock_->start(t0_);
   started_ = true;
+}
+
+void Loop::replace_controller(std::shared_ptr<Controller> next) {
+  if (!next) throw std::invalid_argument("loop.replace_controller: no controller given");
+  if (next->num_actuators() != num_actuators_) {
+    throw std::invalid_argument("loop.replace_controller: controller '" + next->name() + "' has " +
+                                std::to_string(next->num_actuators()) + " actuators but the rig has " +
+                                std::to_string(num_actuators_));
+  }
+  std::lock_guard<std::mutex> lock(pending_mutex_);
+  pending_ = std::move(next);
+}
+
+void Loop::take_pending_controller(double t) {
+  std::shared_ptr<Controller> next;
+  {
+    std::lock_guard<std::mutex> lock(pending_mutex_);
+    next.swap(pending_);
+  }
+  if (!next) return;
+  next->reset(t);
+  controller_ = std::move(next);
+  ++switches_;
+  blend_next_ = last_command_.size() == num_actuators_;
+  const auto& cols = recorder_.layout().controller_signals;
+  signal_map_.clear();
+  for (const std::string& l : controller_->signal_labels()) {
+    const auto it = std::find(cols.begin(), cols.end(), l);
+    signal_map_.push_back(it == cols.end() ? -1 : static_cast<int>(it - cols.begin()));
+  }
 }
 
 bool Loop::step() {
@@ -101,6 +133,9 @@ bool Loop::step() {
       start();
       t = t0_ + tau;
     }
+    phase = "controller switch";
+    if (started_ && k_ > 0) take_pending_controller(t);
+
     phase = "rig.read";
     const Measurement m = rig_->read();
 
@@ -108,7 +143,7 @@ bool Loop::step() {
     const Eigen::VectorXd r = reference_at(scenario_, tau);
 
     phase = "controller.update";
-    const Eigen::VectorXd u = controller_->update(t, m.y, r);
+    Eigen::VectorXd u = controller_->update(t, m.y, r);
     if (u.size() != num_actuators_) {
       throw std::runtime_error("controller '" + controller_->name() + "' returned " +
                                std::to_string(u.size()) + " values for " +
@@ -118,6 +153,13 @@ bool Loop::step() {
       throw std::runtime_error("controller '" + controller_->name() +
                                "' returned a non-finite command");
     }
+    if (blend_next_) {
+      u = bumpless_.start(t, last_command_, u);
+      blend_next_ = false;
+    } else {
+      u = bumpless_.apply(t, u);
+    }
+    last_command_ = u;
 
     phase = "rig.write";
     const Eigen::VectorXd d = disturbance_torque_at(scenario_, tau, num_actuators_);
@@ -133,7 +175,16 @@ bool Loop::step() {
 
     phase = "record";
     const Eigen::VectorXd x = has_true_state_ ? rig_->true_state() : Eigen::VectorXd();
-    const Eigen::VectorXd signals = controller_->signals();
+    const Eigen::VectorXd own = controller_->signals();
+    if (switches_ == 0 && own.size() == signals_.size()) {
+      signals_ = own;
+    } else {
+      signals_.setConstant(std::numeric_limits<double>::quiet_NaN());
+      for (std::size_t i = 0; i < signal_map_.size() && i < static_cast<std::size_t>(own.size()); ++i) {
+        if (signal_map_[i] >= 0) signals_[signal_map_[i]] = own[static_cast<Eigen::Index>(i)];
+      }
+    }
+    const Eigen::VectorXd& signals = signals_;
     RecordedSample s;
     s.t = t;
     s.true_state = has_true_state_ ? &x : nullptr;
@@ -157,7 +208,7 @@ bool Loop::step() {
   } catch (const std::exception& e) {
     failed_ = true;
     result_.ok = false;
-    result_.error = std::string(phase) + "(" + num(t) + "): " + e.what();
+    result_.error = std::string(phase) + "(" + num(t, 10) + "): " + e.what();
   }
   try {
     result_.t_end = rig_->time();

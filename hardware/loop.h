@@ -15,6 +15,14 @@
 //             (the estimator is predictive, so x̂_k — taken before update — is
 //             its estimate of the state at t_k, aligned with true.* in the row)
 //   rig.advance_to(t_{k+1});  clock.wait_until(t_{k+1})
+// Switching controllers (live retuning): replace_controller() may be called from
+// any thread while the Loop runs; the new controller (already designed — the
+// expensive part stays off the control path) takes over at the start of the next
+// period: it is reset at t_k and its commands are blended in by BumplessTransfer
+// (control/bumpless.h), so the command at the switch equals the previous one. Its
+// signals are recorded under the run's original ctrl.* columns by label (NaN where
+// it has no such signal). A controller with the wrong actuator count is refused at
+// once (std::invalid_argument) and the old one keeps running.
 // Any exception inside a period (DivergenceError from the plant, a rejected
 // input, a non-finite command) ends the run: the samples recorded so far are
 // kept (sample k is kept if it failed only while advancing to t_{k+1}) and
@@ -23,8 +31,11 @@
 
 #include <Eigen/Dense>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <vector>
 
+#include "control/bumpless.h"
 #include "control/controller.h"
 #include "hardware/clock.h"
 #include "hardware/recorder.h"
@@ -43,6 +54,7 @@ struct LoopSetup {
   std::shared_ptr<Estimator> estimator{};  // optional: recorded as est.<label>
   Eigen::VectorXd x0_hat{};              // estimator's x̂(t0); empty = zeros of labels().size()
   std::shared_ptr<Clock> clock{};        // empty = BatchClock (as fast as possible)
+  double bumpless_time_constant = 0.05;  // [s] blend of a switched-in controller (0 = none)
 };
 
 struct LoopResult {
@@ -80,10 +92,15 @@ class Loop {
   const Scenario& scenario() const { return scenario_; }
   Rig& rig() { return *rig_; }
   Controller& controller() { return *controller_; }
+  /// Hands the Loop a new controller for the next period (thread-safe; see above).
+  void replace_controller(std::shared_ptr<Controller> next);
+  /// Controller switches done so far.
+  long controller_switches() const { return switches_; }
   Clock& clock() { return *clock_; }
 
  private:
   void start();
+  void take_pending_controller(double t);
   RecorderLayout make_layout() const;
 
   std::shared_ptr<Rig> rig_;
@@ -93,6 +110,14 @@ class Loop {
   Scenario scenario_;
   Eigen::VectorXd x0_hat_;
   Recorder recorder_;
+  std::mutex pending_mutex_;
+  std::shared_ptr<Controller> pending_;
+  BumplessTransfer bumpless_;
+  bool blend_next_ = false;
+  long switches_ = 0;
+  Eigen::VectorXd last_command_;
+  std::vector<int> signal_map_;  // controller signal i → recorded ctrl column (−1: none)
+  Eigen::VectorXd signals_;      // recorded ctrl.* values, in the run's layout
   int num_actuators_ = 0;
   bool has_true_state_ = false;
   bool started_ = false;

@@ -1,0 +1,69 @@
+#include "control/state_feedback.h"
+
+#include <stdexcept>
+
+#include "control/matrix_checks.h"
+
+namespace flexlab {
+
+StateFeedbackController::StateFeedbackController(StateFeedbackParams p) : p_(std::move(p)) {
+  const char* w = "state_feedback";
+  const Eigen::Index m = p_.K.rows(), n = p_.K.cols(), nr = p_.r_e.size();
+  if (m < 1 || n < 1) throw std::invalid_argument("state_feedback.K: empty");
+  require_finite(w, "K", p_.K);
+  require_size(w, "x_e", p_.x_e, n, "one per state (columns of K)");
+  require_size(w, "u_e", p_.u_e, m, "one per input (rows of K)");
+  require_shape(w, "Nx", p_.Nx, n, nr, "states × references");
+  require_shape(w, "Nu", p_.Nu, m, nr, "inputs × references");
+  for (const auto* v : {&p_.x_e, &p_.u_e, &p_.r_e}) require_finite(w, "operating point", *v);
+  require_finite(w, "Nx", p_.Nx);
+  require_finite(w, "Nu", p_.Nu);
+  if (p_.u_min.size() == 0) p_.u_min = Eigen::VectorXd::Constant(m, -1e300);
+  if (p_.u_max.size() == 0) p_.u_max = Eigen::VectorXd::Constant(m, 1e300);
+  require_size(w, "u_min", p_.u_min, m, "one per input");
+  require_size(w, "u_max", p_.u_max, m, "one per input");
+  for (Eigen::Index i = 0; i < m; ++i) {
+    if (!(p_.u_min[i] < p_.u_max[i])) {
+      throw std::invalid_argument("state_feedback.u_min[" + std::to_string(i) +
+                                  "]: must be < u_max (" + num(p_.u_min[i]) + " vs " +
+                                  num(p_.u_max[i]) + ")");
+    }
+  }
+  dx_.resize(n);
+  u_.resize(m);
+}
+
+void StateFeedbackController::reset(double t0) {
+  if (p_.estimator) p_.estimator->reset(t0, p_.x_e);
+  saturated_ = 0;
+}
+
+Eigen::VectorXd StateFeedbackController::update(double t, const Eigen::VectorXd& y,
+                                                const Eigen::VectorXd& reference) {
+  const Eigen::Index n = p_.K.cols(), nr = p_.r_e.size();
+  if (reference.size() != nr) {
+    throw std::invalid_argument(p_.name + ": reference has " + std::to_string(reference.size()) +
+                                " entries, expected " + std::to_string(nr));
+  }
+  if (p_.estimator) {
+    dx_ = p_.estimator->filtered(t, y);
+    if (dx_.size() != n) throw std::invalid_argument(p_.name + ": estimator size mismatch");
+  } else {
+    if (y.size() != n) {
+      throw std::invalid_argument(p_.name + ": full-state feedback needs all " +
+                                  std::to_string(n) + " states measured, the rig gives " +
+                                  std::to_string(y.size()));
+    }
+    dx_ = y;
+  }
+  const Eigen::VectorXd rt = reference - p_.r_e;
+  dx_ -= p_.x_e + p_.Nx * rt;
+  u_ = p_.u_e + p_.Nu * rt - p_.K * dx_;
+  const Eigen::VectorXd raw = u_;
+  u_ = u_.cwiseMax(p_.u_min).cwiseMin(p_.u_max);
+  saturated_ = (raw - u_).cwiseAbs().maxCoeff() > 0 ? 1.0 : 0.0;
+  if (p_.estimator) p_.estimator->update(t, y, u_);
+  return u_;
+}
+
+}  // namespace flexlab

@@ -1,0 +1,55 @@
+// StateFeedbackController: a static state-feedback law about an operating point —
+// LQR with the full state measured (H = I, as in thesis ch. 3) or LQG with an
+// estimator in the loop.
+//
+//     r̃ = r − r_e,   x_ref = x_e + Nx r̃,   u_ref = u_e + Nu r̃,
+//     u = clamp(u_ref − K (x − x_ref), u_min, u_max),
+// x the measured full state (y = x) or, with an estimator, its predictive estimate
+// x̂(t_k) (the estimator is then updated with y_k and the command u_k). Nx, Nu map a
+// reference to the model's steady state (steady_state_target.h), so a step in r moves
+// the set-point state and the feed-forward torque together. Units: the model's (SI):
+// x as the plant state, u [N·m], r the referenced outputs' units (rad).
+#pragma once
+
+#include <Eigen/Dense>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "control/controller.h"
+#include "control/estimator.h"
+
+namespace flexlab {
+
+struct StateFeedbackParams {
+  std::string name = "lqr";
+  Eigen::MatrixXd K;          // m×n gain, u = −K Δx
+  Eigen::VectorXd x_e, u_e;   // operating point (n, m)
+  Eigen::VectorXd r_e;        // reference at the operating point (nr)
+  Eigen::MatrixXd Nx, Nu;     // n×nr, m×nr: reference → set-point state / input
+  Eigen::VectorXd u_min, u_max;  // absolute command limits (m); empty = none
+  std::shared_ptr<Estimator> estimator{};  // empty: y is the full state
+};
+
+class StateFeedbackController final : public Controller {
+ public:
+  /// Validates shapes, finiteness and u_min < u_max (std::invalid_argument naming the field).
+  explicit StateFeedbackController(StateFeedbackParams p);
+
+  std::string name() const override { return p_.name; }
+  int num_actuators() const override { return static_cast<int>(p_.K.rows()); }
+  void reset(double t0) override;
+  Eigen::VectorXd update(double t, const Eigen::VectorXd& y,
+                         const Eigen::VectorXd& reference) override;
+  std::vector<std::string> signal_labels() const override { return {p_.name + ".saturated"}; }
+  Eigen::VectorXd signals() const override { return Eigen::VectorXd::Constant(1, saturated_); }
+
+  const StateFeedbackParams& params() const { return p_; }
+
+ private:
+  StateFeedbackParams p_;
+  Eigen::VectorXd dx_, u_;
+  double saturated_ = 0;
+};
+
+}  // namespace flexlab

@@ -1,0 +1,399 @@
+#include "hardware/controller_design.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "control/discrete_kalman.h"
+#include "control/discretize.h"
+#include "control/eigenvalues.h"
+#include "control/kalman.h"
+#include "control/matrix_checks.h"
+#include "control/mpc_controller.h"
+#include "control/open_loop.h"
+#include "control/riccati.h"
+#include "control/state_feedback.h"
+#include "control/steady_state_target.h"
+#include "model/json_fields.h"
+
+namespace flexlab {
+
+namespace {
+
+using nlohmann::json;
+
+int state_index(const Mechanism& m, const std::string& label, const std::string& path) {
+  const int k = m.state_index(label);
+  if (k < 0) json_error(path, "unknown state \"" + label + "\" (use u7 … u30, q, du7 …, dq)");
+  return k;
+}
+
+// A positive-definite scalar weight or a diagonal given as one number per input.
+Eigen::MatrixXd input_weight(const json& s, const std::string& key, const std::string& path,
+                             int m, double fallback, bool strictly_positive) {
+  Eigen::MatrixXd W = Eigen::MatrixXd::Identity(m, m) * fallback;
+  if (!s.contains(key)) return W;
+  const json& v = s[key];
+  const std::string p = path + "." + key;
+  auto check = [&](const json& x, const std::string& pp) {
+    if (!x.is_number() || !std::isfinite(x.get<double>())) json_error(pp, "expected a finite number");
+    const double d = x.get<double>();
+    if (strictly_positive ? !(d > 0) : !(d >= 0)) json_error(pp, strictly_positive ? "must be > 0" : "must be ≥ 0");
+    return d;
+  };
+  if (v.is_array()) {
+    if (static_cast<int>(v.size()) != m) json_error(p, "expected " + std::to_string(m) + " values, one per input");
+    for (int i = 0; i < m; ++i) W(i, i) = check(v[i], p + "[" + std::to_string(i) + "]");
+  } else {
+    W.diagonal().setConstant(check(v, p));
+  }
+  return W;
+}
+
+// Diagonal state weight over the groups u, du, q, dq with per-label overrides.
+Eigen::VectorXd state_weights(const json& w, const std::string& path, const Mechanism& m, int n) {
+  const int nf = m.num_free(), nq = m.num_joints();
+  Eigen::VectorXd d(n);
+  const double wu = json_number(w, "u", path, 0.0, 0.0), wdu = json_number(w, "du", path, 0.0, 0.0);
+  const double wq = json_number(w, "q", path, 0.0, 0.0), wdq = json_number(w, "dq", path, 0.0, 0.0);
+  // Layout [u̇ (nf), q̇ (nq), u (nf), q (nq)].
+  d.segment(0, nf).setConstant(wdu);
+  d.segment(nf, nq).setConstant(wdq);
+  d.segment(nf + nq, nf).setConstant(wu);
+  d.segment(2 * nf + nq, nq).setConstant(wq);
+  if (w.contains("overrides")) {
+    const json& o = w["overrides"];
+    if (!o.is_object()) json_error(path + ".overrides", "expected {\"label\": weight}");
+    for (auto it = o.begin(); it != o.end(); ++it) {
+      const std::string p = path + ".overrides." + it.key();
+      const int k = state_index(m, it.key(), p);
+      if (!it->is_number() || !std::isfinite(it->get<double>()) || it->get<double>() < 0) {
+        json_error(p, "expected a finite number ≥ 0");
+      }
+      d[k] = it->get<double>();
+    }
+  }
+  for (auto it = w.begin(); it != w.end(); ++it) {
+    const std::string& k = it.key();
+    if (k != "u" && k != "du" && k != "q" && k != "dq" && k != "overrides") {
+      json_error(path + "." + k, "unknown weight group (use u, du, q, dq, overrides)");
+    }
+  }
+  return d;
+}
+
+Eigen::VectorXd torque_vector(const json& v, const std::string& path, int m) {
+  Eigen::VectorXd t(m);
+  if (v.is_number()) {
+    t.setConstant(v.get<double>());
+  } else if (v.is_array() && static_cast<int>(v.size()) == m) {
+    for (int i = 0; i < m; ++i) {
+      if (!v[i].is_number()) json_error(path + "[" + std::to_string(i) + "]", "expected a number [N·m]");
+      t[i] = v[i].get<double>();
+    }
+  } else {
+    json_error(path, "expected a number or one value per joint [N·m]");
+  }
+  if (!t.allFinite()) json_error(path, "must be finite");
+  return t;
+}
+
+// Selection matrix of the rig's measurements (rows of the identity).
+Eigen::MatrixXd measurement_matrix(const DesignContext& ctx, int n, const std::string& path) {
+  if (ctx.measured_states.empty()) json_error(path, "the rig measures nothing");
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(ctx.measured_states.size()), n);
+  for (std::size_t i = 0; i < ctx.measured_states.size(); ++i) {
+    const int k = ctx.measured_states[i];
+    if (k < 0 || k >= n) json_error(path, "measurement " + std::to_string(i) + " is not a plant state");
+    H(static_cast<Eigen::Index>(i), k) = 1.0;
+  }
+  return H;
+}
+
+Eigen::MatrixXd noise_variances(const json& e, const std::string& path, Eigen::Index ny) {
+  const json& rn = json_require(e, "measurement_noise", path);
+  const std::string p = path + ".measurement_noise";
+  if (!rn.is_array() || static_cast<Eigen::Index>(rn.size()) != ny) {
+    json_error(p, "expected " + std::to_string(ny) + " variances, one per sensor");
+  }
+  Eigen::MatrixXd Rn = Eigen::MatrixXd::Zero(ny, ny);
+  for (Eigen::Index i = 0; i < ny; ++i) {
+    const json& v = rn[static_cast<std::size_t>(i)];
+    if (!v.is_number() || !std::isfinite(v.get<double>()) || !(v.get<double>() > 0)) {
+      json_error(p + "[" + std::to_string(i) + "]", "must be a finite number > 0");
+    }
+    Rn(i, i) = v.get<double>();
+  }
+  return Rn;
+}
+
+bool sampled_loop_stable(const Eigen::MatrixXd& Ad, const Eigen::MatrixXd& Bd, const Eigen::MatrixXd& K) {
+  const Eigen::VectorXcd z = eigenvalues(Ad - Bd * K);
+  return z.cwiseAbs().maxCoeff() < 1.0;
+}
+
+StateSpace torque_model(const LinearModel& lm, int nq) {
+  StateSpace s;
+  s.A = lm.F;
+  s.B = lm.G.leftCols(nq);
+  s.C = Eigen::MatrixXd::Identity(lm.F.rows(), lm.F.rows());
+  s.D = Eigen::MatrixXd::Zero(lm.F.rows(), nq);
+  return s;
+}
+
+std::shared_ptr<Controller> design_lqr(const json& s, const DesignContext& ctx, const std::string& path) {
+  const Mechanism& mech = *ctx.mechanism;
+  const LinearModel& lm = *ctx.model;
+  const int n = static_cast<int>(lm.F.rows()), nq = mech.num_joints();
+  const Eigen::VectorXd qd = state_weights(json_require(s, "weights", path), path + ".weights", mech, n);
+  const Eigen::MatrixXd R = input_weight(s, "R", path, nq, 1.0, true);
+  const bool discrete = s.value("discrete", false);
+  const double limit = json_number(s, "torque_limit", path, 20.0, 1e-9);
+  const StateSpace ct = torque_model(lm, nq);
+  const StateSpace dt = c2d_zoh(ct, ctx.Ts);
+  LqrGain g;
+  try {
+    g = discrete ? dlqr(dt.A, dt.B, Eigen::MatrixXd(qd.asDiagonal()), R)
+                 : lqr(ct.A, ct.B, Eigen::MatrixXd(qd.asDiagonal()), R);
+  } catch (const std::exception& e) {
+    json_error(path + ".weights", std::string("no LQR gain: ") + e.what());
+  }
+  if (!sampled_loop_stable(dt.A, dt.B, g.K)) {
+    json_error(path + ".weights", "the gain does not stabilize the loop sampled at Ts = " + num(ctx.Ts) +
+                                      " s (try \"discrete\": true or a larger R)");
+  }
+  StateFeedbackParams p;
+  p.name = s.contains("estimator") ? "lqg" : "lqr";
+  p.K = g.K;
+  p.x_e = lm.equilibrium.x;
+  p.u_e = lm.equilibrium.torque.head(nq);
+  const int iq = mech.num_coords() + mech.num_free();  // first q in [u̇, q̇, u, q]
+  Eigen::MatrixXd Cr = Eigen::MatrixXd::Zero(nq, n);
+  for (int j = 0; j < nq; ++j) Cr(j, iq + j) = 1.0;
+  p.r_e = Cr * lm.equilibrium.x;
+  const SteadyStateTarget tg = discrete ? steady_state_target(dt.A, dt.B, Cr, true)
+                                        : steady_state_target(ct.A, ct.B, Cr, false);
+  p.Nx = tg.Nx;
+  p.Nu = tg.Nu;
+  p.u_min = Eigen::VectorXd::Constant(nq, -limit);
+  p.u_max = Eigen::VectorXd::Constant(nq, limit);
+  if (s.contains("estimator")) {
+    const std::string ep = path + ".estimator";
+    const json& e = s["estimator"];
+    const Eigen::MatrixXd H = measurement_matrix(ctx, n, ep);
+    const Eigen::MatrixXd Rn = noise_variances(e, ep, H.rows());
+    const double qn = json_number(e, "process_noise", ep, 1.0, 1e-300);
+    KalmanGain kg;
+    try {
+      kg = kalman_gain(ct.A, ct.B, H, Eigen::MatrixXd::Identity(nq, nq) * qn, Rn);
+    } catch (const std::exception& ex) {
+      json_error(ep, std::string("no Kalman gain: ") + ex.what());
+    }
+    KalmanObserverParams kp;
+    kp.F = ct.A;
+    kp.G = ct.B;
+    kp.H = H;
+    kp.L = kg.L;
+    kp.x_e = lm.equilibrium.x;
+    kp.u_e = p.u_e;
+    kp.y_e = H * lm.equilibrium.x;
+    kp.Ts = ctx.Ts;
+    kp.state_labels = lm.state_labels;
+    p.estimator = std::make_shared<KalmanObserver>(kp);
+  } else if (static_cast<int>(ctx.measured_states.size()) != n) {
+    json_error(path, "full-state LQR needs every state measured (the rig measures " +
+                         std::to_string(ctx.measured_states.size()) + " of " + std::to_string(n) +
+                         "); give \"estimator\" for LQG");
+  }
+  return std::make_shared<StateFeedbackController>(std::move(p));
+}
+
+std::shared_ptr<Controller> design_mpc(const json& s, const DesignContext& ctx, const std::string& path) {
+  const Mechanism& mech = *ctx.mechanism;
+  const LinearModel& lm = *ctx.model;
+  const int n = static_cast<int>(lm.F.rows()), nq = mech.num_joints();
+  MpcParams p;
+  p.Ts = ctx.Ts;
+  p.Hp = static_cast<int>(json_integer(s, "Hp", path, 20, 1, kMaxHp));
+  p.Hc = static_cast<int>(json_integer(s, "Hc", path, 5, 1, kMaxHc));
+  if (p.Hc > p.Hp) json_error(path + ".Hc", "must be ≤ Hp (" + std::to_string(p.Hp) + ")");
+  const StateSpace dt = c2d_zoh(torque_model(lm, nq), ctx.Ts);
+  p.A = dt.A;
+  p.B = dt.B;
+  std::vector<std::string> outs = {"q", "u19"};
+  if (s.contains("outputs")) {
+    const json& o = s["outputs"];
+    if (!o.is_array() || o.empty()) json_error(path + ".outputs", "expected a non-empty array of state labels");
+    outs.clear();
+    for (const auto& l : o) {
+      if (!l.is_string()) json_error(path + ".outputs", "expected state labels");
+      outs.push_back(l.get<std::string>());
+    }
+  }
+  const int pout = static_cast<int>(outs.size());
+  p.C = Eigen::MatrixXd::Zero(pout, n);
+  std::vector<int> out_state(outs.size());
+  for (int i = 0; i < pout; ++i) {
+    out_state[i] = state_index(mech, outs[i], path + ".outputs[" + std::to_string(i) + "]");
+    p.C(i, out_state[i]) = 1.0;
+  }
+  p.Q = Eigen::VectorXd::Ones(pout);
+  if (s.contains("Q")) {
+    const json& q = s["Q"];
+    if (!q.is_array() || static_cast<int>(q.size()) != pout) json_error(path + ".Q", "expected one weight per output");
+    for (int i = 0; i < pout; ++i) {
+      if (!q[i].is_number() || !std::isfinite(q[i].get<double>()) || q[i].get<double>() < 0) {
+        json_error(path + ".Q[" + std::to_string(i) + "]", "must be a finite number ≥ 0");
+      }
+      p.Q[i] = q[i].get<double>();
+    }
+  }
+  p.R1 = input_weight(s, "R1", path, nq, 0.0, false);
+  p.R2 = input_weight(s, "R2", path, nq, 0.0, false);
+  p.x_e = lm.equilibrium.x;
+  p.w_e = lm.equilibrium.torque.head(nq);
+  // The reference sets q (one per joint), which must be a cost output.
+  const int iq = mech.num_coords() + mech.num_free();
+  for (int j = 0; j < nq; ++j) {
+    int found = -1;
+    for (int i = 0; i < pout; ++i) if (out_state[i] == iq + j) found = i;
+    if (found < 0) json_error(path + ".outputs", "must include the joint angle " + mech.state_labels()[iq + j]);
+    p.ref_outputs.push_back(found);
+  }
+  p.r_e.resize(nq);
+  for (int j = 0; j < nq; ++j) p.r_e[j] = lm.equilibrium.x[iq + j];
+  // Torque bounds, about the equilibrium torque (thesis ±8 N·m) or absolute.
+  const json tb = s.value("torque_bounds", json{{"min", -8.0}, {"max", 8.0}, {"about", "equilibrium"}});
+  const std::string tp = path + ".torque_bounds";
+  const std::string about = json_string(tb, "about", tp, "equilibrium");
+  if (about != "equilibrium" && about != "zero") json_error(tp + ".about", "expected \"equilibrium\" or \"zero\"");
+  const double tmin = json_number(tb, "min", tp, -8.0), tmax = json_number(tb, "max", tp, 8.0);
+  if (!(tmin < tmax)) json_error(tp + ".min", "must be < max");
+  const Eigen::VectorXd base = about == "equilibrium" ? p.w_e : Eigen::VectorXd::Zero(nq);
+  p.w_min = base.array() + tmin;
+  p.w_max = base.array() + tmax;
+  if (about == "zero" && ((p.w_e - p.w_min).minCoeff() <= 0 || (p.w_max - p.w_e).minCoeff() <= 0)) {
+    json_error(tp, "the equilibrium torque " + num(p.w_e[0]) + " N·m lies outside the bounds: the arm cannot be held");
+  }
+  if (s.contains("move_bounds")) {
+    const json& mb = s["move_bounds"];
+    const std::string mp = path + ".move_bounds";
+    p.dw_min = Eigen::VectorXd::Constant(nq, json_number(mb, "min", mp, NAN, -1e6, 0.0));
+    p.dw_max = Eigen::VectorXd::Constant(nq, json_number(mb, "max", mp, NAN, 0.0, 1e6));
+  }
+  if (s.contains("output_bounds")) {
+    const json& ob = s["output_bounds"];
+    const std::string op = path + ".output_bounds";
+    if (!ob.is_array()) json_error(op, "expected an array");
+    p.Cc = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(ob.size()), n);
+    p.yc_min.resize(static_cast<Eigen::Index>(ob.size()));
+    p.yc_max.resize(static_cast<Eigen::Index>(ob.size()));
+    for (std::size_t i = 0; i < ob.size(); ++i) {
+      const std::string bp = op + "[" + std::to_string(i) + "]";
+      const int k = state_index(mech, json_string(ob[i], "state", bp), bp + ".state");
+      p.Cc(static_cast<Eigen::Index>(i), k) = 1.0;
+      p.yc_min[static_cast<Eigen::Index>(i)] = json_number(ob[i], "min", bp, -INFINITY);
+      p.yc_max[static_cast<Eigen::Index>(i)] = json_number(ob[i], "max", bp, INFINITY);
+    }
+    p.soft_weight = json_number(s, "soft_weight", path, p.soft_weight, 1e-12);
+  }
+  // Estimator: augmented Kalman observer, state [x; d_u (torque); d_y (one per extra sensor)].
+  const json est = s.value("estimator", json::object());
+  const std::string ep = path + ".estimator";
+  if (est.is_string()) {
+    if (est != "none") json_error(ep, "expected an object or \"none\"");
+    if (static_cast<int>(ctx.measured_states.size()) != n) {
+      json_error(ep, "\"none\" needs every state measured");
+    }
+    p.input_disturbance = false;
+  } else {
+    const Eigen::MatrixXd Hm = measurement_matrix(ctx, n, ep);
+    const Eigen::Index ny = Hm.rows();
+    if (ny < nq) json_error(ep, "needs at least one sensor per joint");
+    // Output disturbances on every sensor except the first nq that measure a joint angle.
+    std::vector<Eigen::Index> dy_sensor;
+    int angles = 0;
+    for (Eigen::Index i = 0; i < ny; ++i) {
+      const int k = ctx.measured_states[static_cast<std::size_t>(i)];
+      if (k >= iq && k < iq + nq && angles < nq) {
+        ++angles;
+      } else {
+        dy_sensor.push_back(i);
+      }
+    }
+    if (angles < nq) json_error(ep, "the rig must measure every joint angle for offset-free tracking");
+    const Eigen::Index ndy = static_cast<Eigen::Index>(dy_sensor.size()), na = n + nq + ndy;
+    const double qn = json_number(est, "process_noise", ep, 1.0, 1e-300);
+    const double qd = json_number(est, "disturbance_noise", ep, 1.0, 1e-300);
+    const double qdy = json_number(est, "output_disturbance_noise", ep, 1e-10, 1e-300);
+    Eigen::MatrixXd Rn = Eigen::MatrixXd::Identity(ny, ny) * 1e-10;
+    if (est.contains("measurement_noise")) Rn = noise_variances(est, ep, ny);
+    // Discrete model augmented with the disturbances (held constant), sampled at Ts.
+    Eigen::MatrixXd Aa = Eigen::MatrixXd::Identity(na, na), Ba = Eigen::MatrixXd::Zero(na, nq);
+    Aa.topLeftCorner(n, n) = dt.A;
+    Aa.block(0, n, n, nq) = dt.B;
+    Ba.topRows(n) = dt.B;
+    Eigen::MatrixXd Ha = Eigen::MatrixXd::Zero(ny, na);
+    Ha.leftCols(n) = Hm;
+    for (Eigen::Index j = 0; j < ndy; ++j) Ha(dy_sensor[j], n + nq + j) = 1.0;
+    // Noise: white torque of intensity qn held over a period (covariance Bd qn/Ts Bdᵀ),
+    // random walks of intensity qd, qdy for the disturbances.
+    Eigen::MatrixXd Qd = Eigen::MatrixXd::Zero(na, na);
+    Qd.topLeftCorner(n, n) = dt.B * (qn / ctx.Ts) * dt.B.transpose();
+    Qd.block(n, n, nq, nq).diagonal().setConstant(qd * ctx.Ts);
+    if (ndy) Qd.bottomRightCorner(ndy, ndy).diagonal().setConstant(qdy * ctx.Ts);
+    p.Cd = Eigen::MatrixXd::Zero(pout, ndy);
+    for (int i = 0; i < pout; ++i) {
+      for (Eigen::Index j = 0; j < ndy; ++j) {
+        if (ctx.measured_states[static_cast<std::size_t>(dy_sensor[j])] == out_state[i]) p.Cd(i, j) = 1.0;
+      }
+    }
+    DiscreteKalmanParams kp;
+    kp.A = Aa;
+    kp.B = Ba;
+    kp.C = Ha;
+    kp.Qd = 0.5 * (Qd + Qd.transpose());
+    kp.Rd = Rn;
+    kp.x_e = Eigen::VectorXd::Zero(na);
+    kp.x_e.head(n) = lm.equilibrium.x;
+    kp.u_e = p.w_e;
+    kp.y_e = Hm * lm.equilibrium.x;
+    kp.Ts = ctx.Ts;
+    kp.state_labels = lm.state_labels;
+    for (int j = 0; j < nq; ++j) kp.state_labels.push_back("d_tau" + std::to_string(j));
+    for (Eigen::Index j = 0; j < ndy; ++j) kp.state_labels.push_back("d_y" + std::to_string(j));
+    try {
+      p.estimator = std::make_shared<DiscreteKalmanFilter>(kp);
+    } catch (const std::exception& ex) {
+      json_error(ep, std::string("no Kalman filter for the disturbance-augmented model: ") + ex.what());
+    }
+  }
+  try {
+    return std::make_shared<MpcController>(std::move(p));
+  } catch (const std::invalid_argument& e) {
+    const std::string msg = e.what();
+    // "mpc.<field>: …" → "<path>.<field>: …"
+    throw std::invalid_argument(msg.rfind("mpc.", 0) == 0 ? path + msg.substr(3) : path + ": " + msg);
+  }
+}
+
+}  // namespace
+
+std::shared_ptr<Controller> design_controller(const json& spec, const DesignContext& ctx,
+                                              const std::string& path) {
+  if (!ctx.mechanism || !ctx.model) throw std::invalid_argument(path + ": no mechanism/model to design for");
+  if (!(ctx.Ts > 0) || !std::isfinite(ctx.Ts)) throw std::invalid_argument(path + ": the loop period Ts must be > 0");
+  if (!spec.is_object()) json_error(path, "expected an object with a \"type\"");
+  const int nq = ctx.mechanism->num_joints();
+  const std::string type = json_string(spec, "type", path);
+  if (type == "open_loop") {
+    if (!spec.contains("torque") || spec["torque"] == "equilibrium") {
+      return std::make_shared<OpenLoopController>(Eigen::VectorXd(ctx.model->equilibrium.torque.head(nq)));
+    }
+    return std::make_shared<OpenLoopController>(torque_vector(spec["torque"], path + ".torque", nq));
+  }
+  if (type == "lqr") return design_lqr(spec, ctx, path);
+  if (type == "mpc") return design_mpc(spec, ctx, path);
+  json_error(path + ".type", "unknown controller \"" + type + "\" (open_loop, lqr, mpc, pid)");
+}
+
+}  // namespace flexlab
