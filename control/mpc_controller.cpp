@@ -201,6 +201,8 @@ MpcController::MpcController(MpcParams p) : p_(std::move(p)) {
   warm_.reserve(static_cast<std::size_t>(rows));
 }
 
+MpcController::~MpcController() = default;
+
 void MpcController::reset(double t0) {
   if (p_.estimator) {
     Eigen::VectorXd x0 = Eigen::VectorXd::Zero(n_ + (p_.input_disturbance ? m_ : 0) + ndy_);

@@ -61,6 +61,7 @@ class MpcController final : public Controller {
   /// Validates (std::invalid_argument naming the field, "mpc.Hc: …") and builds the
   /// condensed QP (prediction, Hessian, its factorisation): the expensive part.
   explicit MpcController(MpcParams p);
+  ~MpcController() override;
 
   std::string name() const override { return "mpc"; }
   int num_actuators() const override { return static_cast<int>(p_.B.cols()); }

@@ -10,6 +10,7 @@
 #include "control/matrix_checks.h"
 #include "control/mpc_controller.h"
 #include "control/open_loop.h"
+#include "control/pid.h"
 #include "control/riccati.h"
 #include "control/state_feedback.h"
 #include "control/steady_state_target.h"
@@ -140,6 +141,29 @@ StateSpace torque_model(const LinearModel& lm, int nq) {
   return s;
 }
 
+struct TorqueBand {
+  Eigen::VectorXd lo, hi;  // absolute [N·m]
+};
+
+// "torque_bounds": { "min", "max", "about": "equilibrium" | "zero" } — the thesis's
+// −8 ≤ τ ≤ 8 N·m can only bound τ − τ_e near q = 0, where gravity alone needs 8.7 N·m.
+TorqueBand torque_band(const json& s, const std::string& path, const Eigen::VectorXd& te,
+                       std::pair<double, double> fallback) {
+  const json tb = s.value("torque_bounds", json{{"min", fallback.first}, {"max", fallback.second},
+                                                {"about", "equilibrium"}});
+  const std::string tp = path + ".torque_bounds";
+  const std::string about = json_string(tb, "about", tp, "equilibrium");
+  if (about != "equilibrium" && about != "zero") json_error(tp + ".about", "expected \"equilibrium\" or \"zero\"");
+  const double tmin = json_number(tb, "min", tp, fallback.first), tmax = json_number(tb, "max", tp, fallback.second);
+  if (!(tmin < tmax)) json_error(tp + ".min", "must be < max");
+  const Eigen::VectorXd base = about == "equilibrium" ? te : Eigen::VectorXd::Zero(te.size());
+  TorqueBand b{base.array() + tmin, base.array() + tmax};
+  if (about == "zero" && ((te - b.lo).minCoeff() <= 0 || (b.hi - te).minCoeff() <= 0)) {
+    json_error(tp, "the equilibrium torque " + num(te[0]) + " N·m lies outside the bounds: the arm cannot be held");
+  }
+  return b;
+}
+
 std::shared_ptr<Controller> design_lqr(const json& s, const DesignContext& ctx, const std::string& path) {
   const Mechanism& mech = *ctx.mechanism;
   const LinearModel& lm = *ctx.model;
@@ -262,18 +286,9 @@ std::shared_ptr<Controller> design_mpc(const json& s, const DesignContext& ctx, 
   p.r_e.resize(nq);
   for (int j = 0; j < nq; ++j) p.r_e[j] = lm.equilibrium.x[iq + j];
   // Torque bounds, about the equilibrium torque (thesis ±8 N·m) or absolute.
-  const json tb = s.value("torque_bounds", json{{"min", -8.0}, {"max", 8.0}, {"about", "equilibrium"}});
-  const std::string tp = path + ".torque_bounds";
-  const std::string about = json_string(tb, "about", tp, "equilibrium");
-  if (about != "equilibrium" && about != "zero") json_error(tp + ".about", "expected \"equilibrium\" or \"zero\"");
-  const double tmin = json_number(tb, "min", tp, -8.0), tmax = json_number(tb, "max", tp, 8.0);
-  if (!(tmin < tmax)) json_error(tp + ".min", "must be < max");
-  const Eigen::VectorXd base = about == "equilibrium" ? p.w_e : Eigen::VectorXd::Zero(nq);
-  p.w_min = base.array() + tmin;
-  p.w_max = base.array() + tmax;
-  if (about == "zero" && ((p.w_e - p.w_min).minCoeff() <= 0 || (p.w_max - p.w_e).minCoeff() <= 0)) {
-    json_error(tp, "the equilibrium torque " + num(p.w_e[0]) + " N·m lies outside the bounds: the arm cannot be held");
-  }
+  const TorqueBand band = torque_band(s, path, p.w_e, {-8.0, 8.0});
+  p.w_min = band.lo;
+  p.w_max = band.hi;
   if (s.contains("move_bounds")) {
     const json& mb = s["move_bounds"];
     const std::string mp = path + ".move_bounds";
@@ -376,6 +391,52 @@ std::shared_ptr<Controller> design_mpc(const json& s, const DesignContext& ctx, 
   }
 }
 
+std::shared_ptr<Controller> design_pid(const json& s, const DesignContext& ctx, const std::string& path) {
+  const Mechanism& mech = *ctx.mechanism;
+  if (mech.num_joints() != 1) json_error(path, "PID drives one joint; this mechanism has " + std::to_string(mech.num_joints()));
+  const std::string label = json_string(s, "measurement", path, "q");
+  const int k = state_index(mech, label, path + ".measurement");
+  PidParams p;
+  p.measurement_index = -1;
+  for (std::size_t i = 0; i < ctx.measured_states.size(); ++i) {
+    if (ctx.measured_states[i] == k) p.measurement_index = static_cast<int>(i);
+  }
+  if (p.measurement_index < 0) json_error(path + ".measurement", "the rig does not measure " + label);
+  p.kp = json_number(s, "kp", path, 0.0);
+  p.ki = json_number(s, "ki", path, 0.0);
+  p.kd = json_number(s, "kd", path, 0.0);
+  p.n = json_number(s, "n", path, p.n);
+  p.tf = json_number(s, "tf", path, 0.0);
+  p.tt = json_number(s, "tt", path, 0.0);
+  const double limit = json_number(s, "torque_limit", path, 20.0, 1e-9);
+  p.u_min = -limit;
+  p.u_max = limit;
+  if (s.contains("torque_bounds")) {
+    const TorqueBand band = torque_band(s, path, ctx.model->equilibrium.torque.head(1), {-limit, limit});
+    p.u_min = band.lo[0];
+    p.u_max = band.hi[0];
+  }
+  if (!s.contains("bias") || s["bias"] == "equilibrium") {
+    p.u_bias = ctx.model->equilibrium.torque[0];
+  } else {
+    p.u_bias = json_number(s, "bias", path, 0.0);
+  }
+  const std::string don = json_string(s, "derivative_on", path, "measurement");
+  if (don != "measurement" && don != "error") json_error(path + ".derivative_on", "expected \"measurement\" or \"error\"");
+  p.derivative_on = don == "error" ? PidDerivativeOn::error : PidDerivativeOn::measurement;
+  const std::string aw = json_string(s, "anti_windup", path, "back_calculation");
+  if (aw != "back_calculation" && aw != "conditional_integration") {
+    json_error(path + ".anti_windup", "expected \"back_calculation\" or \"conditional_integration\"");
+  }
+  p.anti_windup = aw == "back_calculation" ? PidAntiWindup::back_calculation : PidAntiWindup::conditional_integration;
+  try {
+    return std::make_shared<PidController>(p);
+  } catch (const std::invalid_argument& e) {
+    const std::string msg = e.what();  // "pid.kp: …" → "<path>.kp: …"
+    throw std::invalid_argument(msg.rfind("pid.", 0) == 0 ? path + msg.substr(3) : path + ": " + msg);
+  }
+}
+
 }  // namespace
 
 std::shared_ptr<Controller> design_controller(const json& spec, const DesignContext& ctx,
@@ -393,6 +454,7 @@ std::shared_ptr<Controller> design_controller(const json& spec, const DesignCont
   }
   if (type == "lqr") return design_lqr(spec, ctx, path);
   if (type == "mpc") return design_mpc(spec, ctx, path);
+  if (type == "pid") return design_pid(spec, ctx, path);
   json_error(path + ".type", "unknown controller \"" + type + "\" (open_loop, lqr, mpc, pid)");
 }
 

@@ -20,8 +20,9 @@
 //     disturbance on every sensor but the joint angles (output_disturbance_noise
 //     [unit²·s⁻¹]); process_noise [N²·m²·s] drives the torque, measurement_noise are the
 //     sensors' variances [unit²].
-//   { "type": "pid", "measurement": "q", "kp", "ki", "kd", "n", "u_min", "u_max",
-//     "bias": "equilibrium" | N·m }
+//   { "type": "pid", "measurement": "q", "kp", "ki", "kd", "n", "tf", "tt",
+//     "torque_limit": 20 | "torque_bounds": { as for mpc }, "bias": "equilibrium" | N·m,
+//     "derivative_on": "measurement" | "error", "anti_windup": "back_calculation" | "conditional_integration" }
 // Units: SI (torques N·m, angles rad, weights in cost per unit²). Weights: Q is
 // diagonal over the state groups u (u7 … u30), du, q, dq with per-label overrides.
 // Every field is checked; an error names it ("controller.weights.q: must be ≥ 0"),

@@ -358,7 +358,8 @@ json step_report(const json& spec, const Mechanism& m, const LinearModel& lm, co
     const std::string l = v.get<std::string>();
     state_of(m, l, P + ".report.step.vibration");
     const DecayMetrics dm = decay_metrics(t, rec.column("true." + l), t_step, spec.value("decay_fraction", 0.05));
-    out["vibration"][l] = {{"peak_m_or_rad", dm.peak}, {"decay_time_s", dm.decay_time}};
+    out["vibration"][l] = {{"peak_m_or_rad", dm.peak}, {"decay_time_s", dm.decay_time},
+                           {"late_amplitude", dm.late_amplitude}};
   }
   if (rec.has_column("ctrl.mpc.solve_us")) {
     const Eigen::VectorXd us = rec.column("ctrl.mpc.solve_us");

@@ -68,6 +68,9 @@ DecayMetrics decay_metrics(const Eigen::VectorXd& t, const Eigen::VectorXd& v, d
     if (std::abs(v[i] - end) > fraction * m.peak) last = i;
   }
   m.decay_time = last < 0 ? 0 : (last + 1 < t.size() ? t[last + 1] - t_step : -1);
+  const Eigen::Index tail = std::max<Eigen::Index>(1, t.size() / 5);
+  const auto late = v.tail(tail);
+  m.late_amplitude = 0.5 * (late.maxCoeff() - late.minCoeff());
   return m;
 }
 

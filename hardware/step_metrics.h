@@ -8,7 +8,8 @@
 //   final_error    y(end) − y1 (the signal's units)
 // Crossing times are linearly interpolated between samples. For a vibration signal
 // v(t) the decay figures are: peak = max |v − v_end| after t_step and decay_time, the
-// last time |v − v_end| exceeds fraction·peak, from t_step [s].
+// last time |v − v_end| exceeds fraction·peak, from t_step [s], and late_amplitude =
+// half the peak-to-peak range of v over the record's last fifth (what vibration remains).
 #pragma once
 
 #include <Eigen/Dense>
@@ -23,7 +24,7 @@ StepMetrics step_metrics(const Eigen::VectorXd& t, const Eigen::VectorXd& y, dou
                          double y0, double y1, double tolerance = 0.02);
 
 struct DecayMetrics {
-  double peak = 0, decay_time = -1;
+  double peak = 0, decay_time = -1, late_amplitude = 0;
 };
 
 DecayMetrics decay_metrics(const Eigen::VectorXd& t, const Eigen::VectorXd& v, double t_step,
