@@ -206,23 +206,25 @@ std::shared_ptr<Controller> design_lqr(const json& s, const DesignContext& ctx, 
     const Eigen::MatrixXd H = measurement_matrix(ctx, n, ep);
     const Eigen::MatrixXd Rn = noise_variances(e, ep, H.rows());
     const double qn = json_number(e, "process_noise", ep, 1.0, 1e-300);
-    KalmanGain kg;
-    try {
-      kg = kalman_gain(ct.A, ct.B, H, Eigen::MatrixXd::Identity(nq, nq) * qn, Rn);
-    } catch (const std::exception& ex) {
-      json_error(ep, std::string("no Kalman gain: ") + ex.what());
-    }
-    KalmanObserverParams kp;
-    kp.F = ct.A;
-    kp.G = ct.B;
-    kp.H = H;
-    kp.L = kg.L;
+    // Discrete predictor–corrector filter at the loop period: white torque noise of
+    // intensity qn held over a period (covariance Bd qn/Ts Bdᵀ).
+    DiscreteKalmanParams kp;
+    kp.A = dt.A;
+    kp.B = dt.B;
+    kp.C = H;
+    kp.Qd = dt.B * (qn / ctx.Ts) * dt.B.transpose();
+    kp.Qd = 0.5 * (kp.Qd + kp.Qd.transpose()).eval();
+    kp.Rd = Rn;
     kp.x_e = lm.equilibrium.x;
     kp.u_e = p.u_e;
     kp.y_e = H * lm.equilibrium.x;
     kp.Ts = ctx.Ts;
     kp.state_labels = lm.state_labels;
-    p.estimator = std::make_shared<KalmanObserver>(kp);
+    try {
+      p.estimator = std::make_shared<DiscreteKalmanFilter>(kp);
+    } catch (const std::exception& ex) {
+      json_error(ep, std::string("no Kalman filter: ") + ex.what());
+    }
   } else if (static_cast<int>(ctx.measured_states.size()) != n) {
     json_error(path, "full-state LQR needs every state measured (the rig measures " +
                          std::to_string(ctx.measured_states.size()) + " of " + std::to_string(n) +

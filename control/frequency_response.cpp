@@ -1,0 +1,175 @@
+#include "control/frequency_response.h"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <cstddef>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "control/balance.h"
+#include "control/matrix_checks.h"
+
+// SLICOT 5.0, Fortran calling convention (see control/riccati.cpp): arguments by
+// pointer, column-major arrays, COMPLEX*16 = std::complex<double>, hidden CHARACTER
+// lengths appended.
+extern "C" {
+void tb05ad_(const char* baleig, const char* inita, const int* n, const int* m, const int* p,
+             const std::complex<double>* freq, double* a, const int* lda, double* b,
+             const int* ldb, double* c, const int* ldc, double* rcond, std::complex<double>* g,
+             const int* ldg, double* evre, double* evim, std::complex<double>* hinvb,
+             const int* ldhinv, int* iwork, double* dwork, const int* ldwork,
+             std::complex<double>* zwork, const int* lzwork, int* info, std::size_t baleig_len,
+             std::size_t inita_len);
+}
+
+namespace flexlab {
+
+namespace {
+
+using Eigen::Index;
+using Eigen::MatrixXcd;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+constexpr Index kMaxStates = 4000;
+constexpr double kMaxEntries = 1e8;
+
+[[noreturn]] void fail(const char* where, const std::string& what) {
+  throw std::invalid_argument(std::string(where) + ": " + what);
+}
+
+std::string omega_name(bool single, Index k) {
+  return single ? std::string("omega") : "omegas[" + std::to_string(k) + "]";
+}
+
+std::vector<MatrixXcd> response(const char* where, const StateSpace& sys, const VectorXd& omegas,
+                                bool single) {
+  validate(sys, where);
+  const Index n = num_states(sys), m = num_inputs(sys), p = num_outputs(sys);
+  for (Index k = 0; k < omegas.size(); ++k)
+    if (!std::isfinite(omegas(k)))
+      fail(where, omega_name(single, k) + " must be finite, is " + num(omegas(k)));
+  if (n > kMaxStates)
+    fail(where, "sys has " + std::to_string(n) + " states, more than the limit of " +
+                    std::to_string(kMaxStates));
+  if (static_cast<double>(omegas.size()) * double(m) * double(p) > kMaxEntries)
+    fail(where, "omegas: " + std::to_string(omegas.size()) + " frequencies x " +
+                    std::to_string(p) + " outputs x " + std::to_string(m) +
+                    " inputs exceed the limit of " + num(kMaxEntries) + " stored values");
+
+  std::vector<MatrixXcd> out(static_cast<std::size_t>(omegas.size()));
+  if (n == 0) {
+    for (auto& G : out) G = sys.D.cast<std::complex<double>>();
+    return out;
+  }
+  // Exact power-of-two balancing first (no permutations): Ã = S⁻¹AS, B̃ = S⁻¹B, C̃ = CS.
+  const Eigen::VectorXd s = balancing_scaling(sys.A);
+  MatrixXd a = s.cwiseInverse().asDiagonal() * sys.A * s.asDiagonal();
+  MatrixXd b = s.cwiseInverse().asDiagonal() * sys.B;
+  MatrixXd c = sys.C * s.asDiagonal();
+  const int ni = static_cast<int>(n), mi = static_cast<int>(m), pi = static_cast<int>(p);
+  const int lda = ni, ldb = ni, ldc = pi, ldg = pi, ldhinv = ni;
+  const int ldwork = std::max({2 * ni, ni + std::max({ni, mi - 1, pi - 1}),
+                               ni - 1 + 64 * std::max({ni, mi, pi})});
+  const int lzwork = ni * (ni + 2);
+  std::vector<int> iwork(static_cast<std::size_t>(n));
+  std::vector<double> dwork(static_cast<std::size_t>(ldwork));
+  std::vector<std::complex<double>> zwork(static_cast<std::size_t>(lzwork));
+  std::vector<double> evre(static_cast<std::size_t>(n)), evim(static_cast<std::size_t>(n));
+  MatrixXcd g(p, m), hinvb(n, m);
+  const MatrixXcd D = sys.D.cast<std::complex<double>>();
+  for (Index k = 0; k < omegas.size(); ++k) {
+    const double w = omegas(k);
+    const std::complex<double> freq =
+        is_discrete(sys) ? std::polar(1.0, w * sys.Ts) : std::complex<double>(0.0, w);
+    // BALEIG = 'C': no balancing by TB05AD (done above), condition estimate of
+    // freq·I − A; INITA = 'G' on the first call (Hessenberg reduction, A, B, C
+    // overwritten), 'H' afterwards (reuse it).
+    const char* inita = k == 0 ? "G" : "H";
+    double rcond = 0;
+    int info = 0;
+    tb05ad_("C", inita, &ni, &mi, &pi, &freq, a.data(), &lda, b.data(), &ldb, c.data(), &ldc,
+            &rcond, g.data(), &ldg, evre.data(), evim.data(), hinvb.data(), &ldhinv,
+            iwork.data(), dwork.data(), &ldwork, zwork.data(), &lzwork, &info, 1, 1);
+    if (info == 2) {
+      const std::string at = is_discrete(sys) ? "z = e^{j omega Ts}" : "s = j omega";
+      fail(where, omega_name(single, k) + " = " + num(w, 6) + " rad/s: " + at +
+                      " is (numerically) a pole of sys (reciprocal condition of freq I - A " +
+                      num(rcond) + "): the frequency response is infinite there");
+    }
+    if (info != 0)
+      throw std::runtime_error(std::string(where) + ": SLICOT TB05AD INFO=" +
+                               std::to_string(info) + " (internal error of the flexlab wrapper)");
+    out[static_cast<std::size_t>(k)] = g + D;
+  }
+  return out;
+}
+
+}  // namespace
+
+MatrixXcd frequency_response(const StateSpace& sys, double omega) {
+  return response("frequency_response", sys, VectorXd::Constant(1, omega), true).front();
+}
+
+std::vector<MatrixXcd> frequency_response(const StateSpace& sys, const VectorXd& omegas) {
+  return response("frequency_response", sys, omegas, false);
+}
+
+Bode bode(const StateSpace& sys, int output, int input, const VectorXd& omegas) {
+  const char* where = "bode";
+  validate(sys, where);
+  if (output < 0 || output >= num_outputs(sys))
+    fail(where, "output = " + std::to_string(output) + " is out of range (sys has " +
+                    std::to_string(num_outputs(sys)) + " outputs, 0-based)");
+  if (input < 0 || input >= num_inputs(sys))
+    fail(where, "input = " + std::to_string(input) + " is out of range (sys has " +
+                    std::to_string(num_inputs(sys)) + " inputs, 0-based)");
+  if (omegas.size() == 0) fail(where, "omegas is empty");
+  for (Index k = 0; k < omegas.size(); ++k) {
+    if (!(std::isfinite(omegas(k)) && omegas(k) > 0))
+      fail(where, "omegas[" + std::to_string(k) + "] must be finite and > 0 rad/s, is " +
+                      num(omegas(k)));
+    if (k > 0 && !(omegas(k) > omegas(k - 1)))
+      fail(where, "omegas must be strictly increasing (omegas[" + std::to_string(k) + "] = " +
+                      num(omegas(k), 6) + " after " + num(omegas(k - 1), 6) + ")");
+  }
+  const StateSpace siso{sys.A, sys.B.col(input), sys.C.row(output),
+                        sys.D.block(output, input, 1, 1), sys.Ts};
+  const std::vector<MatrixXcd> G = response(where, siso, omegas, false);
+  Bode b;
+  b.omega = omegas;
+  b.magnitude_db.resize(omegas.size());
+  b.phase_deg.resize(omegas.size());
+  constexpr double deg = 180.0 / std::numbers::pi;
+  for (Index k = 0; k < omegas.size(); ++k) {
+    const std::complex<double> z = G[static_cast<std::size_t>(k)](0, 0);
+    b.magnitude_db(k) = 20.0 * std::log10(std::abs(z));
+    double ph = std::arg(z) * deg;  // (−180, 180]
+    if (k > 0) {
+      const double prev = b.phase_deg(k - 1);
+      ph += 360.0 * std::round((prev - ph) / 360.0);  // nearest branch to the previous point
+    }
+    b.phase_deg(k) = ph;
+  }
+  return b;
+}
+
+VectorXd logspace(double lo_exp, double hi_exp, int n) {
+  const char* where = "logspace";
+  if (!std::isfinite(lo_exp)) fail(where, "lo_exp must be finite, is " + num(lo_exp));
+  if (!std::isfinite(hi_exp)) fail(where, "hi_exp must be finite, is " + num(hi_exp));
+  if (n < 1 || n > 10000000)
+    fail(where, "n must be in 1 ... 1e7, is " + std::to_string(n));
+  VectorXd w(n);
+  for (int i = 0; i < n; ++i) {
+    const double e = n == 1 ? lo_exp : lo_exp + (hi_exp - lo_exp) * double(i) / double(n - 1);
+    w(i) = std::pow(10.0, e);
+  }
+  if (n > 1) w(n - 1) = std::pow(10.0, hi_exp);
+  return w;
+}
+
+}  // namespace flexlab
