@@ -1,23 +1,36 @@
 // Experiment: a thesis experiment (or any scripted run) as JSON in
-// config/experiments/, turned into one Loop per plant variant and run in batch.
+// config/experiments/, turned into one Loop per plant × variant and run in batch.
 //
 //   { "name", "title", "mechanism": "mechanisms/lshape.json",
 //     "mechanism_overrides": { "E_scale", "rho_scale", "length_scale", "elements_per_beam",
-//                              "zero_gravity", "zero_damping" },
+//                              "zero_gravity", "zero_damping" },   design model and plant
+//     "plant_overrides": { … the same keys … },   the plant only (robustness: the
+//                                                 controller keeps the nominal model)
 //     "q0_deg": [90],                    start at the static equilibrium there
 //     "plants": ["nonlinear", "linear"], one run each (linear: about q0)
 //     "solver": { "rtol", "atol_position", "atol_velocity", "max_step" },
-//     "controller": { "type": "open_loop", "torque": "equilibrium" | [N·m …] },
-//     "sensors": [ { "state": "q", "noise_std", "quantum", "delay_samples" } ],
+//     "torque_limit": 20,                the rig's actuator saturation [N·m] (0: none)
+//     "controller": { "type": "open_loop" | "lqr" | "mpc" | "pid", … }
+//                                        (hardware/controller_design.h), designed on the
+//                                        linear model at q0 for the loop period Ts
+//     "variants": [ { "label": "Hc2", "controller": { patch }, "plant_overrides": { … },
+//                     "Ts": 0.001 } ],   optional: one run per variant and plant; the
+//                                        patch merges into "controller" (a different
+//                                        "type" replaces it); runs are "<label>_<plant>"
+//     "sensors": [ { "state": "q", "noise_std", "quantum", "delay_samples" } ]
+//                                        (none: every state, ideal — H = I),
 //     "observer": { "type": "kalman", "process_noise", "measurement_noise": […],
-//                   "initial_error": { "q": 0.01 } },   (measures the sensors)
+//                   "initial_error": { "q": 0.01 } },   (recorded alongside; measures the sensors)
 //     "scenario": { … scenario_from_json … },
 //     "report": { "compare": { "signals": ["q", "u11"], "at": [0.4] },
 //                 "observer": { "signals": ["q", "u19"], "at": [0.2, 0.4], "tolerance": 0.01,
-//                               "window": 0.4 } } }   (settle time judged on t <= window)
+//                               "window": 0.4 },   (settle time judged on t <= window)
+//                 "step": { "signal": "q", "vibration": ["u7", "u25"], "tolerance": 0.02 } } }
 //
-// Paths are relative to the config directory. The summary (JSON) holds the
-// figures the report asks for, computed from the recorded samples.
+// Paths are relative to the config directory. Every controller is designed before
+// anything runs, so a bad variant fails the whole config with its field named. The
+// summary (JSON) holds the figures the report asks for, computed from the recorded
+// samples ("step": hardware/step_metrics.h, per run).
 #pragma once
 
 #include <memory>
@@ -30,7 +43,7 @@
 namespace flexlab {
 
 struct ExperimentRun {
-  std::string plant;            // "nonlinear" or "linear"
+  std::string plant;            // run label: "nonlinear", "linear" or "<variant>_<plant>"
   std::shared_ptr<Loop> loop;   // holds the recorder
   LoopResult result;
 };
