@@ -67,7 +67,8 @@ class MpcController final : public Controller {
   int num_actuators() const override { return static_cast<int>(p_.B.cols()); }
   void reset(double t0) override;
   /// One period: estimate → target → gradient and bounds → warm-started QP → w_0.
-  /// Allocates nothing once warmed.
+  /// Once warmed the only heap allocation is the returned vector (the Controller
+  /// contract returns by value).
   Eigen::VectorXd update(double t, const Eigen::VectorXd& y,
                          const Eigen::VectorXd& reference) override;
   std::vector<std::string> signal_labels() const override;

@@ -118,3 +118,19 @@ TEST(Cli, BadExperimentFieldExitsWith2AndNamesIt) {
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("invalid JSON"), std::string::npos) << r.err;
 }
+
+TEST(Cli, BadControllerInAVariantExitsWith2AndNamesIt) {
+  const std::string dir = testing::TempDir() + "/flexlab_cli_badctrl";
+  std::filesystem::create_directories(dir);
+  const std::string exp = dir + "/bad.json";
+  std::ofstream(exp) << R"({ "name": "bad", "mechanism": "mechanisms/lshape.json", "q0_deg": 0,
+    "sensors": [ { "state": "q" }, { "state": "u12" } ],
+    "controller": { "type": "mpc", "outputs": ["q", "u12"], "Hp": 20, "Hc": 5 },
+    "variants": [ { "label": "ok" }, { "label": "bad", "controller": { "Hc": 30 } } ],
+    "scenario": { "duration": 0.05, "Ts": 0.01 } })";
+  auto r = cli({"run", exp, "--out", dir});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("experiment.variants[1].controller.Hc"), std::string::npos) << r.err;
+  // Nothing ran: no output of the good variant either.
+  EXPECT_FALSE(std::filesystem::exists(dir + "/bad_ok_nonlinear.csv"));
+}
