@@ -46,7 +46,9 @@ void expect_settled_within_bounds(const ExperimentResult& r, double settle, doub
     EXPECT_LT(std::abs(s["final_error_deg"].get<double>()), final_deg);
     EXPECT_GE(s["torque_min"].get<double>(), lo - 1e-9);
     EXPECT_LE(s["torque_max"].get<double>(), hi + 1e-9);
-    if (s.contains("mpc_failed_periods")) EXPECT_EQ(s["mpc_failed_periods"].get<long>(), 0);
+    if (s.contains("mpc_failed_periods")) {
+      EXPECT_EQ(s["mpc_failed_periods"].get<long>(), 0);
+    }
   }
 }
 

@@ -1,0 +1,463 @@
+#include "control/qp_solver.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <utility>
+
+#include "control/matrix_checks.h"
+
+namespace flexlab {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+namespace {
+
+// A row is linearly dependent on the working set when the part of L⁻¹a outside
+// span(L⁻¹N) is below this fraction of ‖L⁻¹a‖.
+constexpr double kDependent = 1e-10;
+// A coefficient r_j of a_p = Σ r_j a_j (+ the independent part) counts as positive when
+// r_j‖a_j‖ exceeds this fraction of ‖a_p‖.
+constexpr double kCoefficient = 1e-12;
+// The reach of z: this multiple of the problem's own size (‖z‖ at the start,
+// max |b_i|/‖a_i‖). A step beyond it (a row nearly parallel to the working set's, met
+// only very far away) ends the solve as infeasible within that bound; ‖z‖ in the
+// feasibility tolerance is capped at it.
+constexpr double kGrowth = 1e6;
+
+// Columns (x, y) ← (c x + s y, c y − s x) over n entries.
+inline void rotate(double* x, double* y, Eigen::Index n, double c, double s) {
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double xi = x[i], yi = y[i];
+    x[i] = c * xi + s * yi;
+    y[i] = c * yi - s * xi;
+  }
+}
+
+[[noreturn]] void bad(const char* where, const std::string& what) {
+  throw std::invalid_argument(std::string(where) + ": " + what);
+}
+
+// The shared checks build std::strings: call them only to throw (solve() must not allocate).
+void check_vector(const char* where, const char* name, const VectorXd& v, Eigen::Index size,
+                  const char* why) {
+  if (v.size() != size) require_size(where, name, v, size, why);
+  if (!v.allFinite()) require_finite(where, name, v);
+}
+
+}  // namespace
+
+const char* to_string(QpStatus s) {
+  switch (s) {
+    case QpStatus::optimal: return "optimal";
+    case QpStatus::infeasible: return "infeasible";
+    case QpStatus::iteration_limit: return "iteration_limit";
+  }
+  return "unknown";
+}
+
+QpSolver::QpSolver(MatrixXd H, MatrixXd A_eq, MatrixXd A_in, QpOptions options)
+    : options_(options) {
+  const char* where = "QpSolver";
+  require_square(where, "H", H);
+  require_finite(where, "H", H);
+  n_ = static_cast<int>(H.rows());
+  auto check_rows = [&](const char* name, MatrixXd& A) {
+    if (A.rows() == 0) {
+      A.resize(0, n_);
+      return;
+    }
+    require_shape(where, name, A, A.rows(), n_, "one column per variable; H is n x n");
+    require_finite(where, name, A);
+  };
+  check_rows("A_eq", A_eq);
+  check_rows("A_in", A_in);
+  require_symmetric_pd(where, "H", H);
+  if (!std::isfinite(options.feasibility_tolerance) || options.feasibility_tolerance < 0)
+    bad(where, "options.feasibility_tolerance must be finite and >= 0, is " +
+                   num(options.feasibility_tolerance));
+  if (options.max_iterations < 0)
+    bad(where, "options.max_iterations must be >= 0, is " + std::to_string(options.max_iterations));
+  if (options.refactor_after_updates < 0)
+    bad(where, "options.refactor_after_updates must be >= 0, is " +
+                   std::to_string(options.refactor_after_updates));
+
+  m_eq_ = static_cast<int>(A_eq.rows());
+  m_in_ = static_cast<int>(A_in.rows());
+  max_iterations_ =
+      options.max_iterations > 0 ? options.max_iterations : 10 * (n_ + m_eq_ + m_in_) + 10;
+  refresh_limit_ = options.refactor_after_updates > 0 ? options.refactor_after_updates
+                                                      : std::max(1000L, 4L * n_ * n_);
+  A_eq_t_ = A_eq.transpose();
+  A_in_t_ = A_in.transpose();
+  A_in_ = std::move(A_in);
+  eq_norm_ = A_eq_t_.colwise().norm().transpose();
+  in_norm_ = A_in_t_.colwise().norm().transpose();
+  in_inv_norm_ = in_norm_;
+  for (Eigen::Index i = 0; i < in_inv_norm_.size(); ++i)
+    in_inv_norm_[i] = in_norm_[i] > 0 ? 1.0 / in_norm_[i] : 1.0;
+
+  // J = L⁻ᵀ, H = LLᵀ.
+  const Eigen::LLT<MatrixXd> llt(0.5 * (H + H.transpose()));
+  if (llt.info() != Eigen::Success) bad(where, "H must be positive definite (Cholesky failed)");
+  J_ = MatrixXd::Identity(n_, n_);
+  llt.matrixU().solveInPlace(J_);
+  R_ = MatrixXd::Zero(n_, n_);
+  ws_.assign(static_cast<std::size_t>(n_), -1);
+  in_ws_.assign(static_cast<std::size_t>(m_in_), 0);
+  mark_.assign(static_cast<std::size_t>(m_in_), 0);
+  skip_.assign(static_cast<std::size_t>(m_in_), 0);
+  skipped_.reserve(static_cast<std::size_t>(m_in_));
+  z_ = VectorXd::Zero(n_);
+  lambda_ = VectorXd::Zero(n_);
+  d_ = VectorXd::Zero(n_);
+  r_ = VectorXd::Zero(n_);
+  g_ = VectorXd::Zero(n_);
+  y_ = VectorXd::Zero(n_);
+  dz_ = VectorXd::Zero(n_);
+  Az_ = VectorXd::Zero(m_in_);
+
+  // The equalities: factorised once, in order, dependent rows left out.
+  q_ = 0;
+  for (int k = 0; k < m_eq_; ++k) {
+    d_.noalias() = J_.transpose() * A_eq_t_.col(k);
+    if (row_is_dependent()) {
+      eq_dependent_.push_back(k);
+      continue;
+    }
+    add_row(k);
+    eq_independent_.push_back(k);
+  }
+  q_eq_ = q_;
+  J_eq_ = J_;
+  R_eq_ = R_.leftCols(q_eq_);
+  updates_since_refresh_ = 0;
+}
+
+void QpSolver::restore_equality_factor() {
+  for (int pos = q_eq_; pos < q_; ++pos) in_ws_[static_cast<std::size_t>(ws_[pos])] = 0;
+  J_ = J_eq_;
+  R_.leftCols(q_eq_) = R_eq_;
+  q_ = q_eq_;
+  updates_since_refresh_ = 0;
+}
+
+bool QpSolver::row_is_dependent() const {
+  if (q_ >= n_) return true;
+  const double outside = d_.tail(n_ - q_).norm();
+  return outside <= kDependent * d_.norm();
+}
+
+// d_ = Jᵀa for the new row a. Rotations J ← J G (columns q…n−1) turn d_ into
+// [d₁; ‖d₂‖; 0], which becomes the new last column of R.
+void QpSolver::add_row(int index) {
+  for (int j = n_ - 1; j > q_; --j) {
+    const double b = d_[j];
+    if (b == 0) continue;
+    const double a = d_[j - 1];
+    const double h = std::sqrt(a * a + b * b);
+    const double c = a / h, s = b / h;
+    d_[j - 1] = h;
+    d_[j] = 0;
+    rotate(J_.col(j - 1).data(), J_.col(j).data(), n_, c, s);
+  }
+  R_.col(q_).head(q_ + 1) = d_.head(q_ + 1);
+  ws_[static_cast<std::size_t>(q_)] = index;
+  clear_skips();
+  ++q_;
+  ++updates_since_refresh_;
+  ++updates_;
+}
+
+// Removes column pos of R; the Hessenberg remainder is made triangular again by
+// rotations of rows (j, j+1) of R, applied to columns (j, j+1) of J.
+void QpSolver::drop_row(int pos) {
+  if (pos >= q_eq_) in_ws_[static_cast<std::size_t>(ws_[pos])] = 0;
+  clear_skips();
+  for (int j = pos; j < q_ - 1; ++j) {
+    R_.col(j).head(j + 2) = R_.col(j + 1).head(j + 2);
+    ws_[static_cast<std::size_t>(j)] = ws_[static_cast<std::size_t>(j + 1)];
+    lambda_[j] = lambda_[j + 1];
+  }
+  for (int j = pos; j < q_ - 1; ++j) {
+    const double b = R_(j + 1, j);
+    if (b == 0) continue;
+    const double a = R_(j, j);
+    const double h = std::sqrt(a * a + b * b);
+    const double c = a / h, s = b / h;
+    R_(j, j) = h;
+    R_(j + 1, j) = 0;
+    for (int k = j + 1; k < q_ - 1; ++k) {
+      const double x = R_(j, k), y = R_(j + 1, k);
+      R_(j, k) = c * x + s * y;
+      R_(j + 1, k) = c * y - s * x;
+    }
+    rotate(J_.col(j).data(), J_.col(j + 1).data(), n_, c, s);
+  }
+  --q_;
+  ++updates_since_refresh_;
+  ++updates_;
+}
+
+void QpSolver::clear_skips() {
+  for (int i : skipped_) skip_[static_cast<std::size_t>(i)] = 0;
+  skipped_.clear();
+}
+
+// The minimiser over the working set and its multipliers:
+//   y₁ = R⁻ᵀ b_W, y₂ = −J₂ᵀf, z = J y, λ_W = −R⁻¹(y₁ + J₁ᵀf).
+void QpSolver::kkt_solve(const VectorXd& f, const VectorXd& b_eq, const VectorXd& b_in) {
+  g_.noalias() = J_.transpose() * f;
+  for (int pos = 0; pos < q_; ++pos) {
+    const int i = ws_[static_cast<std::size_t>(pos)];
+    y_[pos] = pos < q_eq_ ? b_eq[i] : b_in[i];
+  }
+  const auto R = R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>();
+  R.transpose().solveInPlace(y_.head(q_));
+  y_.tail(n_ - q_) = -g_.tail(n_ - q_);
+  z_.noalias() = J_ * y_;
+  lambda_.head(q_) = -(y_.head(q_) + g_.head(q_));
+  R.solveInPlace(lambda_.head(q_));
+}
+
+// kkt_solve, dropping the inequality with the most negative multiplier until every
+// inequality multiplier of the working set is ≥ 0: a dual-feasible (z, W).
+void QpSolver::settle(const VectorXd& f, const VectorXd& b_eq, const VectorXd& b_in,
+                      QpResult& out) {
+  for (;;) {
+    kkt_solve(f, b_eq, b_in);
+    ++out.iterations;
+    int worst = -1;
+    double worst_value = 0;
+    for (int pos = q_eq_; pos < q_; ++pos) {
+      const double v = lambda_[pos] * in_norm_[ws_[static_cast<std::size_t>(pos)]];
+      if (v < worst_value) {
+        worst_value = v;
+        worst = pos;
+      }
+    }
+    if (worst < 0) return;
+    drop_row(worst);
+  }
+}
+
+int QpSolver::most_violated(const VectorXd& b_in) {
+  if (m_in_ == 0) return -1;
+  Az_.noalias() = A_in_ * z_;
+  const double tol = options_.feasibility_tolerance;
+  const double znorm = std::min(z_.norm(), z_cap_);
+  int best = -1;
+  double best_value = 0;
+  for (int i = 0; i < m_in_; ++i) {
+    if (in_ws_[static_cast<std::size_t>(i)] || skip_[static_cast<std::size_t>(i)]) continue;
+    const double v = Az_[i] - b_in[i];
+    if (!(v > tol * (std::abs(b_in[i]) + in_norm_[i] * znorm))) continue;
+    const double scaled = v * in_inv_norm_[i];
+    if (scaled > best_value) {
+      best_value = scaled;
+      best = i;
+    }
+  }
+  return best;
+}
+
+std::string QpSolver::combination_text(int p, const VectorXd& b_in, bool sentence) const {
+  if (sentence && in_norm_[p] == 0)
+    return "inequality " + std::to_string(p) + " has a zero row and b_in[" + std::to_string(p) +
+           "] = " + num(b_in[p]) + " < 0";
+  std::string list;
+  int shown = 0, count = 0;
+  for (int pos = 0; pos < q_; ++pos) {
+    const int i = ws_[static_cast<std::size_t>(pos)];
+    const double norm = pos < q_eq_ ? eq_norm_[i] : in_norm_[i];
+    if (!(std::abs(r_[pos]) * norm > kCoefficient * in_norm_[p])) continue;
+    ++count;
+    if (shown == 8) continue;
+    if (shown++ > 0) list += ", ";
+    list += (pos < q_eq_ ? "equality " : "inequality ") + std::to_string(i);
+  }
+  if (count > shown) list += " and " + std::to_string(count - shown) + " more";
+  if (count == 0) list = "no other row";
+  if (!sentence) return list;
+  return "inequality " + std::to_string(p) + " cannot be satisfied together with " + list +
+         " (its row is a combination of theirs with coefficients of the wrong sign)";
+}
+
+void QpSolver::write_result(QpResult& out, QpStatus status) const {
+  out.status = status;
+  out.z = z_;
+  out.lambda_eq.setZero(m_eq_);
+  out.lambda_in.setZero(m_in_);
+  const std::size_t capacity = static_cast<std::size_t>(std::min(n_, m_in_));
+  if (out.active.capacity() < capacity) out.active.reserve(capacity);
+  out.active.clear();
+  for (int pos = 0; pos < q_; ++pos) {
+    const int i = ws_[static_cast<std::size_t>(pos)];
+    if (pos < q_eq_) {
+      out.lambda_eq[i] = lambda_[pos];
+    } else {
+      out.lambda_in[i] = std::max(lambda_[pos], 0.0);
+      out.active.push_back(i);
+    }
+  }
+}
+
+void QpSolver::solve(const VectorXd& f, const VectorXd& b_eq, const VectorXd& b_in,
+                     const std::vector<int>& warm_active, QpResult& out) {
+  const char* where = "QpSolver::solve";
+  check_vector(where, "f", f, n_, "one entry per variable");
+  check_vector(where, "b_eq", b_eq, m_eq_, "one entry per row of A_eq");
+  check_vector(where, "b_in", b_in, m_in_, "one entry per row of A_in");
+  for (std::size_t k = 0; k < warm_active.size(); ++k)
+    if (warm_active[k] < 0 || warm_active[k] >= m_in_)
+      bad(where, "warm_active[" + std::to_string(k) + "] = " + std::to_string(warm_active[k]) +
+                     " is not an inequality index (A_in has " + std::to_string(m_in_) + " rows)");
+
+  out.iterations = 0;
+  out.message.clear();
+  const long updates_at_start = updates_;
+  auto finish = [&](QpStatus status, std::string message) {
+    clear_skips();
+    write_result(out, status);
+    out.factor_updates = static_cast<int>(updates_ - updates_at_start);
+    out.message = std::move(message);
+  };
+
+  // 1. The start working set: the equalities and the usable part of the warm set.
+  if (warm_active.empty() || updates_since_refresh_ >= refresh_limit_) restore_equality_factor();
+  if (!warm_active.empty()) {
+    for (int i : warm_active) mark_[static_cast<std::size_t>(i)] = 1;
+    for (int pos = q_ - 1; pos >= q_eq_; --pos)
+      if (!mark_[static_cast<std::size_t>(ws_[static_cast<std::size_t>(pos)])]) drop_row(pos);
+    for (int i : warm_active) {
+      mark_[static_cast<std::size_t>(i)] = 0;
+      if (in_ws_[static_cast<std::size_t>(i)] || q_ >= n_) continue;
+      d_.noalias() = J_.transpose() * A_in_t_.col(i);
+      if (row_is_dependent()) continue;
+      add_row(i);
+      in_ws_[static_cast<std::size_t>(i)] = 1;
+    }
+  }
+
+  // 2. A dual-feasible start; the dependent equalities must hold at it.
+  settle(f, b_eq, b_in, out);
+  double b_size = 0;
+  for (int i = 0; i < m_in_; ++i)
+    if (in_norm_[i] > 0) b_size = std::max(b_size, std::abs(b_in[i]) / in_norm_[i]);
+  for (int k = 0; k < m_eq_; ++k)
+    if (eq_norm_[k] > 0) b_size = std::max(b_size, std::abs(b_eq[k]) / eq_norm_[k]);
+  z_cap_ = kGrowth * std::max(z_.norm(), b_size);
+  if (!eq_dependent_.empty()) {
+    const double znorm = z_.norm();
+    for (int k : eq_dependent_) {
+      const double res = A_eq_t_.col(k).dot(z_) - b_eq[k];
+      if (std::abs(res) > options_.feasibility_tolerance * (std::abs(b_eq[k]) + eq_norm_[k] * znorm))
+        return finish(QpStatus::infeasible,
+                      "equality " + std::to_string(k) +
+                          " is inconsistent with the other equalities: its row is a combination "
+                          "of theirs, but a_k z - b_eq[k] = " + num(res) +
+                          " wherever they hold");
+    }
+  }
+
+  // 3. Goldfarb–Idnani: add the most violated inequality until none is violated.
+  bool fresh = true;  // z_, λ from the factorisation (not from accumulated steps)
+  for (;;) {
+    const int p = most_violated(b_in);
+    if (p < 0) {
+      if (fresh) break;
+      settle(f, b_eq, b_in, out);
+      fresh = true;
+      continue;
+    }
+    fresh = false;
+    double lambda_p = 0;
+    for (;;) {
+      if (out.iterations >= max_iterations_)
+        return finish(QpStatus::iteration_limit,
+                      "iteration limit " + std::to_string(max_iterations_) +
+                          " reached (working set of " + std::to_string(q_) + " rows)");
+      ++out.iterations;
+      d_.noalias() = J_.transpose() * A_in_t_.col(p);
+      const bool dependent = row_is_dependent();
+      r_.head(q_) = d_.head(q_);
+      R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>().solveInPlace(r_.head(q_));
+      // Partial step: the first inequality multiplier of W to reach zero.
+      int block = -1;
+      double t2 = std::numeric_limits<double>::infinity();
+      const double coefficient_floor = kCoefficient * in_norm_[p];
+      for (int pos = q_eq_; pos < q_; ++pos) {
+        const int i = ws_[static_cast<std::size_t>(pos)];
+        if (!(r_[pos] * in_norm_[i] > coefficient_floor)) continue;
+        const double ratio = std::max(lambda_[pos], 0.0) / r_[pos];
+        if (ratio < t2) {
+          t2 = ratio;
+          block = pos;
+        }
+      }
+      if (dependent) {
+        // a_p = N r: on W's rows a_pᵀz = Σ r_j b_j, so p is violated by the margin
+        // Σ r_j b_j − b_p. Within rounding of that, p holds wherever W does (its
+        // apparent violation is rounding in z): skip it until W changes. Otherwise
+        // with no positive inequality r_j, no z satisfies W and p: infeasible.
+        double margin = -b_in[p], size = std::abs(b_in[p]) + in_norm_[p] * std::min(z_.norm(), z_cap_);
+        for (int pos = 0; pos < q_; ++pos) {
+          const int i = ws_[static_cast<std::size_t>(pos)];
+          const double b = pos < q_eq_ ? b_eq[i] : b_in[i];
+          margin += r_[pos] * b;
+          size += std::abs(r_[pos] * b);
+        }
+        if (!(margin > options_.feasibility_tolerance * size)) {
+          skip_[static_cast<std::size_t>(p)] = 1;
+          skipped_.push_back(p);
+          // After partial steps z carries λ_p a_p: restart from W's own minimiser.
+          if (lambda_p > 0) {
+            settle(f, b_eq, b_in, out);
+            fresh = true;
+          }
+          break;
+        }
+        if (block < 0) return finish(QpStatus::infeasible, combination_text(p, b_in));
+        lambda_.head(q_) -= t2 * r_.head(q_);
+        lambda_p += t2;
+        drop_row(block);
+        continue;
+      }
+      const int free = n_ - q_;
+      const double t1 = std::max(A_in_t_.col(p).dot(z_) - b_in[p], 0.0) /
+                        d_.tail(free).squaredNorm();
+      const double t = std::min(t1, t2);
+      dz_.noalias() = J_.rightCols(free) * d_.tail(free);
+      const double step = t * dz_.norm();
+      if (step > z_cap_)  // p is so nearly dependent on W that meeting it needs a huge z
+        return finish(QpStatus::infeasible,
+                      "inequality " + std::to_string(p) + " can only be met together with " +
+                          combination_text(p, b_in, false) + " by a step of " + num(step) +
+                          " in z, beyond " + num(kGrowth) + " x the problem's size " +
+                          num(z_cap_ / kGrowth) + " (nearly dependent rows): infeasible within that");
+      z_ -= t * dz_;
+      lambda_.head(q_) -= t * r_.head(q_);
+      lambda_p += t;
+      if (t1 <= t2) {
+        add_row(p);
+        in_ws_[static_cast<std::size_t>(p)] = 1;
+        lambda_[q_ - 1] = lambda_p;
+        break;
+      }
+      drop_row(block);
+    }
+  }
+  finish(QpStatus::optimal, std::string());
+}
+
+QpResult solve_qp(const MatrixXd& H, const VectorXd& f, const MatrixXd& A_eq,
+                  const VectorXd& b_eq, const MatrixXd& A_in, const VectorXd& b_in) {
+  QpSolver solver(H, A_eq, A_in);
+  QpResult result;
+  solver.solve(f, b_eq, b_in, {}, result);
+  return result;
+}
+
+}  // namespace flexlab
