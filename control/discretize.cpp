@@ -18,31 +18,27 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-[[noreturn]] void fail(const char* where, const std::string& what) {
-  throw std::invalid_argument(std::string(where) + ": " + what);
-}
-
 void require_continuous(const char* where, const StateSpace& sys) {
   validate(sys, where);
   if (is_discrete(sys))
-    fail(where, "sys is already discrete (sys.Ts = " + num(sys.Ts) +
+    fail_argument(where, "sys is already discrete (sys.Ts = " + num(sys.Ts) +
                     " s); expected a continuous system (Ts = 0)");
 }
 
 void require_period(const char* where, double Ts) {
   if (!(std::isfinite(Ts) && Ts > 0))
-    fail(where, "Ts must be a finite sample period > 0 s, is " + num(Ts));
+    fail_argument(where, "Ts must be a finite sample period > 0 s, is " + num(Ts));
 }
 
 /// α of the bilinear map s = α (z − 1)/(z + 1).
 double tustin_alpha(const char* where, double Ts, double prewarp) {
   if (!std::isfinite(prewarp) || prewarp < 0)
-    fail(where, "prewarp_rad_s must be finite and >= 0 rad/s (0: no prewarping), is " +
+    fail_argument(where, "prewarp_rad_s must be finite and >= 0 rad/s (0: no prewarping), is " +
                     num(prewarp));
   if (prewarp == 0) return 2.0 / Ts;
   const double nyquist = std::numbers::pi / Ts;
   if (!(prewarp < nyquist))
-    fail(where, "prewarp_rad_s = " + num(prewarp) +
+    fail_argument(where, "prewarp_rad_s = " + num(prewarp) +
                     " rad/s must be below the Nyquist frequency pi/Ts = " + num(nyquist) + " rad/s");
   return prewarp / std::tan(0.5 * prewarp * Ts);
 }
@@ -70,7 +66,7 @@ StateSpace c2d_zoh(const StateSpace& sys, double Ts) {
   const MatrixXd Eb = (s.cwiseInverse().asDiagonal() * M * s.asDiagonal()).exp();
   const MatrixXd E = s.asDiagonal() * Eb * s.cwiseInverse().asDiagonal();
   if (!E.allFinite())
-    fail(where, "the matrix exponential of [A B; 0 0]*Ts overflowed (sys.A has an unstable mode "
+    fail_argument(where, "the matrix exponential of [A B; 0 0]*Ts overflowed (sys.A has an unstable mode "
                 "with Re(lambda)*Ts too large; Ts = " + num(Ts) + " s)");
   d.A = E.topLeftCorner(n, n);
   d.B = E.topRightCorner(n, m);
@@ -95,7 +91,7 @@ StateSpace c2d_tustin(const StateSpace& sys, double Ts, double prewarp_rad_s) {
   const Eigen::PartialPivLU<MatrixXd> lu(F);
   double rc = 0;
   if (numerically_singular(lu, n, rc))
-    fail(where, "sys.A has a pole at s = alpha = " + num(alpha) +
+    fail_argument(where, "sys.A has a pole at s = alpha = " + num(alpha) +
                     " rad/s (alpha I - A is singular, reciprocal condition " + num(rc) +
                     "): the bilinear map is undefined; change Ts or prewarp_rad_s");
   const MatrixXd Finv = lu.solve(MatrixXd::Identity(n, n));
@@ -113,7 +109,7 @@ StateSpace d2c_tustin(const StateSpace& sys, double prewarp_rad_s) {
   const char* where = "d2c_tustin";
   validate(sys, where);
   if (!is_discrete(sys))
-    fail(where, "sys is continuous (sys.Ts = 0); expected a discrete system (Ts > 0)");
+    fail_argument(where, "sys is continuous (sys.Ts = 0); expected a discrete system (Ts > 0)");
   const double alpha = tustin_alpha(where, sys.Ts, prewarp_rad_s);
   const Index n = num_states(sys);
   StateSpace c{sys.A, sys.B, sys.C, sys.D, 0.0};
@@ -127,7 +123,7 @@ StateSpace d2c_tustin(const StateSpace& sys, double prewarp_rad_s) {
   const Eigen::PartialPivLU<MatrixXd> lu(Fb);
   double rc = 0;
   if (numerically_singular(lu, n, rc))
-    fail(where, "sys.A has a pole at z = -1 (A + I is singular, reciprocal condition " + num(rc) +
+    fail_argument(where, "sys.A has a pole at z = -1 (A + I is singular, reciprocal condition " + num(rc) +
                     "): no continuous system maps to it under the bilinear transform");
   const MatrixXd E = lu.solve(MatrixXd::Identity(n, n));
   MatrixXd Ab = -2.0 * alpha * E;

@@ -37,10 +37,6 @@ using Eigen::VectorXd;
 constexpr Index kMaxStates = 4000;
 constexpr double kMaxEntries = 1e8;
 
-[[noreturn]] void fail(const char* where, const std::string& what) {
-  throw std::invalid_argument(std::string(where) + ": " + what);
-}
-
 std::string omega_name(bool single, Index k) {
   return single ? std::string("omega") : "omegas[" + std::to_string(k) + "]";
 }
@@ -51,12 +47,12 @@ std::vector<MatrixXcd> response(const char* where, const StateSpace& sys, const 
   const Index n = num_states(sys), m = num_inputs(sys), p = num_outputs(sys);
   for (Index k = 0; k < omegas.size(); ++k)
     if (!std::isfinite(omegas(k)))
-      fail(where, omega_name(single, k) + " must be finite, is " + num(omegas(k)));
+      fail_argument(where, omega_name(single, k) + " must be finite, is " + num(omegas(k)));
   if (n > kMaxStates)
-    fail(where, "sys has " + std::to_string(n) + " states, more than the limit of " +
+    fail_argument(where, "sys has " + std::to_string(n) + " states, more than the limit of " +
                     std::to_string(kMaxStates));
   if (static_cast<double>(omegas.size()) * double(m) * double(p) > kMaxEntries)
-    fail(where, "omegas: " + std::to_string(omegas.size()) + " frequencies x " +
+    fail_argument(where, "omegas: " + std::to_string(omegas.size()) + " frequencies x " +
                     std::to_string(p) + " outputs x " + std::to_string(m) +
                     " inputs exceed the limit of " + num(kMaxEntries) + " stored values");
 
@@ -96,7 +92,7 @@ std::vector<MatrixXcd> response(const char* where, const StateSpace& sys, const 
             iwork.data(), dwork.data(), &ldwork, zwork.data(), &lzwork, &info, 1, 1);
     if (info == 2) {
       const std::string at = is_discrete(sys) ? "z = e^{j omega Ts}" : "s = j omega";
-      fail(where, omega_name(single, k) + " = " + num(w, 6) + " rad/s: " + at +
+      fail_argument(where, omega_name(single, k) + " = " + num(w, 6) + " rad/s: " + at +
                       " is (numerically) a pole of sys (reciprocal condition of freq I - A " +
                       num(rcond) + "): the frequency response is infinite there");
     }
@@ -122,18 +118,18 @@ Bode bode(const StateSpace& sys, int output, int input, const VectorXd& omegas) 
   const char* where = "bode";
   validate(sys, where);
   if (output < 0 || output >= num_outputs(sys))
-    fail(where, "output = " + std::to_string(output) + " is out of range (sys has " +
+    fail_argument(where, "output = " + std::to_string(output) + " is out of range (sys has " +
                     std::to_string(num_outputs(sys)) + " outputs, 0-based)");
   if (input < 0 || input >= num_inputs(sys))
-    fail(where, "input = " + std::to_string(input) + " is out of range (sys has " +
+    fail_argument(where, "input = " + std::to_string(input) + " is out of range (sys has " +
                     std::to_string(num_inputs(sys)) + " inputs, 0-based)");
-  if (omegas.size() == 0) fail(where, "omegas is empty");
+  if (omegas.size() == 0) fail_argument(where, "omegas is empty");
   for (Index k = 0; k < omegas.size(); ++k) {
     if (!(std::isfinite(omegas(k)) && omegas(k) > 0))
-      fail(where, "omegas[" + std::to_string(k) + "] must be finite and > 0 rad/s, is " +
+      fail_argument(where, "omegas[" + std::to_string(k) + "] must be finite and > 0 rad/s, is " +
                       num(omegas(k)));
     if (k > 0 && !(omegas(k) > omegas(k - 1)))
-      fail(where, "omegas must be strictly increasing (omegas[" + std::to_string(k) + "] = " +
+      fail_argument(where, "omegas must be strictly increasing (omegas[" + std::to_string(k) + "] = " +
                       num(omegas(k), 6) + " after " + num(omegas(k - 1), 6) + ")");
   }
   const StateSpace siso{sys.A, sys.B.col(input), sys.C.row(output),
@@ -159,10 +155,10 @@ Bode bode(const StateSpace& sys, int output, int input, const VectorXd& omegas) 
 
 VectorXd logspace(double lo_exp, double hi_exp, int n) {
   const char* where = "logspace";
-  if (!std::isfinite(lo_exp)) fail(where, "lo_exp must be finite, is " + num(lo_exp));
-  if (!std::isfinite(hi_exp)) fail(where, "hi_exp must be finite, is " + num(hi_exp));
+  if (!std::isfinite(lo_exp)) fail_argument(where, "lo_exp must be finite, is " + num(lo_exp));
+  if (!std::isfinite(hi_exp)) fail_argument(where, "hi_exp must be finite, is " + num(hi_exp));
   if (n < 1 || n > 10000000)
-    fail(where, "n must be in 1 ... 1e7, is " + std::to_string(n));
+    fail_argument(where, "n must be in 1 ... 1e7, is " + std::to_string(n));
   VectorXd w(n);
   for (int i = 0; i < n; ++i) {
     const double e = n == 1 ? lo_exp : lo_exp + (hi_exp - lo_exp) * double(i) / double(n - 1);

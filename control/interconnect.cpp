@@ -15,10 +15,6 @@ namespace {
 using Eigen::Index;
 using Eigen::MatrixXd;
 
-[[noreturn]] void fail(const char* where, const std::string& what) {
-  throw std::invalid_argument(std::string(where) + ": " + what);
-}
-
 std::string cnt(Index k, const char* what) { return std::to_string(k) + " " + what; }
 
 void check_pair(const char* where, const StateSpace& s1, const char* n1, const StateSpace& s2,
@@ -27,7 +23,7 @@ void check_pair(const char* where, const StateSpace& s1, const char* n1, const S
   validate(s2, where, n2);
   const double a = s1.Ts, b = s2.Ts;
   if (std::abs(a - b) > 1e-12 * std::max(a, b))
-    fail(where, std::string(n1) + ".Ts = " + num(a, 6) + " s and " + n2 + ".Ts = " + num(b, 6) +
+    fail_argument(where, std::string(n1) + ".Ts = " + num(a, 6) + " s and " + n2 + ".Ts = " + num(b, 6) +
                     " s differ: both systems must be continuous (Ts = 0) or have the same "
                     "sample period");
 }
@@ -45,7 +41,7 @@ StateSpace series(const StateSpace& sys1, const StateSpace& sys2) {
   const char* where = "series";
   check_pair(where, sys1, "sys1", sys2, "sys2");
   if (num_inputs(sys2) != num_outputs(sys1))
-    fail(where, "sys2 has " + cnt(num_inputs(sys2), "inputs") + ", sys1 has " +
+    fail_argument(where, "sys2 has " + cnt(num_inputs(sys2), "inputs") + ", sys1 has " +
                     cnt(num_outputs(sys1), "outputs") + " (the output of sys1 drives sys2)");
   const Index n1 = num_states(sys1), n2 = num_states(sys2);
   const Index m = num_inputs(sys1), p = num_outputs(sys2);
@@ -69,10 +65,10 @@ StateSpace parallel(const StateSpace& sys1, const StateSpace& sys2) {
   const char* where = "parallel";
   check_pair(where, sys1, "sys1", sys2, "sys2");
   if (num_inputs(sys2) != num_inputs(sys1))
-    fail(where, "sys2 has " + cnt(num_inputs(sys2), "inputs") + ", sys1 has " +
+    fail_argument(where, "sys2 has " + cnt(num_inputs(sys2), "inputs") + ", sys1 has " +
                     cnt(num_inputs(sys1), "inputs") + " (both are driven by the same input)");
   if (num_outputs(sys2) != num_outputs(sys1))
-    fail(where, "sys2 has " + cnt(num_outputs(sys2), "outputs") + ", sys1 has " +
+    fail_argument(where, "sys2 has " + cnt(num_outputs(sys2), "outputs") + ", sys1 has " +
                     cnt(num_outputs(sys1), "outputs") + " (the outputs are summed)");
   StateSpace s;
   s.Ts = sys1.Ts;
@@ -91,13 +87,13 @@ StateSpace feedback(const StateSpace& plant, const StateSpace& controller, int s
   const char* where = "feedback";
   check_pair(where, plant, "plant", controller, "controller");
   if (sign != -1 && sign != 1)
-    fail(where, "sign must be -1 (negative feedback) or +1, is " + std::to_string(sign));
+    fail_argument(where, "sign must be -1 (negative feedback) or +1, is " + std::to_string(sign));
   const Index m = num_inputs(plant), p = num_outputs(plant);
   if (num_inputs(controller) != p)
-    fail(where, "controller has " + cnt(num_inputs(controller), "inputs") + ", plant has " +
+    fail_argument(where, "controller has " + cnt(num_inputs(controller), "inputs") + ", plant has " +
                     cnt(p, "outputs") + " (the controller reads the plant's output)");
   if (num_outputs(controller) != m)
-    fail(where, "controller has " + cnt(num_outputs(controller), "outputs") + ", plant has " +
+    fail_argument(where, "controller has " + cnt(num_outputs(controller), "outputs") + ", plant has " +
                     cnt(m, "inputs") + " (the controller drives the plant's input)");
   const double sg = sign;
   const Index n1 = num_states(plant), n2 = num_states(controller);
@@ -106,7 +102,7 @@ StateSpace feedback(const StateSpace& plant, const StateSpace& controller, int s
   const Eigen::PartialPivLU<MatrixXd> lu(W);
   const double rc = lu.rcond();
   if (!(rc >= static_cast<double>(p) * std::numeric_limits<double>::epsilon()))
-    fail(where, "I - sign*plant.D*controller.D is singular (reciprocal condition " + num(rc) +
+    fail_argument(where, "I - sign*plant.D*controller.D is singular (reciprocal condition " + num(rc) +
                     "): the algebraic loop through the feedthrough terms has no unique solution "
                     "(ill-posed feedback)");
   // y = Cy x + Dy r,  u = Cu x + Du r, with x = [x1; x2].

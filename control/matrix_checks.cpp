@@ -17,41 +17,41 @@ std::string num(double v, int digits) {
 
 namespace {
 
-[[noreturn]] void fail(const char* where, const std::string& what) {
-  throw std::invalid_argument(std::string(where) + ": " + what);
-}
-
 std::string dims(const Eigen::MatrixXd& M) {
   return std::to_string(M.rows()) + "x" + std::to_string(M.cols());
 }
 
 }  // namespace
 
+void fail_argument(const char* where, const std::string& what) {
+  throw std::invalid_argument(std::string(where) + ": " + what);
+}
+
 void require_finite(const char* where, const char* name, const Eigen::MatrixXd& M) {
   for (Eigen::Index j = 0; j < M.cols(); ++j)
     for (Eigen::Index i = 0; i < M.rows(); ++i)
       if (!std::isfinite(M(i, j)))
-        fail(where, std::string(name) + " has a non-finite entry (" + num(M(i, j), 6) + ") at (" +
+        fail_argument(where, std::string(name) + " has a non-finite entry (" + num(M(i, j), 6) + ") at (" +
                         std::to_string(i) + "," + std::to_string(j) + ")");
 }
 
 void require_shape(const char* where, const char* name, const Eigen::MatrixXd& M,
                    Eigen::Index rows, Eigen::Index cols, const std::string& why) {
   if (M.rows() == rows && M.cols() == cols) return;
-  fail(where, std::string(name) + " is " + dims(M) + ", expected " + std::to_string(rows) + "x" +
+  fail_argument(where, std::string(name) + " is " + dims(M) + ", expected " + std::to_string(rows) + "x" +
                   std::to_string(cols) + " (" + why + ")");
 }
 
 void require_size(const char* where, const char* name, const Eigen::VectorXd& v,
                   Eigen::Index size, const std::string& why) {
   if (v.size() == size) return;
-  fail(where, std::string(name) + " has " + std::to_string(v.size()) + " entries, expected " +
+  fail_argument(where, std::string(name) + " has " + std::to_string(v.size()) + " entries, expected " +
                   std::to_string(size) + " (" + why + ")");
 }
 
 void require_square(const char* where, const char* name, const Eigen::MatrixXd& M) {
-  if (M.rows() == 0 || M.cols() == 0) fail(where, std::string(name) + " is empty");
-  if (M.rows() != M.cols()) fail(where, std::string(name) + " must be square, is " + dims(M));
+  if (M.rows() == 0 || M.cols() == 0) fail_argument(where, std::string(name) + " is empty");
+  if (M.rows() != M.cols()) fail_argument(where, std::string(name) + " must be square, is " + dims(M));
 }
 
 bool is_symmetric(const Eigen::MatrixXd& M) {
@@ -62,26 +62,26 @@ bool is_symmetric(const Eigen::MatrixXd& M) {
 
 void require_symmetric_psd(const char* where, const char* name, const Eigen::MatrixXd& M) {
   if (!is_symmetric(M))
-    fail(where, std::string(name) + " must be symmetric positive semidefinite (it is not symmetric)");
+    fail_argument(where, std::string(name) + " must be symmetric positive semidefinite (it is not symmetric)");
   const Eigen::MatrixXd S = 0.5 * (M + M.transpose());
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(S, Eigen::EigenvaluesOnly);
   const double lmin = es.eigenvalues().minCoeff();
   const double lmag = es.eigenvalues().cwiseAbs().maxCoeff();
   if (lmin < -1e-10 * lmag)
-    fail(where, std::string(name) + " must be symmetric positive semidefinite (smallest eigenvalue " +
+    fail_argument(where, std::string(name) + " must be symmetric positive semidefinite (smallest eigenvalue " +
                     num(lmin, 6) + ")");
 }
 
 void require_symmetric_pd(const char* where, const char* name, const Eigen::MatrixXd& M) {
   if (!is_symmetric(M))
-    fail(where, std::string(name) + " must be positive definite (it is not symmetric)");
+    fail_argument(where, std::string(name) + " must be positive definite (it is not symmetric)");
   const Eigen::MatrixXd S = 0.5 * (M + M.transpose());
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(S, Eigen::EigenvaluesOnly);
   const double lmin = es.eigenvalues().minCoeff();
   const double lmax = es.eigenvalues().maxCoeff();
   const double eps = std::numeric_limits<double>::epsilon();
   if (!(lmax > 0) || !(lmin > static_cast<double>(M.rows()) * eps * lmax))
-    fail(where, std::string(name) + " must be positive definite (smallest eigenvalue " + num(lmin, 6) +
+    fail_argument(where, std::string(name) + " must be positive definite (smallest eigenvalue " + num(lmin, 6) +
                     ", largest " + num(lmax) + ")");
 }
 

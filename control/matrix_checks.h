@@ -16,6 +16,9 @@ namespace flexlab {
 /// A number in `digits` significant digits, for error messages.
 std::string num(double v, int digits = 3);
 
+/// Throws std::invalid_argument("<where>: <what>").
+[[noreturn]] void fail_argument(const char* where, const std::string& what);
+
 /// All entries finite (no NaN, no ±Inf).
 void require_finite(const char* where, const char* name, const Eigen::MatrixXd& M);
 

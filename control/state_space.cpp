@@ -21,21 +21,17 @@ std::string dims(const MatrixXd& M) {
   return std::to_string(M.rows()) + "x" + std::to_string(M.cols());
 }
 
-[[noreturn]] void fail(const char* where, const std::string& what) {
-  throw std::invalid_argument(std::string(where) + ": " + what);
-}
-
 }  // namespace
 
 void validate(const StateSpace& sys, const char* where, const char* name) {
   const std::string s(name);
   const std::string nA = s + ".A", nB = s + ".B", nC = s + ".C", nD = s + ".D";
   if (sys.A.rows() != sys.A.cols())
-    fail(where, nA + " must be square, is " + dims(sys.A));
+    fail_argument(where, nA + " must be square, is " + dims(sys.A));
   const Index n = sys.A.rows();
   const Index m = sys.D.cols(), p = sys.D.rows();
   if (m == 0 || p == 0)
-    fail(where, nD + " is " + dims(sys.D) + ": a system needs >= 1 input and >= 1 output (" + nD +
+    fail_argument(where, nD + " is " + dims(sys.D) + ": a system needs >= 1 input and >= 1 output (" + nD +
                     " is outputs x inputs, also for a system without states)");
   const std::string why_n = nA + " is " + dims(sys.A);
   const std::string why_d = nD + " is " + dims(sys.D) + " (outputs x inputs)";
@@ -46,7 +42,7 @@ void validate(const StateSpace& sys, const char* where, const char* name) {
   require_finite(where, nC.c_str(), sys.C);
   require_finite(where, nD.c_str(), sys.D);
   if (!(std::isfinite(sys.Ts) && sys.Ts >= 0))
-    fail(where, s + ".Ts must be finite and >= 0 s (0: continuous, > 0: sample period), is " +
+    fail_argument(where, s + ".Ts must be finite and >= 0 s (0: continuous, > 0: sample period), is " +
                     num(sys.Ts));
 }
 
@@ -90,7 +86,7 @@ MatrixXd dc_gain(const StateSpace& sys) {
   const Eigen::PartialPivLU<MatrixXd> lu(Mb);
   const double rc = lu.rcond();
   if (!(rc >= static_cast<double>(n) * std::numeric_limits<double>::epsilon()))
-    fail(where, std::string("sys.A has a pole at ") + (is_discrete(sys) ? "z = 1" : "s = 0") +
+    fail_argument(where, std::string("sys.A has a pole at ") + (is_discrete(sys) ? "z = 1" : "s = 0") +
                     " (" + (is_discrete(sys) ? "I - A" : "A") +
                     " is numerically singular, reciprocal condition " + num(rc) +
                     "), e.g. an integrator: the DC gain is infinite");

@@ -16,13 +16,9 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-[[noreturn]] void fail(const char* where, const std::string& what) {
-  throw std::invalid_argument(std::string(where) + ": " + what);
-}
-
 void require_entries(const char* where, const char* arg, double entries) {
   if (entries > kMaxResponseEntries)
-    fail(where, std::string(arg) + ": the response would store " + num(entries) +
+    fail_argument(where, std::string(arg) + ": the response would store " + num(entries) +
                     " values, more than the limit of " + num(kMaxResponseEntries) +
                     " (increase dt, shorten t_end, or use fewer outputs/inputs)");
 }
@@ -37,19 +33,19 @@ struct Grid {
 Grid make_grid(const char* where, const StateSpace& sys, double t_end, double dt) {
   validate(sys, where);
   if (!(std::isfinite(t_end) && t_end >= 0))
-    fail(where, "t_end must be finite and >= 0 s, is " + num(t_end));
-  if (!std::isfinite(dt) || dt < 0) fail(where, "dt must be finite and > 0 s, is " + num(dt));
+    fail_argument(where, "t_end must be finite and >= 0 s, is " + num(t_end));
+  if (!std::isfinite(dt) || dt < 0) fail_argument(where, "dt must be finite and > 0 s, is " + num(dt));
   if (is_discrete(sys)) {
     if (dt == 0) dt = sys.Ts;
     if (std::abs(dt - sys.Ts) > 1e-9 * sys.Ts)
-      fail(where, "dt = " + num(dt, 6) + " s must be the sample period sys.Ts = " +
+      fail_argument(where, "dt = " + num(dt, 6) + " s must be the sample period sys.Ts = " +
                       num(sys.Ts, 6) + " s of the discrete system (or 0)");
   } else if (!(dt > 0)) {
-    fail(where, "dt must be finite and > 0 s for a continuous system, is " + num(dt));
+    fail_argument(where, "dt must be finite and > 0 s for a continuous system, is " + num(dt));
   }
   const double steps = std::floor(t_end / dt * (1 + 1e-12));
   if (!(steps + 1 <= kMaxResponseSamples))
-    fail(where, "dt: t_end/dt = " + num(t_end / dt) + " gives more than the limit of " +
+    fail_argument(where, "dt: t_end/dt = " + num(t_end / dt) + " gives more than the limit of " +
                     num(kMaxResponseSamples) + " samples (increase dt or shorten t_end)");
   const Index N = static_cast<Index>(steps) + 1;
   require_entries(where, "dt",
@@ -117,14 +113,14 @@ MatrixXd simulate(const StateSpace& sys, const MatrixXd& u, const VectorXd& x0) 
   const char* where = "simulate";
   validate(sys, where, "discrete_sys");
   if (!is_discrete(sys))
-    fail(where, "discrete_sys is continuous (Ts = 0); discretise it first (c2d_zoh)");
+    fail_argument(where, "discrete_sys is continuous (Ts = 0); discretise it first (c2d_zoh)");
   const Index n = num_states(sys), m = num_inputs(sys), p = num_outputs(sys);
   if (u.rows() != m)
-    fail(where, "u has " + std::to_string(u.rows()) + " rows, expected " + std::to_string(m) +
+    fail_argument(where, "u has " + std::to_string(u.rows()) + " rows, expected " + std::to_string(m) +
                     " (inputs of discrete_sys; u is inputs x samples)");
   const Index N = u.cols();
   if (static_cast<double>(N) > kMaxResponseSamples)
-    fail(where, "u has " + std::to_string(N) + " samples, more than the limit of " +
+    fail_argument(where, "u has " + std::to_string(N) + " samples, more than the limit of " +
                     num(kMaxResponseSamples));
   require_entries(where, "u", static_cast<double>(N) * static_cast<double>(p));
   require_finite(where, "u", u);

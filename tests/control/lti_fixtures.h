@@ -9,11 +9,40 @@
 // Entries of A span 1…w_hi², as in a beam model in physical coordinates.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <Eigen/Dense>
 #include <cmath>
+#include <complex>
 #include <random>
+#include <stdexcept>
+#include <string>
+
+#include "control/state_space.h"
 
 namespace flexlab::test {
+
+inline Eigen::MatrixXd M1(double v) { return Eigen::MatrixXd::Constant(1, 1, v); }
+
+/// f() must throw std::invalid_argument whose message contains `needle`.
+template <class F>
+void expect_invalid(F&& f, const std::string& needle) {
+  try {
+    f();
+    ADD_FAILURE() << "no exception; expected std::invalid_argument mentioning '" << needle << "'";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+  }
+}
+
+/// C (zI − A)⁻¹ B + D by a dense complex LU (no balancing, no Hessenberg form): an
+/// independent evaluation of a transfer matrix at s or z.
+inline Eigen::MatrixXcd tf_at(const StateSpace& s, std::complex<double> z) {
+  using cd = std::complex<double>;
+  const Eigen::Index n = s.A.rows();
+  const Eigen::MatrixXcd M = z * Eigen::MatrixXcd::Identity(n, n) - s.A.cast<cd>();
+  return s.C.cast<cd>() * M.partialPivLu().solve(s.B.cast<cd>()) + s.D.cast<cd>();
+}
 
 inline Eigen::MatrixXd randn(Eigen::Index r, Eigen::Index c, std::mt19937& rng) {
   std::normal_distribution<double> d(0.0, 1.0);

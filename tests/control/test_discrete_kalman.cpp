@@ -7,13 +7,15 @@
 #include "control/discrete_kalman.h"
 #include "control/eigenvalues.h"
 
+#include "lti_fixtures.h"
+
 namespace flexlab {
 namespace {
 
+using test::M1;
+
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
-
-MatrixXd M1(double v) { return MatrixXd::Constant(1, 1, v); }
 
 TEST(DiscreteKalman, ScalarGainEqualsTheClosedForm) {
   // P = a²P − a²P²/(P + r) + q  ⇔  P² + (r − a²r − q)P − qr = 0.

@@ -33,6 +33,7 @@
 #endif
 
 namespace {
+
 volatile bool g_count_mallocs = false;
 volatile long g_mallocs = 0;
 }  // namespace
@@ -48,10 +49,11 @@ extern "C" void* malloc(std::size_t size) noexcept {
 namespace flexlab {
 namespace {
 
+using test::M1;
+using test::expect_invalid;
+
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
-
-MatrixXd M1(double v) { return MatrixXd::Constant(1, 1, v); }
 
 // Mass–spring–damper, m = 1 kg, k = 4 N/m, c = 0.4 N·s/m, force input, position
 // measured; process noise enters like the force.
@@ -134,16 +136,6 @@ TEST(KalmanGain, UndetectableSystemThrows) {
     ADD_FAILURE() << "no exception";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("(F,H) not detectable"), std::string::npos) << e.what();
-  }
-}
-
-void expect_invalid(const std::function<void()>& f, const std::string& needle) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception, expected invalid_argument with \"" << needle << "\"";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos)
-        << "message: " << e.what() << "\nexpected to contain: " << needle;
   }
 }
 

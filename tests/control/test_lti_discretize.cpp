@@ -21,29 +21,14 @@
 namespace flexlab {
 namespace {
 
+using test::M1;
+using test::expect_invalid;
+using test::tf_at;
+
 using Eigen::MatrixXcd;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 using cd = std::complex<double>;
-
-MatrixXd M1(double v) { return MatrixXd::Constant(1, 1, v); }
-
-template <class F>
-void expect_invalid(F&& f, const std::string& needle) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception; expected std::invalid_argument mentioning '" << needle << "'";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-  }
-}
-
-/// C (zI − A)⁻¹ B + D by a dense complex LU (no balancing, no Hessenberg form).
-MatrixXcd tf_at(const StateSpace& s, cd z) {
-  const Eigen::Index n = s.A.rows();
-  const MatrixXcd M = z * MatrixXcd::Identity(n, n) - s.A.cast<cd>();
-  return s.C.cast<cd>() * M.partialPivLu().solve(s.B.cast<cd>()) + s.D.cast<cd>();
-}
 
 double rel(const MatrixXd& X, const MatrixXd& ref) { return (X - ref).norm() / ref.norm(); }
 

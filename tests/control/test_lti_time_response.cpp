@@ -19,20 +19,11 @@
 namespace flexlab {
 namespace {
 
+using test::M1;
+using test::expect_invalid;
+
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
-
-MatrixXd M1(double v) { return MatrixXd::Constant(1, 1, v); }
-
-template <class F>
-void expect_invalid(F&& f, const std::string& needle) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception; expected std::invalid_argument mentioning '" << needle << "'";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-  }
-}
 
 // ωn²/(s² + 2ζωn s + ωn²), position output.
 StateSpace second_order(double wn, double zeta) {

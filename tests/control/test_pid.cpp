@@ -16,20 +16,14 @@
 
 #include "control/pid.h"
 
+#include "lti_fixtures.h"
+
 namespace flexlab {
 namespace {
 
-using Eigen::VectorXd;
+using test::expect_invalid;
 
-template <class F>
-void expect_invalid(F&& f, const std::string& needle) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception; expected std::invalid_argument mentioning '" << needle << "'";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-  }
-}
+using Eigen::VectorXd;
 
 /// τ ẏ = −y + K u, u held over each period h: y⁺ = a y + (1 − a) K u, a = e^{−h/τ}.
 struct FirstOrderPlant {

@@ -17,8 +17,12 @@
 #include "control/matrix_checks.h"
 #include "control/qp_solver.h"
 
+#include "lti_fixtures.h"
+
 namespace flexlab {
 namespace {
+
+using test::expect_invalid;
 
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
@@ -766,16 +770,6 @@ TEST(QpClosedForm, DiagonalHessianWithBoxIsComponentwiseClamping) {
 
 // ---------------------------------------------------------------------------------------
 // 6. Bad input.
-
-template <class F>
-void expect_invalid(F&& call, const std::string& mentions) {
-  try {
-    call();
-    ADD_FAILURE() << "no exception; expected one naming " << mentions;
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(mentions), std::string::npos) << e.what();
-  }
-}
 
 TEST(QpBadInput, HessianMustBeSymmetricPositiveDefinite) {
   const MatrixXd A = MatrixXd::Identity(2, 2);

@@ -20,11 +20,12 @@
 namespace flexlab {
 namespace {
 
+using test::M1;
+using test::expect_invalid;
+
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 using test::randn;
-
-MatrixXd M1(double v) { return MatrixXd::Constant(1, 1, v); }
 
 double rel(const MatrixXd& a, const MatrixXd& b) { return (a - b).norm() / b.norm(); }
 
@@ -358,16 +359,6 @@ TEST(Riccati, Stiff50StateDiscreteAgreesWithDifferenceIteration) {
 }
 
 // ------------------------------------------------------------- invalid inputs
-
-void expect_invalid(const std::function<void()>& f, const std::string& needle) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception, expected invalid_argument with \"" << needle << "\"";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos)
-        << "message: " << e.what() << "\nexpected to contain: " << needle;
-  }
-}
 
 TEST(Riccati, InvalidInputsNameTheArgument) {
   const MatrixXd A = MatrixXd::Identity(4, 4), B = MatrixXd::Ones(4, 1);
