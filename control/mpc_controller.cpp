@@ -215,6 +215,26 @@ void MpcController::reset(double t0) {
   qp_result_ = QpResult{};
 }
 
+void MpcController::take_over(double t, const Eigen::VectorXd& u_prev, const Eigen::VectorXd& x_hat_prev) {
+  reset(t);
+  if (p_.estimator) {
+    Eigen::VectorXd x0 = p_.estimator->estimate();
+    if (x_hat_prev.size() == x0.size() && x_hat_prev.allFinite()) {
+      x0 = x_hat_prev;
+    } else if (x_hat_prev.size() >= n_ && x_hat_prev.head(n_).allFinite()) {
+      x0.head(n_) = x_hat_prev.head(n_);
+    }
+    p_.estimator->reset(t, x0);
+  }
+  if (u_prev.size() == m_ && u_prev.allFinite()) {
+    wprev_ = u_prev.cwiseMax(p_.w_min).cwiseMin(p_.w_max) - p_.w_e;
+  }
+}
+
+Eigen::VectorXd MpcController::state_estimate() const {
+  return p_.estimator ? p_.estimator->estimate() : Eigen::VectorXd();
+}
+
 Eigen::VectorXd MpcController::update(double t, const Eigen::VectorXd& y,
                                       const Eigen::VectorXd& reference) {
   if (reference.size() != m_) {

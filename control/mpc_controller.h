@@ -66,6 +66,10 @@ class MpcController final : public Controller {
   std::string name() const override { return "mpc"; }
   int num_actuators() const override { return static_cast<int>(p_.B.cols()); }
   void reset(double t0) override;
+  /// Seeds the estimator from x_hat_prev (the whole augmented estimate if the sizes
+  /// match, else its first n entries as the plant state) and w_{−1} from u_prev.
+  void take_over(double t, const Eigen::VectorXd& u_prev, const Eigen::VectorXd& x_hat_prev) override;
+  Eigen::VectorXd state_estimate() const override;
   /// One period: estimate → target → gradient and bounds → warm-started QP → w_0.
   /// Once warmed the only heap allocation is the returned vector (the Controller
   /// contract returns by value).

@@ -38,6 +38,18 @@ void StateFeedbackController::reset(double t0) {
   saturated_ = 0;
 }
 
+void StateFeedbackController::take_over(double t, const Eigen::VectorXd&, const Eigen::VectorXd& x_hat_prev) {
+  reset(t);
+  const Eigen::Index n = p_.K.cols();
+  if (p_.estimator && x_hat_prev.size() >= n && x_hat_prev.head(n).allFinite()) {
+    p_.estimator->reset(t, x_hat_prev.head(n));
+  }
+}
+
+Eigen::VectorXd StateFeedbackController::state_estimate() const {
+  return p_.estimator ? p_.estimator->estimate() : Eigen::VectorXd();
+}
+
 Eigen::VectorXd StateFeedbackController::update(double t, const Eigen::VectorXd& y,
                                                 const Eigen::VectorXd& reference) {
   const Eigen::Index n = p_.K.cols(), nr = p_.r_e.size();

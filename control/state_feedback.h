@@ -39,6 +39,9 @@ class StateFeedbackController final : public Controller {
   std::string name() const override { return p_.name; }
   int num_actuators() const override { return static_cast<int>(p_.K.rows()); }
   void reset(double t0) override;
+  /// Seeds the estimator (if any) with the first n entries of x_hat_prev.
+  void take_over(double t, const Eigen::VectorXd& u_prev, const Eigen::VectorXd& x_hat_prev) override;
+  Eigen::VectorXd state_estimate() const override;
   Eigen::VectorXd update(double t, const Eigen::VectorXd& y,
                          const Eigen::VectorXd& reference) override;
   std::vector<std::string> signal_labels() const override { return {p_.name + ".saturated"}; }

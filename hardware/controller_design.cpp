@@ -1,5 +1,6 @@
 #include "hardware/controller_design.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -127,6 +128,15 @@ Eigen::MatrixXd noise_variances(const json& e, const std::string& path, Eigen::I
   return Rn;
 }
 
+// y is the full state in the plant's order (H = I).
+bool measures_full_state(const DesignContext& ctx, int n) {
+  if (static_cast<int>(ctx.measured_states.size()) != n) return false;
+  for (int i = 0; i < n; ++i) {
+    if (ctx.measured_states[static_cast<std::size_t>(i)] != i) return false;
+  }
+  return true;
+}
+
 bool sampled_loop_stable(const Eigen::MatrixXd& Ad, const Eigen::MatrixXd& Bd, const Eigen::MatrixXd& K) {
   const Eigen::VectorXcd z = eigenvalues(Ad - Bd * K);
   return z.cwiseAbs().maxCoeff() < 1.0;
@@ -170,7 +180,7 @@ std::shared_ptr<Controller> design_lqr(const json& s, const DesignContext& ctx, 
   const int n = static_cast<int>(lm.F.rows()), nq = mech.num_joints();
   const Eigen::VectorXd qd = state_weights(json_require(s, "weights", path), path + ".weights", mech, n);
   const Eigen::MatrixXd R = input_weight(s, "R", path, nq, 1.0, true);
-  const bool discrete = s.value("discrete", false);
+  const bool discrete = json_bool(s, "discrete", path, false);
   const double limit = json_number(s, "torque_limit", path, 20.0, 1e-9);
   const StateSpace ct = torque_model(lm, nq);
   const StateSpace dt = c2d_zoh(ct, ctx.Ts);
@@ -225,8 +235,8 @@ std::shared_ptr<Controller> design_lqr(const json& s, const DesignContext& ctx, 
     } catch (const std::exception& ex) {
       json_error(ep, std::string("no Kalman filter: ") + ex.what());
     }
-  } else if (static_cast<int>(ctx.measured_states.size()) != n) {
-    json_error(path, "full-state LQR needs every state measured (the rig measures " +
+  } else if (!measures_full_state(ctx, n)) {
+    json_error(path, "full-state LQR needs every state measured, in state order (the rig measures " +
                          std::to_string(ctx.measured_states.size()) + " of " + std::to_string(n) +
                          "); give \"estimator\" for LQG");
   }
@@ -301,6 +311,10 @@ std::shared_ptr<Controller> design_mpc(const json& s, const DesignContext& ctx, 
     const json& ob = s["output_bounds"];
     const std::string op = path + ".output_bounds";
     if (!ob.is_array()) json_error(op, "expected an array");
+    if (static_cast<double>(ob.size()) * 2 * p.Hp > kMaxSoftRows) {
+      json_error(op, std::to_string(ob.size()) + " bounds over Hp = " + std::to_string(p.Hp) +
+                         " make more than " + std::to_string(kMaxSoftRows) + " QP rows");
+    }
     p.Cc = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(ob.size()), n);
     p.yc_min.resize(static_cast<Eigen::Index>(ob.size()));
     p.yc_max.resize(static_cast<Eigen::Index>(ob.size()));
@@ -318,9 +332,7 @@ std::shared_ptr<Controller> design_mpc(const json& s, const DesignContext& ctx, 
   const std::string ep = path + ".estimator";
   if (est.is_string()) {
     if (est != "none") json_error(ep, "expected an object or \"none\"");
-    if (static_cast<int>(ctx.measured_states.size()) != n) {
-      json_error(ep, "\"none\" needs every state measured");
-    }
+    if (!measures_full_state(ctx, n)) json_error(ep, "\"none\" needs every state measured, in state order");
     p.input_disturbance = false;
   } else {
     const Eigen::MatrixXd Hm = measurement_matrix(ctx, n, ep);
@@ -328,16 +340,27 @@ std::shared_ptr<Controller> design_mpc(const json& s, const DesignContext& ctx, 
     if (ny < nq) json_error(ep, "needs at least one sensor per joint");
     // Output disturbances on every sensor except the first nq that measure a joint angle.
     std::vector<Eigen::Index> dy_sensor;
-    int angles = 0;
+    std::vector<bool> angle_seen(static_cast<std::size_t>(nq), false);
+    std::vector<int> seen_states;
     for (Eigen::Index i = 0; i < ny; ++i) {
       const int k = ctx.measured_states[static_cast<std::size_t>(i)];
-      if (k >= iq && k < iq + nq && angles < nq) {
-        ++angles;
+      if (std::find(seen_states.begin(), seen_states.end(), k) != seen_states.end()) {
+        json_error(ep, "two sensors measure " + mech.state_labels()[static_cast<std::size_t>(k)] +
+                           ": each measured state needs its own disturbance model");
+      }
+      seen_states.push_back(k);
+      if (k >= iq && k < iq + nq) {
+        angle_seen[static_cast<std::size_t>(k - iq)] = true;
       } else {
         dy_sensor.push_back(i);
       }
     }
-    if (angles < nq) json_error(ep, "the rig must measure every joint angle for offset-free tracking");
+    for (int j = 0; j < nq; ++j) {
+      if (!angle_seen[static_cast<std::size_t>(j)]) {
+        json_error(ep, "the rig must measure joint angle " + mech.state_labels()[static_cast<std::size_t>(iq + j)] +
+                           " for offset-free tracking");
+      }
+    }
     const Eigen::Index ndy = static_cast<Eigen::Index>(dy_sensor.size()), na = n + nq + ndy;
     const double qn = json_number(est, "process_noise", ep, 1.0, 1e-300);
     const double qd = json_number(est, "disturbance_noise", ep, 1.0, 1e-300);
@@ -384,11 +407,28 @@ std::shared_ptr<Controller> design_mpc(const json& s, const DesignContext& ctx, 
       json_error(ep, std::string("no Kalman filter for the disturbance-augmented model: ") + ex.what());
     }
   }
+  // An open-loop unstable model over a long horizon: A^Hp overflows the QP's scale.
+  const double growth = eigenvalues(p.A).cwiseAbs().maxCoeff();
+  if (growth > 1 && p.Hp * std::log(growth) > std::log(1e8)) {
+    json_error(path + ".Hp", "Hp·Ts = " + num(p.Hp * ctx.Ts) + " s is too long for this open-loop unstable model "
+                             "(its fastest unstable mode grows by " + num(std::pow(growth, p.Hp)) +
+                             " over the horizon); shorten Hp");
+  }
   try {
     return std::make_shared<MpcController>(std::move(p));
   } catch (const std::invalid_argument& e) {
-    const std::string msg = e.what();
-    // "mpc.<field>: …" → "<path>.<field>: …"
+    // "mpc.<field>[i]: …" → "<path>.<JSON field>: …"
+    std::string msg = e.what();
+    static const std::pair<const char*, const char*> fields[] = {
+        {"mpc.yc_min", "output_bounds"}, {"mpc.yc_max", "output_bounds"}, {"mpc.dw_min", "move_bounds"},
+        {"mpc.dw_max", "move_bounds"}, {"mpc.w_min", "torque_bounds"}, {"mpc.w_max", "torque_bounds"},
+        {"mpc.ref_outputs", "outputs"}, {"mpc.soft_weight", "soft_weight"}};
+    for (const auto& [from, to] : fields) {
+      if (msg.rfind(from, 0) == 0) {
+        const std::size_t colon = msg.find(':');
+        throw std::invalid_argument(path + "." + to + msg.substr(colon));
+      }
+    }
     throw std::invalid_argument(msg.rfind("mpc.", 0) == 0 ? path + msg.substr(3) : path + ": " + msg);
   }
 }

@@ -45,6 +45,8 @@ namespace flexlab {
 /// Horizon limits (documented in the protocol): the condensed QP grows as Hp·Hc.
 inline constexpr int kMaxHp = 2000;
 inline constexpr int kMaxHc = 200;
+/// Soft output-bound rows (bounds × 2 × Hp) an MPC may ask for.
+inline constexpr int kMaxSoftRows = 4000;
 
 struct DesignContext {
   const Mechanism* mechanism = nullptr;

@@ -48,8 +48,8 @@ MechanismOverrides overrides_from_json(const json& c, const std::string& key, co
   o.rho_scale = json_number(j, "rho_scale", p, o.rho_scale, 1e-6, 1e6);
   o.length_scale = json_number(j, "length_scale", p, o.length_scale, 1e-3, 1e3);
   o.elements_per_beam = static_cast<int>(json_integer(j, "elements_per_beam", p, o.elements_per_beam, 0, 64));
-  if (j.contains("zero_gravity")) o.zero_gravity = j["zero_gravity"].get<bool>();
-  if (j.contains("zero_damping")) o.zero_damping = j["zero_damping"].get<bool>();
+  o.zero_gravity = json_bool(j, "zero_gravity", p, o.zero_gravity);
+  o.zero_damping = json_bool(j, "zero_damping", p, o.zero_damping);
   return o;
 }
 
@@ -332,11 +332,14 @@ json step_report(const json& spec, const Mechanism& m, const LinearModel& lm, co
   const Recorder& rec = r.loop->recorder();
   const long n = rec.samples();
   if (n < 2 || s.reference.empty()) return out;
-  const std::string sig = spec.value("signal", "q");
-  state_of(m, sig, P + ".report.step.signal");
-  const double tol = spec.value("tolerance", 0.02);
+  const std::string rp = P + ".report.step";
+  const std::string sig = json_string(spec, "signal", rp, "q");
+  state_of(m, sig, rp + ".signal");
+  const double tol = json_number(spec, "tolerance", rp, 0.02, 1e-6, 1.0);
+  const double fraction = json_number(spec, "decay_fraction", rp, 0.05, 1e-6, 1.0);
   const double t_step = s.reference.front().t;
-  const double y0 = reference_at(s, 0.0)[0];
+  // The value before the first change (a change at t = 0 is still a step from it).
+  const double y0 = s.reference_initial.size() ? s.reference_initial[0] : 0.0;
   const double y1 = s.reference.back().value[0];
   const Eigen::VectorXd t = rec.column("t");
   const Eigen::VectorXd y = rec.column("true." + sig);
@@ -354,10 +357,13 @@ json step_report(const json& spec, const Mechanism& m, const LinearModel& lm, co
   out["torque_max"] = tau.maxCoeff();
   out["peak_abs_torque"] = tau.cwiseAbs().maxCoeff();
   out["peak_torque_deviation"] = (tau.array() - te).abs().maxCoeff();
-  for (const auto& v : spec.value("vibration", json::array())) {
+  const json vib = spec.value("vibration", json::array());
+  if (!vib.is_array()) json_error(rp + ".vibration", "expected an array of state labels");
+  for (const auto& v : vib) {
+    if (!v.is_string()) json_error(rp + ".vibration", "expected state labels");
     const std::string l = v.get<std::string>();
-    state_of(m, l, P + ".report.step.vibration");
-    const DecayMetrics dm = decay_metrics(t, rec.column("true." + l), t_step, spec.value("decay_fraction", 0.05));
+    state_of(m, l, rp + ".vibration");
+    const DecayMetrics dm = decay_metrics(t, rec.column("true." + l), t_step, fraction);
     out["vibration"][l] = {{"peak_m_or_rad", dm.peak}, {"decay_time_s", dm.decay_time},
                            {"late_amplitude", dm.late_amplitude}};
   }
@@ -441,6 +447,9 @@ ExperimentResult run_experiment(const json& c, const std::string& config_dir) {
     } else {
       if (perturbed) {
         const Mechanism pm = load_mechanism(b.mech_file, v.plant);
+        if (pm.state_labels() != m.state_labels()) {
+          throw std::invalid_argument(P + ".plant_overrides: the plant must keep the design model's mesh");
+        }
         const LinearModel plm = linearize(pm, b.q0);
         x0 = plm.equilibrium.x;
         plant = std::make_shared<LinearPlant>(plm, pm.tip_node + 1);
@@ -478,16 +487,22 @@ ExperimentResult run_experiment(const json& c, const std::string& config_dir) {
   if (c.contains("report")) {
     const json& rep = c["report"];
     if (rep.contains("compare") && res.runs.size() >= 2) {
-      res.summary["compare"] = compare_report(rep["compare"], m, xe, res.runs[0], res.runs[1], b.scenario);
+      res.summary["compare"] = compare_report(rep["compare"], m, xe, res.runs[0], res.runs[1],
+                                              res.runs[0].loop->scenario());
     }
     if (rep.contains("observer")) {
       for (const auto& r : res.runs) {
-        res.summary["observer"][r.plant] = observer_report(rep["observer"], m, xe, r, b.scenario);
+        res.summary["observer"][r.plant] = observer_report(rep["observer"], m, xe, r, r.loop->scenario());
       }
     }
     if (rep.contains("step")) {
       for (const auto& r : res.runs) {
-        res.summary["step"][r.plant] = step_report(rep["step"], m, lm, r, b.scenario);
+        // A report that cannot be computed says so; the runs' data stay.
+        try {
+          res.summary["step"][r.plant] = step_report(rep["step"], m, lm, r, r.loop->scenario());
+        } catch (const std::exception& e) {
+          res.summary["step"][r.plant] = {{"error", e.what()}};
+        }
       }
     }
   }

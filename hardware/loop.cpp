@@ -111,9 +111,15 @@ void Loop::take_pending_controller(double t) {
     next.swap(pending_);
   }
   if (!next) return;
-  next->reset(t);
+  try {
+    next->take_over(t, last_command_, controller_->state_estimate());
+  } catch (const std::exception& e) {
+    last_switch_error_ = std::string("controller '") + next->name() + "' refused the take-over: " + e.what();
+    return;  // the old controller keeps running
+  }
   controller_ = std::move(next);
   ++switches_;
+  last_switch_error_.clear();
   blend_next_ = last_command_.size() == num_actuators_;
   const auto& cols = recorder_.layout().controller_signals;
   signal_map_.clear();

@@ -18,8 +18,11 @@
 // Switching controllers (live retuning): replace_controller() may be called from
 // any thread while the Loop runs; the new controller (already designed — the
 // expensive part stays off the control path) takes over at the start of the next
-// period: it is reset at t_k and its commands are blended in by BumplessTransfer
-// (control/bumpless.h), so the command at the switch equals the previous one. Its
+// period: it takes over at t_k (Controller::take_over with the previous command and
+// the old controller's state estimate, so estimators and input memories continue;
+// if it throws, the old controller keeps running and last_switch_error() says why)
+// and its commands are blended in by BumplessTransfer (control/bumpless.h), so the
+// command at the switch equals the previous one. Its
 // signals are recorded under the run's original ctrl.* columns by label (NaN where
 // it has no such signal). A controller with the wrong actuator count is refused at
 // once (std::invalid_argument) and the old one keeps running.
@@ -91,11 +94,15 @@ class Loop {
   const Recorder& recorder() const { return recorder_; }
   const Scenario& scenario() const { return scenario_; }
   Rig& rig() { return *rig_; }
+  /// The running controller. For the stepping thread only: another thread holding
+  /// this reference across a switch would see it destroyed.
   Controller& controller() { return *controller_; }
   /// Hands the Loop a new controller for the next period (thread-safe; see above).
   void replace_controller(std::shared_ptr<Controller> next);
-  /// Controller switches done so far.
+  /// Controller switches done so far (stepping thread).
   long controller_switches() const { return switches_; }
+  /// Why the last handed-over controller was not taken, empty if it was.
+  const std::string& last_switch_error() const { return last_switch_error_; }
   Clock& clock() { return *clock_; }
 
  private:
@@ -115,6 +122,7 @@ class Loop {
   BumplessTransfer bumpless_;
   bool blend_next_ = false;
   long switches_ = 0;
+  std::string last_switch_error_;
   Eigen::VectorXd last_command_;
   std::vector<int> signal_map_;  // controller signal i → recorded ctrl column (−1: none)
   Eigen::VectorXd signals_;      // recorded ctrl.* values, in the run's layout

@@ -53,6 +53,14 @@ long json_integer(const nlohmann::json& j, const std::string& key, const std::st
   return v;
 }
 
+bool json_bool(const nlohmann::json& j, const std::string& key, const std::string& path, bool fallback) {
+  if (!j.is_object()) json_error(path, "expected an object");
+  auto it = j.find(key);
+  if (it == j.end()) return fallback;
+  if (!it->is_boolean()) json_error(path + "." + key, "expected true or false");
+  return it->get<bool>();
+}
+
 std::string json_string(const nlohmann::json& j, const std::string& key, const std::string& path,
                         const std::string& fallback) {
   const std::string p = path + "." + key;

@@ -29,6 +29,9 @@ long json_integer(const nlohmann::json& j, const std::string& key, const std::st
 std::string json_string(const nlohmann::json& j, const std::string& key, const std::string& path,
                         const std::string& fallback = "\x01required");
 
+/// A boolean; `fallback` when absent.
+bool json_bool(const nlohmann::json& j, const std::string& key, const std::string& path, bool fallback);
+
 /// Three finite numbers.
 Eigen::Vector3d json_vector3(const nlohmann::json& j, const std::string& key,
                              const std::string& path);

@@ -3,6 +3,7 @@
 // without the disturbance estimate), LQG from two sensors, and errors naming fields.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <numbers>
 
 #include "hardware/controller_design.h"
@@ -119,4 +120,27 @@ TEST(ControllerDesign, ErrorsNameTheField) {
   EXPECT_NE(err({{"type", "pid"}, {"kp", -1.0}}).find("controller.kp"), std::string::npos);
   EXPECT_NE(err({{"type", "pid"}, {"measurement", "u99"}}).find("controller.measurement"), std::string::npos);
   EXPECT_NE(err({{"type", "open_loop"}, {"torque", {1.0, 2.0}}}).find("controller.torque"), std::string::npos);
+  EXPECT_NE(err({{"type", "lqr"}, {"weights", w}, {"discrete", "yes"}}).find("controller.discrete"), std::string::npos);
+  {  // 10 s of horizon at 100 Hz: far too long for the unstable arm at 90° (e^{4.7/s · 10 s})
+    DesignContext slow = ctx;
+    slow.Ts = 0.01;
+    try {
+      design_controller({{"type", "mpc"}, {"Hp", 1000}, {"Hc", 5}, {"outputs", {"q"}}, {"estimator", "none"}}, slow);
+      ADD_FAILURE() << "accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("controller.Hp"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_NE(err({{"type", "mpc"}, {"outputs", {"q"}}, {"estimator", "none"},
+                 {"output_bounds", {{{"state", "q"}, {"min", 1.0}, {"max", 0.0}}}}})
+                .find("controller.output_bounds"), std::string::npos);
+  // Full state means every state, in order: a shuffled rig is refused.
+  DesignContext shuffled = ctx;
+  std::reverse(shuffled.measured_states.begin(), shuffled.measured_states.end());
+  try {
+    design_controller({{"type", "lqr"}, {"weights", w}, {"discrete", true}}, shuffled);
+    ADD_FAILURE() << "a reversed sensor order was taken for the full state";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("in state order"), std::string::npos) << e.what();
+  }
 }

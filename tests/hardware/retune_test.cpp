@@ -126,3 +126,52 @@ TEST(Retune, SwitchingToMpcFromAnotherThreadWhileTheLoopSteps) {
   const Eigen::VectorXd q = L.loop->recorder().column("true.q");
   EXPECT_NEAR(q[q.size() - 1], std::numbers::pi / 2 + 0.07, 2e-3);
 }
+
+// An MPC with an estimator handed over to an identical one at rest: the new one
+// continues from the old one's estimate (disturbances included) and command, so
+// neither the torque nor the arm moves (without take_over the swap swung the torque
+// by about 10 N·m and q by 3°).
+TEST(Retune, EstimatorControllersHandOverTheirEstimate) {
+  Mechanism mech = load_mechanism(std::string(FLEXLAB_CONFIG_DIR) + "/mechanisms/lshape.json");
+  const LinearModel lm = linearize(mech, Eigen::VectorXd::Zero(1));
+  DesignContext ctx;
+  ctx.mechanism = &mech;
+  ctx.model = &lm;
+  ctx.Ts = 0.01;
+  SimRigConfig rc;
+  for (const char* l : {"q", "u12"}) {
+    SensorSpec s;
+    s.state_index = mech.state_index(l);
+    rc.sensors.push_back(s);
+    ctx.measured_states.push_back(s.state_index);
+  }
+  auto rig = std::make_shared<SimRig>(std::make_shared<LinearPlant>(lm, mech.tip_node + 1), rc);
+  rig->reset(0.0, lm.equilibrium.x);
+  json spec = {{"type", "mpc"}, {"Hp", 20}, {"Hc", 5}, {"outputs", {"q", "u12"}}, {"Q", {1e3, 1e7}},
+               {"R1", 10.0}, {"torque_bounds", {{"min", -8}, {"max", 8}, {"about", "equilibrium"}}},
+               {"estimator", {{"process_noise", 1e2}, {"disturbance_noise", 1e3},
+                              {"output_disturbance_noise", 1e-5}, {"measurement_noise", {1e-10, 1e-12}}}}};
+  LoopSetup s;
+  s.rig = rig;
+  s.controller = design_controller(spec, ctx);
+  s.scenario.Ts = 0.01;
+  s.scenario.duration = 4.0;
+  s.scenario.reference_initial = Eigen::VectorXd::Zero(1);
+  s.scenario.reference.push_back({0.05, Eigen::VectorXd::Constant(1, 0.3), 0.0});
+  s.scenario.torque_pulses.push_back({0.0, 4.0, Eigen::VectorXd::Constant(1, -1.0)});  // a load the estimate carries
+  Loop loop(s);
+  for (int k = 0; k < 250; ++k) ASSERT_TRUE(loop.step());
+  const RetuneResult r = retune(loop, spec, {{"Hc", 5}}, ctx);  // the same design, a new object
+  ASSERT_TRUE(r.ok) << r.error;
+  for (int k = 0; k < 150; ++k) ASSERT_TRUE(loop.step());
+  EXPECT_EQ(loop.controller_switches(), 1);
+  EXPECT_TRUE(loop.last_switch_error().empty());
+  const Eigen::VectorXd cmd = loop.recorder().column("cmd.0"), q = loop.recorder().column("true.q");
+  double dcmd = 0, dq = 0;
+  for (int k = 250; k < 400; ++k) {
+    dcmd = std::max(dcmd, std::abs(cmd[k] - cmd[249]));
+    dq = std::max(dq, std::abs(q[k] - q[249]));
+  }
+  EXPECT_LT(dcmd, 0.2);
+  EXPECT_LT(dq, 1e-3);
+}
