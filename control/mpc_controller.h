@@ -17,7 +17,8 @@
 // Constraints: w_min ≤ w_e + w_i ≤ w_max (absolute, hard, i < Hc; held after Hc);
 // optional dw_min ≤ Δw_i ≤ dw_max (hard); optional soft output bounds
 // yc_min − ε ≤ Cc x_j + yc_e ≤ yc_max + ε (j = 1…Hp, absolute) with one slack ε ≥ 0 in
-// the constraints' units, costing soft_weight·ε² + soft_linear·ε. If the QP is not
+// the constraints' units, costing soft_weight·ε² + soft_linear·ε (on the model's
+// Cc x, without the output-disturbance estimates). If the QP is not
 // solved the previous command, clamped to the hard bounds, is held and status() says why.
 // Units: SI throughout (w [N·m], angles [rad], displacements [m]); Ts [s].
 #pragma once
