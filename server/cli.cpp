@@ -1,4 +1,5 @@
 #include "server/cli.h"
+#include "server/model_export.h"
 
 #include <cmath>
 #include <cstdlib>
@@ -82,25 +83,6 @@ std::string resolve(const std::string& dir, const std::string& kind, const std::
   throw UsageError("no such file or " + kind + " name: " + name);
 }
 
-Eigen::VectorXd parse_angles_deg(const std::string& s, int n) {
-  std::vector<double> v;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    char* end = nullptr;
-    const double d = std::strtod(item.c_str(), &end);
-    if (end == item.c_str() || *end != '\0' || !std::isfinite(d)) {
-      throw UsageError("--q: \"" + item + "\" is not a number of degrees");
-    }
-    v.push_back(d);
-  }
-  if (static_cast<int>(v.size()) != n) {
-    throw UsageError("--q: the mechanism has " + std::to_string(n) + " joint(s), got " +
-                     std::to_string(v.size()) + " angle(s)");
-  }
-  return Eigen::Map<Eigen::VectorXd>(v.data(), n) * (std::numbers::pi / 180.0);
-}
-
 std::vector<std::string> split(const std::string& s) {
   std::vector<std::string> out;
   std::stringstream ss(s);
@@ -109,27 +91,6 @@ std::vector<std::string> split(const std::string& s) {
     if (!item.empty()) out.push_back(item);
   }
   return out;
-}
-
-json matrix_json(const Eigen::MatrixXd& M) {
-  json rows = json::array();
-  for (int i = 0; i < M.rows(); ++i) {
-    rows.push_back(std::vector<double>(M.cols()));
-    for (int j = 0; j < M.cols(); ++j) rows[i][j] = M(i, j);
-  }
-  return rows;
-}
-
-void matrix_csv(std::ostream& out, const std::string& name, const Eigen::MatrixXd& M,
-                const std::vector<std::string>& rows, const std::vector<std::string>& cols) {
-  out << name << ",";
-  for (const auto& c : cols) out << "," << c;
-  out << "\n";
-  for (int i = 0; i < M.rows(); ++i) {
-    out << name << "," << rows[i];
-    for (int j = 0; j < M.cols(); ++j) out << "," << M(i, j);
-    out << "\n";
-  }
 }
 
 std::string format_of(const Args& a) {
@@ -158,75 +119,38 @@ int cmd_run(const Args& a) {
   return r.ok() ? 0 : 1;
 }
 
+// Parses an option with model_export's checks; their messages name the option.
+template <class F>
+auto option(F&& f) {
+  try {
+    return f();
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+}
+
 int cmd_linearize(const Args& a) {
   const Mechanism m = mechanism_arg(a);
   if (!a.options.count("q")) throw UsageError("--q: missing");
-  const Eigen::VectorXd q = parse_angles_deg(a.options.at("q"), m.num_joints());
+  const Eigen::VectorXd q = option([&] { return angles_from_degrees(a.options.at("q"), m.num_joints(), "--q"); });
   const std::vector<std::string> outputs =
       a.options.count("outputs") ? split(a.options.at("outputs")) : std::vector<std::string>{};
-  const LinearModel lm = linearize(m, q, outputs);
-  std::cout << std::setprecision(17);
-  if (format_of(a) == "csv") {
-    matrix_csv(std::cout, "F", lm.F, lm.state_labels, lm.state_labels);
-    matrix_csv(std::cout, "G", lm.G, lm.state_labels, lm.input_labels);
-    matrix_csv(std::cout, "H", lm.H, lm.output_labels, lm.state_labels);
-    matrix_csv(std::cout, "D", lm.D, lm.output_labels, lm.input_labels);
-    matrix_csv(std::cout, "x_e", lm.equilibrium.x, lm.state_labels, {"value"});
-    matrix_csv(std::cout, "v_e", lm.input_e, lm.input_labels, {"value"});
-  } else {
-    json j = {{"mechanism", m.name},
-              {"q_rad", std::vector<double>(q.data(), q.data() + q.size())},
-              {"state_labels", lm.state_labels}, {"input_labels", lm.input_labels},
-              {"output_labels", lm.output_labels},
-              {"F", matrix_json(lm.F)}, {"G", matrix_json(lm.G)},
-              {"H", matrix_json(lm.H)}, {"D", matrix_json(lm.D)},
-              {"x_e", std::vector<double>(lm.equilibrium.x.data(), lm.equilibrium.x.data() + lm.equilibrium.x.size())},
-              {"input_e", std::vector<double>(lm.input_e.data(), lm.input_e.data() + lm.input_e.size())},
-              {"units", "SI: m, rad, s, N, N·m"}};
-    std::cout << j.dump(1) << "\n";
-  }
+  const ExportFormat f = option([&] { return export_format(format_of(a), "--format"); });
+  std::cout << linear_model_text(m, q, outputs, f);
   return 0;
 }
 
 int cmd_modes(const Args& a) {
   const Mechanism m = mechanism_arg(a);
   if (!a.options.count("q")) throw UsageError("--q: missing");
-  const Eigen::VectorXd q = parse_angles_deg(a.options.at("q"), m.num_joints());
-  const LinearModel lm = linearize(m, q);
-  const std::vector<Mode> modes = modal_analysis(lm);
-  long count = static_cast<long>(modes.size());
+  const Eigen::VectorXd q = option([&] { return angles_from_degrees(a.options.at("q"), m.num_joints(), "--q"); });
+  long count = 0;
   if (a.options.count("count")) {
     count = std::strtol(a.options.at("count").c_str(), nullptr, 10);
     if (count < 1) throw UsageError("--count: must be a positive integer");
   }
-  count = std::min<long>(count, static_cast<long>(modes.size()));
-  std::vector<std::string> coords;
-  for (int i = 0; i < m.num_free(); ++i) coords.push_back(m.free_label(i));
-  for (const auto& j : m.joints) coords.push_back(j.name);
-  std::cout << std::setprecision(12);
-  if (format_of(a) == "csv") {
-    std::cout << "mode,re_lambda,im_lambda,frequency_rad_s,frequency_hz,damping";
-    for (const auto& c : coords) std::cout << "," << c;
-    std::cout << "\n";
-    for (long i = 0; i < count; ++i) {
-      const Mode& md = modes[i];
-      std::cout << i + 1 << "," << md.eigenvalue.real() << "," << md.eigenvalue.imag() << ","
-                << md.frequency << "," << md.frequency / (2 * std::numbers::pi) << "," << md.damping;
-      for (int k = 0; k < md.shape.size(); ++k) std::cout << "," << md.shape[k];
-      std::cout << "\n";
-    }
-  } else {
-    json out = {{"mechanism", m.name}, {"coordinates", coords}, {"modes", json::array()}};
-    for (long i = 0; i < count; ++i) {
-      const Mode& md = modes[i];
-      out["modes"].push_back({{"eigenvalue", {md.eigenvalue.real(), md.eigenvalue.imag()}},
-                              {"frequency_rad_s", md.frequency},
-                              {"frequency_hz", md.frequency / (2 * std::numbers::pi)},
-                              {"damping", md.damping}, {"oscillatory", md.oscillatory},
-                              {"shape", std::vector<double>(md.shape.data(), md.shape.data() + md.shape.size())}});
-    }
-    std::cout << out.dump(1) << "\n";
-  }
+  const ExportFormat f = option([&] { return export_format(format_of(a), "--format"); });
+  std::cout << modes_text(m, q, count, f);
   return 0;
 }
 
