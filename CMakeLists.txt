@@ -23,6 +23,8 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(SUNDIALS 6 REQUIRED COMPONENTS cvode nvecserial sunmatrixdense sunlinsoldense)
 find_package(LAPACK REQUIRED)
+find_package(Boost 1.74 REQUIRED)   # Beast and Asio, header-only
+find_package(Threads REQUIRED)
 find_library(SLICOT_LIBRARY NAMES slicot REQUIRED)
 add_library(slicot::slicot UNKNOWN IMPORTED)
 set_target_properties(slicot::slicot PROPERTIES IMPORTED_LOCATION ${SLICOT_LIBRARY}

@@ -1,4 +1,5 @@
 #include "server/cli.h"
+#include "server/http_server.h"
 #include "server/model_export.h"
 
 #include <cmath>
@@ -35,6 +36,9 @@ const char* kUsage = R"(usage:
       Linear model about the static equilibrium: F, G, H, D, u_e, τ_e.
   flexlab modes --mechanism <name | file> --q DEG[,DEG…] [--count N] [--format json|csv]
       Eigenvalues, natural frequencies [rad/s, Hz], damping, mode shapes (u7 … q).
+  flexlab serve [--host 127.0.0.1] [--port 8080] [--web DIR]
+      HTTP server: the REST API under /api/ (OpenAPI at /api/openapi.json) and the
+      dashboard's files; stops on Ctrl-C (SIGINT) or SIGTERM. Loopback only for now.
 common options:
   --config-dir DIR   where mechanisms/ and experiments/ live (default: the source tree's config/)
 exit codes: 0 ok, 1 the run failed (divergence, solver failure), 2 bad arguments or config.
@@ -154,6 +158,25 @@ int cmd_modes(const Args& a) {
   return 0;
 }
 
+int cmd_serve(const Args& a) {
+  ServerOptions o;
+  if (a.options.count("host")) o.host = a.options.at("host");
+  if (a.options.count("port")) {
+    char* end = nullptr;
+    const long p = std::strtol(a.options.at("port").c_str(), &end, 10);
+    if (*end != '\0' || p < 0 || p > 65535) throw UsageError("--port: expected 0 … 65535");
+    o.port = static_cast<unsigned short>(p);
+  }
+  o.web_root = a.options.count("web") ? a.options.at("web") : FLEXLAB_DEFAULT_WEB_DIR;
+  o.config_dir = config_dir(a);
+  HttpServer server(o);
+  const unsigned short port = server.start();
+  std::cout << "flexlab: serving http://" << o.host << ":" << port << "/ (Ctrl-C stops)" << std::endl;
+  server.run_until_signal();
+  std::cout << "flexlab: stopped" << std::endl;
+  return 0;
+}
+
 }  // namespace
 
 int run_cli(int argc, char** argv) {
@@ -162,10 +185,12 @@ int run_cli(int argc, char** argv) {
       std::cout << kUsage;
       return 0;
     }
-    const Args a = parse_args(argc, argv, {"out", "mechanism", "q", "outputs", "format", "count", "config-dir"});
+    const Args a = parse_args(argc, argv, {"out", "mechanism", "q", "outputs", "format", "count", "config-dir",
+                                           "host", "port", "web"});
     if (a.command == "run") return cmd_run(a);
     if (a.command == "linearize") return cmd_linearize(a);
     if (a.command == "modes") return cmd_modes(a);
+    if (a.command == "serve") return cmd_serve(a);
     throw UsageError("unknown command \"" + a.command + "\"");
   } catch (const UsageError& e) {
     std::cerr << "flexlab: " << e.what() << "\n" << kUsage;

@@ -1,0 +1,188 @@
+#include "server/rest_api.h"
+
+#include <filesystem>
+#include <map>
+#include <regex>
+#include <sstream>
+
+#include "model/json_fields.h"
+#include "model/mechanism.h"
+#include "server/model_export.h"
+#include "server/static_files.h"
+
+namespace flexlab {
+
+namespace {
+
+using nlohmann::json;
+
+struct BadRequest {
+  std::string field, detail;
+};
+
+using Query = std::map<std::string, std::string>;
+
+Query parse_query(const std::string& q) {
+  Query out;
+  std::stringstream ss(q);
+  std::string kv;
+  while (std::getline(ss, kv, '&')) {
+    if (kv.empty()) continue;
+    const auto eq = kv.find('=');
+    std::string k, v;
+    if (!url_decode(kv.substr(0, eq), k) || (eq != std::string::npos && !url_decode(kv.substr(eq + 1), v))) {
+      throw BadRequest{"query", "malformed percent escape"};
+    }
+    if (out.count(k)) throw BadRequest{k, "given twice"};
+    out[k] = v;
+  }
+  return out;
+}
+
+void allow_only(const Query& q, std::initializer_list<const char*> known) {
+  for (const auto& [k, v] : q) {
+    bool ok = false;
+    for (const char* n : known) ok = ok || k == n;
+    if (!ok) throw BadRequest{k, "unknown parameter"};
+  }
+}
+
+const std::string& require(const Query& q, const std::string& k) {
+  const auto it = q.find(k);
+  if (it == q.end() || it->second.empty()) throw BadRequest{k, "missing"};
+  return it->second;
+}
+
+// A mechanism by name: letters, digits, '_' and '-' only (no paths).
+Mechanism mechanism_named(const ApiContext& ctx, const std::string& name, std::string* file = nullptr) {
+  static const std::regex ok("[A-Za-z0-9_-]{1,64}");
+  if (!std::regex_match(name, ok)) throw BadRequest{"mechanism", "expected a mechanism name such as lshape"};
+  const std::string f = ctx.config_dir + "/mechanisms/" + name + ".json";
+  if (!std::filesystem::exists(f)) throw BadRequest{"mechanism", "no mechanism named " + name};
+  if (file) *file = f;
+  return load_mechanism(f);
+}
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+HttpReply text_reply(const std::string& body, ExportFormat f) {
+  HttpReply r;
+  r.body = body;
+  r.content_type = f == ExportFormat::csv ? "text/csv; charset=utf-8" : "application/json";
+  return r;
+}
+
+// Runs f; turns the model's and our own argument errors into 400 naming the field.
+template <class F>
+HttpReply guarded(const std::string& field_on_model_error, F&& f) {
+  try {
+    return f();
+  } catch (const BadRequest& b) {
+    return error_reply(b.field == "mechanism" && b.detail.rfind("no mechanism", 0) == 0 ? 404 : 400,
+                       "bad request", b.field, b.detail);
+  } catch (const std::invalid_argument& e) {
+    const std::string msg = e.what();
+    const auto colon = msg.find(':');
+    return error_reply(400, "bad request", colon == std::string::npos ? field_on_model_error : msg.substr(0, colon),
+                       msg);
+  }
+}
+
+HttpReply get_mechanisms(const ApiContext& ctx) {
+  json list = json::array();
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(ctx.config_dir + "/mechanisms")) {
+    if (e.path().extension() == ".json") files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  for (const auto& p : files) {
+    try {
+      const Mechanism m = load_mechanism(p.string());
+      const json cfg = json_load_file(p.string());
+      list.push_back({{"name", p.stem().string()}, {"description", cfg.value("description", "")},
+                      {"joints", m.num_joints()}, {"states", 2 * m.num_coords()}});
+    } catch (const std::exception& e) {
+      list.push_back({{"name", p.stem().string()}, {"error", e.what()}});
+    }
+  }
+  return json_reply(200, list);
+}
+
+}  // namespace
+
+HttpReply handle_api(const std::string& method, const std::string& target, const std::string& body,
+                     const ApiContext& ctx) {
+  (void)body;
+  const auto qpos = target.find('?');
+  const std::string path = target.substr(0, qpos);
+  const std::string query = qpos == std::string::npos ? "" : target.substr(qpos + 1);
+  const bool get = method == "GET" || method == "HEAD";
+  auto only_get = [&]() -> bool { return get; };
+  static const std::regex mech_route("/api/mechanisms/([^/]+)");
+  std::smatch mm;
+
+  if (path == "/api/health" || path == "/api/version" || path == "/api/openapi.json" ||
+      path == "/api/mechanisms" || path == "/api/linearize" || path == "/api/modes" ||
+      std::regex_match(path, mm, mech_route)) {
+    if (!only_get()) return error_reply(405, "method not allowed", "method", method + " " + path + ": use GET");
+  } else {
+    return error_reply(404, "not found", "path", path);
+  }
+  return guarded("query", [&]() -> HttpReply {
+    const Query q = parse_query(query);
+    if (path == "/api/health") {
+      allow_only(q, {});
+      return json_reply(200, {{"status", "ok"}});
+    }
+    if (path == "/api/version") {
+      allow_only(q, {});
+      return json_reply(200, {{"name", "flexlab"}, {"version", kFlexlabVersion}, {"protocol", kProtocolVersion}});
+    }
+    if (path == "/api/openapi.json") return json_reply(200, openapi_document());
+    if (path == "/api/mechanisms") {
+      allow_only(q, {});
+      return get_mechanisms(ctx);
+    }
+    if (std::regex_match(path, mm, mech_route)) {
+      allow_only(q, {});
+      std::string name, file;
+      if (!url_decode(mm[1].str(), name)) throw BadRequest{"mechanism", "malformed name"};
+      const Mechanism m = mechanism_named(ctx, name, &file);
+      return json_reply(200, {{"name", name}, {"config", json_load_file(file)}, {"state_labels", m.state_labels()},
+                              {"joints", m.num_joints()}, {"tip_node", m.tip_node + 1}});
+    }
+    const std::string mech = require(q, "mechanism");
+    if (path == "/api/linearize") {
+      allow_only(q, {"mechanism", "q", "outputs", "format"});
+      const Mechanism m = mechanism_named(ctx, mech);
+      const Eigen::VectorXd angles = angles_from_degrees(require(q, "q"), m.num_joints(), "q");
+      const ExportFormat f = export_format(q.count("format") ? q.at("format") : "json", "format");
+      const std::vector<std::string> outputs = q.count("outputs") ? split(q.at("outputs")) : std::vector<std::string>{};
+      for (const auto& o : outputs) {
+        if (m.state_index(o) < 0) throw BadRequest{"outputs", "unknown state " + o};
+      }
+      return text_reply(linear_model_text(m, angles, outputs, f), f);
+    }
+    allow_only(q, {"mechanism", "q", "count", "format"});
+    const Mechanism m = mechanism_named(ctx, mech);
+    const Eigen::VectorXd angles = angles_from_degrees(require(q, "q"), m.num_joints(), "q");
+    const ExportFormat f = export_format(q.count("format") ? q.at("format") : "json", "format");
+    long count = 0;
+    if (q.count("count")) {
+      char* end = nullptr;
+      count = std::strtol(q.at("count").c_str(), &end, 10);
+      if (*end != '\0' || count < 1 || count > 100000) throw BadRequest{"count", "expected a positive integer"};
+    }
+    return text_reply(modes_text(m, angles, count, f), f);
+  });
+}
+
+}  // namespace flexlab

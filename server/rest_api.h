@@ -1,0 +1,37 @@
+// REST API: stateless requests about mechanisms and their linear models, as plain
+// functions of (method, target, body) → HttpReply, described by the OpenAPI 3
+// document at /api/openapi.json (server/openapi.cpp).
+//
+//   GET /api/health                       {"status": "ok"}
+//   GET /api/version                      {"name", "version", "protocol"}
+//   GET /api/mechanisms                   [{"name", "description", "joints", "states"}]
+//   GET /api/mechanisms/{name}            the mechanism's config and its state labels
+//   GET /api/linearize?mechanism=lshape&q=90[&outputs=q,u19][&format=json|csv]
+//   GET /api/modes?mechanism=lshape&q=0[&count=10][&format=json|csv]
+// Angles q in degrees (one per joint, comma-separated); results in SI units.
+// Errors: 400 {"error", "field", "detail"} naming the query parameter, 404 for an
+// unknown route or mechanism, 405 for a wrong method. Sessions and scripted runs
+// join here with the live server.
+#pragma once
+
+#include <string>
+
+#include "server/http_reply.h"
+
+namespace flexlab {
+
+struct ApiContext {
+  std::string config_dir;  // holds mechanisms/ and experiments/
+};
+
+inline constexpr const char* kFlexlabVersion = "0.3.0";
+inline constexpr int kProtocolVersion = 1;
+
+/// target: the request target, path and query ("/api/modes?mechanism=lshape&q=0").
+HttpReply handle_api(const std::string& method, const std::string& target, const std::string& body,
+                     const ApiContext& ctx);
+
+/// The OpenAPI 3 description of the API.
+nlohmann::json openapi_document();
+
+}  // namespace flexlab

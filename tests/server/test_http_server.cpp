@@ -1,0 +1,103 @@
+// The HTTP server over loopback with a Boost.Beast client: REST round trips equal the
+// handlers' answers, the dashboard's files are served, a request beyond the body
+// limit gets 413 and the server keeps serving, off-loopback binding is refused.
+#include <gtest/gtest.h>
+
+#include <boost/asio/connect.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+
+#include "server/http_server.h"
+#include "server/rest_api.h"
+
+using namespace flexlab;
+namespace beast = boost::beast;
+namespace http = beast::http;
+using tcp = boost::asio::ip::tcp;
+
+namespace {
+
+struct Reply {
+  unsigned status;
+  std::string content_type, body;
+};
+
+Reply request(unsigned short port, http::verb verb, const std::string& target, const std::string& body = "") {
+  boost::asio::io_context ioc;
+  tcp::resolver resolver(ioc);
+  beast::tcp_stream stream(ioc);
+  stream.connect(resolver.resolve("127.0.0.1", std::to_string(port)));
+  http::request<http::string_body> req{verb, target, 11};
+  req.set(http::field::host, "127.0.0.1");
+  req.body() = body;
+  req.prepare_payload();
+  http::write(stream, req);
+  beast::flat_buffer buffer;
+  http::response<http::string_body> res;
+  http::read(stream, buffer, res);
+  beast::error_code ec;
+  stream.socket().shutdown(tcp::socket::shutdown_both, ec);
+  return {res.result_int(), std::string(res[http::field::content_type]), res.body()};
+}
+
+struct Server {
+  HttpServer server;
+  unsigned short port;
+  explicit Server(std::size_t body_limit = 1 << 20)
+      : server([&] {
+          ServerOptions o;
+          o.port = 0;
+          o.web_root = FLEXLAB_WEB_DIR;
+          o.config_dir = FLEXLAB_CONFIG_DIR;
+          o.body_limit = body_limit;
+          return o;
+        }()),
+        port(server.start()) {}
+};
+
+}  // namespace
+
+TEST(HttpServer, RestRoundTripsEqualTheHandlers) {
+  Server s;
+  const Reply r = request(s.port, http::verb::get, "/api/linearize?mechanism=lshape&q=90&outputs=q");
+  EXPECT_EQ(r.status, 200u);
+  EXPECT_EQ(r.body, handle_api("GET", "/api/linearize?mechanism=lshape&q=90&outputs=q", "",
+                               ApiContext{FLEXLAB_CONFIG_DIR}).body);
+  const Reply bad = request(s.port, http::verb::get, "/api/modes?mechanism=lshape&q=x");
+  EXPECT_EQ(bad.status, 400u);
+  EXPECT_EQ(nlohmann::json::parse(bad.body)["field"], "q");
+  EXPECT_EQ(request(s.port, http::verb::get, "/api/health").status, 200u);  // still up
+}
+
+TEST(HttpServer, ServesTheDashboardFilesAndRefusesTraversal) {
+  Server s;
+  const Reply index = request(s.port, http::verb::get, "/");
+  EXPECT_EQ(index.status, 200u);
+  EXPECT_EQ(index.content_type, "text/html; charset=utf-8");
+  EXPECT_NE(index.body.find("FlexLab"), std::string::npos);
+  EXPECT_EQ(request(s.port, http::verb::get, "/../CMakeLists.txt").status, 400u);
+  EXPECT_EQ(request(s.port, http::verb::get, "/%2e%2e/CMakeLists.txt").status, 400u);
+  EXPECT_EQ(request(s.port, http::verb::post, "/index.html", "x").status, 405u);
+}
+
+TEST(HttpServer, OversizeBodyGets413AndTheServerGoesOn) {
+  Server s(4096);
+  const Reply r = request(s.port, http::verb::post, "/api/health", std::string(100000, 'x'));
+  EXPECT_EQ(r.status, 413u);
+  EXPECT_EQ(nlohmann::json::parse(r.body)["field"], "body");
+  EXPECT_EQ(request(s.port, http::verb::get, "/api/health").status, 200u);
+}
+
+TEST(HttpServer, OffLoopbackBindingIsRefused) {
+  ServerOptions o;
+  o.host = "0.0.0.0";
+  try {
+    HttpServer server(o);
+    ADD_FAILURE() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("--host"), std::string::npos);
+  }
+  o.host = "not-an-ip";
+  EXPECT_THROW(HttpServer{o}, std::invalid_argument);
+}

@@ -1,0 +1,129 @@
+// REST handlers (server/rest_api.h) and static files (server/static_files.h) called
+// directly: answers against the model they export, errors naming the parameter,
+// path traversal refused, every route in the OpenAPI document.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+
+#include "model/linearize.h"
+#include "model/mechanism.h"
+#include "model/modes.h"
+#include "server/rest_api.h"
+#include "server/static_files.h"
+
+using namespace flexlab;
+using nlohmann::json;
+
+namespace {
+
+const ApiContext kCtx{FLEXLAB_CONFIG_DIR};
+
+HttpReply get(const std::string& target) { return handle_api("GET", target, "", kCtx); }
+
+json body(const HttpReply& r) { return json::parse(r.body); }
+
+}  // namespace
+
+TEST(RestApi, HealthVersionAndMechanisms) {
+  EXPECT_EQ(body(get("/api/health"))["status"], "ok");
+  EXPECT_EQ(body(get("/api/version"))["protocol"], kProtocolVersion);
+  const json list = body(get("/api/mechanisms"));
+  bool lshape = false;
+  for (const auto& m : list) lshape = lshape || (m["name"] == "lshape" && m["states"] == 50 && m["joints"] == 1);
+  EXPECT_TRUE(lshape) << list.dump();
+  const json one = body(get("/api/mechanisms/lshape"));
+  EXPECT_EQ(one["state_labels"].size(), 50u);
+  EXPECT_EQ(one["state_labels"][49], "q");
+}
+
+TEST(RestApi, LinearizeReturnsTheModelOfTheModelLayer) {
+  const HttpReply r = get("/api/linearize?mechanism=lshape&q=90&outputs=q,u19");
+  ASSERT_EQ(r.status, 200u) << r.body;
+  const json j = body(r);
+  const Mechanism m = load_mechanism(std::string(FLEXLAB_CONFIG_DIR) + "/mechanisms/lshape.json");
+  const LinearModel lm = linearize(m, Eigen::VectorXd::Constant(1, std::numbers::pi / 2), {"q", "u19"});
+  ASSERT_EQ(j["F"].size(), 50u);
+  for (int i : {0, 24, 49}) {
+    for (int k : {0, 25, 49}) EXPECT_DOUBLE_EQ(j["F"][i][k].get<double>(), lm.F(i, k));
+  }
+  EXPECT_EQ(j["output_labels"], json({"q", "u19"}));
+  const HttpReply csv = get("/api/linearize?mechanism=lshape&q=90&format=csv");
+  EXPECT_EQ(csv.content_type.rfind("text/csv", 0), 0u);
+  EXPECT_EQ(csv.body.rfind("F,", 0), 0u);
+}
+
+TEST(RestApi, ModesAreTheModelLayersModes) {
+  const json j = body(get("/api/modes?mechanism=lshape&q=0&count=3"));
+  ASSERT_EQ(j["modes"].size(), 3u);
+  const Mechanism m = load_mechanism(std::string(FLEXLAB_CONFIG_DIR) + "/mechanisms/lshape.json");
+  const std::vector<Mode> modes = modal_analysis(linearize(m, Eigen::VectorXd::Zero(1)));
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(j["modes"][i]["frequency_rad_s"].get<double>(), modes[static_cast<std::size_t>(i)].frequency,
+                1e-9 * (1 + modes[static_cast<std::size_t>(i)].frequency));
+  }
+}
+
+TEST(RestApi, BadRequestsNameTheParameter) {
+  struct Case {
+    std::string target;
+    unsigned status;
+    std::string field;
+  };
+  const Case cases[] = {
+      {"/api/linearize?q=90", 400, "mechanism"},
+      {"/api/linearize?mechanism=lshape", 400, "q"},
+      {"/api/linearize?mechanism=lshape&q=abc", 400, "q"},
+      {"/api/linearize?mechanism=lshape&q=nan", 400, "q"},
+      {"/api/linearize?mechanism=lshape&q=1,2", 400, "q"},
+      {"/api/linearize?mechanism=lshape&q=90&format=xml", 400, "format"},
+      {"/api/linearize?mechanism=lshape&q=90&outputs=u99", 400, "outputs"},
+      {"/api/linearize?mechanism=lshape&q=90&colour=red", 400, "colour"},
+      {"/api/linearize?mechanism=../../etc/passwd&q=90", 400, "mechanism"},
+      {"/api/linearize?mechanism=nosuch&q=90", 404, "mechanism"},
+      {"/api/modes?mechanism=lshape&q=0&count=-3", 400, "count"},
+      {"/api/modes?mechanism=lshape&q=0&q=1", 400, "q"},
+      {"/api/modes?mechanism=lshape&q=%zz", 400, "query"},
+      {"/api/nowhere", 404, "path"},
+  };
+  for (const Case& c : cases) {
+    const HttpReply r = get(c.target);
+    EXPECT_EQ(r.status, c.status) << c.target << " → " << r.body;
+    const json j = body(r);
+    EXPECT_EQ(j["field"], c.field) << c.target << " → " << r.body;
+    EXPECT_FALSE(j["detail"].get<std::string>().empty());
+  }
+  EXPECT_EQ(handle_api("POST", "/api/health", "{}", kCtx).status, 405u);
+}
+
+TEST(RestApi, EveryRouteIsInTheOpenApiDocument) {
+  const json doc = body(get("/api/openapi.json"));
+  EXPECT_EQ(doc["openapi"].get<std::string>().rfind("3.", 0), 0u);
+  for (const char* p : {"/api/health", "/api/version", "/api/openapi.json", "/api/mechanisms",
+                        "/api/mechanisms/{name}", "/api/linearize", "/api/modes"}) {
+    EXPECT_TRUE(doc["paths"].contains(p)) << p;
+  }
+}
+
+TEST(StaticFiles, ServesInsideTheRootOnly) {
+  namespace fs = std::filesystem;
+  const fs::path root = fs::path(testing::TempDir()) / "flexlab_web";
+  fs::create_directories(root / "js");
+  std::ofstream(root / "index.html") << "<p>hi</p>";
+  std::ofstream(root / "js" / "app.js") << "export {};";
+  std::ofstream(root.parent_path() / "secret.txt") << "no";
+  const HttpReply index = serve_static(root.string(), "/");
+  EXPECT_EQ(index.status, 200u);
+  EXPECT_EQ(index.content_type, "text/html; charset=utf-8");
+  bool csp = false;
+  for (const auto& [k, v] : index.headers) csp = csp || k == "Content-Security-Policy";
+  EXPECT_TRUE(csp);
+  EXPECT_EQ(serve_static(root.string(), "/js/app.js").content_type, "text/javascript; charset=utf-8");
+  for (const char* bad : {"/../secret.txt", "/js/../../secret.txt", "/%2e%2e/secret.txt", "/js%2f..%2f..%2fsecret.txt",
+                          "/..\\secret.txt", "/%00index.html", "/%zz"}) {
+    const HttpReply r = serve_static(root.string(), bad);
+    EXPECT_EQ(r.status, 400u) << bad << " → " << r.body;
+  }
+  EXPECT_EQ(serve_static(root.string(), "/missing.js").status, 404u);
+}
