@@ -381,20 +381,31 @@ json step_report(const json& spec, const Mechanism& m, const LinearModel& lm, co
 
 }  // namespace
 
-ExperimentResult run_experiment(const json& c, const std::string& config_dir) {
-  Built b = parse(c, config_dir);
+struct PreparedExperiment {
+  json config;
+  Built b;
+  LinearModel lm;                       // the design model (nominal mechanism)
+  std::vector<ExperimentRun> runs;      // loops built, not run
+  std::vector<json> run_info;           // per run: label, plant, variant, controller, Ts
+  json summary;
+};
+
+std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std::string& config_dir) {
+  auto pe = std::make_shared<PreparedExperiment>();
+  pe->config = c;
+  pe->b = parse(c, config_dir);
+  Built& b = pe->b;
   const Mechanism& m = b.mech;
-  const LinearModel lm = linearize(m, b.q0);  // the design model (nominal mechanism)
+  pe->lm = linearize(m, b.q0);
+  const LinearModel& lm = pe->lm;
   const Eigen::VectorXd& xe = lm.equilibrium.x;
   const int nq = m.num_joints();
-
-  ExperimentResult res;
-  res.name = json_string(c, "name", P);
-  res.summary["name"] = res.name;
-  res.summary["title"] = c.value("title", "");
-  res.summary["mechanism"] = m.name;
-  res.summary["q0_rad"] = std::vector<double>(b.q0.data(), b.q0.data() + b.q0.size());
-  res.summary["equilibrium_torque"] =
+  json& summary = pe->summary;
+  summary["name"] = json_string(c, "name", P);
+  summary["title"] = c.value("title", "");
+  summary["mechanism"] = m.name;
+  summary["q0_rad"] = std::vector<double>(b.q0.data(), b.q0.data() + b.q0.size());
+  summary["equilibrium_torque"] =
       std::vector<double>(lm.equilibrium.torque.data(), lm.equilibrium.torque.data() + nq);
 
   // Every controller is designed before anything runs, so a bad variant fails the
@@ -472,16 +483,38 @@ ExperimentResult run_experiment(const json& c, const std::string& config_dir) {
     ExperimentRun run;
     run.plant = v.label.empty() ? kind : v.label + "_" + kind;
     run.loop = std::make_shared<Loop>(setup);
+    pe->run_info.push_back({{"run", run.plant}, {"plant", kind}, {"variant", v.label},
+                            {"controller", v.controller}, {"Ts", v.Ts}});
+    pe->runs.push_back(std::move(run));
+  }
+  return pe;
+}
+
+long prepared_samples(const PreparedExperiment& pe) {
+  long n = 0;
+  for (const auto& r : pe.runs) n += r.loop->total_samples();
+  return n;
+}
+
+ExperimentResult run_prepared(PreparedExperiment& pe) {
+  const json& c = pe.config;
+  const Mechanism& m = pe.b.mech;
+  const LinearModel& lm = pe.lm;
+  const Eigen::VectorXd& xe = lm.equilibrium.x;
+  ExperimentResult res;
+  res.name = pe.summary["name"];
+  res.summary = pe.summary;
+  for (std::size_t i = 0; i < pe.runs.size(); ++i) {
+    ExperimentRun& run = pe.runs[i];
     const auto t0 = std::chrono::steady_clock::now();
     run.result = run.loop->run_batch();
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    json rs = {{"run", run.plant}, {"plant", kind}, {"variant", v.label}, {"controller", v.controller},
-               {"Ts", v.Ts}, {"ok", run.result.ok}, {"error", run.result.error},
-               {"samples", run.result.samples}, {"t_end", run.result.t_end},
-               {"wall_time_s", wall},
-               {"real_time_factor", wall > 0 ? run.result.t_end / wall : 0.0}};
+    json rs = pe.run_info[i];
+    rs.update({{"ok", run.result.ok}, {"error", run.result.error}, {"samples", run.result.samples},
+               {"t_end", run.result.t_end}, {"wall_time_s", wall},
+               {"real_time_factor", wall > 0 ? run.result.t_end / wall : 0.0}});
     res.summary["runs"].push_back(rs);
-    res.runs.push_back(std::move(run));
+    res.runs.push_back(run);
   }
 
   if (c.contains("report")) {
@@ -507,6 +540,10 @@ ExperimentResult run_experiment(const json& c, const std::string& config_dir) {
     }
   }
   return res;
+}
+
+ExperimentResult run_experiment(const json& c, const std::string& config_dir) {
+  return run_prepared(*prepare_experiment(c, config_dir));
 }
 
 std::vector<std::string> write_experiment_outputs(const ExperimentResult& r,

@@ -55,8 +55,19 @@ struct ExperimentResult {
   bool ok() const;
 };
 
-/// Validates the whole config first (std::invalid_argument naming the field,
-/// "experiment.observer.measurement_noise: …"), then runs every plant.
+/// An experiment validated, its controllers designed and its Loops built, not run.
+struct PreparedExperiment;
+
+/// Validates the whole config (std::invalid_argument naming the field,
+/// "experiment.observer.measurement_noise: …"), designs every controller and builds
+/// every Loop: what can be refused is refused here, before any time is spent.
+std::shared_ptr<PreparedExperiment> prepare_experiment(const nlohmann::json& config,
+                                                       const std::string& config_dir);
+/// Control periods over all runs of a prepared experiment (its cost).
+long prepared_samples(const PreparedExperiment& prepared);
+/// Runs every Loop of a prepared experiment (once) and computes the report.
+ExperimentResult run_prepared(PreparedExperiment& prepared);
+/// prepare_experiment + run_prepared.
 ExperimentResult run_experiment(const nlohmann::json& config, const std::string& config_dir);
 
 /// Writes <out>/<name>_<plant>.csv for every run and <out>/<name>_summary.json;

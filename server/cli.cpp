@@ -36,9 +36,10 @@ const char* kUsage = R"(usage:
       Linear model about the static equilibrium: F, G, H, D, u_e, τ_e.
   flexlab modes --mechanism <name | file> --q DEG[,DEG…] [--count N] [--format json|csv]
       Eigenvalues, natural frequencies [rad/s, Hz], damping, mode shapes (u7 … q).
-  flexlab serve [--host 127.0.0.1] [--port 8080] [--web DIR]
+  flexlab serve [--host 127.0.0.1] [--port 8080] [--web DIR] [--results DIR]
       HTTP server: the REST API under /api/ (OpenAPI at /api/openapi.json) and the
-      dashboard's files; stops on Ctrl-C (SIGINT) or SIGTERM. Loopback only for now.
+      dashboard's files; scripted runs (POST /api/runs) kept under --results (default
+      results/); stops on Ctrl-C (SIGINT) or SIGTERM. Loopback only for now.
 common options:
   --config-dir DIR   where mechanisms/ and experiments/ live (default: the source tree's config/)
 exit codes: 0 ok, 1 the run failed (divergence, solver failure), 2 bad arguments or config.
@@ -169,6 +170,7 @@ int cmd_serve(const Args& a) {
   }
   o.web_root = a.options.count("web") ? a.options.at("web") : FLEXLAB_DEFAULT_WEB_DIR;
   o.config_dir = config_dir(a);
+  o.results_dir = a.options.count("results") ? a.options.at("results") : "results";
   HttpServer server(o);
   const unsigned short port = server.start();
   std::cout << "flexlab: serving http://" << o.host << ":" << port << "/ (Ctrl-C stops)" << std::endl;
@@ -186,7 +188,7 @@ int run_cli(int argc, char** argv) {
       return 0;
     }
     const Args a = parse_args(argc, argv, {"out", "mechanism", "q", "outputs", "format", "count", "config-dir",
-                                           "host", "port", "web"});
+                                           "host", "port", "web", "results"});
     if (a.command == "run") return cmd_run(a);
     if (a.command == "linearize") return cmd_linearize(a);
     if (a.command == "modes") return cmd_modes(a);

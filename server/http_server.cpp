@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "server/rest_api.h"
+#include "server/run_store.h"
 #include "server/static_files.h"
 
 namespace flexlab {
@@ -24,12 +25,12 @@ using tcp = net::ip::tcp;
 namespace {
 
 // The answer to one request: /api/ → REST, otherwise a static file (GET/HEAD).
-HttpReply route(const http::request<http::string_body>& req, const ServerOptions& o) {
+HttpReply route(const http::request<http::string_body>& req, const ServerOptions& o, RunStore* runs) {
   const std::string target(req.target());
   const std::string method(req.method_string());
   try {
     if (target.rfind("/api/", 0) == 0 || target == "/api") {
-      return handle_api(method, target, req.body(), ApiContext{o.config_dir});
+      return handle_api(method, target, req.body(), ApiContext{o.config_dir, runs});
     }
     if (req.method() != http::verb::get && req.method() != http::verb::head) {
       return error_reply(405, "method not allowed", "method", method + ": files are read with GET");
@@ -59,7 +60,8 @@ http::response<http::string_body> to_response(const HttpReply& r, unsigned versi
 // One connection: read → answer → write, until the client closes or idles out.
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
-  HttpSession(tcp::socket&& socket, const ServerOptions& o) : stream_(std::move(socket)), o_(o) {}
+  HttpSession(tcp::socket&& socket, const ServerOptions& o, RunStore* runs)
+      : stream_(std::move(socket)), o_(o), runs_(runs) {}
 
   void start() {
     net::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::read, shared_from_this()));
@@ -87,7 +89,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       return write(to_response(error_reply(400, "bad request", "", ec.message()), 11, false, false));
     }
     const auto& req = parser_->get();
-    write(to_response(route(req, o_), req.version(), req.keep_alive(), req.method() == http::verb::head));
+    write(to_response(route(req, o_, runs_), req.version(), req.keep_alive(), req.method() == http::verb::head));
   }
 
   void write(http::response<http::string_body>&& res) {
@@ -107,12 +109,14 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
   const ServerOptions& o_;
+  RunStore* runs_;
 };
 
 }  // namespace
 
 struct HttpServer::Impl {
   ServerOptions o;
+  std::unique_ptr<RunStore> runs;  // outlives the io_context's handlers (declared before it)
   net::io_context ioc;
   tcp::acceptor acceptor{net::make_strand(ioc)};
   std::vector<std::thread> threads;
@@ -123,7 +127,7 @@ struct HttpServer::Impl {
       if (ec) {
         if (ec == net::error::operation_aborted) return;
       } else {
-        std::make_shared<HttpSession>(std::move(socket), o)->start();
+        std::make_shared<HttpSession>(std::move(socket), o, runs.get())->start();
       }
       if (acceptor.is_open()) accept();
     });
@@ -142,6 +146,10 @@ HttpServer::HttpServer(ServerOptions options) : impl_(std::make_unique<Impl>()) 
                                 "token, which this build does not have yet");
   }
   impl_->o = std::move(options);
+  if (!impl_->o.results_dir.empty()) {
+    impl_->runs = std::make_unique<RunStore>(
+        RunStoreOptions{impl_->o.results_dir, impl_->o.config_dir, impl_->o.run_workers, 16, 2e7});
+  }
 }
 
 HttpServer::~HttpServer() { stop(); }

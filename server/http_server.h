@@ -20,6 +20,8 @@ struct ServerOptions {
   unsigned short port = 8080;     // 0: an ephemeral port (start() returns it)
   std::string web_root;           // the dashboard's files
   std::string config_dir;         // mechanisms/, experiments/
+  std::string results_dir;        // scripted runs (run_store.h); empty: /api/runs disabled
+  int run_workers = 1;            // threads running scripted experiments
   int threads = 2;
   std::size_t body_limit = 1 << 20;                 // [bytes]
   std::chrono::seconds idle_timeout{30};

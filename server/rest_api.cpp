@@ -1,6 +1,7 @@
 #include "server/rest_api.h"
 
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <regex>
 #include <sstream>
@@ -8,6 +9,7 @@
 #include "model/json_fields.h"
 #include "model/mechanism.h"
 #include "server/model_export.h"
+#include "server/run_store.h"
 #include "server/static_files.h"
 
 namespace flexlab {
@@ -116,11 +118,65 @@ HttpReply get_mechanisms(const ApiContext& ctx) {
   return json_reply(200, list);
 }
 
+// A JSON body, refusing deep nesting before it costs anything.
+json parse_body(const std::string& body) {
+  struct TooDeep {};
+  try {
+    return json::parse(body, [](int depth, json::parse_event_t, json&) {
+      if (depth > kMaxJsonDepth) throw TooDeep{};
+      return true;
+    });
+  } catch (const TooDeep&) {
+    throw BadRequest{"body", "JSON nested deeper than " + std::to_string(kMaxJsonDepth)};
+  } catch (const json::parse_error& e) {
+    throw BadRequest{"body", std::string("invalid JSON: ") + e.what()};
+  }
+}
+
+HttpReply runs_api(const std::string& method, const std::string& path, const Query& q, const std::string& body,
+                   const ApiContext& ctx) {
+  if (!ctx.runs) return error_reply(503, "unavailable", "", "scripted runs are not enabled on this server");
+  if (path == "/api/runs") {
+    if (method == "POST") {
+      allow_only(q, {});
+      const json exp = parse_body(body);
+      try {
+        const std::string id = ctx.runs->submit(exp);
+        return json_reply(202, {{"id", id}, {"state", "queued"}, {"href", "/api/runs/" + id}});
+      } catch (const std::length_error& e) {
+        return error_reply(429, "too many runs", "", e.what());
+      }
+    }
+    if (method != "GET" && method != "HEAD") return error_reply(405, "method not allowed", "method", "use GET or POST");
+    allow_only(q, {});
+    return json_reply(200, ctx.runs->list());
+  }
+  if (method != "GET" && method != "HEAD") return error_reply(405, "method not allowed", "method", "use GET");
+  allow_only(q, {"format", "run"});
+  const std::string id = path.substr(std::string("/api/runs/").size());
+  const std::optional<json> st = ctx.runs->status(id);
+  if (!st) return error_reply(404, "not found", "id", "no run " + id);
+  const ExportFormat f = export_format(q.count("format") ? q.at("format") : "json", "format");
+  if (f == ExportFormat::json) return json_reply(200, *st);
+  const std::string run = require(q, "run");
+  const std::string file = ctx.runs->csv_path(id, run);
+  if (file.empty()) {
+    return error_reply((*st)["state"] == "done" ? 404 : 409, "no csv", "run",
+                       "run " + id + " is " + (*st)["state"].get<std::string>() + "; labels: " + (*st)["runs"].dump());
+  }
+  std::ifstream in(file);
+  std::ostringstream out;
+  out << in.rdbuf();
+  HttpReply r;
+  r.content_type = "text/csv; charset=utf-8";
+  r.body = out.str();
+  return r;
+}
+
 }  // namespace
 
 HttpReply handle_api(const std::string& method, const std::string& target, const std::string& body,
                      const ApiContext& ctx) {
-  (void)body;
   const auto qpos = target.find('?');
   const std::string path = target.substr(0, qpos);
   const std::string query = qpos == std::string::npos ? "" : target.substr(qpos + 1);
@@ -129,6 +185,9 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
   static const std::regex mech_route("/api/mechanisms/([^/]+)");
   std::smatch mm;
 
+  if (path == "/api/runs" || path.rfind("/api/runs/", 0) == 0) {
+    return guarded("body", [&] { return runs_api(method, path, parse_query(query), body, ctx); });
+  }
   if (path == "/api/health" || path == "/api/version" || path == "/api/openapi.json" ||
       path == "/api/mechanisms" || path == "/api/linearize" || path == "/api/modes" ||
       std::regex_match(path, mm, mech_route)) {

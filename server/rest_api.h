@@ -8,6 +8,9 @@
 //   GET /api/mechanisms/{name}            the mechanism's config and its state labels
 //   GET /api/linearize?mechanism=lshape&q=90[&outputs=q,u19][&format=json|csv]
 //   GET /api/modes?mechanism=lshape&q=0[&count=10][&format=json|csv]
+//   POST /api/runs                        an experiment JSON → 202 {"id", "state"} (run_store.h)
+//   GET  /api/runs                        every run's id, state, name
+//   GET  /api/runs/{id}[?format=csv&run=<label>]   status and summary, or one run's CSV
 // Angles q in degrees (one per joint, comma-separated); results in SI units.
 // Errors: 400 {"error", "field", "detail"} naming the query parameter, 404 for an
 // unknown route or mechanism, 405 for a wrong method. Sessions and scripted runs
@@ -20,9 +23,15 @@
 
 namespace flexlab {
 
+class RunStore;
+
 struct ApiContext {
-  std::string config_dir;  // holds mechanisms/ and experiments/
+  std::string config_dir;     // holds mechanisms/ and experiments/
+  RunStore* runs = nullptr;   // scripted runs; null: /api/runs answers 503
 };
+
+/// Request bodies: JSON nested at most this deep.
+inline constexpr int kMaxJsonDepth = 64;
 
 inline constexpr const char* kFlexlabVersion = "0.3.0";
 inline constexpr int kProtocolVersion = 1;

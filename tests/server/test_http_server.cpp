@@ -11,6 +11,11 @@
 #include "server/http_server.h"
 #include "server/rest_api.h"
 
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
 using namespace flexlab;
 namespace beast = boost::beast;
 namespace http = beast::http;
@@ -44,13 +49,14 @@ Reply request(unsigned short port, http::verb verb, const std::string& target, c
 struct Server {
   HttpServer server;
   unsigned short port;
-  explicit Server(std::size_t body_limit = 1 << 20)
+  explicit Server(std::size_t body_limit = 1 << 20, std::string results_dir = "")
       : server([&] {
           ServerOptions o;
           o.port = 0;
           o.web_root = FLEXLAB_WEB_DIR;
           o.config_dir = FLEXLAB_CONFIG_DIR;
           o.body_limit = body_limit;
+          o.results_dir = results_dir;
           return o;
         }()),
         port(server.start()) {}
@@ -100,4 +106,22 @@ TEST(HttpServer, OffLoopbackBindingIsRefused) {
   }
   o.host = "not-an-ip";
   EXPECT_THROW(HttpServer{o}, std::invalid_argument);
+}
+
+TEST(HttpServer, ScriptedRunOverTheWire) {
+  const std::string dir = testing::TempDir() + "/flexlab_http_runs";
+  std::filesystem::remove_all(dir);
+  Server s(1 << 20, dir);
+  nlohmann::json exp = nlohmann::json::parse(std::ifstream(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/fig2_4_impulse.json"));
+  exp["scenario"]["duration"] = 0.1;
+  const Reply posted = request(s.port, http::verb::post, "/api/runs", exp.dump());
+  ASSERT_EQ(posted.status, 202u) << posted.body;
+  const std::string id = nlohmann::json::parse(posted.body)["id"];
+  nlohmann::json st = nlohmann::json::object();
+  for (int i = 0; i < 400 && st.value("state", "") != "done"; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    st = nlohmann::json::parse(request(s.port, http::verb::get, "/api/runs/" + id).body);
+  }
+  EXPECT_EQ(st["state"], "done") << st.dump();
+  EXPECT_EQ(st["summary"]["runs"].size(), 2u);
 }

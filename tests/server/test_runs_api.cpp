@@ -1,0 +1,125 @@
+// Scripted runs (server/run_store.h through /api/runs): a run returns the same
+// numbers as `flexlab run` on the same experiment, its CSV is served, it survives a
+// restart of the store, and bad experiments are refused up front with the field named.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <numbers>
+#include <thread>
+
+#include "hardware/experiment.h"
+#include "model/json_fields.h"
+#include "server/rest_api.h"
+#include "server/run_store.h"
+
+using namespace flexlab;
+using nlohmann::json;
+
+namespace {
+
+const std::string kConfig = FLEXLAB_CONFIG_DIR;
+
+json short_lqr_step() {
+  json c = json_load_file(kConfig + "/experiments/fig3_2_lqr_step.json");
+  c["scenario"]["duration"] = 0.3;
+  return c;
+}
+
+std::string fresh_dir(const std::string& name) {
+  const std::string d = testing::TempDir() + "/" + name;
+  std::filesystem::remove_all(d);
+  return d;
+}
+
+json wait_done(const ApiContext& ctx, const std::string& id) {
+  for (int i = 0; i < 600; ++i) {
+    const json st = json::parse(handle_api("GET", "/api/runs/" + id, "", ctx).body);
+    if (st["state"] == "done" || st["state"] == "failed") return st;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ADD_FAILURE() << "run " << id << " did not finish in 30 s";
+  return {};
+}
+
+}  // namespace
+
+TEST(RunsApi, AScriptedRunEqualsTheCommandLineRunAndSurvivesARestart) {
+  const std::string dir = fresh_dir("flexlab_runs");
+  std::string id;
+  json expected = run_experiment(short_lqr_step(), kConfig).summary["step"];
+  {
+    RunStore store(RunStoreOptions{dir, kConfig});
+    const ApiContext ctx{kConfig, &store};
+    const HttpReply r = handle_api("POST", "/api/runs", short_lqr_step().dump(), ctx);
+    ASSERT_EQ(r.status, 202u) << r.body;
+    id = json::parse(r.body)["id"];
+    const json st = wait_done(ctx, id);
+    ASSERT_EQ(st["state"], "done") << st.dump();
+    for (const char* plant : {"linear", "nonlinear"}) {
+      for (const char* k : {"rise_time_s", "settling_time_s", "overshoot_percent", "final_error_deg", "torque_max"}) {
+        EXPECT_DOUBLE_EQ(st["summary"]["step"][plant][k].get<double>(), expected[plant][k].get<double>())
+            << plant << " " << k;
+      }
+    }
+    const HttpReply csv = handle_api("GET", "/api/runs/" + id + "?format=csv&run=nonlinear", "", ctx);
+    ASSERT_EQ(csv.status, 200u) << csv.body;
+    EXPECT_EQ(csv.body.rfind("t,", 0), 0u);
+    EXPECT_EQ(handle_api("GET", "/api/runs/" + id + "?format=csv&run=nope", "", ctx).status, 404u);
+    EXPECT_EQ(json::parse(handle_api("GET", "/api/runs", "", ctx).body).size(), 1u);
+  }
+  // A new store over the same directory (a restarted server) still has it.
+  RunStore again(RunStoreOptions{dir, kConfig});
+  const std::optional<json> st = again.status(id);
+  ASSERT_TRUE(st.has_value());
+  EXPECT_EQ((*st)["state"], "done");
+  EXPECT_DOUBLE_EQ((*st)["summary"]["step"]["linear"]["rise_time_s"].get<double>(),
+                   expected["linear"]["rise_time_s"].get<double>());
+  const ApiContext ctx2{kConfig, &again};
+  const json next = json::parse(handle_api("POST", "/api/runs", short_lqr_step().dump(), ctx2).body);
+  EXPECT_NE(next["id"], id);  // ids keep increasing across restarts
+  wait_done(ctx2, next["id"]);
+}
+
+TEST(RunsApi, BadExperimentsAreRefusedUpFrontWithTheField) {
+  RunStore store(RunStoreOptions{fresh_dir("flexlab_runs_bad"), kConfig});
+  const ApiContext ctx{kConfig, &store};
+  auto post = [&](const std::string& body) {
+    const HttpReply r = handle_api("POST", "/api/runs", body, ctx);
+    return std::make_pair(r.status, json::parse(r.body));
+  };
+  json c = short_lqr_step();
+  struct Case {
+    std::string body;
+    std::string field;
+  };
+  json hc = c;
+  hc["controller"] = {{"type", "mpc"}, {"Hp", 5}, {"Hc", 9}};
+  json name = c;
+  name["name"] = "../../escape";
+  json mech = c;
+  mech["mechanism"] = "../../../etc/passwd";
+  json nan = c;
+  nan["scenario"]["Ts"] = "NaN";
+  json longrun = c;
+  longrun["scenario"]["duration"] = 1e5;
+  std::string deep(200, '[');
+  deep += std::string(200, ']');
+  const Case cases[] = {{"{ not json", "body"},
+                        {deep, "body"},
+                        {hc.dump(), "experiment.controller.Hc"},
+                        {name.dump(), "experiment.name"},
+                        {mech.dump(), "experiment.mechanism"},
+                        {nan.dump(), "experiment.scenario.Ts"},
+                        {longrun.dump(), "experiment.scenario.duration"}};
+  for (const Case& k : cases) {
+    const auto [status, j] = post(k.body);
+    EXPECT_EQ(status, 400u) << k.body.substr(0, 80) << " → " << j.dump();
+    EXPECT_EQ(j["field"], k.field) << j.dump();
+  }
+  EXPECT_EQ(json::parse(handle_api("GET", "/api/runs", "", ctx).body).size(), 0u);  // nothing was queued
+  EXPECT_EQ(handle_api("GET", "/api/runs/run-999", "", ctx).status, 404u);
+  EXPECT_EQ(handle_api("GET", "/api/runs/../../x", "", ctx).status, 404u);
+  EXPECT_EQ(handle_api("DELETE", "/api/runs", "", ctx).status, 405u);
+  EXPECT_EQ(handle_api("POST", "/api/runs", "{}", ApiContext{kConfig, nullptr}).status, 503u);
+}
