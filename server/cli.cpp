@@ -88,16 +88,6 @@ std::string resolve(const std::string& dir, const std::string& kind, const std::
   throw UsageError("no such file or " + kind + " name: " + name);
 }
 
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
-
 std::string format_of(const Args& a) {
   const std::string f = a.options.count("format") ? a.options.at("format") : "json";
   if (f != "json" && f != "csv") throw UsageError("--format: expected json or csv, got " + f);
@@ -139,7 +129,7 @@ int cmd_linearize(const Args& a) {
   if (!a.options.count("q")) throw UsageError("--q: missing");
   const Eigen::VectorXd q = option([&] { return angles_from_degrees(a.options.at("q"), m.num_joints(), "--q"); });
   const std::vector<std::string> outputs =
-      a.options.count("outputs") ? split(a.options.at("outputs")) : std::vector<std::string>{};
+      a.options.count("outputs") ? comma_list(a.options.at("outputs")) : std::vector<std::string>{};
   const ExportFormat f = option([&] { return export_format(format_of(a), "--format"); });
   std::cout << linear_model_text(m, q, outputs, f);
   return 0;

@@ -47,6 +47,16 @@ ExportFormat export_format(const std::string& s, const std::string& field) {
   throw std::invalid_argument(field + ": expected json or csv, got " + s);
 }
 
+std::vector<std::string> comma_list(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
 Eigen::VectorXd angles_from_degrees(const std::string& s, int n, const std::string& field) {
   std::vector<double> v;
   std::stringstream ss(s);

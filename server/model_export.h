@@ -16,6 +16,9 @@ enum class ExportFormat { json, csv };
 /// "json" or "csv"; std::invalid_argument("<field>: expected json or csv") otherwise.
 ExportFormat export_format(const std::string& s, const std::string& field);
 
+/// "q,u19" → {"q", "u19"} (empty items dropped).
+std::vector<std::string> comma_list(const std::string& s);
+
 /// Joint angles from "90" or "90,-30" [deg] → rad; throws std::invalid_argument naming
 /// `field` for a non-number, a non-finite value or the wrong count.
 Eigen::VectorXd angles_from_degrees(const std::string& s, int num_joints, const std::string& field);

@@ -65,16 +65,6 @@ Mechanism mechanism_named(const ApiContext& ctx, const std::string& name, std::s
   return load_mechanism(f);
 }
 
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
-
 HttpReply text_reply(const std::string& body, ExportFormat f) {
   HttpReply r;
   r.body = body;
@@ -224,7 +214,7 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
       const Mechanism m = mechanism_named(ctx, mech);
       const Eigen::VectorXd angles = angles_from_degrees(require(q, "q"), m.num_joints(), "q");
       const ExportFormat f = export_format(q.count("format") ? q.at("format") : "json", "format");
-      const std::vector<std::string> outputs = q.count("outputs") ? split(q.at("outputs")) : std::vector<std::string>{};
+      const std::vector<std::string> outputs = q.count("outputs") ? comma_list(q.at("outputs")) : std::vector<std::string>{};
       for (const auto& o : outputs) {
         if (m.state_index(o) < 0) throw BadRequest{"outputs", "unknown state " + o};
       }
