@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <optional>
 
 #include "control/kalman.h"
 #include "hardware/controller_design.h"
@@ -439,34 +440,23 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
     // started at its own equilibrium at q0.
     std::shared_ptr<Plant> plant;
     Eigen::VectorXd x0 = xe;
-    const bool perturbed = v.plant.E_scale != b.overrides.E_scale || v.plant.rho_scale != b.overrides.rho_scale ||
-                           v.plant.length_scale != b.overrides.length_scale ||
-                           v.plant.elements_per_beam != b.overrides.elements_per_beam ||
-                           v.plant.zero_gravity != b.overrides.zero_gravity ||
-                           v.plant.zero_damping != b.overrides.zero_damping;
+    std::optional<Mechanism> pm;  // the plant's own mechanism when it differs from the design model
+    if (!(v.plant == b.overrides)) {
+      pm = load_mechanism(b.mech_file, v.plant);
+      if (pm->state_labels() != m.state_labels()) {
+        throw std::invalid_argument(P + ".plant_overrides: the plant must keep the design model's mesh");
+      }
+    }
+    const Mechanism& plant_mech = pm ? *pm : m;
     if (kind == "nonlinear") {
-      if (perturbed) {
-        const Mechanism pm = load_mechanism(b.mech_file, v.plant);
-        if (pm.state_labels() != m.state_labels()) {
-          throw std::invalid_argument(P + ".plant_overrides: the plant must keep the design model's mesh");
-        }
-        x0 = static_equilibrium(pm, b.q0).x;
-        plant = std::make_shared<ErlsPlant>(pm, b.solver);
-      } else {
-        plant = std::make_shared<ErlsPlant>(m, b.solver);
-      }
+      if (pm) x0 = static_equilibrium(*pm, b.q0).x;
+      plant = std::make_shared<ErlsPlant>(plant_mech, b.solver);
+    } else if (pm) {
+      const LinearModel plm = linearize(*pm, b.q0);
+      x0 = plm.equilibrium.x;
+      plant = std::make_shared<LinearPlant>(plm, pm->tip_node + 1);
     } else {
-      if (perturbed) {
-        const Mechanism pm = load_mechanism(b.mech_file, v.plant);
-        if (pm.state_labels() != m.state_labels()) {
-          throw std::invalid_argument(P + ".plant_overrides: the plant must keep the design model's mesh");
-        }
-        const LinearModel plm = linearize(pm, b.q0);
-        x0 = plm.equilibrium.x;
-        plant = std::make_shared<LinearPlant>(plm, pm.tip_node + 1);
-      } else {
-        plant = std::make_shared<LinearPlant>(lm, m.tip_node + 1);
-      }
+      plant = std::make_shared<LinearPlant>(lm, m.tip_node + 1);
     }
     SimRigConfig rc;
     rc.sensors = b.sensors;

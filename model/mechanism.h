@@ -89,6 +89,7 @@ struct MechanismOverrides {
   int elements_per_beam = 0;      // 0: as in the config
   bool zero_gravity = false;
   bool zero_damping = false;
+  bool operator==(const MechanismOverrides&) const = default;
 };
 
 /// Builds a mechanism from its JSON description. Throws std::invalid_argument

@@ -171,7 +171,6 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
   const std::string path = target.substr(0, qpos);
   const std::string query = qpos == std::string::npos ? "" : target.substr(qpos + 1);
   const bool get = method == "GET" || method == "HEAD";
-  auto only_get = [&]() -> bool { return get; };
   static const std::regex mech_route("/api/mechanisms/([^/]+)");
   std::smatch mm;
 
@@ -181,7 +180,7 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
   if (path == "/api/health" || path == "/api/version" || path == "/api/openapi.json" ||
       path == "/api/mechanisms" || path == "/api/linearize" || path == "/api/modes" ||
       std::regex_match(path, mm, mech_route)) {
-    if (!only_get()) return error_reply(405, "method not allowed", "method", method + " " + path + ": use GET");
+    if (!get) return error_reply(405, "method not allowed", "method", method + " " + path + ": use GET");
   } else {
     return error_reply(404, "not found", "path", path);
   }

@@ -13,16 +13,22 @@ namespace flexlab {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+namespace {
+const std::regex& id_pattern() {
+  static const std::regex re("run-([0-9]{1,12})");
+  return re;
+}
+}  // namespace
+
 RunStore::RunStore(RunStoreOptions options) : o_(std::move(options)) {
   if (o_.workers < 1 || o_.workers > 16) throw std::invalid_argument("runs.workers: expected 1 … 16");
   if (o_.max_queued < 1) throw std::invalid_argument("runs.max_queued: must be ≥ 1");
   fs::create_directories(o_.results_dir);
   // Runs of earlier servers: their status.json (a run interrupted then is failed).
-  static const std::regex id_re("run-([0-9]{1,12})");
   for (const auto& d : fs::directory_iterator(o_.results_dir)) {
     std::smatch mt;
     const std::string name = d.path().filename().string();
-    if (!d.is_directory() || !std::regex_match(name, mt, id_re)) continue;
+    if (!d.is_directory() || !std::regex_match(name, mt, id_pattern())) continue;
     const long n = std::stol(mt[1]);
     next_ = std::max(next_, n + 1);
     Entry e;
@@ -85,7 +91,7 @@ std::string RunStore::submit(const json& experiment) {
   }
   const long n = next_++;
   Entry& e = runs_[n];
-  e.id = "run-" + std::to_string(n);
+  e.id = runs_id(n);
   e.state = "queued";
   e.name = experiment.value("name", "");
   e.prepared = std::move(pe);
@@ -151,9 +157,8 @@ json RunStore::status_json(const Entry& e, bool with_summary) const {
 }
 
 std::optional<json> RunStore::status(const std::string& id) const {
-  static const std::regex id_re("run-([0-9]{1,12})");
   std::smatch mt;
-  if (!std::regex_match(id, mt, id_re)) return std::nullopt;
+  if (!std::regex_match(id, mt, id_pattern())) return std::nullopt;
   std::lock_guard<std::mutex> lock(mu_);
   const auto it = runs_.find(std::stol(mt[1]));
   if (it == runs_.end()) return std::nullopt;

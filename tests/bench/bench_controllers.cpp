@@ -11,6 +11,8 @@
 //   counter real_time_factor (simulated / wall time).
 #include <benchmark/benchmark.h>
 
+#include "latency.h"
+
 #include <algorithm>
 #include <chrono>
 #include <numbers>
@@ -51,11 +53,6 @@ json mpc_1khz() {
                          {"output_disturbance_noise", 1e-5}, {"measurement_noise", {1e-10, 1e-12}}}}};
 }
 
-double percentile(std::vector<double> v, double p) {
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
-}
-
 void BM_MpcStep1kHz(benchmark::State& state) {
   Lshape L(0.0, 1e-3, {"q", "u12"});
   auto mpc = design_controller(mpc_1khz(), L.ctx);
@@ -80,9 +77,7 @@ void BM_MpcStep1kHz(benchmark::State& state) {
       x = L.lm.equilibrium.x + dt.A * (x - L.lm.equilibrium.x) + dt.B * (u[0] - te);
     }
   }
-  state.counters["median_us"] = percentile(us, 0.5);
-  state.counters["p99_us"] = percentile(us, 0.99);
-  state.counters["max_us"] = percentile(us, 1.0);
+  bench::report_latency(state, us);
   state.counters["active_fraction"] = static_cast<double>(active) / static_cast<double>(us.size());
 }
 BENCHMARK(BM_MpcStep1kHz)->Unit(benchmark::kMillisecond)->Iterations(5);

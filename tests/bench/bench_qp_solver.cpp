@@ -15,6 +15,8 @@
 //                    (the active set never changes: the one-KKT-solve path)
 #include <benchmark/benchmark.h>
 
+#include "latency.h"
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
@@ -115,15 +117,22 @@ const MpcQps& mpc_qps() {
 struct Samples {
   std::vector<double> us;
   double iterations = 0, updates = 0, active = 0;
+  // One solve, timed alone and counted.
+  void timed_solve(benchmark::State& state, QpSolver& solver, const VectorXd& f, const VectorXd& b_in,
+                   const std::vector<int>& warm, QpResult& r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    solver.solve(f, VectorXd(), b_in, warm, r);
+    const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    state.SetIterationTime(sec);
+    if (r.status != QpStatus::optimal) state.SkipWithError("QP not optimal");
+    us.push_back(sec * 1e6);
+    iterations += r.iterations;
+    updates += r.factor_updates;
+    active += static_cast<double>(r.active.size());
+  }
   void report(benchmark::State& state) {
-    std::sort(us.begin(), us.end());
-    const auto at = [&](double p) {
-      return us[std::min(us.size() - 1, static_cast<std::size_t>(p * static_cast<double>(us.size())))];
-    };
     const double n = static_cast<double>(us.size());
-    state.counters["median_us"] = at(0.5);
-    state.counters["p99_us"] = at(0.99);
-    state.counters["max_us"] = us.back();
+    bench::report_latency(state, us);
     state.counters["iterations"] = iterations / n;
     state.counters["factor_updates"] = updates / n;
     state.counters["active"] = active / n;
@@ -152,16 +161,7 @@ void run_sequence(benchmark::State& state, bool warm, int lo, int hi) {
       if (q.active[i] >= lo && q.active[i] <= hi) break;
       solver.solve(q.f[i], b_eq, q.b_in[i], warm ? r.active : none, r);
     }
-    const auto t0 = std::chrono::steady_clock::now();
-    solver.solve(q.f[i], b_eq, q.b_in[i], warm ? r.active : none, r);
-    const auto t1 = std::chrono::steady_clock::now();
-    const double sec = std::chrono::duration<double>(t1 - t0).count();
-    state.SetIterationTime(sec);
-    if (r.status != QpStatus::optimal) state.SkipWithError("QP not optimal");
-    s.us.push_back(sec * 1e6);
-    s.iterations += r.iterations;
-    s.updates += r.factor_updates;
-    s.active += static_cast<double>(r.active.size());
+    s.timed_solve(state, solver, q.f[i], q.b_in[i], warm ? r.active : none, r);
   }
   s.report(state);
   state.counters["cond_H"] = q.cond_H;
@@ -207,16 +207,7 @@ void BM_QpMpcSteady(benchmark::State& state) {
   s.us.reserve(1 << 20);
   long k = 0;
   for (auto _ : state) {
-    const auto t0 = std::chrono::steady_clock::now();
-    solver.solve(f[static_cast<std::size_t>(k++ % jitters)], VectorXd(), q.b_in[pick], r.active, r);
-    const auto t1 = std::chrono::steady_clock::now();
-    const double sec = std::chrono::duration<double>(t1 - t0).count();
-    state.SetIterationTime(sec);
-    if (r.status != QpStatus::optimal) state.SkipWithError("QP not optimal");
-    s.us.push_back(sec * 1e6);
-    s.iterations += r.iterations;
-    s.updates += r.factor_updates;
-    s.active += static_cast<double>(r.active.size());
+    s.timed_solve(state, solver, f[static_cast<std::size_t>(k++ % jitters)], q.b_in[pick], r.active, r);
   }
   s.report(state);
 }
