@@ -60,6 +60,7 @@ inline Eigen::MatrixXd random_orthogonal(Eigen::Index n, std::mt19937& rng) {
 struct StiffStructure {
   Eigen::MatrixXd A, B, H;
   Eigen::VectorXd omega;  // natural frequencies [rad/s]
+  Eigen::MatrixXd Phi;    // mode shapes (orthogonal, unit masses)
 };
 
 inline StiffStructure stiff_structure(int modes, double w_lo, double w_hi, double zeta,
@@ -74,6 +75,7 @@ inline StiffStructure stiff_structure(int modes, double w_lo, double w_hi, doubl
   const Eigen::MatrixXd C = Phi * (2 * zeta * w).asDiagonal() * Phi.transpose();
   StiffStructure s;
   s.omega = w;
+  s.Phi = Phi;
   s.A = Eigen::MatrixXd::Zero(2 * k, 2 * k);
   s.A.topRightCorner(k, k).setIdentity();
   s.A.bottomLeftCorner(k, k) = -K;

@@ -127,8 +127,7 @@ TEST(LtiDiscretize, ZohStiff50StatesAgainstModalClosedForm) {
   const unsigned seed = 9;
   const double zeta = 0.01;
   const test::StiffStructure s = test::stiff_structure(25, 0.1, 1e5, zeta, seed);
-  std::mt19937 rng(seed);
-  const MatrixXd Phi = test::random_orthogonal(25, rng);  // the fixture's mode shapes
+  const MatrixXd& Phi = s.Phi;
   const StateSpace c{s.A, s.B, s.H, MatrixXd::Zero(2, 1), 0};
   for (double Ts : {1e-3, 2e-5}) {
     const StateSpace d = c2d_zoh(c, Ts);
@@ -191,8 +190,7 @@ TEST(LtiDiscretize, TustinStiffStructureAgainstModalResponse) {
   const unsigned seed = 4;
   const double zeta = 0.01, Ts = 1e-3, eps = std::numeric_limits<double>::epsilon();
   const test::StiffStructure s = test::stiff_structure(25, 0.1, 1e5, zeta, seed);
-  std::mt19937 rng(seed);
-  const MatrixXd Phi = test::random_orthogonal(25, rng);
+  const MatrixXd& Phi = s.Phi;
   const VectorXd bm = Phi.transpose() * s.B.bottomRows(25);
   const MatrixXd HPhi = s.H.leftCols(25) * Phi;
   const double delta = eps * s.omega.maxCoeff() * s.omega.maxCoeff();

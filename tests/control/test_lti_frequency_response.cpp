@@ -104,8 +104,7 @@ TEST(LtiFrequencyResponse, StiffStructureAgainstModalSum) {
   const unsigned seed = 13;
   const double zeta = 0.01, eps = std::numeric_limits<double>::epsilon();
   const test::StiffStructure s = test::stiff_structure(25, 0.1, 1e5, zeta, seed);
-  std::mt19937 rng(seed);
-  const MatrixXd Phi = test::random_orthogonal(25, rng);
+  const MatrixXd& Phi = s.Phi;
   const VectorXd bm = Phi.transpose() * s.B.bottomRows(25);
   const MatrixXd HPhi = s.H.leftCols(25) * Phi;
   const StateSpace sys{s.A, s.B, s.H, (MatrixXd(2, 1) << 1e-3, -2e-3).finished(), 0};

@@ -157,8 +157,7 @@ TEST(LtiStateSpace, DcGainOfTheStiffStructureIsTheStaticDeflection) {
   const unsigned seed = 11;
   const double eps = std::numeric_limits<double>::epsilon();
   const test::StiffStructure s = test::stiff_structure(25, 0.1, 1e5, 0.01, seed);
-  std::mt19937 rng(seed);
-  const MatrixXd Phi = test::random_orthogonal(25, rng);
+  const MatrixXd& Phi = s.Phi;
   const VectorXd bm = Phi.transpose() * s.B.bottomRows(25);
   const MatrixXd HPhi = s.H.leftCols(25) * Phi;
   const VectorXd w2 = s.omega.array().square().matrix();

@@ -140,8 +140,7 @@ TEST(LtiTimeResponse, StiffStructureStepAgainstModalClosedForm) {
   const unsigned seed = 2;
   const double zeta = 0.01, eps = std::numeric_limits<double>::epsilon();
   const test::StiffStructure s = test::stiff_structure(25, 0.1, 1e5, zeta, seed);
-  std::mt19937 rng(seed);
-  const MatrixXd Phi = test::random_orthogonal(25, rng);
+  const MatrixXd& Phi = s.Phi;
   const VectorXd bm = Phi.transpose() * s.B.bottomRows(25);
   const MatrixXd HPhi = s.H.leftCols(25) * Phi;
   const double delta = eps * s.omega.maxCoeff() * s.omega.maxCoeff();
