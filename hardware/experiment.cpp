@@ -11,6 +11,7 @@
 #include "control/kalman.h"
 #include "hardware/controller_design.h"
 #include "hardware/sim_rig.h"
+#include "model/node_poses.h"
 #include "hardware/step_metrics.h"
 #include "model/equilibrium.h"
 #include "model/erls_plant.h"
@@ -31,28 +32,6 @@ namespace {
 
 using nlohmann::json;
 const std::string P = "experiment";
-
-MechanismOverrides overrides_from_json(const json& c, const std::string& key, const std::string& path,
-                                       MechanismOverrides o = {}) {
-  if (!c.contains(key)) return o;
-  const json& j = c[key];
-  const std::string p = path + "." + key;
-  if (!j.is_object()) json_error(p, "expected an object");
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    static const char* known[] = {"E_scale", "rho_scale", "length_scale", "elements_per_beam",
-                                  "zero_gravity", "zero_damping"};
-    if (std::find(std::begin(known), std::end(known), it.key()) == std::end(known)) {
-      json_error(p + "." + it.key(), "unknown override");
-    }
-  }
-  o.E_scale = json_number(j, "E_scale", p, o.E_scale, 1e-6, 1e9);
-  o.rho_scale = json_number(j, "rho_scale", p, o.rho_scale, 1e-6, 1e6);
-  o.length_scale = json_number(j, "length_scale", p, o.length_scale, 1e-3, 1e3);
-  o.elements_per_beam = static_cast<int>(json_integer(j, "elements_per_beam", p, o.elements_per_beam, 0, 64));
-  o.zero_gravity = json_bool(j, "zero_gravity", p, o.zero_gravity);
-  o.zero_damping = json_bool(j, "zero_damping", p, o.zero_damping);
-  return o;
-}
 
 Eigen::VectorXd q0_from_json(const json& c, int nq) {
   Eigen::VectorXd q = Eigen::VectorXd::Zero(nq);
@@ -183,7 +162,7 @@ Built parse(const json& c, const std::string& config_dir) {
   Built b;
   const std::string mech_file = json_string(c, "mechanism", P);
   b.mech_file = config_dir + "/" + mech_file;
-  b.overrides = overrides_from_json(c, "mechanism_overrides", P);
+  b.overrides = mechanism_overrides_from_json(c, "mechanism_overrides", P);
   try {
     b.mech = load_mechanism(b.mech_file, b.overrides);
   } catch (const std::invalid_argument& e) {
@@ -219,7 +198,7 @@ Built parse(const json& c, const std::string& config_dir) {
   b.torque_limit = json_number(c, "torque_limit", P, 0.0, 0.0);
   const json base = c.value("controller", json{{"type", "open_loop"}});
   if (!base.is_object()) json_error(P + ".controller", "expected an object");
-  const MechanismOverrides plant0 = overrides_from_json(c, "plant_overrides", P, b.overrides);
+  const MechanismOverrides plant0 = mechanism_overrides_from_json(c, "plant_overrides", P, b.overrides);
   if (!c.contains("variants")) {
     b.variants.push_back({"", base, plant0, b.scenario.Ts});
   } else {
@@ -239,7 +218,7 @@ Built parse(const json& c, const std::string& config_dir) {
           v.controller.merge_patch(vc);
         }
       }
-      v.plant = overrides_from_json(vs[i], "plant_overrides", vp, plant0);
+      v.plant = mechanism_overrides_from_json(vs[i], "plant_overrides", vp, plant0);
       v.Ts = json_number(vs[i], "Ts", vp, b.scenario.Ts, 1e-6, 1.0);
       b.variants.push_back(std::move(v));
     }
@@ -388,10 +367,42 @@ struct PreparedExperiment {
   LinearModel lm;                       // the design model (nominal mechanism)
   std::vector<ExperimentRun> runs;      // loops built, not run
   std::vector<json> run_info;           // per run: label, plant, variant, controller, Ts
+  std::vector<PreparedRun> parts;       // per run: what a live session changes
   json summary;
 };
 
-std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std::string& config_dir) {
+namespace {
+
+// The plant of one run: the design model's mechanism unless the overrides differ
+// (robustness), started at its own equilibrium at q0 (x0).
+std::shared_ptr<Plant> build_plant(const Built& b, const LinearModel& lm, const std::string& kind,
+                                   const MechanismOverrides& overrides, Eigen::VectorXd& x0) {
+  const Mechanism& m = b.mech;
+  x0 = lm.equilibrium.x;
+  std::optional<Mechanism> pm;  // the plant's own mechanism when it differs from the design model
+  if (!(overrides == b.overrides)) {
+    pm = load_mechanism(b.mech_file, overrides);
+    if (pm->state_labels() != m.state_labels()) {
+      throw std::invalid_argument(P + ".plant_overrides: the plant must keep the design model's mesh");
+    }
+  }
+  const Mechanism& plant_mech = pm ? *pm : m;
+  if (kind == "nonlinear") {
+    if (pm) x0 = static_equilibrium(*pm, b.q0).x;
+    return std::make_shared<ErlsPlant>(plant_mech, b.solver);
+  }
+  if (pm) {
+    const LinearModel plm = linearize(*pm, b.q0);
+    x0 = plm.equilibrium.x;
+    return std::make_shared<LinearPlant>(plm, pm->tip_node + 1);
+  }
+  return std::make_shared<LinearPlant>(lm, m.tip_node + 1);
+}
+
+}  // namespace
+
+std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std::string& config_dir,
+                                                       const RunOptions& opts) {
   auto pe = std::make_shared<PreparedExperiment>();
   pe->config = c;
   pe->b = parse(c, config_dir);
@@ -428,36 +439,20 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
         v.label.empty() ? P + ".controller" : P + ".variants[" + std::to_string(vi) + "].controller";
     DesignContext ctx{&m, &lm, v.Ts, measured};
     for (const std::string& kind : b.plants) {
+      const std::string label = v.label.empty() ? kind : v.label + "_" + kind;
+      if (!opts.only_run.empty() && label != opts.only_run) continue;
+      if (opts.first_run_only && !plan.empty()) continue;
       // A fresh controller per run: controllers keep state.
       plan.push_back({&v, kind, design_controller(v.controller, ctx, path)});
     }
   }
+  if (plan.empty()) json_error(P, "has no run labelled \"" + opts.only_run + "\"");
 
   for (Planned& pl : plan) {
     const Variant& v = *pl.v;
     const std::string& kind = pl.plant;
-    // The plant may differ from the design model (robustness): its own mechanism,
-    // started at its own equilibrium at q0.
-    std::shared_ptr<Plant> plant;
-    Eigen::VectorXd x0 = xe;
-    std::optional<Mechanism> pm;  // the plant's own mechanism when it differs from the design model
-    if (!(v.plant == b.overrides)) {
-      pm = load_mechanism(b.mech_file, v.plant);
-      if (pm->state_labels() != m.state_labels()) {
-        throw std::invalid_argument(P + ".plant_overrides: the plant must keep the design model's mesh");
-      }
-    }
-    const Mechanism& plant_mech = pm ? *pm : m;
-    if (kind == "nonlinear") {
-      if (pm) x0 = static_equilibrium(*pm, b.q0).x;
-      plant = std::make_shared<ErlsPlant>(plant_mech, b.solver);
-    } else if (pm) {
-      const LinearModel plm = linearize(*pm, b.q0);
-      x0 = plm.equilibrium.x;
-      plant = std::make_shared<LinearPlant>(plm, pm->tip_node + 1);
-    } else {
-      plant = std::make_shared<LinearPlant>(lm, m.tip_node + 1);
-    }
+    Eigen::VectorXd x0;
+    std::shared_ptr<Plant> plant = build_plant(b, lm, kind, v.plant, x0);
     SimRigConfig rc;
     rc.sensors = b.sensors;
     if (b.torque_limit > 0) rc.torque_limit = Eigen::VectorXd::Constant(nq, b.torque_limit);
@@ -470,14 +465,46 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
     setup.scenario = b.scenario;
     setup.scenario.Ts = v.Ts;
     setup.estimator = observer_from_json(c, m, lm, b.sensors, v.Ts, setup.x0_hat);
+    setup.clock = opts.clock;
+    setup.unbounded = opts.unbounded;
+    setup.keep_samples = opts.keep_samples;
+    setup.sink = opts.sink;
+    if (opts.live_inputs) {
+      const Mechanism* mp = &m;  // the design model's geometry locates the node
+      auto ws = std::make_shared<NodePoseWorkspace>(m);  // used on the Loop's thread only
+      setup.live = std::make_shared<LiveInputs>([mp, ws](int node, const Eigen::VectorXd& x) {
+        const NodePose p = node_pose(*mp, x, node - 1, *ws);
+        return NodeMotion{p.position, p.velocity};
+      });
+    }
     ExperimentRun run;
     run.plant = v.label.empty() ? kind : v.label + "_" + kind;
     run.loop = std::make_shared<Loop>(setup);
+    PreparedRun part;
+    part.label = run.plant;
+    part.loop = run.loop;
+    part.rig = rig;
+    part.mechanism = &m;
+    part.design = DesignContext{&m, &pe->lm, v.Ts, measured};
+    part.controller_spec = v.controller;
+    part.plant_kind = kind;
+    part.plant_overrides = v.plant;
+    part.q0 = b.q0;
+    pe->parts.push_back(std::move(part));
     pe->run_info.push_back({{"run", run.plant}, {"plant", kind}, {"variant", v.label},
                             {"controller", v.controller}, {"Ts", v.Ts}});
     pe->runs.push_back(std::move(run));
   }
   return pe;
+}
+
+std::size_t prepared_run_count(const PreparedExperiment& pe) { return pe.parts.size(); }
+
+PreparedRun prepared_run(const PreparedExperiment& pe, std::size_t i) { return pe.parts.at(i); }
+
+std::shared_ptr<Plant> make_run_plant(const PreparedExperiment& pe, std::size_t i, const MechanismOverrides& o) {
+  Eigen::VectorXd x0;
+  return build_plant(pe.b, pe.lm, pe.parts.at(i).plant_kind, o, x0);
 }
 
 long prepared_samples(const PreparedExperiment& pe) {

@@ -38,7 +38,10 @@
 #include <string>
 #include <vector>
 
+#include "hardware/controller_design.h"
 #include "hardware/loop.h"
+#include "hardware/sim_rig.h"
+#include "model/erls_plant.h"
 
 namespace flexlab {
 
@@ -58,11 +61,45 @@ struct ExperimentResult {
 /// An experiment validated, its controllers designed and its Loops built, not run.
 struct PreparedExperiment;
 
+/// How prepare_experiment builds its Loops. The defaults make batch runs that
+/// record every sample; a live session asks for one unbounded, paced run.
+struct RunOptions {
+  std::string only_run{};              // build only the run with this label; "" = every run
+  bool first_run_only = false;         // build only the first run (when only_run is "")
+  std::shared_ptr<Clock> clock{};      // empty: BatchClock
+  bool unbounded = false;              // LoopSetup::unbounded
+  bool keep_samples = true;            // LoopSetup::keep_samples
+  std::shared_ptr<SampleSink> sink{};  // LoopSetup::sink
+  bool live_inputs = false;            // give each Loop LiveInputs (spring pull through node_poses)
+};
+
 /// Validates the whole config (std::invalid_argument naming the field,
 /// "experiment.observer.measurement_noise: …"), designs every controller and builds
 /// every Loop: what can be refused is refused here, before any time is spent.
 std::shared_ptr<PreparedExperiment> prepare_experiment(const nlohmann::json& config,
-                                                       const std::string& config_dir);
+                                                       const std::string& config_dir,
+                                                       const RunOptions& options = {});
+
+/// What a live session needs to change run i of a prepared experiment while it
+/// runs: its Loop and rig, the design context for retune(), the controller spec,
+/// and how its plant was made. Pointers stay valid while `prepared` lives.
+struct PreparedRun {
+  std::string label;
+  std::shared_ptr<Loop> loop;
+  std::shared_ptr<SimRig> rig;
+  const Mechanism* mechanism = nullptr;  // the design model's mechanism
+  DesignContext design;
+  nlohmann::json controller_spec;
+  std::string plant_kind;                // "nonlinear" | "linear"
+  MechanismOverrides plant_overrides;    // the plant's (absolute, not relative to the design model)
+  Eigen::VectorXd q0;                    // [rad]
+};
+std::size_t prepared_run_count(const PreparedExperiment& prepared);
+PreparedRun prepared_run(const PreparedExperiment& prepared, std::size_t i);
+/// A plant of the same kind as run i with other overrides, for a live change of
+/// its parameters (the mesh must stay: std::invalid_argument otherwise).
+std::shared_ptr<Plant> make_run_plant(const PreparedExperiment& prepared, std::size_t i,
+                                      const MechanismOverrides& overrides);
 /// Control periods over all runs of a prepared experiment (its cost).
 long prepared_samples(const PreparedExperiment& prepared);
 /// Runs every Loop of a prepared experiment (once) and computes the report.

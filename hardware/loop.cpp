@@ -18,6 +18,10 @@ Loop::Loop(LoopSetup setup)
       controller_(std::move(setup.controller)),
       estimator_(std::move(setup.estimator)),
       clock_(std::move(setup.clock)),
+      sink_(std::move(setup.sink)),
+      live_(std::move(setup.live)),
+      keep_samples_(setup.keep_samples),
+      unbounded_(setup.unbounded),
       scenario_(std::move(setup.scenario)),
       x0_hat_(std::move(setup.x0_hat)) {
   bumpless_.T = setup.bumpless_time_constant;
@@ -57,7 +61,7 @@ Loop::Loop(LoopSetup setup)
   } else if (x0_hat_.size() != 0) {
     throw std::invalid_argument("loop.x0_hat: given without an estimator");
   }
-  n_ = sample_count(scenario_);
+  n_ = unbounded_ ? std::numeric_limits<long>::max() : sample_count(scenario_);
   recorder_ = Recorder(make_layout(), 0);  // columns now, room at start()
   has_true_state_ = !recorder_.layout().true_state.empty();
   t0_ = rig_->time();
@@ -70,6 +74,7 @@ RecorderLayout Loop::make_layout() const {
   layout.measurements = rig_->measurement_labels();
   layout.reference_size = reference_size(scenario_);
   layout.num_actuators = num_actuators_;
+  layout.live_load = live_ != nullptr;
   layout.controller_signals = controller_->signal_labels();
   if (estimator_) layout.estimate = estimator_->labels();
   return layout;
@@ -82,8 +87,9 @@ void Loop::start() {
   controller_->reset(t0_);
   if (estimator_) estimator_->reset(t0_, x0_hat_);
   // Labels may depend on the reset (e.g. an estimator sized by x0_hat).
-  recorder_ = Recorder(make_layout(), n_);
+  recorder_ = Recorder(make_layout(), keep_samples_ ? n_ : 0);
   has_true_state_ = !recorder_.layout().true_state.empty();
+  row_.assign(recorder_.column_names().size(), 0.0);
   signal_map_.clear();
   for (std::size_t i = 0; i < recorder_.layout().controller_signals.size(); ++i) {
     signal_map_.push_back(static_cast<int>(i));
@@ -144,9 +150,10 @@ bool Loop::step() {
 
     phase = "rig.read";
     const Measurement m = rig_->read();
+    const Eigen::VectorXd x = has_true_state_ ? rig_->true_state() : Eigen::VectorXd();
 
     phase = "reference";
-    const Eigen::VectorXd r = reference_at(scenario_, tau);
+    const Eigen::VectorXd r = live_ ? live_->reference(t, reference_at(scenario_, tau)) : reference_at(scenario_, tau);
 
     phase = "controller.update";
     Eigen::VectorXd u = controller_->update(t, m.y, r);
@@ -170,7 +177,9 @@ bool Loop::step() {
     phase = "rig.write";
     const Eigen::VectorXd d = disturbance_torque_at(scenario_, tau, num_actuators_);
     const Eigen::VectorXd u_cmd = u + d;
-    rig_->write(u_cmd, loads_at(scenario_, tau));
+    loads_ = loads_at(scenario_, tau);
+    if (live_) live_->add_loads(t, x, loads_, live_record_);
+    rig_->write(u_cmd, loads_);
     Eigen::VectorXd u_applied = rig_->applied_torque();
     if (u_applied.size() == 0) u_applied = u_cmd;
 
@@ -180,7 +189,6 @@ bool Loop::step() {
     if (estimator_) estimator_->update(t, m.y, u_applied);
 
     phase = "record";
-    const Eigen::VectorXd x = has_true_state_ ? rig_->true_state() : Eigen::VectorXd();
     const Eigen::VectorXd own = controller_->signals();
     if (switches_ == 0 && own.size() == signals_.size()) {
       signals_ = own;
@@ -199,9 +207,12 @@ bool Loop::step() {
     s.command = &u;
     s.disturbance = &d;
     s.applied = &u_applied;
+    s.live_load = live_ ? &live_record_ : nullptr;
     s.controller_signals = &signals;
     s.estimate = estimator_ ? &x_hat : nullptr;
-    recorder_.record(s);
+    recorder_.pack(s, row_.data());
+    if (keep_samples_) recorder_.record_row(row_.data());
+    if (sink_) sink_->on_sample(row_.data(), row_.size(), x);
     ++k_;
     result_.samples = k_;
 

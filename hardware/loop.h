@@ -26,6 +26,12 @@
 // signals are recorded under the run's original ctrl.* columns by label (NaN where
 // it has no such signal). A controller with the wrong actuator count is refused at
 // once (std::invalid_argument) and the old one keeps running.
+// Live runs (the server): `unbounded` runs until the caller stops stepping (the
+// scenario's schedule ends at its duration and its last reference then holds);
+// `live` adds what a person changes meanwhile (hardware/live_inputs.h: reference
+// override, force pulses, spring pull — recorded as live.*); `sink` sees each
+// period's row as it is made; `keep_samples = false` keeps the Recorder's columns
+// but no rows (a live session keeps its own bounded window).
 // Any exception inside a period (DivergenceError from the plant, a rejected
 // input, a non-finite command) ends the run: the samples recorded so far are
 // kept (sample k is kept if it failed only while advancing to t_{k+1}) and
@@ -43,6 +49,8 @@
 #include "hardware/clock.h"
 #include "hardware/recorder.h"
 #include "hardware/rig.h"
+#include "hardware/live_inputs.h"
+#include "hardware/sample_sink.h"
 #include "hardware/scenario.h"
 
 namespace flexlab {
@@ -58,6 +66,10 @@ struct LoopSetup {
   Eigen::VectorXd x0_hat{};              // estimator's x̂(t0); empty = zeros of labels().size()
   std::shared_ptr<Clock> clock{};        // empty = BatchClock (as fast as possible)
   double bumpless_time_constant = 0.05;  // [s] blend of a switched-in controller (0 = none)
+  bool unbounded = false;                // run until stopped (total_samples() = LONG_MAX)
+  bool keep_samples = true;              // false: the Recorder stores no rows
+  std::shared_ptr<SampleSink> sink{};    // optional: sees every row
+  std::shared_ptr<LiveInputs> live{};    // optional: live reference and loads
 };
 
 struct LoopResult {
@@ -84,7 +96,7 @@ class Loop {
 
   bool finished() const { return failed_ || k_ >= n_; }
   const LoopResult& result() const { return result_; }
-  /// Periods in the whole run (N).
+  /// Periods in the whole run (N; LONG_MAX when unbounded).
   long total_samples() const { return n_; }
   /// Periods done so far (k).
   long samples_done() const { return k_; }
@@ -104,6 +116,8 @@ class Loop {
   /// Why the last handed-over controller was not taken, empty if it was.
   const std::string& last_switch_error() const { return last_switch_error_; }
   Clock& clock() { return *clock_; }
+  /// The live inputs (null if the Loop has none).
+  const std::shared_ptr<LiveInputs>& live() const { return live_; }
 
  private:
   void start();
@@ -114,6 +128,13 @@ class Loop {
   std::shared_ptr<Controller> controller_;
   std::shared_ptr<Estimator> estimator_;
   std::shared_ptr<Clock> clock_;
+  std::shared_ptr<SampleSink> sink_;
+  std::shared_ptr<LiveInputs> live_;
+  bool keep_samples_ = true;
+  bool unbounded_ = false;
+  std::vector<double> row_;               // the period's packed row
+  std::vector<NodalLoad> loads_;
+  Eigen::VectorXd live_record_;
   Scenario scenario_;
   Eigen::VectorXd x0_hat_;
   Recorder recorder_;

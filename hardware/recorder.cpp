@@ -34,6 +34,7 @@ Recorder::Recorder(const RecorderLayout& layout, long expected_samples) : layout
   add_indexed("cmd.", layout_.num_actuators);
   add_indexed("dist.", layout_.num_actuators);
   add_indexed("tau.", layout_.num_actuators);
+  if (layout_.live_load) add_group("live.", {"node", "fx", "fy", "fz"});
   add_group("ctrl.", layout_.controller_signals);
   add_group("est.", layout_.estimate);
   const long per_row = static_cast<long>(columns_.size());
@@ -59,12 +60,7 @@ void Recorder::add_indexed(const std::string& prefix, int n) {
   add_group(prefix, labels);
 }
 
-void Recorder::append(const Eigen::VectorXd* v, std::size_t& col) {
-  if (!v) return;
-  for (Eigen::Index i = 0; i < v->size(); ++i) columns_[col++].push_back((*v)[i]);
-}
-
-void Recorder::record(const RecordedSample& s) {
+void Recorder::pack(const RecordedSample& s, double* row) const {
   const auto na = static_cast<std::size_t>(layout_.num_actuators);
   // Check every size first so a bad sample never leaves a ragged row.
   auto size_of = [](const Eigen::VectorXd* v) { return v ? static_cast<std::size_t>(v->size()) : 0; };
@@ -76,6 +72,7 @@ void Recorder::record(const RecordedSample& s) {
       {s.command, na, "command"},
       {s.disturbance, na, "disturbance"},
       {s.applied, na, "applied torque"},
+      {s.live_load, layout_.live_load ? std::size_t{4} : 0, "live load"},
       {s.controller_signals, layout_.controller_signals.size(), "controller signals"},
       {s.estimate, layout_.estimate.size(), "estimate"},
   };
@@ -87,9 +84,22 @@ void Recorder::record(const RecordedSample& s) {
     }
   }
   std::size_t col = 0;
-  columns_[col++].push_back(s.t);
-  for (const Check& c : checks) append(c.v, col);
+  row[col++] = s.t;
+  for (const Check& c : checks) {
+    if (!c.v) continue;
+    for (Eigen::Index i = 0; i < c.v->size(); ++i) row[col++] = (*c.v)[i];
+  }
+}
+
+void Recorder::record_row(const double* row) {
+  for (std::size_t c = 0; c < columns_.size(); ++c) columns_[c].push_back(row[c]);
   ++rows_;
+}
+
+void Recorder::record(const RecordedSample& s) {
+  scratch_.resize(columns_.size());
+  pack(s, scratch_.data());
+  record_row(scratch_.data());
 }
 
 bool Recorder::has_column(std::string_view name) const {

@@ -8,6 +8,8 @@
 //   cmd.<i>             the controller's command u [N·m]
 //   dist.<i>            the scenario's disturbance torque [N·m]
 //   tau.<i>             the torque applied by the rig: cmd + dist, after its saturation [N·m]
+//   live.node, live.fx, live.fy, live.fz   the live load (hardware/live_inputs.h): its node
+//                       (1-based, 0 = none) and total force [N] (only with live inputs)
 //   ctrl.<label>        the controller's signals
 //   est.<label>         the estimator's estimate x̂(t_k) (only with an estimator)
 // Column names are exact: column("y.q"), column("tau.0").
@@ -30,6 +32,7 @@ struct RecorderLayout {
   int num_actuators = 0;
   std::vector<std::string> controller_signals{};
   std::vector<std::string> estimate{};  // empty without an estimator
+  bool live_load = false;               // the live.* columns
 };
 
 /// One period's values; sizes must match the layout.
@@ -43,6 +46,7 @@ struct RecordedSample {
   const Eigen::VectorXd* applied = nullptr;
   const Eigen::VectorXd* controller_signals = nullptr;
   const Eigen::VectorXd* estimate = nullptr;  // may be null iff layout.estimate is empty
+  const Eigen::VectorXd* live_load = nullptr;  // [node, fx, fy, fz]; null iff !layout.live_load
 };
 
 class Recorder {
@@ -53,6 +57,11 @@ class Recorder {
 
   /// Appends one row. Throws std::invalid_argument naming the group on a size mismatch.
   void record(const RecordedSample& s);
+  /// Writes the sample as one row of column_names().size() values, in column order
+  /// (what record() stores; the live server streams it). Same checks as record().
+  void pack(const RecordedSample& s, double* row) const;
+  /// Appends a row made by pack().
+  void record_row(const double* row);
 
   long samples() const { return rows_; }
   const RecorderLayout& layout() const { return layout_; }
@@ -73,13 +82,13 @@ class Recorder {
   std::size_t index_of(std::string_view name) const;
   void add_group(const std::string& prefix, const std::vector<std::string>& labels);
   void add_indexed(const std::string& prefix, int n);
-  void append(const Eigen::VectorXd* v, std::size_t& col);
 
   RecorderLayout layout_;
   std::vector<std::string> names_;
   std::unordered_map<std::string, std::size_t> index_;
   std::vector<std::vector<double>> columns_;
   long rows_ = 0;
+  std::vector<double> scratch_;
 };
 
 }  // namespace flexlab

@@ -128,4 +128,14 @@ void SimRig::write(const Eigen::VectorXd& actuator_torque, const std::vector<Nod
   applied_ = std::move(tau);
 }
 
+void SimRig::replace_plant(std::shared_ptr<Plant> plant) {
+  if (!plant) throw std::invalid_argument("sim_rig.plant: required (null pointer)");
+  if (plant->state_labels() != plant_->state_labels() || plant->num_actuators() != plant_->num_actuators()) {
+    throw std::invalid_argument("sim_rig.plant: the new plant has other states or actuators");
+  }
+  plant->reset(plant_->time(), plant_->state());
+  if (applied_.size() == plant->num_actuators()) plant->set_input(applied_, {});
+  plant_ = std::move(plant);
+}
+
 }  // namespace flexlab

@@ -71,6 +71,10 @@ class SimRig : public Rig {
 
   /// Resets the plant, the delay lines, the applied torque and the noise generator.
   void reset(double t0, const Eigen::VectorXd& x0);
+  /// Swaps in another plant (changed parameters, same state labels) that goes on
+  /// from the current time and state, with the torque applied now; sensors and
+  /// their delay lines stay. Throws std::invalid_argument if the labels differ.
+  void replace_plant(std::shared_ptr<Plant> plant);
 
   const SimRigConfig& config() const { return config_; }
   Plant& plant() { return *plant_; }

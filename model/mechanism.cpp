@@ -268,4 +268,31 @@ Mechanism load_mechanism(const std::string& path, const MechanismOverrides& o) {
   return mechanism_from_json(json_load_file(path), o);
 }
 
+MechanismOverrides mechanism_overrides_from_json(const nlohmann::json& c, const std::string& key,
+                                                 const std::string& path, MechanismOverrides o) {
+  if (!c.contains(key)) return o;
+  const nlohmann::json& j = c[key];
+  const std::string p = path + "." + key;
+  if (!j.is_object()) json_error(p, "expected an object");
+  static const char* known[] = {"E_scale", "rho_scale", "length_scale", "elements_per_beam",
+                                "zero_gravity", "zero_damping"};
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    if (std::find(std::begin(known), std::end(known), it.key()) == std::end(known)) {
+      json_error(p + "." + it.key(), "unknown override");
+    }
+  }
+  o.E_scale = json_number(j, "E_scale", p, o.E_scale, 1e-6, 1e9);
+  o.rho_scale = json_number(j, "rho_scale", p, o.rho_scale, 1e-6, 1e6);
+  o.length_scale = json_number(j, "length_scale", p, o.length_scale, 1e-3, 1e3);
+  o.elements_per_beam = static_cast<int>(json_integer(j, "elements_per_beam", p, o.elements_per_beam, 0, 64));
+  o.zero_gravity = json_bool(j, "zero_gravity", p, o.zero_gravity);
+  o.zero_damping = json_bool(j, "zero_damping", p, o.zero_damping);
+  return o;
+}
+
+nlohmann::json mechanism_overrides_to_json(const MechanismOverrides& o) {
+  return {{"E_scale", o.E_scale},           {"rho_scale", o.rho_scale},       {"length_scale", o.length_scale},
+          {"elements_per_beam", o.elements_per_beam}, {"zero_gravity", o.zero_gravity}, {"zero_damping", o.zero_damping}};
+}
+
 }  // namespace flexlab

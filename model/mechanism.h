@@ -97,4 +97,13 @@ struct MechanismOverrides {
 Mechanism mechanism_from_json(const nlohmann::json& config, const MechanismOverrides& o = {});
 Mechanism load_mechanism(const std::string& path, const MechanismOverrides& o = {});
 
+/// Reads the overrides object c[key] (absent: `base` unchanged) on top of `base`:
+///   { "E_scale", "rho_scale", "length_scale", "elements_per_beam", "zero_gravity", "zero_damping" }
+/// Unknown keys and out-of-range values throw std::invalid_argument naming
+/// "<path>.<key>.<field>".
+MechanismOverrides mechanism_overrides_from_json(const nlohmann::json& c, const std::string& key,
+                                                 const std::string& path, MechanismOverrides base = {});
+/// All six fields, as mechanism_overrides_from_json reads them.
+nlohmann::json mechanism_overrides_to_json(const MechanismOverrides& o);
+
 }  // namespace flexlab

@@ -37,9 +37,13 @@ const char* kUsage = R"(usage:
   flexlab modes --mechanism <name | file> --q DEG[,DEG…] [--count N] [--format json|csv]
       Eigenvalues, natural frequencies [rad/s, Hz], damping, mode shapes (u7 … q).
   flexlab serve [--host 127.0.0.1] [--port 8080] [--web DIR] [--results DIR]
-      HTTP server: the REST API under /api/ (OpenAPI at /api/openapi.json) and the
-      dashboard's files; scripted runs (POST /api/runs) kept under --results (default
-      results/); stops on Ctrl-C (SIGINT) or SIGTERM. Loopback only for now.
+                [--token T] [--allow-host NAME,…] [--allow-origin URL,…]
+                [--max-sessions 32] [--session-idle SECONDS]
+      HTTP and WebSocket server: live sessions (/api/sessions, /ws/sessions/{id};
+      docs/protocol.md), the REST API under /api/ (OpenAPI at /api/openapi.json),
+      the dashboard's files; scripted runs (POST /api/runs) kept under --results
+      (default results/); stops on Ctrl-C (SIGINT) or SIGTERM. Bound off loopback,
+      state-changing requests need the access token (printed at start unless --token).
 common options:
   --config-dir DIR   where mechanisms/ and experiments/ live (default: the source tree's config/)
 exit codes: 0 ok, 1 the run failed (divergence, solver failure), 2 bad arguments or config.
@@ -161,9 +165,22 @@ int cmd_serve(const Args& a) {
   o.web_root = a.options.count("web") ? a.options.at("web") : FLEXLAB_DEFAULT_WEB_DIR;
   o.config_dir = config_dir(a);
   o.results_dir = a.options.count("results") ? a.options.at("results") : "results";
+  if (a.options.count("token")) o.token = a.options.at("token");
+  if (a.options.count("allow-host")) o.allowed_hosts = comma_list(a.options.at("allow-host"));
+  if (a.options.count("allow-origin")) o.allowed_origins = comma_list(a.options.at("allow-origin"));
+  auto positive = [&](const char* key, long max) {
+    char* end = nullptr;
+    const long v = std::strtol(a.options.at(key).c_str(), &end, 10);
+    if (*end != '\0' || v < 1 || v > max) throw UsageError(std::string("--") + key + ": expected 1 … " + std::to_string(max));
+    return v;
+  };
+  if (a.options.count("max-sessions")) o.max_sessions = static_cast<int>(positive("max-sessions", 1000));
+  if (a.options.count("session-idle")) o.session_idle = std::chrono::seconds(positive("session-idle", 86400 * 7));
   HttpServer server(o);
   const unsigned short port = server.start();
-  std::cout << "flexlab: serving http://" << o.host << ":" << port << "/ (Ctrl-C stops)" << std::endl;
+  std::cout << "flexlab: serving http://" << o.host << ":" << port << "/";
+  if (!server.token().empty()) std::cout << "?token=" << server.token();
+  std::cout << " (Ctrl-C stops)" << std::endl;
   server.run_until_signal();
   std::cout << "flexlab: stopped" << std::endl;
   return 0;
@@ -178,7 +195,8 @@ int run_cli(int argc, char** argv) {
       return 0;
     }
     const Args a = parse_args(argc, argv, {"out", "mechanism", "q", "outputs", "format", "count", "config-dir",
-                                           "host", "port", "web", "results"});
+                                           "host", "port", "web", "results", "token", "allow-host",
+                                           "allow-origin", "max-sessions", "session-idle"});
     if (a.command == "run") return cmd_run(a);
     if (a.command == "linearize") return cmd_linearize(a);
     if (a.command == "modes") return cmd_modes(a);

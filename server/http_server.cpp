@@ -3,17 +3,23 @@
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/signal_set.hpp>
 #include <boost/asio/strand.hpp>
+#include <boost/asio/thread_pool.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/version.hpp>
+#include <boost/beast/websocket.hpp>
+#include <regex>
 #include <iostream>
 #include <stdexcept>
 #include <thread>
 #include <vector>
 
+#include "server/access.h"
 #include "server/rest_api.h"
 #include "server/run_store.h"
+#include "server/session_manager.h"
 #include "server/static_files.h"
+#include "server/ws_session.h"
 
 namespace flexlab {
 
@@ -24,18 +30,57 @@ using tcp = net::ip::tcp;
 
 namespace {
 
+// What every connection shares.
+struct Shared {
+  ServerOptions o;
+  AccessPolicy policy;
+  RunStore* runs = nullptr;
+  SessionManager* sessions = nullptr;
+  net::thread_pool* commands = nullptr;
+};
+
+bool state_changing(http::verb v) { return v != http::verb::get && v != http::verb::head && v != http::verb::options; }
+
+// Access checks (access.h) before any handler: 403 for a foreign Host or Origin,
+// 401 without the token where it is needed. Empty when the request may go on.
+std::optional<HttpReply> check_access(const http::request<http::string_body>& req, const Shared& sh, bool control) {
+  const auto host = req.find(http::field::host);
+  if (host != req.end() && !host_allowed(sh.policy, std::string_view(host->value().data(), host->value().size()))) {
+    return error_reply(403, "forbidden", "Host", "this server answers only to its own host names");
+  }
+  const auto origin = req.find(http::field::origin);
+  const std::string_view o = origin == req.end() ? std::string_view{} : std::string_view(origin->value().data(), origin->value().size());
+  if ((control || state_changing(req.method())) && !origin_allowed(sh.policy, o)) {
+    return error_reply(403, "forbidden", "Origin", "cross-origin requests may not change state: " + std::string(o));
+  }
+  if (control) {
+    const auto auth = req.find(http::field::authorization);
+    const std::string_view a = auth == req.end() ? std::string_view{} : std::string_view(auth->value().data(), auth->value().size());
+    const std::string target(req.target());
+    if (!token_ok(sh.policy, a, query_value(target, "token"))) {
+      return error_reply(401, "unauthorized", "token", "this server needs its access token (Authorization: Bearer …)");
+    }
+  }
+  return std::nullopt;
+}
+
 // The answer to one request: /api/ → REST, otherwise a static file (GET/HEAD).
-HttpReply route(const http::request<http::string_body>& req, const ServerOptions& o, RunStore* runs) {
+HttpReply route(const http::request<http::string_body>& req, const Shared& sh) {
   const std::string target(req.target());
   const std::string method(req.method_string());
   try {
-    if (target.rfind("/api/", 0) == 0 || target == "/api") {
-      return handle_api(method, target, req.body(), ApiContext{o.config_dir, runs});
+    const bool api = target.rfind("/api/", 0) == 0 || target == "/api";
+    if (auto denied = check_access(req, sh, api && state_changing(req.method()))) return *denied;
+    if (api) {
+      ApiContext ctx{sh.o.config_dir, sh.runs, sh.sessions, ""};
+      const auto key = req.find("X-Control-Key");
+      ctx.control_key = key != req.end() ? std::string(key->value()) : query_value(target, "control");
+      return handle_api(method, target, req.body(), ctx);
     }
     if (req.method() != http::verb::get && req.method() != http::verb::head) {
       return error_reply(405, "method not allowed", "method", method + ": files are read with GET");
     }
-    return serve_static(o.web_root, target.substr(0, target.find('?')));
+    return serve_static(sh.o.web_root, target.substr(0, target.find('?')));
   } catch (const std::exception& e) {
     return error_reply(500, "internal error", "", e.what());
   }
@@ -60,8 +105,7 @@ http::response<http::string_body> to_response(const HttpReply& r, unsigned versi
 // One connection: read → answer → write, until the client closes or idles out.
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
-  HttpSession(tcp::socket&& socket, const ServerOptions& o, RunStore* runs)
-      : stream_(std::move(socket)), o_(o), runs_(runs) {}
+  HttpSession(tcp::socket&& socket, const Shared& sh) : stream_(std::move(socket)), sh_(sh) {}
 
   void start() {
     net::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::read, shared_from_this()));
@@ -70,9 +114,9 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
  private:
   void read() {
     parser_.emplace();
-    parser_->body_limit(o_.body_limit);
+    parser_->body_limit(sh_.o.body_limit);
     parser_->header_limit(16 * 1024);
-    stream_.expires_after(o_.idle_timeout);
+    stream_.expires_after(sh_.o.idle_timeout);
     http::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::on_read, shared_from_this()));
   }
 
@@ -82,14 +126,41 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     }
     if (ec == http::error::body_limit) {
       return write(to_response(error_reply(413, "payload too large", "body",
-                                           "at most " + std::to_string(o_.body_limit) + " bytes"),
+                                           "at most " + std::to_string(sh_.o.body_limit) + " bytes"),
                                11, false, false));
     }
     if (ec) {
       return write(to_response(error_reply(400, "bad request", "", ec.message()), 11, false, false));
     }
+    if (beast::websocket::is_upgrade(parser_->get())) return upgrade(parser_->release());
     const auto& req = parser_->get();
-    write(to_response(route(req, o_, runs_), req.version(), req.keep_alive(), req.method() == http::verb::head));
+    write(to_response(route(req, sh_), req.version(), req.keep_alive(), req.method() == http::verb::head));
+  }
+
+  // GET /ws/sessions/{id}[?control=<key>][&token=<token>] → a WsSession, or an HTTP error.
+  void upgrade(http::request<http::string_body> req) {
+    static const std::regex ws_route("/ws/sessions/([A-Za-z0-9_-]{1,64})");
+    const std::string target(req.target());
+    const std::string path = target.substr(0, target.find('?'));
+    std::smatch m;
+    auto refuse = [&](const HttpReply& r) { write(to_response(r, req.version(), false, false)); };
+    if (!std::regex_match(path, m, ws_route)) return refuse(error_reply(404, "not found", "path", path));
+    const std::string key = query_value(target, "control");
+    if (auto denied = check_access(req, sh_, !key.empty())) return refuse(*denied);
+    // Even a watcher's upgrade from a browser page must come from our own origin.
+    const auto origin = req.find(http::field::origin);
+    if (origin != req.end() && !origin_allowed(sh_.policy, std::string_view(origin->value().data(), origin->value().size()))) {
+      return refuse(error_reply(403, "forbidden", "Origin", "cross-origin WebSocket: " + std::string(origin->value())));
+    }
+    const auto session = sh_.sessions ? sh_.sessions->find(m[1].str()) : nullptr;
+    if (!session) return refuse(error_reply(404, "not found", "id", "no live session " + m[1].str()));
+    if (!key.empty() && !secrets_equal(key, session->control_key())) {
+      return refuse(error_reply(403, "forbidden", "control", "the control key does not match"));
+    }
+    WsOptions wo;
+    wo.control = !key.empty();
+    stream_.expires_never();
+    start_ws_session(stream_.release_socket(), std::move(req), session, wo, *sh_.commands);
   }
 
   void write(http::response<http::string_body>&& res) {
@@ -108,15 +179,17 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   beast::tcp_stream stream_;
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
-  const ServerOptions& o_;
-  RunStore* runs_;
+  const Shared& sh_;
 };
 
 }  // namespace
 
 struct HttpServer::Impl {
-  ServerOptions o;
-  std::unique_ptr<RunStore> runs;  // outlives the io_context's handlers (declared before it)
+  Shared sh;
+  // Declared before the io_context so they outlive its handlers.
+  std::unique_ptr<RunStore> runs;
+  std::unique_ptr<SessionManager> sessions;
+  std::unique_ptr<net::thread_pool> commands;
   net::io_context ioc;
   tcp::acceptor acceptor{net::make_strand(ioc)};
   std::vector<std::thread> threads;
@@ -127,7 +200,7 @@ struct HttpServer::Impl {
       if (ec) {
         if (ec == net::error::operation_aborted) return;
       } else {
-        std::make_shared<HttpSession>(std::move(socket), o, runs.get())->start();
+        std::make_shared<HttpSession>(std::move(socket), sh)->start();
       }
       if (acceptor.is_open()) accept();
     });
@@ -136,37 +209,57 @@ struct HttpServer::Impl {
 
 HttpServer::HttpServer(ServerOptions options) : impl_(std::make_unique<Impl>()) {
   if (options.threads < 1 || options.threads > 64) throw std::invalid_argument("server.threads: expected 1 … 64");
+  if (options.command_threads < 1 || options.command_threads > 64) {
+    throw std::invalid_argument("server.command_threads: expected 1 … 64");
+  }
   if (options.body_limit < 1024) throw std::invalid_argument("server.body_limit: at least 1024 bytes");
   beast::error_code ec;
   const auto addr = net::ip::make_address(options.host, ec);
   if (ec) throw std::invalid_argument("--host: not an IP address: " + options.host);
-  if (!addr.is_loopback()) {
-    throw std::invalid_argument("--host: " + options.host +
-                                " is not a loopback address; serving off this machine needs the access "
-                                "token, which this build does not have yet");
+  if (!addr.is_loopback() && options.token.empty()) options.token = generate_token();
+  if (!options.token.empty() && options.token.size() < 16) {
+    throw std::invalid_argument("--token: at least 16 characters");
   }
-  impl_->o = std::move(options);
-  if (!impl_->o.results_dir.empty()) {
-    impl_->runs = std::make_unique<RunStore>(
-        RunStoreOptions{impl_->o.results_dir, impl_->o.config_dir, impl_->o.run_workers, 16, 2e7});
+  Impl& s = *impl_;
+  s.sh.o = std::move(options);
+  s.sh.policy.token = s.sh.o.token;
+  s.sh.policy.allowed_hosts = s.sh.o.allowed_hosts;
+  s.sh.policy.allowed_origins = s.sh.o.allowed_origins;
+  if (!s.sh.o.results_dir.empty()) {
+    s.runs = std::make_unique<RunStore>(
+        RunStoreOptions{s.sh.o.results_dir, s.sh.o.config_dir, s.sh.o.run_workers, 16, 2e7});
   }
+  SessionManagerOptions so;
+  so.config_dir = s.sh.o.config_dir;
+  so.max_sessions = s.sh.o.max_sessions;
+  so.idle_timeout = s.sh.o.session_idle;
+  s.sessions = std::make_unique<SessionManager>(so);
+  s.commands = std::make_unique<net::thread_pool>(s.sh.o.command_threads);
+  s.sh.runs = s.runs.get();
+  s.sh.sessions = s.sessions.get();
+  s.sh.commands = s.commands.get();
 }
+
+const std::string& HttpServer::token() const { return impl_->sh.o.token; }
 
 HttpServer::~HttpServer() { stop(); }
 
 unsigned short HttpServer::start() {
   Impl& s = *impl_;
-  const tcp::endpoint ep{net::ip::make_address(s.o.host), s.o.port};
+  const tcp::endpoint ep{net::ip::make_address(s.sh.o.host), s.sh.o.port};
   beast::error_code ec;
   s.acceptor.open(ep.protocol(), ec);
   if (!ec) s.acceptor.set_option(net::socket_base::reuse_address(true), ec);
   if (!ec) s.acceptor.bind(ep, ec);
   if (!ec) s.acceptor.listen(net::socket_base::max_listen_connections, ec);
-  if (ec) throw std::runtime_error("cannot listen on " + s.o.host + ":" + std::to_string(s.o.port) + ": " + ec.message());
+  if (ec) {
+    throw std::runtime_error("cannot listen on " + s.sh.o.host + ":" + std::to_string(s.sh.o.port) + ": " + ec.message());
+  }
+  s.sh.policy.port = s.acceptor.local_endpoint().port();
   s.accept();
   s.running = true;
-  for (int i = 0; i < s.o.threads; ++i) s.threads.emplace_back([&s] { s.ioc.run(); });
-  return s.acceptor.local_endpoint().port();
+  for (int i = 0; i < s.sh.o.threads; ++i) s.threads.emplace_back([&s] { s.ioc.run(); });
+  return s.sh.policy.port;
 }
 
 void HttpServer::stop() {
@@ -177,9 +270,11 @@ void HttpServer::stop() {
     beast::error_code ec;
     s.acceptor.close(ec);
   });
+  s.sessions->stop_all();  // session threads end; their clients' next frames say so
   s.ioc.stop();
   for (auto& t : s.threads) t.join();
   s.threads.clear();
+  s.commands->join();
 }
 
 void HttpServer::run_until_signal() {

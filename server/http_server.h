@@ -1,17 +1,21 @@
-// HttpServer: one port, HTTP/1.1 (Boost.Beast over Asio), serving the REST API
-// (rest_api.h) under /api/ and the dashboard's files (static_files.h) elsewhere.
-// WebSocket sessions join here with the live-session work.
+// HttpServer: one port, HTTP/1.1 and WebSocket (Boost.Beast over Asio), serving
+// the REST API (rest_api.h) under /api/, live sessions' WebSockets
+// (ws_session.h) at /ws/sessions/{id}, and the dashboard's files (static_files.h)
+// elsewhere.
 //
 // One HttpSession per connection (http_server.cpp): read a request (body at most
-// body_limit bytes, else 413) → answer → write → keep alive or close; idle
-// connections time out after idle_timeout. Handlers run on the server's thread pool;
-// a failing handler answers 500 and the server goes on. Binding is loopback-only
-// until the access-token work lands: any other host is refused at start.
+// body_limit bytes, else 413) → check access (access.h: Host, Origin, token) →
+// answer → write → keep alive or close, or hand the socket to a WsSession on an
+// upgrade; idle connections time out after idle_timeout. Handlers run on the
+// server's thread pool; a failing handler answers 500 and the server goes on.
+// Commands that design controllers run on a separate command pool. Off loopback
+// an access token is required (generated when not given; token() tells it).
 #pragma once
 
 #include <chrono>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace flexlab {
 
@@ -25,6 +29,12 @@ struct ServerOptions {
   int threads = 2;
   std::size_t body_limit = 1 << 20;                 // [bytes]
   std::chrono::seconds idle_timeout{30};
+  std::string token;                        // "" on loopback: none; off loopback: generated if ""
+  std::vector<std::string> allowed_hosts;   // Host names besides IP literals and localhost
+  std::vector<std::string> allowed_origins; // extra browser origins allowed to command
+  int max_sessions = 32;                    // live sessions at once
+  std::chrono::seconds session_idle{600};   // a session with no client and no command expires
+  int command_threads = 2;                  // designs for live commands
 };
 
 class HttpServer {
@@ -42,6 +52,8 @@ class HttpServer {
   void stop();
   /// Blocks until SIGINT or SIGTERM, then stops.
   void run_until_signal();
+  /// The access token in force ("" if none).
+  const std::string& token() const;
 
  private:
   struct Impl;

@@ -9,7 +9,9 @@
 #include "model/json_fields.h"
 #include "model/mechanism.h"
 #include "server/model_export.h"
+#include "server/access.h"
 #include "server/run_store.h"
+#include "server/session_manager.h"
 #include "server/static_files.h"
 
 namespace flexlab {
@@ -118,7 +120,7 @@ json parse_body(const std::string& body) {
     });
   } catch (const TooDeep&) {
     throw BadRequest{"body", "JSON nested deeper than " + std::to_string(kMaxJsonDepth)};
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers like 1e400
     throw BadRequest{"body", std::string("invalid JSON: ") + e.what()};
   }
 }
@@ -163,6 +165,70 @@ HttpReply runs_api(const std::string& method, const std::string& path, const Que
   return r;
 }
 
+HttpReply sessions_api(const std::string& method, const std::string& path, const Query& q, const std::string& body,
+                       const ApiContext& ctx) {
+  if (!ctx.sessions) return error_reply(503, "unavailable", "", "live sessions are not enabled on this server");
+  if (path == "/api/sessions") {
+    allow_only(q, {});
+    if (method == "POST") {
+      const json req = body.empty() ? json::object() : parse_body(body);
+      std::shared_ptr<LiveSession> s;
+      try {
+        s = ctx.sessions->create(req);
+      } catch (const std::length_error& e) {
+        return error_reply(429, "too many sessions", "", e.what());
+      }
+      const std::string ws = "/ws/sessions/" + s->id();
+      json out = {{"id", s->id()}, {"control_key", s->control_key()}, {"href", "/api/sessions/" + s->id()},
+                  {"ws", ws + "?control=" + s->control_key()}, {"watch", ws}, {"status", s->status()}};
+      return json_reply(201, out);
+    }
+    if (method != "GET" && method != "HEAD") return error_reply(405, "method not allowed", "method", "use GET or POST");
+    return json_reply(200, ctx.sessions->list());
+  }
+  static const std::regex route("/api/sessions/([A-Za-z0-9_-]{1,64})(/commands|/telemetry)?");
+  std::smatch m;
+  if (!std::regex_match(path, m, route)) return error_reply(404, "not found", "path", path);
+  const std::string id = m[1].str(), sub = m[2].str();
+  const std::shared_ptr<LiveSession> s = ctx.sessions->find(id);
+  if (!s) return error_reply(404, "not found", "id", "no live session " + id);
+  const bool needs_key = (sub.empty() && method == "DELETE") || sub == "/commands";
+  if (needs_key && !secrets_equal(ctx.control_key, s->control_key())) {
+    return error_reply(403, "forbidden", "control_key", "this needs the session's control key (X-Control-Key)");
+  }
+  if (sub == "/commands") {
+    if (method != "POST") return error_reply(405, "method not allowed", "method", "use POST");
+    allow_only(q, {"control"});
+    if (!s->allow_command()) return error_reply(429, "rate limited", "", "too many commands to this session");
+    json reply;
+    try {
+      const SessionCommand c = parse_session_command(std::string_view(body), s->limits());
+      reply = {{"type", "ack"}, {"cmd", c.name}, {"result", s->execute(c)}};
+      if (c.id) reply["id"] = *c.id;
+    } catch (const CommandError& e) {
+      HttpReply r = error_reply(400, "bad command", e.field, e.detail);
+      return r;
+    }
+    return json_reply(200, reply);
+  }
+  if (sub == "/telemetry") {
+    if (method != "GET" && method != "HEAD") return error_reply(405, "method not allowed", "method", "use GET");
+    allow_only(q, {"format"});
+    const ExportFormat f = export_format(q.count("format") ? q.at("format") : "json", "format");
+    return text_reply(telemetry_text(*s->current(), f), f);
+  }
+  allow_only(q, {"control"});
+  if (method == "DELETE") {
+    ctx.sessions->remove(id);
+    return json_reply(200, {{"deleted", id}});
+  }
+  if (method != "GET" && method != "HEAD") return error_reply(405, "method not allowed", "method", "use GET or DELETE");
+  json st = s->status();
+  st["layout"] = s->current()->layout;
+  st["layout"].erase("scene");
+  return json_reply(200, st);
+}
+
 }  // namespace
 
 HttpReply handle_api(const std::string& method, const std::string& target, const std::string& body,
@@ -174,6 +240,9 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
   static const std::regex mech_route("/api/mechanisms/([^/]+)");
   std::smatch mm;
 
+  if (path == "/api/sessions" || path.rfind("/api/sessions/", 0) == 0) {
+    return guarded("body", [&] { return sessions_api(method, path, parse_query(query), body, ctx); });
+  }
   if (path == "/api/runs" || path.rfind("/api/runs/", 0) == 0) {
     return guarded("body", [&] { return runs_api(method, path, parse_query(query), body, ctx); });
   }

@@ -11,6 +11,13 @@
 //   POST /api/runs                        an experiment JSON → 202 {"id", "state"} (run_store.h)
 //   GET  /api/runs                        every run's id, state, name
 //   GET  /api/runs/{id}[?format=csv&run=<label>]   status and summary, or one run's CSV
+//   POST   /api/sessions                  {preset | experiment, run, speed} → 201 {"id", "control_key", "ws", "watch"}
+//   GET    /api/sessions                  every live session's status
+//   GET    /api/sessions/{id}             its status and telemetry layout
+//   POST   /api/sessions/{id}/commands    one command (docs/protocol.md) → {"type": "ack", …}
+//   GET    /api/sessions/{id}/telemetry[?format=csv]   the telemetry window kept (JSON or CSV)
+//   DELETE /api/sessions/{id}             stops it
+//   Commands and DELETE need the session's control key: header X-Control-Key or ?control=.
 // Angles q in degrees (one per joint, comma-separated); results in SI units.
 // Errors: 400 {"error", "field", "detail"} naming the query parameter, 404 for an
 // unknown route or mechanism, 405 for a wrong method. Sessions and scripted runs
@@ -24,10 +31,13 @@
 namespace flexlab {
 
 class RunStore;
+class SessionManager;
 
 struct ApiContext {
-  std::string config_dir;     // holds mechanisms/ and experiments/
-  RunStore* runs = nullptr;   // scripted runs; null: /api/runs answers 503
+  std::string config_dir;              // holds mechanisms/ and experiments/
+  RunStore* runs = nullptr;            // scripted runs; null: /api/runs answers 503
+  SessionManager* sessions = nullptr;  // live sessions; null: /api/sessions answers 503
+  std::string control_key{};           // the request's X-Control-Key header (or ?control=)
 };
 
 /// Request bodies: JSON nested at most this deep.

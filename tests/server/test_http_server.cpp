@@ -10,6 +10,7 @@
 
 #include "server/http_server.h"
 #include "server/rest_api.h"
+#include "test_client.h"
 
 #include <chrono>
 #include <filesystem>
@@ -21,30 +22,10 @@ namespace beast = boost::beast;
 namespace http = beast::http;
 using tcp = boost::asio::ip::tcp;
 
+using flexlab::test::Reply;
+using flexlab::test::request;
+
 namespace {
-
-struct Reply {
-  unsigned status;
-  std::string content_type, body;
-};
-
-Reply request(unsigned short port, http::verb verb, const std::string& target, const std::string& body = "") {
-  boost::asio::io_context ioc;
-  tcp::resolver resolver(ioc);
-  beast::tcp_stream stream(ioc);
-  stream.connect(resolver.resolve("127.0.0.1", std::to_string(port)));
-  http::request<http::string_body> req{verb, target, 11};
-  req.set(http::field::host, "127.0.0.1");
-  req.body() = body;
-  req.prepare_payload();
-  http::write(stream, req);
-  beast::flat_buffer buffer;
-  http::response<http::string_body> res;
-  http::read(stream, buffer, res);
-  beast::error_code ec;
-  stream.socket().shutdown(tcp::socket::shutdown_both, ec);
-  return {res.result_int(), std::string(res[http::field::content_type]), res.body()};
-}
 
 struct Server {
   HttpServer server;
@@ -95,17 +76,13 @@ TEST(HttpServer, OversizeBodyGets413AndTheServerGoesOn) {
   EXPECT_EQ(request(s.port, http::verb::get, "/api/health").status, 200u);
 }
 
-TEST(HttpServer, OffLoopbackBindingIsRefused) {
+TEST(HttpServer, RefusesAHostThatIsNotAnAddress) {
   ServerOptions o;
-  o.host = "0.0.0.0";
-  try {
-    HttpServer server(o);
-    ADD_FAILURE() << "accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("--host"), std::string::npos);
-  }
   o.host = "not-an-ip";
   EXPECT_THROW(HttpServer{o}, std::invalid_argument);
+  o.host = "127.0.0.1";
+  o.token = "short";
+  EXPECT_THROW(HttpServer{o}, std::invalid_argument);  // a token must be at least 16 characters
 }
 
 TEST(HttpServer, ScriptedRunOverTheWire) {

@@ -1,0 +1,112 @@
+#include "server/access.h"
+
+#include <boost/asio/ip/address.hpp>
+#include <cstdio>
+#include <random>
+
+#include "server/static_files.h"
+
+namespace flexlab {
+
+std::string generate_token() {
+  std::random_device rd;
+  std::string s;
+  char buf[3];
+  for (int i = 0; i < 32; ++i) {
+    std::snprintf(buf, sizeof buf, "%02x", static_cast<unsigned>(rd() & 0xff));
+    s += buf;
+  }
+  return s;
+}
+
+bool secrets_equal(std::string_view a, std::string_view b) {
+  unsigned char diff = a.size() == b.size() ? 0 : 1;
+  for (std::size_t i = 0; i < a.size(); ++i) diff |= static_cast<unsigned char>(a[i] ^ b[i % (b.size() ? b.size() : 1)]);
+  return diff == 0 && !a.empty();
+}
+
+namespace {
+
+// "host:port", "[::1]:port", "host" → host (no brackets).
+std::string_view host_part(std::string_view h) {
+  if (!h.empty() && h.front() == '[') {
+    const auto close = h.find(']');
+    return close == std::string_view::npos ? std::string_view{} : h.substr(1, close - 1);
+  }
+  const auto colon = h.rfind(':');
+  return colon == std::string_view::npos ? h : h.substr(0, colon);
+}
+
+bool host_name_allowed(const AccessPolicy& p, std::string_view host) {
+  if (host.empty()) return false;
+  if (host == "localhost") return true;
+  boost::system::error_code ec;
+  boost::asio::ip::make_address(std::string(host), ec);
+  if (!ec) return true;  // an IP literal cannot be rebound
+  for (const auto& a : p.allowed_hosts) {
+    if (a == host) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+bool host_allowed(const AccessPolicy& p, std::string_view host_header) {
+  return host_name_allowed(p, host_part(host_header));
+}
+
+bool origin_allowed(const AccessPolicy& p, std::string_view origin) {
+  if (origin.empty()) return true;
+  for (const auto& o : p.allowed_origins) {
+    if (o == origin) return true;
+  }
+  constexpr std::string_view scheme = "http://";
+  if (origin.substr(0, scheme.size()) != scheme) return false;
+  const std::string_view hp = origin.substr(scheme.size());
+  if (hp.empty() || hp.find('/') != std::string_view::npos) return false;
+  std::string_view host, port = "80";
+  if (hp.front() == '[') {
+    const auto close = hp.find(']');
+    if (close == std::string_view::npos) return false;
+    host = hp.substr(1, close - 1);
+    const std::string_view rest = hp.substr(close + 1);
+    if (!rest.empty()) {
+      if (rest.front() != ':') return false;
+      port = rest.substr(1);
+    }
+  } else {
+    const auto colon = hp.rfind(':');
+    host = hp.substr(0, colon);
+    if (colon != std::string_view::npos) port = hp.substr(colon + 1);
+  }
+  return host_name_allowed(p, host) && port == std::to_string(p.port);
+}
+
+bool token_ok(const AccessPolicy& p, std::string_view authorization, std::string_view query_token) {
+  if (p.token.empty()) return true;
+  constexpr std::string_view bearer = "Bearer ";
+  if (authorization.substr(0, bearer.size()) == bearer && secrets_equal(authorization.substr(bearer.size()), p.token)) {
+    return true;
+  }
+  return secrets_equal(query_token, p.token);
+}
+
+std::string query_value(std::string_view target, std::string_view key) {
+  const auto q = target.find('?');
+  if (q == std::string_view::npos) return "";
+  std::string_view rest = target.substr(q + 1);
+  while (!rest.empty()) {
+    const auto amp = rest.find('&');
+    const std::string_view kv = rest.substr(0, amp);
+    const auto eq = kv.find('=');
+    if (kv.substr(0, eq) == key && eq != std::string_view::npos) {
+      std::string out;
+      return url_decode(std::string(kv.substr(eq + 1)), out) ? out : "";
+    }
+    if (amp == std::string_view::npos) break;
+    rest = rest.substr(amp + 1);
+  }
+  return "";
+}
+
+}  // namespace flexlab

@@ -1,0 +1,481 @@
+#include "server/live_session.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+#include <regex>
+
+#include "hardware/clock.h"
+#include "hardware/retune.h"
+#include "model/json_fields.h"
+#include "server/protocol.h"
+#include "server/scene_export.h"
+
+namespace flexlab {
+
+using nlohmann::json;
+
+// The session's clock: the wall clock at the session's speed, re-anchored when the
+// run falls more than max_lag behind (a "slip": the session runs slower than asked
+// rather than racing to catch up), and free-running while paused steps are taken.
+// Used only on the session thread.
+class SessionClock : public Clock {
+ public:
+  SessionClock(double speed, double max_lag) : speed_(speed), max_lag_(max_lag), wall_(speed) {}
+  void start(double t) override {
+    wall_ = WallClock(speed_);
+    wall_.start(t);
+  }
+  void wait_until(double t) override {
+    if (free_run) return;
+    wall_.wait_until(t);
+    if (wall_.max_lateness() > max_lag_) {
+      ++slips;
+      overruns_ += wall_.overruns();
+      start(t);
+    }
+  }
+  long overruns() const override { return overruns_ + wall_.overruns(); }
+  void set_speed(double s) { speed_ = s; }
+  bool free_run = false;
+  long slips = 0;
+
+ private:
+  double speed_, max_lag_;
+  WallClock wall_;
+  long overruns_ = 0;
+};
+
+namespace {
+
+std::string random_hex(int bytes) {
+  std::random_device rd;
+  std::string s;
+  char buf[3];
+  for (int i = 0; i < bytes; ++i) {
+    std::snprintf(buf, sizeof buf, "%02x", static_cast<unsigned>(rd() & 0xff));
+    s += buf;
+  }
+  return s;
+}
+
+// "patch.R: must be > 0" → {"patch.R", whole message}.
+CommandError command_error(const std::string& msg, const std::string& fallback_field) {
+  const auto colon = msg.find(": ");
+  const std::string field = colon == std::string::npos ? fallback_field : msg.substr(0, colon);
+  return CommandError{field.find(' ') == std::string::npos ? field : fallback_field, msg, std::nullopt};
+}
+
+// Forwards the Loop's rows to the run's ring (made once the Loop tells its columns).
+struct RingRelay : SampleSink {
+  std::shared_ptr<TelemetryRing> ring;
+  void on_sample(const double* row, std::size_t n, const Eigen::VectorXd& x) override {
+    if (ring) ring->on_sample(row, n, x);
+  }
+};
+
+// The source reduced to the one run a session has: no variants, its controller,
+// its plant (absolute overrides) and period — what a reset rebuilds.
+json single_run_config(const json& experiment, const PreparedRun& r, const json& controller,
+                       const MechanismOverrides& plant) {
+  json c = experiment;
+  c.erase("variants");
+  c.erase("report");
+  c["controller"] = controller;
+  c["plants"] = json::array({r.plant_kind});
+  c["plant_overrides"] = mechanism_overrides_to_json(plant);
+  c["scenario"]["Ts"] = r.design.Ts;
+  return c;
+}
+
+}  // namespace
+
+LiveSession::LiveSession(std::string id, SessionSource source, LiveSessionOptions options)
+    : id_(std::move(id)),
+      control_key_(random_hex(16)),
+      options_(std::move(options)),
+      clock_(std::make_shared<SessionClock>(options_.speed, options_.max_lag)),
+      speed_(options_.speed) {
+  if (!(speed_ >= kMinSpeed && speed_ <= kMaxSpeed)) {
+    throw std::invalid_argument("speed: expected " + std::to_string(kMinSpeed) + " … " + std::to_string(kMaxSpeed));
+  }
+  auto first = build(source, 0, 1);
+  controller_spec_ = first->run.controller_spec;
+  plant_overrides_ = first->run.plant_overrides;
+  source.experiment = single_run_config(source.experiment, first->run, controller_spec_, plant_overrides_);
+  source.run = first->run.plant_kind;
+  source_ = std::move(source);
+  run_ = std::move(first);
+  last_activity_ = std::chrono::steady_clock::now();
+  thread_ = std::thread([this] { run_thread(); });
+}
+
+LiveSession::~LiveSession() { stop(); }
+
+void LiveSession::stop() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stopping_ = true;
+  }
+  cv_.notify_all();
+  if (thread_.joinable() && thread_.get_id() != std::this_thread::get_id()) thread_.join();
+}
+
+std::shared_ptr<SessionRun> LiveSession::build(const SessionSource& source, std::uint64_t first_seq,
+                                               std::uint32_t epoch) const {
+  auto relay = std::make_shared<RingRelay>();
+  RunOptions ro;
+  ro.only_run = source.run;
+  ro.first_run_only = source.run.empty();
+  ro.clock = clock_;
+  ro.unbounded = true;
+  ro.keep_samples = false;
+  ro.sink = relay;
+  ro.live_inputs = true;
+  auto r = std::make_shared<SessionRun>();
+  r->prepared = prepare_experiment(source.experiment, options_.config_dir, ro);
+  r->run = prepared_run(*r->prepared, 0);
+  const Loop& loop = *r->run.loop;
+  const double Ts = r->run.design.Ts;
+  const auto capacity = static_cast<std::size_t>(std::clamp(options_.telemetry_seconds / Ts, 1024.0, 131072.0));
+  r->ring = std::make_shared<TelemetryRing>(loop.recorder().column_names().size(), capacity, first_seq);
+  relay->ring = r->ring;
+  r->epoch = epoch;
+  const Mechanism& m = *r->run.mechanism;
+  r->layout = {{"type", "layout"},
+               {"epoch", epoch},
+               {"columns", loop.recorder().column_names()},
+               {"state_labels", m.state_labels()},
+               {"Ts", Ts},
+               {"reference_size", reference_size(loop.scenario())},
+               {"telemetry_capacity", capacity},
+               {"preset", source.preset},
+               {"run", r->run.label},
+               {"plant", r->run.plant_kind},
+               {"mechanism", m.name},
+               {"scene", scene_json(m)}};
+  return r;
+}
+
+std::shared_ptr<const SessionRun> LiveSession::current() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return run_;
+}
+
+CommandLimits LiveSession::limits() const {
+  auto r = current();
+  return CommandLimits{r->run.mechanism->num_nodes(), reference_size(r->run.loop->scenario())};
+}
+
+bool LiveSession::allow_command() {
+  std::lock_guard<std::mutex> lock(mu_);
+  return rest_limiter_.allow(std::chrono::steady_clock::now());
+}
+
+std::string telemetry_text(const SessionRun& run, ExportFormat format) {
+  std::vector<double> rows;
+  Eigen::VectorXd state;
+  const TelemetryRing& ring = *run.ring;
+  const TelemetryRing::ReadResult r = ring.read(0, ring.capacity(), rows, state);
+  const json& columns = run.layout["columns"];
+  const std::size_t nc = ring.cols();
+  if (format == ExportFormat::json) {
+    json out = {{"columns", columns}, {"first_seq", r.first_seq}, {"rows", json::array()}};
+    for (std::uint32_t i = 0; i < r.rows; ++i) {
+      out["rows"].push_back(std::vector<double>(rows.begin() + i * nc, rows.begin() + (i + 1) * nc));
+    }
+    return out.dump();
+  }
+  std::string csv;
+  for (std::size_t c = 0; c < columns.size(); ++c) csv += (c ? "," : "") + columns[c].get<std::string>();
+  csv += "\n";
+  char buf[32];
+  for (std::uint32_t i = 0; i < r.rows; ++i) {
+    for (std::size_t c = 0; c < nc; ++c) {
+      if (c) csv += ',';
+      const auto res = std::to_chars(buf, buf + sizeof buf, rows[i * nc + c]);
+      csv.append(buf, res.ptr);
+    }
+    csv += "\n";
+  }
+  return csv;
+}
+
+void LiveSession::touch() {
+  std::lock_guard<std::mutex> lock(mu_);
+  last_activity_ = std::chrono::steady_clock::now();
+}
+
+std::chrono::steady_clock::duration LiveSession::idle_for() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return std::chrono::steady_clock::now() - last_activity_;
+}
+
+void LiveSession::attach(bool) {
+  ++clients_;
+  touch();
+  changed();
+}
+
+void LiveSession::detach(bool) {
+  --clients_;
+  touch();
+  changed();
+}
+
+json LiveSession::execute(const SessionCommand& c) {
+  std::lock_guard<std::mutex> serial(command_mu_);
+  touch();
+  const std::shared_ptr<const SessionRun> run = current();
+  Loop& loop = *run->run.loop;
+  LiveInputs& live = *loop.live();
+  json result = json::object();
+  auto rebuild = [&](const SessionSource& src) {
+    try {
+      std::uint32_t epoch;
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        epoch = (pending_run_ ? pending_run_->epoch : run_->epoch) + 1;
+      }
+      return build(src, run->ring->next_seq(), epoch);
+    } catch (const std::invalid_argument& e) {
+      throw command_error(e.what(), "");
+    }
+  };
+
+  if (const auto* sc = std::get_if<SetControllerCommand>(&c.action)) {
+    json spec;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      spec = controller_spec_;
+    }
+    if (sc->is_patch) {
+      const RetuneResult rr = retune(loop, spec, sc->spec, run->run.design, "patch");
+      if (!rr.ok) throw command_error(rr.error, "patch");
+    } else {
+      try {
+        loop.replace_controller(design_controller(sc->spec, run->run.design, "spec"));
+      } catch (const std::invalid_argument& e) {
+        throw command_error(e.what(), "spec");
+      }
+      spec = sc->spec;
+    }
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      controller_spec_ = spec;
+    }
+    changed();
+    result["controller"] = spec;
+  } else if (const auto* sr = std::get_if<SetReferenceCommand>(&c.action)) {
+    live.set_reference(sr->value ? *sr->value : Eigen::VectorXd(), sr->ramp);
+  } else if (const auto* af = std::get_if<ApplyForceCommand>(&c.action)) {
+    NodalLoad l;
+    l.node = af->node;
+    l.force = af->force;
+    l.moment = af->moment;
+    try {
+      live.apply_force(l, af->duration);
+    } catch (const std::length_error& e) {
+      throw CommandError{"", e.what(), std::nullopt};
+    }
+  } else if (const auto* sp = std::get_if<SpringPullCommand>(&c.action)) {
+    try {
+      live.spring_pull(sp->node, sp->target, sp->stiffness, sp->damping);
+    } catch (const std::logic_error& e) {
+      throw CommandError{"", e.what(), std::nullopt};
+    }
+  } else if (std::holds_alternative<ReleaseCommand>(c.action)) {
+    live.release();
+  } else if (const auto* pl = std::get_if<SetPlantCommand>(&c.action)) {
+    MechanismOverrides o;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      o = plant_overrides_;
+    }
+    std::shared_ptr<Plant> plant;
+    try {
+      o = mechanism_overrides_from_json(json{{"overrides", pl->given}}, "overrides", "", o);
+      plant = make_run_plant(*run->prepared, 0, o);
+    } catch (const std::invalid_argument& e) {
+      throw command_error(e.what(), "overrides");
+    }
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      pending_plant_ = std::move(plant);
+      plant_overrides_ = o;
+    }
+    cv_.notify_all();
+    changed();
+    result["plant_overrides"] = mechanism_overrides_to_json(o);
+  } else if (const auto* pr = std::get_if<PresetCommand>(&c.action)) {
+    const std::string file = options_.config_dir + "/experiments/" + pr->name + ".json";
+    if (!std::filesystem::exists(file)) throw CommandError{"name", "no experiment preset named " + pr->name, std::nullopt};
+    SessionSource src{json_load_file(file), pr->name, pr->run};
+    auto next = rebuild(src);
+    src.experiment = single_run_config(src.experiment, next->run, next->run.controller_spec, next->run.plant_overrides);
+    src.run = next->run.plant_kind;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      controller_spec_ = next->run.controller_spec;
+      plant_overrides_ = next->run.plant_overrides;
+      source_ = std::move(src);
+      pending_run_ = next;
+      pending_plant_.reset();
+    }
+    cv_.notify_all();
+    changed();
+    result["epoch"] = next->epoch;
+  } else if (std::holds_alternative<ResetCommand>(c.action)) {
+    SessionSource src;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      src = source_;
+      src.experiment["controller"] = controller_spec_;
+      src.experiment["plant_overrides"] = mechanism_overrides_to_json(plant_overrides_);
+    }
+    auto next = rebuild(src);
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      pending_run_ = next;
+      pending_plant_.reset();
+    }
+    cv_.notify_all();
+    changed();
+    result["epoch"] = next->epoch;
+  } else if (std::holds_alternative<PauseCommand>(c.action) || std::holds_alternative<ResumeCommand>(c.action)) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      paused_ = std::holds_alternative<PauseCommand>(c.action);
+      step_budget_ = 0;
+    }
+    cv_.notify_all();
+    changed();
+  } else if (const auto* st = std::get_if<StepCommand>(&c.action)) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (!paused_) throw CommandError{"cmd", "step works while paused; pause first", std::nullopt};
+      step_budget_ += st->count;
+    }
+    cv_.notify_all();
+  } else if (const auto* sp2 = std::get_if<SpeedCommand>(&c.action)) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      pending_speed_ = sp2->value;
+      speed_ = sp2->value;
+    }
+    cv_.notify_all();
+    changed();
+  } else {
+    throw CommandError{"cmd", c.name + " is a setting of a WebSocket connection", std::nullopt};
+  }
+  return result;
+}
+
+void LiveSession::run_thread() {
+  using wall = std::chrono::steady_clock;
+  auto rtf_wall = wall::now();
+  double rtf_t = 0.0;
+  bool was_running = false;
+  for (;;) {
+    std::shared_ptr<SessionRun> run;
+    {
+      std::unique_lock<std::mutex> lock(mu_);
+      if (stopping_) break;
+      bool anchor = false;
+      if (pending_run_) {
+        pending_run_->ring->start_at(run_->ring->next_seq());
+        run_ = std::move(pending_run_);
+        faulted_ = false;
+        error_.clear();
+        anchor = true;
+        changed();
+      }
+      Loop& loop = *run_->run.loop;
+      if (pending_plant_) {
+        try {
+          run_->run.rig->replace_plant(std::move(pending_plant_));
+        } catch (const std::exception& e) {
+          error_ = std::string("set_plant: ") + e.what();
+          changed();
+        }
+        pending_plant_.reset();
+      }
+      if (pending_speed_) {
+        clock_->set_speed(*pending_speed_);
+        pending_speed_.reset();
+        anchor = true;
+      }
+      const bool can_step = !faulted_ && (!paused_ || step_budget_ > 0);
+      if (!can_step) {
+        was_running = false;
+        rtf_ = 0.0;
+        cv_.wait_for(lock, std::chrono::milliseconds(100));
+        continue;
+      }
+      const bool free = paused_;
+      if (free) --step_budget_;
+      if (clock_->free_run && !free) anchor = true;
+      clock_->free_run = free;
+      if (!was_running) anchor = true;
+      if (anchor && loop.samples_done() > 0) clock_->start(loop.next_time());
+      if (!was_running || anchor) {
+        rtf_wall = wall::now();
+        rtf_t = loop.next_time();
+      }
+      was_running = !free;
+      slips_ = clock_->slips;
+      run = run_;
+    }
+    Loop& loop = *run->run.loop;
+    const bool ok = loop.step();
+    t_ = loop.next_time();
+    samples_ = loop.samples_done();
+    overruns_ = clock_->overruns();
+    if (!ok) {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (run == run_) {
+        faulted_ = true;
+        error_ = loop.result().error;
+        changed();
+      }
+      continue;
+    }
+    const auto now = wall::now();
+    const double dw = std::chrono::duration<double>(now - rtf_wall).count();
+    if (dw >= 0.5 && was_running) {
+      rtf_ = (loop.next_time() - rtf_t) / dw;
+      rtf_wall = now;
+      rtf_t = loop.next_time();
+    }
+  }
+}
+
+std::uint32_t LiveSession::flags() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (faulted_) return kFrameFaulted;
+  return paused_ ? kFramePaused : kFrameRunning;
+}
+
+json LiveSession::status() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return {{"id", id_},
+          {"state", faulted_ ? "faulted" : paused_ ? "paused" : "running"},
+          {"error", error_},
+          {"t", t_.load()},
+          {"samples", samples_.load()},
+          {"speed", speed_},
+          {"real_time_factor", rtf_.load()},
+          {"epoch", run_->epoch},
+          {"preset", source_.preset},
+          {"run", run_->run.label},
+          {"plant", run_->run.plant_kind},
+          {"controller", controller_spec_},
+          {"plant_overrides", mechanism_overrides_to_json(plant_overrides_)},
+          {"clients", clients_.load()},
+          {"slips", slips_},
+          {"overruns", overruns_.load()}};
+}
+
+}  // namespace flexlab

@@ -1,0 +1,146 @@
+// LiveSession: one live run — an experiment's Loop (rig + controller + scenario),
+// built by prepare_experiment as one unbounded run, stepped on the session's own
+// thread and paced to the wall clock at speed ×0.1 … ×10. Every period's row goes
+// to a TelemetryRing that clients read at their own pace; nothing a client does
+// can make this thread wait.
+//
+// Commands (execute(), from any thread, serialised among themselves) act the way
+// their cost allows: a new controller is designed on the caller's thread and handed
+// to Loop::replace_controller (bumpless, next period); references and loads go to
+// the Loop's LiveInputs; a plant change, a preset or a reset is built on the caller's
+// thread and taken by the session thread between periods; pause, resume, step and
+// speed are flags the session thread reads between periods. A faulted run (a
+// diverged plant, a refused input) stops with its error; reset or a preset starts
+// again. A reset or a preset makes a new run: the layout epoch increases, telemetry
+// sequence numbers go on increasing.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "hardware/experiment.h"
+#include "server/model_export.h"
+#include "server/rate_limit.h"
+#include "server/session_command.h"
+#include "server/telemetry_ring.h"
+
+namespace flexlab {
+
+struct LiveSessionOptions {
+  std::string config_dir;          // experiments/ and mechanisms/
+  double speed = 1.0;              // ×, kMinSpeed … kMaxSpeed
+  double telemetry_seconds = 10.0; // simulated time kept in the ring [s]
+  double max_lag = 0.25;           // [wall s] further behind, the clock re-anchors (a "slip")
+};
+
+/// What a session runs: an experiment config (from a preset or given whole) and which of its runs.
+struct SessionSource {
+  nlohmann::json experiment;
+  std::string preset;  // the config's name in experiments/, "" if given whole
+  std::string run;     // run label, "" = the first
+};
+
+/// One run of a session, immutable once built (a reset builds another).
+struct SessionRun {
+  std::shared_ptr<PreparedExperiment> prepared;
+  PreparedRun run;
+  std::shared_ptr<TelemetryRing> ring;
+  std::uint32_t epoch = 0;
+  nlohmann::json layout;  // the protocol's "layout" message
+};
+
+class LiveSession {
+ public:
+  /// Builds the first run (std::invalid_argument naming the field for a bad
+  /// source) and starts the session thread.
+  LiveSession(std::string id, SessionSource source, LiveSessionOptions options);
+  /// Stops the thread (at most one period's wait).
+  ~LiveSession();
+  LiveSession(const LiveSession&) = delete;
+  LiveSession& operator=(const LiveSession&) = delete;
+
+  const std::string& id() const { return id_; }
+  /// The secret that gives control rights (hex).
+  const std::string& control_key() const { return control_key_; }
+
+  /// Runs a command; returns the ack's result object. Throws CommandError
+  /// naming the field when refused (nothing changes then).
+  nlohmann::json execute(const SessionCommand& command);
+  /// What the parser needs for this session's commands.
+  CommandLimits limits() const;
+  /// The REST commands' rate limit (50 per s, burst 100): false when over it.
+  bool allow_command();
+
+  /// The current run (shared: it stays valid for the holder across a reset).
+  std::shared_ptr<const SessionRun> current() const;
+  /// {"id", "state", "error", "t", "speed", "real_time_factor", "samples", "epoch",
+  ///  "preset", "run", "controller", "clients", "slips", "overruns"}
+  nlohmann::json status() const;
+  /// FrameFlags of the state now.
+  std::uint32_t flags() const;
+  double real_time_factor() const { return rtf_.load(); }
+  /// Changes whenever status() would (state, error, speed, epoch, controller).
+  std::uint64_t status_version() const { return status_version_.load(); }
+
+  /// Clients attached (for idle expiry and the status).
+  void attach(bool control);
+  void detach(bool control);
+  int clients() const { return clients_.load(); }
+  /// Wall time since the last command or client change.
+  std::chrono::steady_clock::duration idle_for() const;
+  /// Stops the thread now (idempotent); the destructor calls it.
+  void stop();
+
+ private:
+  std::shared_ptr<SessionRun> build(const SessionSource& source, std::uint64_t first_seq,
+                                    std::uint32_t epoch) const;
+  void run_thread();
+  void touch();
+  void changed() { ++status_version_; }
+
+  const std::string id_;
+  const std::string control_key_;
+  const LiveSessionOptions options_;
+  std::shared_ptr<class SessionClock> clock_;
+
+  std::mutex command_mu_;  // serialises execute()
+  mutable std::mutex mu_;  // everything below, unless atomic
+  std::condition_variable cv_;
+  SessionSource source_;
+  std::shared_ptr<SessionRun> run_;
+  nlohmann::json controller_spec_;
+  std::shared_ptr<SessionRun> pending_run_;
+  std::shared_ptr<Plant> pending_plant_;
+  MechanismOverrides plant_overrides_;
+  std::optional<double> pending_speed_;
+  double speed_;
+  bool paused_ = false;
+  long step_budget_ = 0;
+  bool faulted_ = false;
+  std::string error_;
+  bool stopping_ = false;
+  long slips_ = 0;
+  std::chrono::steady_clock::time_point last_activity_;
+  RateLimiter rest_limiter_{50.0, 100};
+
+  std::atomic<double> rtf_{0.0};
+  std::atomic<double> t_{0.0};
+  std::atomic<long> samples_{0};
+  std::atomic<long> overruns_{0};
+  std::atomic<int> clients_{0};
+  std::atomic<std::uint64_t> status_version_{1};
+  std::thread thread_;
+};
+
+/// The telemetry window a run's ring keeps, as CSV (a header of column names,
+/// then one row per period) or JSON {"columns", "first_seq", "rows"}.
+std::string telemetry_text(const SessionRun& run, ExportFormat format);
+
+}  // namespace flexlab

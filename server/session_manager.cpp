@@ -1,0 +1,148 @@
+#include "server/session_manager.h"
+
+#include <filesystem>
+#include <regex>
+
+#include "model/json_fields.h"
+
+namespace flexlab {
+
+using nlohmann::json;
+
+SessionManager::SessionManager(SessionManagerOptions options) : o_(std::move(options)) {
+  if (o_.max_sessions < 1) throw std::invalid_argument("sessions.max_sessions: must be >= 1");
+  reaper_ = std::thread([this] {
+    std::unique_lock<std::mutex> lock(mu_);
+    while (!stopping_) {
+      cv_.wait_for(lock, std::chrono::seconds(1));
+      if (stopping_) break;
+      lock.unlock();
+      reap();
+      lock.lock();
+    }
+  });
+}
+
+SessionManager::~SessionManager() { stop_all(); }
+
+void SessionManager::stop_all() {
+  std::map<std::string, std::shared_ptr<LiveSession>> all;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stopping_ = true;
+    all.swap(sessions_);
+  }
+  cv_.notify_all();
+  if (reaper_.joinable() && reaper_.get_id() != std::this_thread::get_id()) reaper_.join();
+  for (auto& [id, s] : all) s->stop();
+}
+
+std::shared_ptr<LiveSession> SessionManager::create(const json& req) {
+  const std::string P = "body";
+  if (!req.is_object()) json_error(P, "expected an object");
+  for (auto it = req.begin(); it != req.end(); ++it) {
+    static const char* known[] = {"preset", "experiment", "run", "speed"};
+    if (std::find(std::begin(known), std::end(known), it.key()) == std::end(known)) {
+      json_error(it.key(), "unknown field (expected preset, experiment, run, speed)");
+    }
+  }
+  if (req.contains("preset") && req.contains("experiment")) json_error("experiment", "give a preset or an experiment, not both");
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (static_cast<int>(sessions_.size()) >= o_.max_sessions) {
+      throw std::length_error("at most " + std::to_string(o_.max_sessions) + " live sessions");
+    }
+  }
+  static const std::regex name_ok("[A-Za-z0-9_-]{1,64}");
+  SessionSource src;
+  if (req.contains("experiment")) {
+    if (!req["experiment"].is_object()) json_error("experiment", "expected an experiment object");
+    src.experiment = req["experiment"];
+  } else {
+    src.preset = json_string(req, "preset", P, o_.default_preset);
+    if (!std::regex_match(src.preset, name_ok)) json_error("preset", "expected a name such as live_lshape");
+    const std::string file = o_.config_dir + "/experiments/" + src.preset + ".json";
+    if (!std::filesystem::exists(file)) json_error("preset", "no experiment named " + src.preset);
+    src.experiment = json_load_file(file);
+  }
+  src.run = json_string(req, "run", P, "");
+  if (!src.run.empty() && !std::regex_match(src.run, name_ok)) json_error("run", "expected a run label such as nonlinear");
+  LiveSessionOptions lo;
+  lo.config_dir = o_.config_dir;
+  lo.speed = json_number(req, "speed", P, 1.0, kMinSpeed, kMaxSpeed);
+  lo.telemetry_seconds = o_.telemetry_seconds;
+  std::string id;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    id = "s" + std::to_string(next_++);
+  }
+  std::shared_ptr<LiveSession> s;
+  try {
+    s = std::make_shared<LiveSession>(id, std::move(src), lo);
+  } catch (const std::invalid_argument& e) {
+    const std::string msg = e.what();
+    if (msg.rfind("experiment", 0) == 0) throw;  // names its field already
+    throw std::invalid_argument("experiment: " + msg);
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  if (stopping_) throw std::length_error("the server is stopping");
+  if (static_cast<int>(sessions_.size()) >= o_.max_sessions) {
+    throw std::length_error("at most " + std::to_string(o_.max_sessions) + " live sessions");
+  }
+  sessions_[id] = s;
+  return s;
+}
+
+std::shared_ptr<LiveSession> SessionManager::find(const std::string& id) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  const auto it = sessions_.find(id);
+  return it == sessions_.end() ? nullptr : it->second;
+}
+
+json SessionManager::list() const {
+  std::vector<std::shared_ptr<LiveSession>> all;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    for (const auto& [id, s] : sessions_) all.push_back(s);
+  }
+  json out = json::array();
+  for (const auto& s : all) out.push_back(s->status());
+  return out;
+}
+
+bool SessionManager::remove(const std::string& id) {
+  std::shared_ptr<LiveSession> s;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    const auto it = sessions_.find(id);
+    if (it == sessions_.end()) return false;
+    s = it->second;
+    sessions_.erase(it);
+  }
+  s->stop();
+  return true;
+}
+
+int SessionManager::reap() {
+  std::vector<std::shared_ptr<LiveSession>> idle;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    for (auto it = sessions_.begin(); it != sessions_.end();) {
+      if (it->second->clients() == 0 && it->second->idle_for() > o_.idle_timeout) {
+        idle.push_back(it->second);
+        it = sessions_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+  }
+  for (auto& s : idle) s->stop();
+  return static_cast<int>(idle.size());
+}
+
+std::size_t SessionManager::size() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return sessions_.size();
+}
+
+}  // namespace flexlab

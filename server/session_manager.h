@@ -1,0 +1,63 @@
+// SessionManager: the server's live sessions by id — create (within a cap), find,
+// list, delete — and the idle reaper: a session with no client attached and no
+// command for idle_timeout is stopped and removed. Thread-safe.
+//
+// Create request (POST /api/sessions body; every field optional):
+//   { "preset": "live_lshape",          an experiment in config/experiments/ (the default)
+//     "experiment": { … },              or a whole experiment config instead
+//     "run": "nonlinear",               which of its runs ("" = the first)
+//     "speed": 1.0 }
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+
+#include "server/live_session.h"
+
+namespace flexlab {
+
+struct SessionManagerOptions {
+  std::string config_dir;
+  int max_sessions = 32;
+  std::chrono::seconds idle_timeout{600};
+  double telemetry_seconds = 10.0;
+  std::string default_preset = "live_lshape";
+};
+
+class SessionManager {
+ public:
+  explicit SessionManager(SessionManagerOptions options);
+  /// Stops every session.
+  ~SessionManager();
+
+  /// Builds and starts a session from a create request. Throws std::invalid_argument
+  /// naming the field, std::length_error at the cap.
+  std::shared_ptr<LiveSession> create(const nlohmann::json& request);
+  std::shared_ptr<LiveSession> find(const std::string& id) const;
+  /// Every session's status.
+  nlohmann::json list() const;
+  /// Stops and removes; false if there is no such session.
+  bool remove(const std::string& id);
+  /// Removes the sessions idle longer than the timeout now (the reaper calls it every second).
+  int reap();
+  std::size_t size() const;
+  /// Stops every session (the server's shutdown); idempotent.
+  void stop_all();
+
+ private:
+  SessionManagerOptions o_;
+  mutable std::mutex mu_;
+  std::map<std::string, std::shared_ptr<LiveSession>> sessions_;
+  long next_ = 1;
+  std::condition_variable cv_;
+  bool stopping_ = false;
+  std::thread reaper_;
+};
+
+}  // namespace flexlab

@@ -1,0 +1,251 @@
+#include "server/ws_session.h"
+
+#include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/strand.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/websocket.hpp>
+#include <deque>
+#include <nlohmann/json.hpp>
+
+#include "server/live_session.h"
+#include "server/protocol.h"
+#include "server/rate_limit.h"
+#include "server/rest_api.h"
+#include "server/session_command.h"
+
+namespace flexlab {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+using nlohmann::json;
+
+namespace {
+
+json error_message(const CommandError& e) {
+  json j = {{"type", "error"}, {"error", "bad command"}, {"field", e.field}, {"detail", e.detail}};
+  if (e.id) j["id"] = *e.id;
+  return j;
+}
+
+class WsSession : public std::enable_shared_from_this<WsSession> {
+ public:
+  WsSession(tcp::socket&& socket, std::shared_ptr<LiveSession> live, WsOptions o, net::thread_pool& pool)
+      : ws_(std::move(socket)),
+        timer_(ws_.get_executor()),
+        live_(std::move(live)),
+        o_(o),
+        pool_(pool),
+        limiter_(o.command_rate, o.command_burst) {
+    live_->attach(o_.control);
+  }
+  ~WsSession() { live_->detach(o_.control); }
+
+  void accept(http::request<http::string_body> req) {
+    websocket::stream_base::timeout t{};
+    t.handshake_timeout = std::chrono::seconds(30);
+    t.idle_timeout = std::chrono::seconds(60);
+    t.keep_alive_pings = true;
+    ws_.set_option(t);
+    ws_.read_message_max(kMaxCommandBytes);
+    ws_.set_option(websocket::stream_base::decorator([](websocket::response_type& res) {
+      res.set(http::field::server, std::string("flexlab/") + kFlexlabVersion);
+    }));
+    ws_.async_accept(req, beast::bind_front_handler(&WsSession::on_accept, shared_from_this()));
+  }
+
+ private:
+  void on_accept(beast::error_code ec) {
+    if (ec) return;
+    run_ = live_->current();
+    cursor_ = run_->ring->next_seq();
+    queue_text({{"type", "hello"},
+                {"protocol", kProtocolVersion},
+                {"server", std::string("flexlab/") + kFlexlabVersion},
+                {"session", live_->id()},
+                {"role", o_.control ? "control" : "watch"},
+                {"display_rate", o_.display_rate}});
+    queue_text(run_->layout);
+    read();
+    tick();
+  }
+
+  // ---- commands ----
+  void read() { ws_.async_read(in_, beast::bind_front_handler(&WsSession::on_read, shared_from_this())); }
+
+  void on_read(beast::error_code ec, std::size_t) {
+    if (ec) return close();
+    const std::string text = beast::buffers_to_string(in_.data());
+    in_.consume(in_.size());
+    if (!ws_.got_text()) {
+      queue_text(error_message({"", "commands are JSON text messages", std::nullopt}));
+    } else {
+      handle(text);
+    }
+    read();
+  }
+
+  void handle(const std::string& text) {
+    SessionCommand cmd;
+    try {
+      cmd = parse_session_command(std::string_view(text), live_->limits());
+    } catch (const CommandError& e) {
+      return queue_text(error_message(e));
+    }
+    if (!o_.control) {
+      return queue_text(error_message({"", "this connection watches; commands need control rights", cmd.id}));
+    }
+    if (!limiter_.allow(std::chrono::steady_clock::now())) {
+      return queue_text(error_message(
+          {"", "rate limited: retry in " + std::to_string(limiter_.retry_after(std::chrono::steady_clock::now())) + " s",
+           cmd.id}));
+    }
+    if (const auto* d = std::get_if<DisplayCommand>(&cmd.action)) {
+      o_.display_rate = d->rate;
+      return queue_text(ack(cmd, {{"rate", d->rate}}));
+    }
+    // Designs take milliseconds: off the connection's thread, answered back on it.
+    net::post(pool_, [self = shared_from_this(), cmd = std::move(cmd)] {
+      json reply;
+      try {
+        reply = self->ack(cmd, self->live_->execute(cmd));
+      } catch (const CommandError& e) {
+        CommandError err = e;
+        err.id = cmd.id;
+        reply = error_message(err);
+      } catch (const std::exception& e) {
+        reply = error_message({"", std::string("the session could not run it: ") + e.what(), cmd.id});
+      }
+      net::post(self->ws_.get_executor(), [self, reply = std::move(reply)] { self->queue_text(reply); });
+    });
+  }
+
+  static json ack(const SessionCommand& c, json result) {
+    json j = {{"type", "ack"}, {"cmd", c.name}, {"result", std::move(result)}};
+    if (c.id) j["id"] = *c.id;
+    return j;
+  }
+
+  // ---- frames ----
+  void tick() {
+    timer_.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(1.0 / o_.display_rate)));
+    timer_.async_wait([self = shared_from_this()](beast::error_code ec) {
+      if (ec || self->closed_) return;
+      self->frame_due_ = true;
+      self->pump();
+      self->tick();
+    });
+  }
+
+  void queue_text(const json& j) {
+    if (closed_) return;
+    if (texts_.size() >= o_.max_queued_texts) return close();
+    texts_.push_back(j.dump());
+    pump();
+  }
+
+  void pump() {
+    if (writing_ || closed_) return;
+    if (texts_.empty() && frame_due_) {
+      frame_due_ = false;
+      build_frame();
+    }
+    if (!texts_.empty()) {
+      out_ = std::move(texts_.front());
+      texts_.pop_front();
+      ws_.text(true);
+    } else if (frame_ready_) {
+      frame_ready_ = false;
+      out_.swap(frame_);
+      ws_.binary(true);
+    } else {
+      return;
+    }
+    writing_ = true;
+    ws_.async_write(net::buffer(out_), [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      self->writing_ = false;
+      if (ec) return self->close();
+      self->pump();
+    });
+  }
+
+  // The frame from this client's cursor; switches to a new run (reset, preset)
+  // once the old run's rows are all sent, announcing its layout first.
+  void build_frame() {
+    // Once current() is another run the old one no longer steps: its ring is final.
+    const auto now_run = live_->current();
+    if (now_run != run_ && cursor_ >= run_->ring->next_seq()) {
+      run_ = now_run;
+      cursor_ = std::max(cursor_, run_->ring->first_seq());
+      texts_.push_back(run_->layout.dump());
+    }
+    if (live_->status_version() != status_sent_) {
+      status_sent_ = live_->status_version();
+      json st = live_->status();
+      st["type"] = "status";
+      texts_.push_back(st.dump());
+    }
+    const TelemetryRing::ReadResult r = run_->ring->read(cursor_, o_.max_frame_rows, rows_, state_);
+    if (r.lost) {
+      texts_.push_back(json{{"type", "lag"}, {"lost", r.lost}, {"from", cursor_}, {"resumed_at", r.first_seq}}.dump());
+    }
+    cursor_ = r.first_seq + r.rows;
+    FrameHeader h;
+    h.first_seq = r.first_seq;
+    h.rows = r.rows;
+    h.cols = static_cast<std::uint32_t>(run_->ring->cols());
+    h.flags = live_->flags();
+    h.t = r.t;
+    h.real_time_factor = live_->real_time_factor();
+    h.lost = r.lost;
+    h.state_size = static_cast<std::uint32_t>(state_.size());
+    h.epoch = run_->epoch;
+    if (state_.size() == 2 * run_->run.mechanism->num_coords()) {
+      node_poses(*run_->run.mechanism, state_, pose_ws_, poses_);
+    } else {
+      poses_.clear();
+    }
+    h.nodes = static_cast<std::uint32_t>(poses_.size());
+    encode_frame(h, rows_.data(), poses_, state_.data(), frame_);
+    frame_ready_ = true;
+  }
+
+  void close() {
+    if (closed_) return;
+    closed_ = true;
+    timer_.cancel();
+    beast::get_lowest_layer(ws_).socket().close();
+  }
+
+  websocket::stream<beast::tcp_stream> ws_;
+  net::steady_timer timer_;
+  std::shared_ptr<LiveSession> live_;
+  WsOptions o_;
+  net::thread_pool& pool_;
+  RateLimiter limiter_;
+  beast::flat_buffer in_;
+  std::deque<std::string> texts_;
+  std::string out_, frame_;
+  bool writing_ = false, frame_due_ = false, frame_ready_ = false, closed_ = false;
+  std::shared_ptr<const SessionRun> run_;
+  std::uint64_t cursor_ = 0, status_sent_ = 0;
+  std::vector<double> rows_;
+  Eigen::VectorXd state_;
+  std::vector<NodePose> poses_;
+  NodePoseWorkspace pose_ws_;
+};
+
+}  // namespace
+
+void start_ws_session(tcp::socket&& socket, http::request<http::string_body> upgrade,
+                      std::shared_ptr<LiveSession> session, WsOptions options, net::thread_pool& command_pool) {
+  // The socket's executor is the connection's strand: every handler above runs on it.
+  std::make_shared<WsSession>(std::move(socket), std::move(session), options, command_pool)
+      ->accept(std::move(upgrade));
+}
+
+}  // namespace flexlab

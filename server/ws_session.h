@@ -1,0 +1,40 @@
+// WsSession: one WebSocket connection to a live session (Boost.Beast), speaking
+// docs/protocol.md. Every async step is a member below:
+//   accept(upgrade request) → on_accept: hello, layout, status (text)
+//   read → on_read: a JSON command → parsed here, run on the command pool
+//          (LiveSession::execute), its ack or error queued as text
+//   tick (timer at the client's display rate) → a frame is due
+//   pump: one write at a time — queued text first, then a frame built now from the
+//          latest state (latest wins) and every telemetry row since this client's
+//          cursor (complete, up to the ring's window; beyond it a "lag" message)
+// Nothing here blocks the session's thread or another connection: a client that
+// stops reading only stops its own frames (its cursor falls behind; idle
+// connections are pinged and closed by the stream's timeout).
+#pragma once
+
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/thread_pool.hpp>
+#include <boost/beast/http.hpp>
+#include <memory>
+#include <string>
+
+namespace flexlab {
+
+class LiveSession;
+
+struct WsOptions {
+  bool control = false;          // this client may command the session
+  double display_rate = 30.0;    // [Hz], until the client's "display" command
+  double command_rate = 50.0;    // commands per second (token bucket) …
+  int command_burst = 100;       // … and its burst
+  std::size_t max_frame_rows = 4096;
+  std::size_t max_queued_texts = 256;  // acks/errors/status waiting; more closes the connection
+};
+
+/// Takes over the socket of an HTTP connection whose request is a WebSocket upgrade.
+void start_ws_session(boost::asio::ip::tcp::socket&& socket,
+                      boost::beast::http::request<boost::beast::http::string_body> upgrade,
+                      std::shared_ptr<LiveSession> session, WsOptions options,
+                      boost::asio::thread_pool& command_pool);
+
+}  // namespace flexlab

@@ -1,0 +1,239 @@
+// Live sessions without the network: a session runs its Loop at wall-clock pace,
+// every period reaches the telemetry ring in order, and commands change the run
+// the way they say — a new reference moves q there, a tip force shows in live.*
+// and bends the arm, pause/step/resume/speed/reset act on the pacing, and a bad
+// command is refused with its field named while the run goes on.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <numbers>
+#include <thread>
+
+#include "model/json_fields.h"
+#include "model/node_poses.h"
+#include "server/live_session.h"
+#include "server/session_manager.h"
+
+using namespace flexlab;
+using nlohmann::json;
+using namespace std::chrono_literals;
+
+namespace {
+
+SessionSource live_preset() {
+  return {json_load_file(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/live_lshape.json"), "live_lshape", ""};
+}
+
+LiveSessionOptions options(double speed = 1.0) {
+  LiveSessionOptions o;
+  o.config_dir = FLEXLAB_CONFIG_DIR;
+  o.speed = speed;
+  return o;
+}
+
+json run(LiveSession& s, const std::string& text) {
+  return s.execute(parse_session_command(std::string_view(text), s.limits()));
+}
+
+// Column index by name in the current run's layout.
+std::size_t column(const LiveSession& s, const std::string& name) {
+  const json& cols = s.current()->layout["columns"];
+  for (std::size_t i = 0; i < cols.size(); ++i) {
+    if (cols[i] == name) return i;
+  }
+  ADD_FAILURE() << "no column " << name;
+  return 0;
+}
+
+// Every row from seq `from` on, waiting until at least `rows` are there.
+std::vector<double> rows_from(const LiveSession& s, std::uint64_t from, std::size_t rows, std::uint64_t* first = nullptr) {
+  std::vector<double> out;
+  Eigen::VectorXd x;
+  for (int i = 0; i < 400; ++i) {
+    const auto r = s.current()->ring->read(from, rows, out, x);
+    if (first) *first = r.first_seq;
+    if (r.rows >= rows) return out;
+    std::this_thread::sleep_for(10ms);
+  }
+  ADD_FAILURE() << "the session did not produce " << rows << " rows";
+  return out;
+}
+
+}  // namespace
+
+TEST(LiveSession, KeepsWallClockPaceAndEveryPeriodReachesTheRing) {
+  LiveSession s("t1", live_preset(), options());
+  const auto ring = s.current()->ring;
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::uint64_t n0 = ring->next_seq();
+  std::this_thread::sleep_for(1500ms);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const std::uint64_t n1 = ring->next_seq();
+  // 1 kHz: one row per simulated millisecond, paced to the wall.
+  EXPECT_NEAR(static_cast<double>(n1 - n0) / 1000.0 / wall, 1.0, 0.05);
+  EXPECT_NEAR(s.real_time_factor(), 1.0, 0.05);
+  std::vector<double> rows;
+  Eigen::VectorXd x;
+  const auto r = ring->read(n0, 100000, rows, x);
+  ASSERT_GE(r.rows, 1000u);
+  EXPECT_EQ(r.lost, 0u);
+  const std::size_t nc = ring->cols(), it = column(s, "t");
+  for (std::uint32_t i = 1; i < r.rows; ++i) {  // consecutive periods, none skipped
+    ASSERT_NEAR(rows[i * nc + it] - rows[(i - 1) * nc + it], 1e-3, 1e-9) << i;
+  }
+  EXPECT_EQ(x.size(), 50);
+  EXPECT_EQ(s.status()["state"], "running");
+}
+
+TEST(LiveSession, ANewReferenceMovesTheJointThere) {
+  LiveSession s("t2", live_preset(), options(5.0));  // ×5: 2 s simulated in 0.4 s
+  const double target = 95.0 * std::numbers::pi / 180.0;
+  run(s, json{{"cmd", "set_reference"}, {"value", {target}}}.dump());
+  const std::uint64_t from = s.current()->ring->next_seq();
+  const std::vector<double> rows = rows_from(s, from, 2500);
+  const std::size_t nc = s.current()->ring->cols();
+  const std::size_t iq = column(s, "true.q"), ir = column(s, "ref.0");
+  EXPECT_NEAR(rows[ir], target, 1e-12);  // the first period after the command has it
+  const double q_end = rows[2499 * nc + iq];
+  EXPECT_NEAR(q_end, target, 0.002 * 5 * std::numbers::pi / 180);  // within 2 % of the 5° step
+  // and not there at the start: the step really happened
+  EXPECT_GT(std::abs(rows[iq] - target), 0.08);
+}
+
+TEST(LiveSession, ATipForceShowsInTheTelemetryAndBendsTheArm) {
+  LiveSession s("t3", live_preset(), options(2.0));
+  const int tip = s.current()->run.mechanism->tip_node + 1;
+  const std::uint64_t from = s.current()->ring->next_seq();
+  run(s, R"({"cmd": "apply_force", "node": )" + std::to_string(tip) + R"(, "force": [0, -5, 0], "duration": 0.2})");
+  const std::vector<double> rows = rows_from(s, from, 600);
+  const std::size_t nc = s.current()->ring->cols();
+  const std::size_t ify = column(s, "live.fy"), inode = column(s, "live.node");
+  long active = 0;
+  for (std::size_t i = 0; i < 600; ++i) {
+    if (rows[i * nc + ify] != 0.0) {
+      ++active;
+      EXPECT_EQ(rows[i * nc + ify], -5.0);
+      EXPECT_EQ(rows[i * nc + inode], tip);
+    }
+  }
+  EXPECT_EQ(active, 200);  // 0.2 s at 1 kHz, exactly
+  // A spring pull towards a point 5 cm off the tip: the tip moves towards it.
+  Eigen::VectorXd x;
+  std::vector<double> tmp;
+  s.current()->ring->read(s.current()->ring->next_seq() - 1, 1, tmp, x);
+  const NodePose p0 = node_pose(*s.current()->run.mechanism, x, tip - 1);
+  // 5 cm along the tip's direction of travel about the motor axis (the arm's softest way).
+  const MechanismJoint& j = s.current()->run.mechanism->joints[0];
+  const Eigen::Vector3d tangent = j.axis0.cross(p0.position - j.point0).normalized();
+  const Eigen::Vector3d goal = p0.position + 0.05 * tangent;
+  run(s, json{{"cmd", "spring_pull"}, {"node", tip}, {"target", {goal.x(), goal.y(), goal.z()}},
+              {"stiffness", 200}, {"damping", 2}}.dump());
+  std::this_thread::sleep_for(600ms);
+  s.current()->ring->read(s.current()->ring->next_seq() - 1, 1, tmp, x);
+  const NodePose p1 = node_pose(*s.current()->run.mechanism, x, tip - 1);
+  EXPECT_LT((p1.position - goal).norm(), (p0.position - goal).norm() - 0.002);
+  run(s, R"({"cmd": "release"})");
+}
+
+TEST(LiveSession, PauseStepResumeAndSpeed) {
+  LiveSession s("t4", live_preset(), options());
+  std::this_thread::sleep_for(200ms);
+  run(s, R"({"cmd": "pause"})");
+  std::this_thread::sleep_for(100ms);  // the period in flight ends
+  const auto ring = s.current()->ring;
+  const std::uint64_t n0 = ring->next_seq();
+  std::this_thread::sleep_for(300ms);
+  EXPECT_EQ(ring->next_seq(), n0);  // paused: nothing runs
+  EXPECT_EQ(s.status()["state"], "paused");
+  run(s, R"({"cmd": "step", "count": 37})");
+  for (int i = 0; i < 100 && ring->next_seq() < n0 + 37; ++i) std::this_thread::sleep_for(10ms);
+  std::this_thread::sleep_for(100ms);
+  EXPECT_EQ(ring->next_seq(), n0 + 37);  // exactly 37 periods
+  run(s, R"({"cmd": "speed", "value": 3})");
+  run(s, R"({"cmd": "resume"})");
+  std::this_thread::sleep_for(1200ms);
+  EXPECT_NEAR(s.real_time_factor(), 3.0, 0.15);
+  EXPECT_EQ(s.status()["speed"], 3.0);
+}
+
+TEST(LiveSession, ABadCommandIsRefusedAndTheRunGoesOn) {
+  LiveSession s("t5", live_preset(), options());
+  try {
+    run(s, R"({"id": 4, "cmd": "set_controller", "patch": {"R": -1}})");
+    ADD_FAILURE() << "a negative R was accepted";
+  } catch (const CommandError& e) {
+    EXPECT_EQ(e.field, "patch.R");
+  }
+  try {
+    run(s, R"({"cmd": "apply_force", "node": 999, "force": [0, 1, 0], "duration": 1})");
+    ADD_FAILURE() << "node 999 was accepted";
+  } catch (const CommandError& e) {
+    EXPECT_EQ(e.field, "node");
+  }
+  const std::uint64_t n0 = s.current()->ring->next_seq();
+  std::this_thread::sleep_for(200ms);
+  EXPECT_GT(s.current()->ring->next_seq(), n0 + 150);
+  EXPECT_EQ(s.status()["state"], "running");
+  EXPECT_EQ(s.status()["controller"]["R"], 1.0);  // the old controller still runs
+  // A good patch is taken and reported.
+  const json ack = run(s, R"({"cmd": "set_controller", "patch": {"R": 2}})");
+  EXPECT_EQ(ack["controller"]["R"], 2.0);
+  EXPECT_EQ(s.status()["controller"]["R"], 2.0);
+}
+
+TEST(LiveSession, ResetStartsANewRunWhoseSequenceNumbersGoOn) {
+  LiveSession s("t6", live_preset(), options(4.0));
+  run(s, R"({"cmd": "set_plant", "overrides": {"E_scale": 1.3}})");
+  std::this_thread::sleep_for(300ms);
+  const auto old_run = s.current();
+  const json ack = run(s, R"({"cmd": "reset"})");
+  EXPECT_EQ(ack["epoch"], 2);
+  for (int i = 0; i < 100 && s.current() == old_run; ++i) std::this_thread::sleep_for(10ms);
+  const auto now = s.current();
+  ASSERT_NE(now, old_run);
+  EXPECT_EQ(now->ring->first_seq(), old_run->ring->next_seq());  // numbers continue
+  std::this_thread::sleep_for(200ms);
+  std::vector<double> rows;
+  Eigen::VectorXd x;
+  const auto r = now->ring->read(now->ring->first_seq(), 1, rows, x);
+  EXPECT_EQ(rows[column(s, "t")], 0.0);  // the new run starts at t = 0
+  EXPECT_EQ(r.lost, 0u);
+  EXPECT_EQ(s.status()["plant_overrides"]["E_scale"], 1.3);  // kept across the reset
+  EXPECT_EQ(s.status()["epoch"], 2);
+}
+
+TEST(LiveSession, APresetReplacesTheRun) {
+  LiveSession s("t7", live_preset(), options());
+  const json ack = run(s, R"({"cmd": "preset", "name": "fig4_9_mpc_vs_pid", "run": "pid_nonlinear"})");
+  EXPECT_EQ(ack["epoch"], 2);
+  std::this_thread::sleep_for(300ms);
+  EXPECT_EQ(s.status()["preset"], "fig4_9_mpc_vs_pid");
+  EXPECT_EQ(s.status()["controller"]["type"], "pid");
+  try {
+    run(s, R"({"cmd": "preset", "name": "no_such_experiment"})");
+    ADD_FAILURE();
+  } catch (const CommandError& e) {
+    EXPECT_EQ(e.field, "name");
+  }
+}
+
+TEST(SessionManager, CapsSessionsAndReapsIdleOnes) {
+  SessionManagerOptions o;
+  o.config_dir = FLEXLAB_CONFIG_DIR;
+  o.max_sessions = 2;
+  o.idle_timeout = std::chrono::seconds(0);
+  SessionManager m(o);
+  EXPECT_THROW(m.create({{"speed", 100}}), std::invalid_argument);
+  EXPECT_THROW(m.create({{"presett", "x"}}), std::invalid_argument);
+  EXPECT_THROW(m.create({{"preset", "../etc/passwd"}}), std::invalid_argument);
+  auto a = m.create(json::object());
+  a->attach(true);  // a client keeps it alive
+  auto b = m.create({{"speed", 2}});
+  EXPECT_THROW(m.create(json::object()), std::length_error);
+  std::this_thread::sleep_for(10ms);
+  EXPECT_EQ(m.reap(), 1);  // b: no client, idle
+  EXPECT_EQ(m.size(), 1u);
+  EXPECT_NE(m.find(a->id()), nullptr);
+  a->detach(true);
+}
