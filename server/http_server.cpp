@@ -270,7 +270,8 @@ void HttpServer::stop() {
     beast::error_code ec;
     s.acceptor.close(ec);
   });
-  s.sessions->stop_all();  // session threads end; their clients' next frames say so
+  s.sessions->stop_all();  // session threads end; their clients get a last "stopped" status …
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // … within a few display ticks
   s.ioc.stop();
   for (auto& t : s.threads) t.join();
   s.threads.clear();

@@ -120,6 +120,8 @@ void LiveSession::stop() {
     stopping_ = true;
   }
   cv_.notify_all();
+  stopped_ = true;
+  changed();
   if (thread_.joinable() && thread_.get_id() != std::this_thread::get_id()) thread_.join();
 }
 
@@ -142,6 +144,7 @@ std::shared_ptr<SessionRun> LiveSession::build(const SessionSource& source, std:
   const auto capacity = static_cast<std::size_t>(std::clamp(options_.telemetry_seconds / Ts, 1024.0, 131072.0));
   r->ring = std::make_shared<TelemetryRing>(loop.recorder().column_names().size(), capacity, first_seq);
   relay->ring = r->ring;
+  r->ring->set_state(r->run.rig->true_state(), r->run.rig->time());  // the 3D view before the first period
   r->epoch = epoch;
   const Mechanism& m = *r->run.mechanism;
   r->layout = {{"type", "layout"},
@@ -228,7 +231,12 @@ void LiveSession::detach(bool) {
 json LiveSession::execute(const SessionCommand& c) {
   std::lock_guard<std::mutex> serial(command_mu_);
   touch();
-  const std::shared_ptr<const SessionRun> run = current();
+  // A run built by a reset or preset but not yet taken is the one commands act on.
+  std::shared_ptr<const SessionRun> run;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    run = pending_run_ ? pending_run_ : run_;
+  }
   Loop& loop = *run->run.loop;
   LiveInputs& live = *loop.live();
   json result = json::object();
@@ -387,6 +395,8 @@ void LiveSession::run_thread() {
       if (pending_run_) {
         pending_run_->ring->start_at(run_->ring->next_seq());
         run_ = std::move(pending_run_);
+        t_ = run_->run.loop->next_time();
+        samples_ = 0;
         faulted_ = false;
         error_.clear();
         anchor = true;
@@ -454,6 +464,7 @@ void LiveSession::run_thread() {
 
 std::uint32_t LiveSession::flags() const {
   std::lock_guard<std::mutex> lock(mu_);
+  if (stopped_) return kFrameStopped;
   if (faulted_) return kFrameFaulted;
   return paused_ ? kFramePaused : kFrameRunning;
 }
@@ -461,7 +472,7 @@ std::uint32_t LiveSession::flags() const {
 json LiveSession::status() const {
   std::lock_guard<std::mutex> lock(mu_);
   return {{"id", id_},
-          {"state", faulted_ ? "faulted" : paused_ ? "paused" : "running"},
+          {"state", stopped_ ? "stopped" : faulted_ ? "faulted" : paused_ ? "paused" : "running"},
           {"error", error_},
           {"t", t_.load()},
           {"samples", samples_.load()},

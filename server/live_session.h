@@ -81,7 +81,8 @@ class LiveSession {
   /// The current run (shared: it stays valid for the holder across a reset).
   std::shared_ptr<const SessionRun> current() const;
   /// {"id", "state", "error", "t", "speed", "real_time_factor", "samples", "epoch",
-  ///  "preset", "run", "controller", "clients", "slips", "overruns"}
+  ///  "preset", "run", "plant", "controller", "plant_overrides", "clients", "slips", "overruns"};
+  /// state is running | paused | faulted | stopped
   nlohmann::json status() const;
   /// FrameFlags of the state now.
   std::uint32_t flags() const;
@@ -95,8 +96,10 @@ class LiveSession {
   int clients() const { return clients_.load(); }
   /// Wall time since the last command or client change.
   std::chrono::steady_clock::duration idle_for() const;
-  /// Stops the thread now (idempotent); the destructor calls it.
+  /// Stops the thread now (idempotent); the destructor calls it. Clients then see
+  /// the state "stopped".
   void stop();
+  bool stopped() const { return stopped_.load(); }
 
  private:
   std::shared_ptr<SessionRun> build(const SessionSource& source, std::uint64_t first_seq,
@@ -135,6 +138,7 @@ class LiveSession {
   std::atomic<long> samples_{0};
   std::atomic<long> overruns_{0};
   std::atomic<int> clients_{0};
+  std::atomic<bool> stopped_{false};
   std::atomic<std::uint64_t> status_version_{1};
   std::thread thread_;
 };

@@ -1,6 +1,9 @@
 // The OpenAPI 3 description of the REST API (rest_api.h): kept beside the routes it
-// describes; tests check that every route is documented.
+// describes; tests/server/test_openapi_routes.cpp checks that its paths and methods
+// are exactly the routes handle_api() answers. The live WebSocket protocol itself
+// (/ws/sessions/{id}) is not a REST route: docs/protocol.md describes it.
 #include "server/rest_api.h"
+#include "server/session_command.h"
 
 namespace flexlab {
 
@@ -8,16 +11,308 @@ namespace {
 
 using nlohmann::json;
 
+json ref(const char* name) { return {{"$ref", std::string("#/components/schemas/") + name}}; }
+
 json query_param(const char* name, const char* description, bool required, const char* type = "string") {
   return {{"name", name}, {"in", "query"}, {"required", required}, {"description", description},
           {"schema", {{"type", type}}}};
 }
 
+json path_param(const char* name, const char* description, const char* pattern = nullptr) {
+  json schema = {{"type", "string"}};
+  if (pattern) schema["pattern"] = pattern;
+  return {{"name", name}, {"in", "path"}, {"required", true}, {"description", description}, {"schema", schema}};
+}
+
+json error_response(const char* description) {
+  return {{"description", description}, {"content", {{"application/json", {{"schema", ref("Error")}}}}}};
+}
+
+json json_response(const char* description, const json& schema) {
+  return {{"description", description}, {"content", {{"application/json", {{"schema", schema}}}}}};
+}
+
 json responses(const char* ok, const char* content = "application/json") {
   return {{"200", {{"description", ok}, {"content", {{content, json::object()}}}}},
-          {"400", {{"description", "bad request: {error, field, detail}"},
-                   {"content", {{"application/json", {{"schema", {{"$ref", "#/components/schemas/Error"}}}}}}}}},
+          {"400", error_response("bad request: {error, field, detail}")},
           {"404", {{"description", "unknown mechanism or route"}}}};
+}
+
+// The errors every sessions route can answer besides its own.
+json session_errors(json r, bool with_id) {
+  r["400"] = error_response("a query parameter this route does not take (field: its name), or a malformed query");
+  r["503"] = error_response("live sessions are not enabled on this server");
+  if (with_id) {
+    r["404"] = error_response("no live session with this id (field \"id\"), or no such route (field \"path\")");
+    r["405"] = error_response("a method this route does not take (field \"method\")");
+  }
+  return r;
+}
+
+// The access errors of a state-changing request (server/http_server.cpp, check_access).
+json access_errors(json r) {
+  r["401"] = error_response(
+      "the server requires its access token (bound off loopback, or started with --token) and the request has no "
+      "valid Authorization: Bearer header (field \"token\")");
+  r["403"] = error_response(
+      "the Host header names a host that is not allowed (field \"Host\"), or the Origin header is not the server's "
+      "own origin or an allowed one (field \"Origin\"), or (session routes) the control key is missing or wrong "
+      "(field \"control_key\")");
+  r["413"] = error_response("the body exceeds the server's body limit (field \"body\"; default 1 MiB)");
+  return r;
+}
+
+// State-changing: the bearer token when the server has one (off loopback it always does).
+const json kTokenSecurity = json::array({{{"bearerAuth", json::array()}}, json::object()});
+// The session's control key, as the X-Control-Key header or ?control=, plus the token when required.
+const json kControlSecurity =
+    json::array({{{"bearerAuth", json::array()}, {"controlKey", json::array()}},
+                 {{"bearerAuth", json::array()}, {"controlKeyQuery", json::array()}},
+                 {{"controlKey", json::array()}},
+                 {{"controlKeyQuery", json::array()}}});
+
+json control_key_header() {
+  return {{"name", "X-Control-Key"}, {"in", "header"}, {"required", false},
+          {"description", "the session's control key (POST /api/sessions answers it); or give ?control=<key>. "
+                          "When both are given the header is used."},
+          {"schema", {{"type", "string"}}}};
+}
+
+json control_key_query() {
+  return query_param("control", "the session's control key, instead of the X-Control-Key header", false);
+}
+
+json number(double min, double max, const char* description) {
+  return {{"type", "number"}, {"minimum", min}, {"maximum", max}, {"description", description}};
+}
+
+json vector3(double bound, const char* description) {
+  return {{"type", "array"}, {"minItems", 3}, {"maxItems", 3}, {"description", description},
+          {"items", {{"type", "number"}, {"minimum", -bound}, {"maximum", bound}}}};
+}
+
+// One command of docs/protocol.md: {"id"?, "cmd": name, fields…}, nothing else.
+json command(const char* name, const char* description, json properties = json::object(),
+             json required = json::array()) {
+  properties["id"] = {{"type", "integer"}, {"description", "optional, echoed in the ack (any 64-bit integer)"}};
+  properties["cmd"] = {{"type", "string"}, {"enum", json::array({name})}};
+  required.push_back("cmd");
+  return {{"type", "object"}, {"title", name}, {"description", description}, {"properties", properties},
+          {"required", required}, {"additionalProperties", false}};
+}
+
+json command_schema() {
+  const json node = {{"type", "integer"}, {"minimum", 1},
+                     {"description", "node number, 1 … the mechanism's node count (layout scene.nodes[].id)"}};
+  const json name = {{"type", "string"}, {"pattern", "^[A-Za-z0-9_-]{1,64}$"}};
+  json commands = json::array({
+      command("set_controller", "a new controller (designed now, switched bumplessly at the next period): give spec or patch",
+              {{"spec", {{"type", "object"}, {"description", "a whole controller spec, \"type\" required (open_loop, lqr, mpc, pid)"}}},
+               {"patch", {{"type", "object"}, {"description", "a JSON merge patch on the current spec (RFC 7396)"}}}}),
+      command("set_reference", "override the scenario's reference (null: back to the scenario's)",
+              {{"value", {{"description", "[rad] per entry, |v| <= 100: an array of reference_size numbers, a bare number when "
+                                          "reference_size is 1, or null"},
+                          {"oneOf", json::array({{{"type", "number"}, {"nullable", true}},
+                                                 {{"type", "array"}, {"items", {{"type", "number"}}}}})}}},
+               {"ramp", number(0, kMaxRamp, "[s] linear ramp from the reference in use; default 0")}},
+              json::array({"value"})),
+      command("apply_force", "a force pulse on a node from the next period for duration (at most 16 pulses at once)",
+              {{"node", node},
+               {"force", vector3(kMaxForce, "[N], global frame, each component |f| <= 200")},
+               {"moment", vector3(kMaxForce, "[N·m], global frame, each component <= 200; default 0")},
+               {"duration", {{"type", "number"}, {"exclusiveMinimum", true}, {"minimum", 0}, {"maximum", kMaxForceDuration},
+                             {"description", "[s], 0 < duration <= 60"}}}},
+              json::array({"node", "force", "duration"})),
+      command("spring_pull", "pull a node towards a point: f = k (target - p) - c v, |f| clamped to 100 N",
+              {{"node", node},
+               {"target", vector3(kMaxTargetDistance, "[m], global frame, each coordinate |x| <= 10")},
+               {"stiffness", number(0, kMaxStiffness, "k [N/m]")},
+               {"damping", number(0, kMaxDamping, "c [N·s/m]; default 0")}},
+              json::array({"node", "target", "stiffness"})),
+      command("release", "end the spring pull"),
+      command("set_plant", "change the simulated plant (merged on top of the current overrides), from the next period",
+              {{"overrides", {{"type", "object"}, {"additionalProperties", false},
+                              {"properties", {{"E_scale", number(1e-6, 1e9, "Young's modulus factor")},
+                                              {"rho_scale", number(1e-6, 1e6, "density factor")},
+                                              {"length_scale", number(1e-3, 1e3, "beam length factor")},
+                                              {"zero_gravity", {{"type", "boolean"}}},
+                                              {"zero_damping", {{"type", "boolean"}}}}}}}},
+              json::array({"overrides"})),
+      command("preset", "load an experiment of config/experiments/ fresh (a new run: new layout epoch)",
+              {{"name", name}, {"run", name}}, json::array({"name"})),
+      command("pause", "stop stepping"),
+      command("resume", "step again at the session's speed"),
+      command("reset", "start the run again from its initial state, keeping the current controller and plant overrides"),
+      command("step", "while paused: run count periods (unpaced)",
+              {{"count", {{"type", "integer"}, {"minimum", 1}, {"maximum", kMaxStepCount}, {"description", "periods; default 1"}}}}),
+      command("speed", "simulated seconds per wall second",
+              {{"value", number(kMinSpeed, kMaxSpeed, "×, 0.1 … 10")}}, json::array({"value"})),
+      command("display", "a WebSocket connection's frame rate: parsed, then refused here with 400 (field \"cmd\")",
+              {{"rate", number(kMinDisplayRate, kMaxDisplayRate, "[Hz]")}}, json::array({"rate"})),
+  });
+  return {{"description", "one command (docs/protocol.md, \"Commands\"); unknown commands and fields are refused"},
+          {"oneOf", commands}};
+}
+
+json status_schema() {
+  return {{"type", "object"},
+          {"description", "a live session's status (the WebSocket \"status\" message without its \"type\")"},
+          {"properties",
+           {{"id", {{"type", "string"}}},
+            {"state", {{"type", "string"}, {"enum", json::array({"running", "paused", "faulted"})}}},
+            {"error", {{"type", "string"}, {"description", "why the run faulted, or why a set_plant failed; \"\" if none"}}},
+            {"t", {{"type", "number"}, {"description", "[s] simulated time of the next period"}}},
+            {"samples", {{"type", "integer"}, {"description", "periods run in this epoch"}}},
+            {"speed", {{"type", "number"}, {"description", "× requested"}}},
+            {"real_time_factor", {{"type", "number"}, {"description", "× measured over >= 0.5 s; 0 while not stepping"}}},
+            {"epoch", {{"type", "integer"}, {"description", "layout epoch of the current run, from 1"}}},
+            {"preset", {{"type", "string"}, {"description", "\"\" for an experiment given whole"}}},
+            {"run", {{"type", "string"}}},
+            {"plant", {{"type", "string"}}},
+            {"controller", {{"type", "object"}, {"description", "the controller spec in force"}}},
+            {"plant_overrides", ref("PlantOverrides")},
+            {"clients", {{"type", "integer"}, {"description", "WebSocket connections attached"}}},
+            {"slips", {{"type", "integer"}, {"description", "times the clock re-anchored (> 0.25 wall s late)"}}},
+            {"overruns", {{"type", "integer"}, {"description", "periods that missed their wall-clock deadline"}}}}}};
+}
+
+json layout_schema() {
+  return {{"type", "object"},
+          {"description", "the WebSocket \"layout\" message of the current run, without \"scene\""},
+          {"properties",
+           {{"type", {{"type", "string"}, {"enum", json::array({"layout"})}}},
+            {"epoch", {{"type", "integer"}}},
+            {"columns", {{"type", "array"}, {"items", {{"type", "string"}}}, {"description", "telemetry column names"}}},
+            {"state_labels", {{"type", "array"}, {"items", {{"type", "string"}}}}},
+            {"Ts", {{"type", "number"}, {"description", "[s] control period"}}},
+            {"reference_size", {{"type", "integer"}}},
+            {"telemetry_capacity", {{"type", "integer"}, {"description", "rows kept"}}},
+            {"preset", {{"type", "string"}}},
+            {"run", {{"type", "string"}}},
+            {"plant", {{"type", "string"}}},
+            {"mechanism", {{"type", "string"}}}}}};
+}
+
+json sessions_paths() {
+  const json id = path_param("id", "the session's id (POST /api/sessions answers it, e.g. s1)", "^[A-Za-z0-9_-]{1,64}$");
+  json create_ok = json_response(
+      "created",
+      {{"type", "object"},
+       {"properties",
+        {{"id", {{"type", "string"}}},
+         {"control_key", {{"type", "string"}, {"description", "32 hex digits: gives control rights"}}},
+         {"href", {{"type", "string"}, {"description", "/api/sessions/{id}"}}},
+         {"ws", {{"type", "string"}, {"description", "/ws/sessions/{id}?control=<control_key> (add &token=<token> off loopback)"}}},
+         {"watch", {{"type", "string"}, {"description", "/ws/sessions/{id} (watch only)"}}},
+         {"status", ref("SessionStatus")}}}});
+  return {
+      {"/api/sessions",
+       {{"post",
+         {{"summary", "start a live session"},
+          {"description", "Builds the experiment (a preset of config/experiments/, default live_lshape, or one given whole) "
+                          "as one unbounded live run and starts it at the given speed. An empty body means {}."},
+          {"security", kTokenSecurity},
+          {"requestBody", {{"required", false}, {"content", {{"application/json", {{"schema", ref("SessionCreate")}}}}}}},
+          {"responses",
+           access_errors(session_errors(
+               {{"201", create_ok},
+                {"400", error_response("bad body: not JSON or nested deeper than 64 (field \"body\"), an unknown field, preset "
+                                       "and experiment both given, a bad preset or run name, speed out of range, or an "
+                                       "experiment that does not build (field named: \"body.speed\", \"preset\", "
+                                       "\"experiment\", …), or any query parameter")},
+                {"429", error_response("the server's session cap is reached (default 32), or it is stopping")}},
+               false))}}},
+        {"get",
+         {{"summary", "every live session's status"},
+          {"responses", session_errors({{"200", json_response("the sessions, ordered by id as text",
+                                                               {{"type", "array"}, {"items", ref("SessionStatus")}})}},
+                                       false)}}}}},
+      {"/api/sessions/{id}",
+       {{"get",
+         {{"summary", "a session's status and the layout of its current run (without the scene)"},
+          {"parameters", json::array({id, control_key_query()})},
+          {"responses",
+           session_errors({{"200", json_response("status and layout",
+                                                 {{"allOf", json::array({ref("SessionStatus"),
+                                                                         {{"type", "object"},
+                                                                          {"properties", {{"layout", ref("Layout")}}}}})}})}},
+                          true)}}},
+        {"delete",
+         {{"summary", "stop the session and remove it"},
+          {"description", "WebSocket clients still attached are not told (docs/protocol.md, \"Known issues\")."},
+          {"security", kControlSecurity},
+          {"parameters", json::array({id, control_key_header(), control_key_query()})},
+          {"responses",
+           access_errors(session_errors(
+               {{"200", json_response("deleted", {{"type", "object"}, {"properties", {{"deleted", {{"type", "string"}}}}}})}},
+               true))}}}}},
+      {"/api/sessions/{id}/commands",
+       {{"post",
+         {{"summary", "run one command on the session (as over the WebSocket)"},
+          {"description", "Rate limit: 50 commands per second per session over REST (all clients together), burst 100. "
+                          "The command runs before the answer; see docs/protocol.md for when it takes effect."},
+          {"security", kControlSecurity},
+          {"parameters", json::array({id, control_key_header(), control_key_query()})},
+          {"requestBody", {{"required", true}, {"content", {{"application/json", {{"schema", ref("Command")}}}}}}},
+          {"responses",
+           access_errors(session_errors(
+               {{"200", json_response("done", ref("Ack"))},
+                {"400", error_response("refused: {\"error\": \"bad command\", field, detail} (field \"\" for the message "
+                                       "itself; no id, no type); or a query parameter other than control")},
+                {"429", error_response("rate limited (error \"rate limited\")")},
+                {"500", error_response("the session failed running it (error \"internal error\")")}},
+               true))}}}}},
+      {"/api/sessions/{id}/telemetry",
+       {{"get",
+         {{"summary", "the telemetry window the current run keeps (up to telemetry_capacity rows)"},
+          {"parameters", json::array({id, query_param("format", "json (default) or csv", false)})},
+          {"responses",
+           session_errors(
+               {{"200",
+                 {{"description", "JSON {columns, first_seq, rows} or CSV (a header of column names, one line per period)"},
+                  {"content", {{"application/json", {{"schema", ref("Telemetry")}}}, {"text/csv", json::object()}}}}},
+                {"400", error_response("format other than json or csv, or another query parameter")}},
+               true)}}}}}};
+}
+
+json schemas() {
+  return {
+      {"Error", {{"type", "object"},
+                 {"properties", {{"error", {{"type", "string"}}}, {"field", {{"type", "string"}}},
+                                 {"detail", {{"type", "string"}}}}}}},
+      {"SessionCreate",
+       {{"type", "object"},
+        {"additionalProperties", false},
+        {"description", "every field optional; preset and experiment exclude each other"},
+        {"properties",
+         {{"preset", {{"type", "string"}, {"pattern", "^[A-Za-z0-9_-]{1,64}$"}, {"default", "live_lshape"},
+                      {"description", "an experiment in config/experiments/"}}},
+          {"experiment", {{"type", "object"}, {"description", "a whole experiment config instead of a preset"}}},
+          {"run", {{"type", "string"}, {"pattern", "^[A-Za-z0-9_-]{0,64}$"}, {"default", ""},
+                   {"description", "which run of the experiment (its label, e.g. nonlinear); \"\" = the first"}}},
+          {"speed", {{"type", "number"}, {"minimum", kMinSpeed}, {"maximum", kMaxSpeed}, {"default", 1.0},
+                     {"description", "simulated seconds per wall second"}}}}}}},
+      {"SessionStatus", status_schema()},
+      {"Layout", layout_schema()},
+      {"PlantOverrides",
+       {{"type", "object"},
+        {"properties", {{"E_scale", {{"type", "number"}}}, {"rho_scale", {{"type", "number"}}},
+                        {"length_scale", {{"type", "number"}}}, {"elements_per_beam", {{"type", "integer"}}},
+                        {"zero_gravity", {{"type", "boolean"}}}, {"zero_damping", {{"type", "boolean"}}}}}}},
+      {"Command", command_schema()},
+      {"Ack", {{"type", "object"},
+               {"properties",
+                {{"type", {{"type", "string"}, {"enum", json::array({"ack"})}}},
+                 {"cmd", {{"type", "string"}}},
+                 {"id", {{"type", "integer"}, {"description", "present when the command had one"}}},
+                 {"result", {{"type", "object"},
+                             {"description", "set_controller: {controller}; set_plant: {plant_overrides}; preset, reset: "
+                                             "{epoch} (of the run to come); others: {}"}}}}}}},
+      {"Telemetry", {{"type", "object"},
+                     {"properties",
+                      {{"columns", {{"type", "array"}, {"items", {{"type", "string"}}}}},
+                       {"first_seq", {{"type", "integer"}, {"description", "sequence number of rows[0]"}}},
+                       {"rows", {{"type", "array"}, {"items", {{"type", "array"}, {"items", {{"type", "number"}}}}}}}}}}}};
 }
 
 }  // namespace
@@ -26,48 +321,67 @@ json openapi_document() {
   const json format = query_param("format", "json (default) or csv", false);
   const json mech = query_param("mechanism", "mechanism name, e.g. lshape (config/mechanisms/<name>.json)", true);
   const json q = query_param("q", "joint angles [deg], comma-separated, one per joint", true);
+  json paths = {
+      {"/api/health", {{"get", {{"summary", "liveness"}, {"responses", responses("{status: ok}")}}}}},
+      {"/api/version", {{"get", {{"summary", "server and protocol version"}, {"responses", responses("{name, version, protocol}")}}}}},
+      {"/api/openapi.json", {{"get", {{"summary", "this document"}, {"responses", responses("OpenAPI 3")}}}}},
+      {"/api/mechanisms", {{"get", {{"summary", "the mechanisms in the config directory"},
+                                    {"responses", responses("[{name, description, joints, states}]")}}}}},
+      {"/api/mechanisms/{name}",
+       {{"get", {{"summary", "one mechanism's config and state labels"},
+                 {"parameters", json::array({path_param("name", "mechanism name, e.g. lshape")})},
+                 {"responses", responses("{name, config, state_labels, joints, tip_node}")}}}}},
+      {"/api/linearize",
+       {{"get", {{"summary", "linear model F, G, H, D and the equilibrium at q (thesis eqs. 2-24…2-33)"},
+                 {"parameters", json::array({mech, q,
+                                             query_param("outputs", "output state labels, comma-separated (default: full state)", false),
+                                             format})},
+                 {"responses", responses("the model as JSON, or CSV blocks F, G, H, D, x_e, v_e")}}}}},
+      {"/api/modes",
+       {{"get", {{"summary", "eigenvalues, frequencies, damping and mode shapes at q"},
+                 {"parameters", json::array({mech, q, query_param("count", "how many modes (default all)", false, "integer"),
+                                             format})},
+                 {"responses", responses("modes as JSON or CSV")}}}}},
+      {"/api/runs",
+       {{"post", {{"summary", "queue a scripted run: an experiment JSON as in config/experiments/ (202 {id, state, href}; 429 when the queue is full)"},
+                  {"security", kTokenSecurity},
+                  {"requestBody", {{"required", true}, {"content", {{"application/json", json::object()}}}}},
+                  {"responses", access_errors({{"202", {{"description", "queued"}}},
+                                               {"400", {{"description", "bad experiment: {error, field, detail}"}}},
+                                               {"429", {{"description", "too many runs waiting"}}},
+                                               {"503", error_response("scripted runs are not enabled on this server")}})}}},
+        {"get", {{"summary", "every run's id, state, name"}, {"responses", responses("[{id, state, name, runs}]")}}}}},
+      {"/api/runs/{id}",
+       {{"get", {{"summary", "a run's state and summary, or with format=csv&run=<label> one run's samples"},
+                 {"parameters", json::array({path_param("id", "the run's id"), format,
+                                             query_param("run", "run label (with format=csv), e.g. nonlinear", false)})},
+                 {"responses", responses("{id, state, name, runs, summary} or CSV")}}}}}};
+  paths.update(sessions_paths());
   return {
       {"openapi", "3.0.3"},
-      {"info", {{"title", "FlexLab"}, {"version", kFlexlabVersion},
-                {"description", "Flexible mechatronic systems lab: mechanisms, linear models, modes. SI units."}}},
-      {"paths",
-       {{"/api/health", {{"get", {{"summary", "liveness"}, {"responses", responses("{status: ok}")}}}}},
-        {"/api/version", {{"get", {{"summary", "server and protocol version"}, {"responses", responses("{name, version, protocol}")}}}}},
-        {"/api/openapi.json", {{"get", {{"summary", "this document"}, {"responses", responses("OpenAPI 3")}}}}},
-        {"/api/mechanisms", {{"get", {{"summary", "the mechanisms in the config directory"},
-                                      {"responses", responses("[{name, description, joints, states}]")}}}}},
-        {"/api/mechanisms/{name}",
-         {{"get", {{"summary", "one mechanism's config and state labels"},
-                   {"parameters", json::array({{{"name", "name"}, {"in", "path"}, {"required", true},
-                                                {"schema", {{"type", "string"}}}}})},
-                   {"responses", responses("{name, config, state_labels, joints, tip_node}")}}}}},
-        {"/api/linearize",
-         {{"get", {{"summary", "linear model F, G, H, D and the equilibrium at q (thesis eqs. 2-24…2-33)"},
-                   {"parameters", json::array({mech, q,
-                                               query_param("outputs", "output state labels, comma-separated (default: full state)", false),
-                                               format})},
-                   {"responses", responses("the model as JSON, or CSV blocks F, G, H, D, x_e, v_e")}}}}},
-        {"/api/modes",
-         {{"get", {{"summary", "eigenvalues, frequencies, damping and mode shapes at q"},
-                   {"parameters", json::array({mech, q, query_param("count", "how many modes (default all)", false, "integer"),
-                                               format})},
-                   {"responses", responses("modes as JSON or CSV")}}}}},
-        {"/api/runs",
-         {{"post", {{"summary", "queue a scripted run: an experiment JSON as in config/experiments/ (202 {id, state, href}; 429 when the queue is full)"},
-                    {"requestBody", {{"required", true}, {"content", {{"application/json", json::object()}}}}},
-                    {"responses", {{"202", {{"description", "queued"}}}, {"400", {{"description", "bad experiment: {error, field, detail}"}}},
-                                   {"429", {{"description", "too many runs waiting"}}}}}}},
-          {"get", {{"summary", "every run's id, state, name"}, {"responses", responses("[{id, state, name, runs}]")}}}}},
-        {"/api/runs/{id}",
-         {{"get", {{"summary", "a run's state and summary, or with format=csv&run=<label> one run's samples"},
-                   {"parameters", json::array({{{"name", "id"}, {"in", "path"}, {"required", true}, {"schema", {{"type", "string"}}}},
-                                               format, query_param("run", "run label (with format=csv), e.g. nonlinear", false)})},
-                   {"responses", responses("{id, state, name, runs, summary} or CSV")}}}}}}},
+      {"info",
+       {{"title", "FlexLab"},
+        {"version", kFlexlabVersion},
+        {"description",
+         "Flexible mechatronic systems lab: mechanisms, linear models, modes, scripted runs and live sessions. SI units. "
+         "Errors are JSON {error, field, detail}. Live sessions stream over the WebSocket /ws/sessions/{id} "
+         "(docs/protocol.md, protocol " + std::to_string(kProtocolVersion) + "). Requests carrying an Origin header must "
+         "come from the server's own origin when they change state; the Host header must name an allowed host."}}},
+      {"paths", std::move(paths)},
       {"components",
-       {{"schemas",
-         {{"Error", {{"type", "object"},
-                     {"properties", {{"error", {{"type", "string"}}}, {"field", {{"type", "string"}}},
-                                     {"detail", {{"type", "string"}}}}}}}}}}}};
+       {{"securitySchemes",
+         {{"bearerAuth",
+           {{"type", "http"},
+            {"scheme", "bearer"},
+            {"description", "the server's access token: required on every state-changing request (POST, PUT, PATCH, "
+                            "DELETE under /api/) when the server is bound off loopback (generated at start and printed "
+                            "unless --token is given) or was started with --token; not needed on loopback otherwise. "
+                            "GET and HEAD never need it."}}},
+          {"controlKey", {{"type", "apiKey"}, {"in", "header"}, {"name", "X-Control-Key"},
+                          {"description", "the session's control key (from POST /api/sessions)"}}},
+          {"controlKeyQuery", {{"type", "apiKey"}, {"in", "query"}, {"name", "control"},
+                               {"description", "the session's control key as ?control=<key>"}}}}},
+        {"schemas", schemas()}}}};
 }
 
 }  // namespace flexlab

@@ -11,7 +11,7 @@
 //   16     u32   telemetry rows R
 //   20     u32   telemetry columns C (the "layout" message names them)
 //   24     u32   nodes N
-//   28     u32   state flags: bit 0 running, 1 paused, 2 faulted
+//   28     u32   state flags: bit 0 running, 1 paused, 2 faulted, 3 stopped
 //   32     f64   t: simulated time of the state below [s]
 //   40     f64   measured real-time factor (simulated s per wall s)
 //   48     u64   telemetry rows this client lost since the previous frame (lagged)
@@ -34,7 +34,7 @@ inline constexpr std::uint32_t kFrameMagic = 0x464C5846u;
 inline constexpr std::uint16_t kFrameType = 1;
 inline constexpr std::size_t kFrameHeaderBytes = 64;
 
-enum FrameFlags : std::uint32_t { kFrameRunning = 1, kFramePaused = 2, kFrameFaulted = 4 };
+enum FrameFlags : std::uint32_t { kFrameRunning = 1, kFramePaused = 2, kFrameFaulted = 4, kFrameStopped = 8 };
 
 struct FrameHeader {
   std::uint64_t first_seq = 0;

@@ -37,6 +37,7 @@ Query parse_query(const std::string& q) {
     if (!url_decode(kv.substr(0, eq), k) || (eq != std::string::npos && !url_decode(kv.substr(eq + 1), v))) {
       throw BadRequest{"query", "malformed percent escape"};
     }
+    if (k == "token") continue;  // the access token (access.h), checked before any route
     if (out.count(k)) throw BadRequest{k, "given twice"};
     out[k] = v;
   }

@@ -65,8 +65,9 @@ std::shared_ptr<LiveSession> SessionManager::create(const json& req) {
     if (!std::filesystem::exists(file)) json_error("preset", "no experiment named " + src.preset);
     src.experiment = json_load_file(file);
   }
+  static const std::regex run_ok("[A-Za-z0-9_+.-]{1,64}");  // labels such as E+30_nonlinear
   src.run = json_string(req, "run", P, "");
-  if (!src.run.empty() && !std::regex_match(src.run, name_ok)) json_error("run", "expected a run label such as nonlinear");
+  if (!src.run.empty() && !std::regex_match(src.run, run_ok)) json_error("run", "expected a run label such as nonlinear");
   LiveSessionOptions lo;
   lo.config_dir = o_.config_dir;
   lo.speed = json_number(req, "speed", P, 1.0, kMinSpeed, kMaxSpeed);

@@ -50,6 +50,12 @@ std::uint64_t TelemetryRing::first_seq() const {
   return first_kept_;
 }
 
+void TelemetryRing::set_state(const Eigen::VectorXd& true_state, double t) {
+  std::lock_guard<std::mutex> lock(mu_);
+  state_ = true_state;
+  t_ = t;
+}
+
 void TelemetryRing::start_at(std::uint64_t seq) {
   std::lock_guard<std::mutex> lock(mu_);
   if (next_ != first_kept_) throw std::logic_error("telemetry_ring.start_at: the ring has rows");

@@ -36,6 +36,8 @@ class TelemetryRing : public SampleSink {
   std::uint64_t next_seq() const;
   /// The number of the oldest row kept (next_seq() if none).
   std::uint64_t first_seq() const;
+  /// Sets the latest state and its time without a row (a run not yet started).
+  void set_state(const Eigen::VectorXd& true_state, double t);
   /// Renumbers an empty ring so its first row gets `seq` (a new run continuing
   /// the numbers of the one before). Throws std::logic_error if it has rows.
   void start_at(std::uint64_t seq);

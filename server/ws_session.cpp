@@ -38,7 +38,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         timer_(ws_.get_executor()),
         live_(std::move(live)),
         o_(o),
-        pool_(pool),
+        commands_(net::make_strand(pool)),
         limiter_(o.command_rate, o.command_burst) {
     live_->attach(o_.control);
   }
@@ -95,6 +95,11 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     } catch (const CommandError& e) {
       return queue_text(error_message(e));
     }
+    // The display rate is this connection's own setting: watchers may change it too.
+    if (const auto* d = std::get_if<DisplayCommand>(&cmd.action)) {
+      o_.display_rate = d->rate;
+      return queue_text(ack(cmd, {{"rate", d->rate}}));
+    }
     if (!o_.control) {
       return queue_text(error_message({"", "this connection watches; commands need control rights", cmd.id}));
     }
@@ -103,12 +108,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
           {"", "rate limited: retry in " + std::to_string(limiter_.retry_after(std::chrono::steady_clock::now())) + " s",
            cmd.id}));
     }
-    if (const auto* d = std::get_if<DisplayCommand>(&cmd.action)) {
-      o_.display_rate = d->rate;
-      return queue_text(ack(cmd, {{"rate", d->rate}}));
-    }
     // Designs take milliseconds: off the connection's thread, answered back on it.
-    net::post(pool_, [self = shared_from_this(), cmd = std::move(cmd)] {
+    net::post(commands_, [self = shared_from_this(), cmd = std::move(cmd)] {
       json reply;
       try {
         reply = self->ack(cmd, self->live_->execute(cmd));
@@ -135,6 +136,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         std::chrono::duration<double>(1.0 / o_.display_rate)));
     timer_.async_wait([self = shared_from_this()](beast::error_code ec) {
       if (ec || self->closed_) return;
+      if (self->live_->stopped() && !self->writing_ && self->texts_.empty()) return self->finish();
       self->frame_due_ = true;
       self->pump();
       self->tick();
@@ -150,7 +152,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
 
   void pump() {
     if (writing_ || closed_) return;
-    if (texts_.empty() && frame_due_) {
+    if (texts_.empty() && frame_due_ && !frame_ready_) {
       frame_due_ = false;
       build_frame();
     }
@@ -180,7 +182,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     const auto now_run = live_->current();
     if (now_run != run_ && cursor_ >= run_->ring->next_seq()) {
       run_ = now_run;
-      cursor_ = std::max(cursor_, run_->ring->first_seq());
+      // cursor_ stays: read() reports any rows of the new run already gone as lost.
       texts_.push_back(run_->layout.dump());
     }
     if (live_->status_version() != status_sent_) {
@@ -214,6 +216,23 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     frame_ready_ = true;
   }
 
+  // The session ended (deleted, expired, server stopping): a last status, then a normal close.
+  void finish() {
+    json st = live_->status();
+    st["type"] = "status";
+    out_ = st.dump();
+    ws_.text(true);
+    writing_ = true;
+    ws_.async_write(net::buffer(out_), [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      self->writing_ = false;
+      if (ec) return self->close();
+      self->closed_ = true;
+      self->timer_.cancel();
+      self->ws_.async_close(websocket::close_reason(websocket::close_code::going_away, "session ended"),
+                            [self](beast::error_code) {});
+    });
+  }
+
   void close() {
     if (closed_) return;
     closed_ = true;
@@ -225,7 +244,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   net::steady_timer timer_;
   std::shared_ptr<LiveSession> live_;
   WsOptions o_;
-  net::thread_pool& pool_;
+  net::strand<net::thread_pool::executor_type> commands_;  // this connection's commands, in order
   RateLimiter limiter_;
   beast::flat_buffer in_;
   std::deque<std::string> texts_;

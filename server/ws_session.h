@@ -1,15 +1,17 @@
 // WsSession: one WebSocket connection to a live session (Boost.Beast), speaking
 // docs/protocol.md. Every async step is a member below:
-//   accept(upgrade request) → on_accept: hello, layout, status (text)
+//   accept(upgrade request) → on_accept: hello, layout (text); status comes with the first frame
 //   read → on_read: a JSON command → parsed here, run on the command pool
 //          (LiveSession::execute), its ack or error queued as text
 //   tick (timer at the client's display rate) → a frame is due
 //   pump: one write at a time — queued text first, then a frame built now from the
 //          latest state (latest wins) and every telemetry row since this client's
 //          cursor (complete, up to the ring's window; beyond it a "lag" message)
-// Nothing here blocks the session's thread or another connection: a client that
-// stops reading only stops its own frames (its cursor falls behind; idle
-// connections are pinged and closed by the stream's timeout).
+// Commands of one connection run in order (a strand on the command pool). When
+// the session ends (deleted, expired, server stopping) the client gets a last
+// status ("stopped") and a close. Nothing here blocks the session's thread or
+// another connection: a client that stops reading only stops its own frames (its
+// cursor falls behind; idle connections are pinged and closed by the stream's timeout).
 #pragma once
 
 #include <boost/asio/ip/tcp.hpp>

@@ -14,6 +14,16 @@ foreach(layer model control hardware server)
     gtest_discover_tests(test_${layer} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
   endif()
 endforeach()
+# The live server's load test: timing-sensitive, so it runs alone (RUN_SERIAL).
+file(GLOB load_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/load/*.cpp)
+if(load_tests)
+  add_executable(test_load ${load_tests})
+  target_link_libraries(test_load PRIVATE flexlab_app GTest::gtest_main)
+  target_compile_definitions(test_load PRIVATE FLEXLAB_CONFIG_DIR="${FLEXLAB_SOURCE_DIR}/config"
+    FLEXLAB_WEB_DIR="${FLEXLAB_SOURCE_DIR}/web")
+  gtest_discover_tests(test_load DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
+endif()
+
 if(FLEXLAB_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
@@ -22,7 +32,17 @@ if(FLEXLAB_BUILD_BENCHMARKS)
     target_link_libraries(flexlab_bench PRIVATE flexlab_app benchmark::benchmark)
     target_compile_definitions(flexlab_bench PRIVATE FLEXLAB_CONFIG_DIR="${FLEXLAB_SOURCE_DIR}/config")
   endif()
+  # Sessions per core (docs/performance.md, "Server"): its own main, pins itself to one CPU.
+  add_executable(flexlab_sessions_per_core ${CMAKE_CURRENT_SOURCE_DIR}/bench/sessions_per_core/sessions_per_core.cpp)
+  target_link_libraries(flexlab_sessions_per_core PRIVATE flexlab_app)
+  target_compile_definitions(flexlab_sessions_per_core PRIVATE FLEXLAB_CONFIG_DIR="${FLEXLAB_SOURCE_DIR}/config")
 endif()
+
+# The command parser under libFuzzer for a bounded time (scripts/fuzz builds it with
+# clang, ASan and UBSan; scripts/setup installs clang and libFuzzer).
+add_test(NAME fuzz_session_command COMMAND ${FLEXLAB_SOURCE_DIR}/scripts/fuzz)
+set_tests_properties(fuzz_session_command PROPERTIES TIMEOUT 600
+  ENVIRONMENT "FUZZ_SECONDS=60;FUZZ_OUT=${CMAKE_BINARY_DIR}/fuzz")
 
 # The installed command itself, as a person runs it.
 add_test(NAME flexlab_cli_help COMMAND flexlab help)

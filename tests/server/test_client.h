@@ -10,6 +10,7 @@
 #include <boost/beast/websocket.hpp>
 #include <chrono>
 #include <map>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -84,6 +85,27 @@ class WsClient {
     return beast::buffers_to_string(b.data());
   }
   bool text() const { return ws_.got_text(); }
+  /// The next message if one comes within `wait`; nothing otherwise (the stream
+  /// is then unusable: for a last look at a connection).
+  std::optional<std::string> read_for(std::chrono::milliseconds wait) {
+    beast::flat_buffer b;
+    bool done = false;
+    beast::error_code ec;
+    ws_.async_read(b, [&](beast::error_code e, std::size_t) {
+      ec = e;
+      done = true;
+    });
+    ioc_.restart();
+    ioc_.run_for(wait);
+    if (!done) {
+      beast::get_lowest_layer(ws_).socket().cancel();
+      ioc_.restart();
+      ioc_.run();
+      return std::nullopt;
+    }
+    if (ec) throw beast::system_error(ec);
+    return beast::buffers_to_string(b.data());
+  }
   /// Reads until a text message of this "type" arrives (frames and others are skipped).
   nlohmann::json read_json(const std::string& type, int max_messages = 100000) {
     for (int i = 0; i < max_messages; ++i) {
