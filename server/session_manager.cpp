@@ -1,6 +1,7 @@
 #include "server/session_manager.h"
 
 #include <filesystem>
+#include <random>
 #include <regex>
 
 #include "model/json_fields.h"
@@ -8,6 +9,22 @@
 namespace flexlab {
 
 using nlohmann::json;
+
+namespace {
+
+std::string random_hex(int bytes) {
+  std::random_device rd;
+  static const char* digits = "0123456789abcdef";
+  std::string s;
+  for (int i = 0; i < bytes; ++i) {
+    const unsigned b = rd() & 0xff;
+    s += digits[b >> 4];
+    s += digits[b & 15];
+  }
+  return s;
+}
+
+}  // namespace
 
 SessionManager::SessionManager(SessionManagerOptions options) : o_(std::move(options)) {
   if (o_.max_sessions < 1) throw std::invalid_argument("sessions.max_sessions: must be >= 1");
@@ -43,10 +60,10 @@ std::shared_ptr<LiveSession> SessionManager::create(const json& req) {
   for (auto it = req.begin(); it != req.end(); ++it) {
     static const char* known[] = {"preset", "experiment", "run", "speed"};
     if (std::find(std::begin(known), std::end(known), it.key()) == std::end(known)) {
-      json_error(it.key(), "unknown field (expected preset, experiment, run, speed)");
+      json_error("body." + it.key(), "unknown field (expected preset, experiment, run, speed)");
     }
   }
-  if (req.contains("preset") && req.contains("experiment")) json_error("experiment", "give a preset or an experiment, not both");
+  if (req.contains("preset") && req.contains("experiment")) json_error("body.experiment", "give a preset or an experiment, not both");
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (static_cast<int>(sessions_.size()) >= o_.max_sessions) {
@@ -56,18 +73,18 @@ std::shared_ptr<LiveSession> SessionManager::create(const json& req) {
   static const std::regex name_ok("[A-Za-z0-9_-]{1,64}");
   SessionSource src;
   if (req.contains("experiment")) {
-    if (!req["experiment"].is_object()) json_error("experiment", "expected an experiment object");
+    if (!req["experiment"].is_object()) json_error("body.experiment", "expected an experiment object");
     src.experiment = req["experiment"];
   } else {
     src.preset = json_string(req, "preset", P, o_.default_preset);
-    if (!std::regex_match(src.preset, name_ok)) json_error("preset", "expected a name such as live_lshape");
+    if (!std::regex_match(src.preset, name_ok)) json_error("body.preset", "expected a name such as live_lshape");
     const std::string file = o_.config_dir + "/experiments/" + src.preset + ".json";
-    if (!std::filesystem::exists(file)) json_error("preset", "no experiment named " + src.preset);
+    if (!std::filesystem::exists(file)) json_error("body.preset", "no experiment named " + src.preset);
     src.experiment = json_load_file(file);
   }
   static const std::regex run_ok("[A-Za-z0-9_+.-]{1,64}");  // labels such as E+30_nonlinear
   src.run = json_string(req, "run", P, "");
-  if (!src.run.empty() && !std::regex_match(src.run, run_ok)) json_error("run", "expected a run label such as nonlinear");
+  if (!src.run.empty() && !std::regex_match(src.run, run_ok)) json_error("body.run", "expected a run label such as nonlinear");
   LiveSessionOptions lo;
   lo.config_dir = o_.config_dir;
   lo.speed = json_number(req, "speed", P, 1.0, kMinSpeed, kMaxSpeed);
@@ -75,15 +92,17 @@ std::shared_ptr<LiveSession> SessionManager::create(const json& req) {
   std::string id;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    id = "s" + std::to_string(next_++);
+    do {
+      id = "s" + random_hex(5);
+    } while (sessions_.count(id));
   }
   std::shared_ptr<LiveSession> s;
   try {
     s = std::make_shared<LiveSession>(id, std::move(src), lo);
   } catch (const std::invalid_argument& e) {
     const std::string msg = e.what();
-    if (msg.rfind("experiment", 0) == 0) throw;  // names its field already
-    throw std::invalid_argument("experiment: " + msg);
+    if (msg.rfind("experiment", 0) == 0) throw std::invalid_argument("body." + msg);  // names its field
+    throw std::invalid_argument("body.experiment: " + msg);
   }
   std::lock_guard<std::mutex> lock(mu_);
   if (stopping_) throw std::length_error("the server is stopping");

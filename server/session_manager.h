@@ -1,4 +1,5 @@
-// SessionManager: the server's live sessions by id — create (within a cap), find,
+// SessionManager: the server's live sessions by id ("s" + 10 random hex digits)
+// — create (within a cap), find,
 // list, delete — and the idle reaper: a session with no client attached and no
 // command for idle_timeout is stopped and removed. Thread-safe.
 //
@@ -7,6 +8,7 @@
 //     "experiment": { … },              or a whole experiment config instead
 //     "run": "nonlinear",               which of its runs ("" = the first)
 //     "speed": 1.0 }
+// Errors name the field as body.<field> (body.preset, body.experiment.controller.R).
 #pragma once
 
 #include <chrono>
@@ -54,7 +56,6 @@ class SessionManager {
   SessionManagerOptions o_;
   mutable std::mutex mu_;
   std::map<std::string, std::shared_ptr<LiveSession>> sessions_;
-  long next_ = 1;
   std::condition_variable cv_;
   bool stopping_ = false;
   std::thread reaper_;

@@ -11,7 +11,12 @@ foreach(layer model control hardware server)
     target_link_libraries(test_${layer} PRIVATE ${lib_${layer}} GTest::gtest_main)
     target_compile_definitions(test_${layer} PRIVATE FLEXLAB_CONFIG_DIR="${FLEXLAB_SOURCE_DIR}/config"
       FLEXLAB_WEB_DIR="${FLEXLAB_SOURCE_DIR}/web")
-    gtest_discover_tests(test_${layer} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+    # The server's tests pace live sessions to the wall clock: they run alone.
+    set(serial FALSE)
+    if(layer STREQUAL "server")
+      set(serial TRUE)
+    endif()
+    gtest_discover_tests(test_${layer} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RUN_SERIAL ${serial})
   endif()
 endforeach()
 # The live server's load test: timing-sensitive, so it runs alone (RUN_SERIAL).

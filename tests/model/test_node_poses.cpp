@@ -14,30 +14,7 @@
 #include "model/node_poses.h"
 #include "test_support.h"
 
-// ------------------------------------------------------------ malloc counting
-// As in tests/control/test_kalman.cpp: interposes malloc (glibc, not under ASan).
-#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
-#if defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define FLEXLAB_NO_MALLOC_COUNT
-#endif
-#endif
-#else
-#define FLEXLAB_NO_MALLOC_COUNT
-#endif
-
-namespace {
-volatile bool g_count_mallocs = false;
-volatile long g_mallocs = 0;
-}  // namespace
-
-#ifndef FLEXLAB_NO_MALLOC_COUNT
-extern "C" void* __libc_malloc(std::size_t size);
-extern "C" void* malloc(std::size_t size) noexcept {
-  if (g_count_mallocs) g_mallocs = g_mallocs + 1;
-  return __libc_malloc(size);
-}
-#endif
+#include "../malloc_counter.h"
 
 using namespace flexlab;
 

@@ -167,7 +167,7 @@ TEST(WsProtocol, SessionsOverRest) {
   EXPECT_EQ(csv.status, 200u);
   EXPECT_EQ(csv.body.rfind("t,true.du7", 0), 0u);
   EXPECT_EQ(request(s.port, http::verb::get, "/api/sessions").json().size(), 1u);
-  EXPECT_EQ(request(s.port, http::verb::post, "/api/sessions", R"({"preset": "nope"})").json()["field"], "preset");
+  EXPECT_EQ(request(s.port, http::verb::post, "/api/sessions", R"({"preset": "nope"})").json()["field"], "body.preset");
   EXPECT_EQ(request(s.port, http::verb::post, "/api/sessions", R"({"speed": "fast"})").json()["field"], "body.speed");
   EXPECT_EQ(request(s.port, http::verb::delete_, "/api/sessions/" + id, "", {{"X-Control-Key", key}}).status, 200u);
   EXPECT_EQ(request(s.port, http::verb::get, "/api/sessions/" + id).status, 404u);
