@@ -45,6 +45,15 @@ TEST(BadInput, EachGetsItsErrorAndNothingElseIsDisturbed) {
     }
   });
 
+  struct JoinAtExit {  // the watcher ends even when an assertion below throws
+    std::atomic<bool>& done;
+    std::thread& t;
+    ~JoinAtExit() {
+      done = true;
+      if (t.joinable()) t.join();
+    }
+  } join_at_exit{done, watcher};
+
   {  // WebSocket commands to A: each answered by an error naming the field.
     WsClient ws(s.port, a["ws"].get<std::string>());
     ws.read_json("layout");
@@ -70,7 +79,8 @@ TEST(BadInput, EachGetsItsErrorAndNothingElseIsDisturbed) {
     };
     for (const auto& [text, field] : cases) {
       ws.send(text);
-      const json e = ws.read_json("error");
+      json e;
+      ASSERT_NO_THROW(e = ws.read_json("error")) << text;
       EXPECT_EQ(e["field"], field) << text << " → " << e.dump();
     }
     // An oversize message closes this connection (1009), nothing else.
@@ -83,7 +93,7 @@ TEST(BadInput, EachGetsItsErrorAndNothingElseIsDisturbed) {
   const std::string cmds = "/api/sessions/" + id + "/commands";
   EXPECT_EQ(request(s.port, http::verb::post, cmds, R"({"cmd": "pause"})").status, 403u);  // no key
   EXPECT_EQ(request(s.port, http::verb::post, cmds, "{oops", {{"X-Control-Key", key}}).status, 400u);
-  EXPECT_EQ(request(s.port, http::verb::post, "/api/sessions", std::string(2 << 20, 'x')).status, 413u);
+  EXPECT_EQ(request(s.port, http::verb::post, "/api/sessions", std::string((1 << 20) + 1024, 'x')).status, 413u);
   EXPECT_EQ(request(s.port, http::verb::post, "/api/sessions", R"({"speed": 1e400})").json()["field"], "body");
   EXPECT_EQ(request(s.port, http::verb::get, "/../../etc/passwd").status, 400u);
   EXPECT_EQ(request(s.port, http::verb::get, "/api/nowhere").status, 404u);
