@@ -311,6 +311,7 @@ json LiveSession::execute(const SessionCommand& c) {
     }
     {
       std::lock_guard<std::mutex> lock(mu_);
+      if (!pending_plant_) overrides_in_force_ = plant_overrides_;
       pending_plant_ = std::move(plant);
       plant_overrides_ = o;
     }
@@ -408,6 +409,7 @@ void LiveSession::run_thread() {
           run_->run.rig->replace_plant(std::move(pending_plant_));
         } catch (const std::exception& e) {
           error_ = std::string("set_plant: ") + e.what();
+          plant_overrides_ = overrides_in_force_;  // the status tells what runs
           changed();
         }
         pending_plant_.reset();

@@ -201,15 +201,25 @@ HttpReply sessions_api(const std::string& method, const std::string& path, const
     if (method != "POST") return error_reply(405, "method not allowed", "method", "use POST");
     allow_only(q, {"control"});
     if (!s->allow_command()) return error_reply(429, "rate limited", "", "too many commands to this session");
+    // The same ack and error messages as over the WebSocket (docs/protocol.md).
+    auto refused = [](const CommandError& e, std::optional<long long> id) {
+      json err = {{"type", "error"}, {"error", "bad command"}, {"field", e.field}, {"detail", e.detail}};
+      if (id) err["id"] = *id;
+      return json_reply(400, err);
+    };
+    SessionCommand c;
+    try {
+      c = parse_session_command(std::string_view(body), s->limits());
+    } catch (const CommandError& e) {
+      return refused(e, e.id);
+    }
     json reply;
     try {
-      const SessionCommand c = parse_session_command(std::string_view(body), s->limits());
       reply = {{"type", "ack"}, {"cmd", c.name}, {"result", s->execute(c)}};
-      if (c.id) reply["id"] = *c.id;
     } catch (const CommandError& e) {
-      HttpReply r = error_reply(400, "bad command", e.field, e.detail);
-      return r;
+      return refused(e, c.id);
     }
+    if (c.id) reply["id"] = *c.id;
     return json_reply(200, reply);
   }
   if (sub == "/telemetry") {
