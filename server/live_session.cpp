@@ -181,7 +181,19 @@ std::string telemetry_text(const SessionRun& run, ExportFormat format) {
   std::vector<double> rows;
   Eigen::VectorXd state;
   const TelemetryRing& ring = *run.ring;
-  const TelemetryRing::ReadResult r = ring.read(0, ring.capacity(), rows, state);
+  // In chunks, so the session thread never waits long for the ring's lock.
+  std::vector<double> chunk;
+  TelemetryRing::ReadResult r = ring.read(0, kTelemetryChunkRows, chunk, state);
+  const std::uint64_t first = r.first_seq;
+  std::uint32_t total = 0;
+  while (r.rows > 0) {
+    rows.insert(rows.end(), chunk.begin(), chunk.end());
+    total += r.rows;
+    if (total >= ring.capacity()) break;
+    r = ring.read(r.first_seq + r.rows, kTelemetryChunkRows, chunk, state);
+  }
+  r.first_seq = first;
+  r.rows = total;
   const json& columns = run.layout["columns"];
   const std::size_t nc = ring.cols();
   if (format == ExportFormat::json) {

@@ -1,8 +1,8 @@
 // LiveSession: one live run — an experiment's Loop (rig + controller + scenario),
 // built by prepare_experiment as one unbounded run, stepped on the session's own
 // thread and paced to the wall clock at speed ×0.1 … ×10. Every period's row goes
-// to a TelemetryRing that clients read at their own pace; nothing a client does
-// can make this thread wait.
+// to a TelemetryRing that clients read at their own pace; a client can make this
+// thread wait only for one bounded copy under the ring's lock (telemetry_ring.h).
 //
 // Commands (execute(), from any thread, serialised among themselves) act the way
 // their cost allows: a new controller is designed on the caller's thread and handed

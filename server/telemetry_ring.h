@@ -1,8 +1,9 @@
 // TelemetryRing: the last `capacity` control-period rows of a live session, each
 // numbered by a sequence number that only grows, plus the latest true state —
 // what every WebSocket client reads from at its own pace. The Loop's thread
-// writes (SampleSink: one row copy under a short mutex, never waiting on a
-// client); clients read from their own cursor. A client whose cursor has fallen
+// writes (SampleSink: one row copy under a short mutex); clients read from their
+// own cursor, at most kTelemetryChunkRows rows per read, so the Loop's thread waits
+// at most one such copy (about 30 µs for the L-shape's 110 columns) for the lock. A client whose cursor has fallen
 // more than `capacity` rows behind has lost the rows in between and is told so.
 #pragma once
 
@@ -14,6 +15,9 @@
 #include "hardware/sample_sink.h"
 
 namespace flexlab {
+
+/// Rows a reader copies under the ring's lock at once.
+inline constexpr std::size_t kTelemetryChunkRows = 1024;
 
 class TelemetryRing : public SampleSink {
  public:

@@ -20,6 +20,8 @@
 #include <memory>
 #include <string>
 
+#include "server/telemetry_ring.h"
+
 namespace flexlab {
 
 class LiveSession;
@@ -29,7 +31,7 @@ struct WsOptions {
   double display_rate = 30.0;    // [Hz], until the client's "display" command
   double command_rate = 50.0;    // commands per second (token bucket) …
   int command_burst = 100;       // … and its burst
-  std::size_t max_frame_rows = 4096;
+  std::size_t max_frame_rows = kTelemetryChunkRows;  // one ring read per frame
   std::size_t max_queued_texts = 256;  // acks/errors/status waiting; more closes the connection
 };
 
