@@ -171,10 +171,29 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     });
   }
 
+  // Half-closes, then reads and discards what the client is still sending (at most
+  // kDrainBytes, for at most 5 s) before the socket closes: a client still writing
+  // an oversize body then reads our 413 instead of a connection reset.
   void close() {
     beast::error_code ec;
     stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
+    if (ec) return;
+    drained_ = 0;
+    stream_.expires_after(std::chrono::seconds(5));
+    drain();
   }
+
+  void drain() {
+    drain_buffer_.resize(64 * 1024);
+    stream_.async_read_some(net::buffer(drain_buffer_), [self = shared_from_this()](beast::error_code ec, std::size_t n) {
+      self->drained_ += n;
+      if (!ec && self->drained_ < kDrainBytes) self->drain();
+    });
+  }
+
+  static constexpr std::size_t kDrainBytes = 16 << 20;
+  std::vector<char> drain_buffer_;
+  std::size_t drained_ = 0;
 
   beast::tcp_stream stream_;
   beast::flat_buffer buffer_;

@@ -93,7 +93,7 @@ TEST(BadInput, EachGetsItsErrorAndNothingElseIsDisturbed) {
   const std::string cmds = "/api/sessions/" + id + "/commands";
   EXPECT_EQ(request(s.port, http::verb::post, cmds, R"({"cmd": "pause"})").status, 403u);  // no key
   EXPECT_EQ(request(s.port, http::verb::post, cmds, "{oops", {{"X-Control-Key", key}}).status, 400u);
-  EXPECT_EQ(request(s.port, http::verb::post, "/api/sessions", std::string((1 << 20) + 1024, 'x')).status, 413u);
+  EXPECT_EQ(request(s.port, http::verb::post, "/api/sessions", std::string(4 << 20, 'x')).status, 413u);
   EXPECT_EQ(request(s.port, http::verb::post, "/api/sessions", R"({"speed": 1e400})").json()["field"], "body");
   EXPECT_EQ(request(s.port, http::verb::get, "/../../etc/passwd").status, 400u);
   EXPECT_EQ(request(s.port, http::verb::get, "/api/nowhere").status, 404u);

@@ -13,6 +13,7 @@
 #include "model/json_fields.h"
 #include "model/node_poses.h"
 #include "server/live_session.h"
+#include "server/protocol.h"
 #include "server/session_manager.h"
 
 using namespace flexlab;
@@ -236,4 +237,30 @@ TEST(SessionManager, CapsSessionsAndReapsIdleOnes) {
   EXPECT_EQ(m.size(), 1u);
   EXPECT_NE(m.find(a->id()), nullptr);
   a->detach(true);
+}
+
+TEST(LiveSession, AFaultedRunReportsItsErrorAndTheOthersGoOn) {
+  // A P controller of absurd gain and torque limit: the first step of the
+  // reference asks for ~1e11 N·m and the plant's integration diverges.
+  SessionSource bad = live_preset();
+  bad.experiment["torque_limit"] = 0;
+  bad.experiment["controller"] = {{"type", "pid"}, {"measurement", "q"}, {"kp", 1e12}, {"torque_limit", 1e12}};
+  bad.experiment["scenario"]["reference"]["changes"] = json::array({{{"t", 0.01}, {"value", {1.7}}}});
+  LiveSession healthy("t8a", live_preset(), options());
+  LiveSession faulty("t8b", bad, options());
+  for (int i = 0; i < 300 && faulty.status()["state"] != "faulted"; ++i) std::this_thread::sleep_for(10ms);
+  const json st = faulty.status();
+  ASSERT_EQ(st["state"], "faulted") << st.dump();
+  EXPECT_NE(st["error"].get<std::string>().find("rig.advance_to"), std::string::npos) << st["error"];
+  EXPECT_EQ(faulty.flags(), kFrameFaulted);
+  // The other session never noticed.
+  const std::uint64_t n0 = healthy.current()->ring->next_seq();
+  std::this_thread::sleep_for(300ms);
+  EXPECT_GT(healthy.current()->ring->next_seq(), n0 + 250);
+  EXPECT_EQ(healthy.status()["state"], "running");
+  // A preset starts the faulted session again.
+  run(faulty, R"({"cmd": "preset", "name": "live_lshape"})");
+  for (int i = 0; i < 100 && faulty.status()["state"] != "running"; ++i) std::this_thread::sleep_for(10ms);
+  EXPECT_EQ(faulty.status()["state"], "running");
+  EXPECT_EQ(faulty.status()["error"], "");
 }
