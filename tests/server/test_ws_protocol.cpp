@@ -66,7 +66,9 @@ TEST(WsProtocol, StreamsEveryPeriodAndACommandChangesTheResponse) {
     first = false;
     for (std::uint32_t i = 0; i < f.header.rows; ++i) {
       const double t = f.telemetry[i * nc + it];
-      if (last_t >= 0) ASSERT_NEAR(t - last_t, 1e-3, 1e-9);
+      if (last_t >= 0) {
+        ASSERT_NEAR(t - last_t, 1e-3, 1e-9);
+      }
       last_t = t;
       q_before = f.telemetry[i * nc + iq];
     }
