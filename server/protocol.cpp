@@ -26,9 +26,10 @@ T get(const char* p, std::size_t off) {
 }  // namespace
 
 void encode_frame(const FrameHeader& h, const double* telemetry, const std::vector<NodePose>& poses,
-                  const double* state, std::string& out) {
+                  const std::vector<NodePose>& rigid_poses, const double* state, std::string& out) {
+  if (rigid_poses.size() != poses.size()) throw std::invalid_argument("encode_frame: rigid_poses and poses differ in size");
   const std::size_t nt = std::size_t{h.rows} * h.cols, np = poses.size() * 7, ns = h.state_size;
-  out.resize(kFrameHeaderBytes + 8 * (nt + np + ns));
+  out.resize(kFrameHeaderBytes + 8 * (nt + 2 * np + ns));
   char* p = out.data();
   put<std::uint32_t>(p, 0, kFrameMagic);
   put<std::uint16_t>(p, 4, static_cast<std::uint16_t>(kProtocolVersion));
@@ -46,11 +47,13 @@ void encode_frame(const FrameHeader& h, const double* telemetry, const std::vect
   std::size_t off = kFrameHeaderBytes;
   if (nt) std::memcpy(p + off, telemetry, 8 * nt);
   off += 8 * nt;
-  for (const NodePose& n : poses) {
-    const double v[7] = {n.position.x(), n.position.y(), n.position.z(), n.orientation.w(),
-                         n.orientation.x(), n.orientation.y(), n.orientation.z()};
-    std::memcpy(p + off, v, sizeof v);
-    off += sizeof v;
+  for (const auto* set : {&poses, &rigid_poses}) {
+    for (const NodePose& n : *set) {
+      const double v[7] = {n.position.x(), n.position.y(), n.position.z(), n.orientation.w(),
+                           n.orientation.x(), n.orientation.y(), n.orientation.z()};
+      std::memcpy(p + off, v, sizeof v);
+      off += sizeof v;
+    }
   }
   if (ns) std::memcpy(p + off, state, 8 * ns);
 }
@@ -74,14 +77,15 @@ DecodedFrame decode_frame(const std::string& b) {
   h.state_size = get<std::uint32_t>(p, 56);
   h.epoch = get<std::uint32_t>(p, 60);
   const std::size_t nt = std::size_t{h.rows} * h.cols, np = std::size_t{h.nodes} * 7, ns = h.state_size;
-  if (b.size() != kFrameHeaderBytes + 8 * (nt + np + ns)) throw std::invalid_argument("frame: size does not match its header");
+  if (b.size() != kFrameHeaderBytes + 8 * (nt + 2 * np + ns)) throw std::invalid_argument("frame: size does not match its header");
   auto read = [&](std::size_t off, std::size_t n, std::vector<double>& v) {
     v.resize(n);
     if (n) std::memcpy(v.data(), p + off, 8 * n);
   };
   read(kFrameHeaderBytes, nt, f.telemetry);
   read(kFrameHeaderBytes + 8 * nt, np, f.poses);
-  read(kFrameHeaderBytes + 8 * (nt + np), ns, f.state);
+  read(kFrameHeaderBytes + 8 * (nt + np), np, f.rigid_poses);
+  read(kFrameHeaderBytes + 8 * (nt + 2 * np), ns, f.state);
   return f;
 }
 

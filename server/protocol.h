@@ -19,6 +19,8 @@
 //   60     u32   layout epoch (changes on reset/preset; the layout message comes first)
 //   64     f64[R·C]   telemetry, row-major
 //   …      f64[N·7]   node poses: position x, y, z [m], orientation quaternion w, x, y, z
+//   …      f64[N·7]   the same nodes' rigid (ERLS) poses: the state with u = 0 (the
+//                     undeformed ghost; deformation exaggerated ×k = rigid + k·(pose − rigid))
 //   …      f64[S]     the true state x at t
 #pragma once
 
@@ -45,15 +47,16 @@ struct FrameHeader {
 };
 
 /// Writes one frame into `out` (resized; its capacity is reused between frames).
-/// telemetry: rows·cols values, row-major; state: state_size values.
+/// telemetry: rows·cols values, row-major; state: state_size values; rigid_poses:
+/// as many as poses.
 void encode_frame(const FrameHeader& h, const double* telemetry, const std::vector<NodePose>& poses,
-                  const double* state, std::string& out);
+                  const std::vector<NodePose>& rigid_poses, const double* state, std::string& out);
 
 /// Reads a frame (the tests' client, and a check of the layout). Throws
 /// std::invalid_argument when the bytes are not a whole frame of this version.
 struct DecodedFrame {
   FrameHeader header;
-  std::vector<double> telemetry, poses, state;
+  std::vector<double> telemetry, poses, rigid_poses, state;
 };
 DecodedFrame decode_frame(const std::string& bytes);
 

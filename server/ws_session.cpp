@@ -206,13 +206,20 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     h.lost = r.lost;
     h.state_size = static_cast<std::uint32_t>(state_.size());
     h.epoch = run_->epoch;
-    if (state_.size() == 2 * run_->run.mechanism->num_coords()) {
-      node_poses(*run_->run.mechanism, state_, pose_ws_, poses_);
+    const Mechanism& m = *run_->run.mechanism;
+    if (state_.size() == 2 * m.num_coords()) {
+      node_poses(m, state_, pose_ws_, poses_);
+      // The rigid (ERLS) pose: the same q and q̇ with every elastic DOF zero.
+      rigid_state_ = state_;
+      rigid_state_.head(m.num_free()).setZero();
+      rigid_state_.segment(m.num_coords(), m.num_free()).setZero();
+      node_poses(m, rigid_state_, pose_ws_, rigid_poses_);
     } else {
       poses_.clear();
+      rigid_poses_.clear();
     }
     h.nodes = static_cast<std::uint32_t>(poses_.size());
-    encode_frame(h, rows_.data(), poses_, state_.data(), frame_);
+    encode_frame(h, rows_.data(), poses_, rigid_poses_, state_.data(), frame_);
     frame_ready_ = true;
   }
 
@@ -254,7 +261,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   std::uint64_t cursor_ = 0, status_sent_ = 0;
   std::vector<double> rows_;
   Eigen::VectorXd state_;
-  std::vector<NodePose> poses_;
+  std::vector<NodePose> poses_, rigid_poses_;
+  Eigen::VectorXd rigid_state_;
   NodePoseWorkspace pose_ws_;
 };
 

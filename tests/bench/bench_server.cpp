@@ -213,7 +213,7 @@ void BM_ServerFrame(benchmark::State& state) {
     h.epoch = 1;
     node_poses(m, x, ws, poses);
     h.nodes = static_cast<std::uint32_t>(poses.size());
-    encode_frame(h, rows.data(), poses, x.data(), frame);
+    encode_frame(h, rows.data(), poses, poses, x.data(), frame);
     benchmark::DoNotOptimize(frame.data());
   }
   state.counters["bytes_per_frame"] = static_cast<double>(frame.size());
@@ -261,7 +261,7 @@ void BM_ServerFrameParts(benchmark::State& state) {
   h.nodes = static_cast<std::uint32_t>(poses.size());
   for (auto _ : state) {
     if (encode) {
-      encode_frame(h, rows.data(), poses, x.data(), frame);
+      encode_frame(h, rows.data(), poses, poses, x.data(), frame);
       benchmark::DoNotOptimize(frame.data());
     } else {
       node_poses(m, x, ws, poses);

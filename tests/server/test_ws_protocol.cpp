@@ -74,9 +74,17 @@ TEST(WsProtocol, StreamsEveryPeriodAndACommandChangesTheResponse) {
     }
     next = f.header.first_seq + f.header.rows;
     rows += f.header.rows;
-    // The tip pose is the arm's: 0.5 m from the motor axis in the plane, at q ≈ 90°.
+    // The tip pose is the arm's: 0.5 m from the motor axis in the plane, at q ≈ 90°;
+    // its rigid (ERLS) pose is exactly there, the deformed one a sag away.
+    ASSERT_EQ(f.rigid_poses.size(), f.poses.size());
     const double* tip = &f.poses[4 * 7];
-    EXPECT_NEAR(std::hypot(tip[0], tip[1]), 0.5, 0.01);
+    const double* rigid = &f.rigid_poses[4 * 7];
+    const double q = f.state[49];  // the last state label is q
+    EXPECT_NEAR(rigid[0], 0.5 * std::cos(q), 1e-12);
+    EXPECT_NEAR(rigid[1], 0.5 * std::sin(q), 1e-12);
+    const double sag = std::hypot(tip[0] - rigid[0], tip[1] - rigid[1], tip[2] - rigid[2]);
+    EXPECT_GT(sag, 1e-5);
+    EXPECT_LT(sag, 0.01);
   }
   EXPECT_GT(rows, 1300);
   EXPECT_GT(frames, 30);  // ~30 Hz
