@@ -49,6 +49,12 @@ add_test(NAME fuzz_session_command COMMAND ${FLEXLAB_SOURCE_DIR}/scripts/fuzz)
 set_tests_properties(fuzz_session_command PROPERTIES TIMEOUT 600
   ENVIRONMENT "FUZZ_SECONDS=60;FUZZ_OUT=${CMAKE_BINARY_DIR}/fuzz")
 
+# The dashboard in headless Chromium against a real `flexlab serve` (Playwright;
+# scripts/setup installs chromium and web/'s npm packages). Paced: runs alone.
+add_test(NAME dashboard_browser COMMAND node ${FLEXLAB_SOURCE_DIR}/tests/web/dashboard.test.mjs
+  $<TARGET_FILE:flexlab> ${FLEXLAB_SOURCE_DIR}/web ${CMAKE_BINARY_DIR}/web-test)
+set_tests_properties(dashboard_browser PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
 # The installed command itself, as a person runs it.
 add_test(NAME flexlab_cli_help COMMAND flexlab help)
 add_test(NAME flexlab_cli_bad_args COMMAND flexlab linearize --mechanism lshape)

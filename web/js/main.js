@@ -1,0 +1,244 @@
+// The dashboard: one live session per tab (or ?watch=<id> to watch someone's),
+// its mechanism in 3D, live charts, and the controls that send the protocol's
+// commands (docs/protocol.md), each answered next to its control.
+import * as THREE from "/node_modules/three/build/three.module.js";
+import { BeamView } from "./beam_view.js";
+import { LiveChart } from "./charts.js";
+import { SessionClient, createSession, frameState } from "./protocol.js";
+
+const $ = (id) => document.getElementById(id);
+const DEG = Math.PI / 180;
+const debug = (window.__flexlab = { frames: 0, rows: 0, lost: 0, status: null, layout: null, errors: [] });
+
+// ---- 3D ----
+const canvas = $("view");
+const renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
+renderer.shadowMap.enabled = true;
+const scene3 = new THREE.Scene();
+scene3.background = new THREE.Color(0xf4f5f7);
+const camera = new THREE.PerspectiveCamera(45, 1, 0.01, 20);
+scene3.add(new THREE.HemisphereLight(0xffffff, 0x666677, 1.2));
+const sun = new THREE.DirectionalLight(0xffffff, 1.5);
+sun.position.set(1, 2, 1.5);
+sun.castShadow = true;
+scene3.add(sun);
+const grid = new THREE.GridHelper(2, 20, 0xbbbbbb, 0xdddddd);
+grid.position.y = -0.1;
+scene3.add(grid);
+let view = null;
+
+// Orbit camera: drag on empty space turns, wheel zooms, about the mechanism's centre.
+const orbit = { az: 0.6, el: 0.35, r: 1.6, target: new THREE.Vector3(0, 0.25, 0.25) };
+function placeCamera() {
+  const { az, el, r, target } = orbit;
+  camera.position.set(target.x + r * Math.cos(el) * Math.sin(az), target.y + r * Math.sin(el), target.z + r * Math.cos(el) * Math.cos(az));
+  camera.lookAt(target);
+}
+function resize() {
+  const w = canvas.clientWidth, h = canvas.clientHeight;
+  renderer.setSize(w, h, false);
+  camera.aspect = w / Math.max(h, 1);
+  camera.updateProjectionMatrix();
+}
+window.addEventListener("resize", resize);
+
+// ---- session ----
+let client = null, layout = null, lastStatus = null, control = false, sessionId = "";
+const charts = [];
+
+function setConnection(state, detail) {
+  $("connection").textContent = detail ? `${state}: ${detail}` : state;
+  $("connection").className = state === "open" ? "ok" : "warn";
+}
+
+function reply(el, promise) {
+  el.textContent = "…";
+  el.className = "reply";
+  promise.then(() => { el.textContent = "✓"; el.className = "reply ok"; })
+    .catch((e) => {
+      // The detail usually starts with the field already ("spec.R: must be > 0").
+      el.textContent = !e.field || e.detail.startsWith(e.field) ? e.detail : `${e.field}: ${e.detail}`;
+      el.className = "reply error";
+    });
+  return promise;
+}
+const command = (replyId, cmd) => reply($(replyId), client.send(cmd));
+
+function onLayout(l) {
+  layout = debug.layout = l;
+  if (!view) {
+    view = new BeamView(scene3, l.scene);
+    view.exaggeration = Number($("exaggeration").value);
+  }
+  const Ts = l.Ts;
+  if (!$("u-pick").options.length) {
+    const us = l.state_labels.filter((s) => /^u\d+$/.test(s));
+    $("u-pick").replaceChildren(...us.map((u) => new Option(u, u, u === "u25", u === "u25")));
+  }
+  if (!charts.length) {
+    charts.push(new LiveChart($("chart-q"), "joint angle", [
+      { label: "q [deg]", column: "true.q", scale: 1 / DEG, stroke: "#2060c0" },
+      { label: "reference [deg]", column: "ref.0", scale: 1 / DEG, stroke: "#c04040" }], 10, Ts, "deg"));
+    charts.push(new LiveChart($("chart-tau"), "motor torque", [
+      { label: "τ [N·m]", column: "tau.0", stroke: "#208040" },
+      { label: "command [N·m]", column: "cmd.0", stroke: "#a0a0a0" }], 10, Ts, "N·m"));
+    charts.push(new LiveChart($("chart-u"), "elastic DOF", [
+      { label: $("u-pick").value, column: "true." + $("u-pick").value, scale: 1000, stroke: "#8040a0" }], 10, Ts, "mm or mrad"));
+  }
+  charts.forEach((c) => c.setLayout(l));
+  $("node").max = l.scene.nodes.length;
+  if (l.scene.tip_node) $("node").value = l.scene.tip_node;
+}
+
+function onStatus(s) {
+  lastStatus = debug.status = s;
+  $("state").textContent = s.state + (s.error ? ` — ${s.error}` : "");
+  $("state").className = s.state === "running" ? "ok" : s.state === "paused" ? "" : "error";
+  $("speed").value = String(s.speed);
+  if (document.activeElement !== $("spec")) $("spec").value = JSON.stringify(s.controller, null, 1);
+}
+
+function onFrame(f, l) {
+  debug.frames++;
+  debug.rows += f.rows;
+  debug.lost += f.lost;
+  if (f.stateSize) debug.q = f.state[f.stateSize - 1];  // q is the last state label
+  if (!l || !view) return;
+  if (f.nodes) view.update(f.poses, f.rigidPoses);
+  charts.forEach((c) => c.push(f));
+  $("clock").textContent = `t = ${f.t.toFixed(3)} s · ×${f.realTimeFactor.toFixed(2)} real time · ${frameState(f.flags)}`;
+  if (f.rows) {
+    const last = (f.rows - 1) * f.cols, cols = l.columns;
+    const node = f.telemetry[last + cols.indexOf("live.node")];
+    const fx = f.telemetry[last + cols.indexOf("live.fx")], fy = f.telemetry[last + cols.indexOf("live.fy")], fz = f.telemetry[last + cols.indexOf("live.fz")];
+    view.showForce(node, fx, fy, fz);
+    $("force-now").textContent = node ? `${Math.hypot(fx, fy, fz).toFixed(2)} N on node ${node}` : "no force";
+  }
+}
+
+async function start() {
+  const params = new URLSearchParams(location.search);
+  let path;
+  if (params.get("watch")) {
+    sessionId = params.get("watch");
+    path = `/ws/sessions/${encodeURIComponent(sessionId)}`;
+    $("share").textContent = "watching (read-only)";
+  } else {
+    const s = await createSession({ preset: params.get("preset") || "live_lshape" });
+    path = s.ws;
+    sessionId = s.id;
+    control = true;
+    const link = `${location.origin}/?watch=${s.id}`;
+    $("share").href = link;
+    $("share").textContent = "share (watch) link";
+  }
+  document.body.classList.toggle("watching", !control);
+  client = new SessionClient(path, {
+    onConnection: setConnection, onLayout, onStatus, onFrame,
+    onLag: (m) => { $("lag").textContent = `lagged: ${m.lost} samples not received`; },
+  });
+}
+
+// ---- controls ----
+$("ref").addEventListener("change", () => {
+  $("ref-value").textContent = `${$("ref").value}°`;
+  command("ref-reply", { cmd: "set_reference", value: Number($("ref").value) * DEG, ramp: 0 });
+});
+for (const [id, delta] of [["ref-minus", -5], ["ref-plus", 5]]) {
+  $(id).addEventListener("click", () => {
+    $("ref").value = String(Number($("ref").value) + delta);
+    $("ref").dispatchEvent(new Event("change"));
+  });
+}
+$("pause").addEventListener("click", () => command("run-reply", { cmd: lastStatus?.state === "paused" ? "resume" : "pause" }));
+$("reset").addEventListener("click", () => command("run-reply", { cmd: "reset" }));
+$("step").addEventListener("click", () => command("run-reply", { cmd: "step", count: 10 }));
+$("speed").addEventListener("change", () => command("run-reply", { cmd: "speed", value: Number($("speed").value) }));
+$("apply-spec").addEventListener("click", () => {
+  let spec;
+  try { spec = JSON.parse($("spec").value); } catch (e) { $("spec-reply").textContent = `not JSON: ${e.message}`; $("spec-reply").className = "reply error"; return; }
+  command("spec-reply", { cmd: "set_controller", spec });
+});
+$("apply-plant").addEventListener("click", () => command("plant-reply", { cmd: "set_plant", overrides: {
+  E_scale: Number($("E").value), rho_scale: Number($("rho").value), zero_gravity: !$("gravity").checked } }));
+$("apply-force").addEventListener("click", () => command("force-reply", { cmd: "apply_force", node: Number($("node").value),
+  force: [Number($("fx").value), Number($("fy").value), Number($("fz").value)], duration: Number($("duration").value) }));
+$("exaggeration").addEventListener("input", () => {
+  $("exaggeration-value").textContent = `×${$("exaggeration").value}`;
+  if (view) view.exaggeration = Number($("exaggeration").value);
+});
+$("freeze").addEventListener("click", () => { charts.forEach((c) => { c.frozen = !c.frozen; }); });
+$("u-pick").addEventListener("change", () => {
+  const c = charts[2];
+  c.series[0].column = "true." + $("u-pick").value;
+  c.plot.setSeries(1, { label: $("u-pick").value });
+  if (layout) c.setLayout(layout);
+});
+$("png").addEventListener("click", () => {
+  const a = document.createElement("a");
+  a.href = canvas.toDataURL("image/png");
+  a.download = "flexlab-view.png";
+  a.click();
+});
+$("csv").addEventListener("click", () => window.open(`/api/sessions/${encodeURIComponent(sessionId)}/telemetry?format=csv`));
+
+// Drag a node: a spring pull towards the mouse (MuJoCo-style), released on mouse up.
+const ray = new THREE.Raycaster(), mouse = new THREE.Vector2(), plane = new THREE.Plane(), hit = new THREE.Vector3();
+let drag = null, turning = null, lastSent = 0;
+function toMouse(ev) {
+  const r = canvas.getBoundingClientRect();
+  mouse.set(((ev.clientX - r.left) / r.width) * 2 - 1, -((ev.clientY - r.top) / r.height) * 2 + 1);
+  ray.setFromCamera(mouse, camera);
+}
+canvas.addEventListener("pointerdown", (ev) => {
+  toMouse(ev);
+  const hits = view ? ray.intersectObjects(view.bars.map((b) => b.mesh)) : [];
+  if (hits.length && control) {
+    let best = 0, bestD = Infinity;
+    for (let i = 0; i < view.nodes; i++) {
+      const dd = view.nodePosition(i).distanceTo(hits[0].point);
+      if (dd < bestD && !layout.scene.nodes[i].fixed) { best = i; bestD = dd; }
+    }
+    drag = { node: best + 1 };
+    plane.setFromNormalAndCoplanarPoint(camera.getWorldDirection(new THREE.Vector3()), view.nodePosition(best));
+  } else {
+    turning = { x: ev.clientX, y: ev.clientY, az: orbit.az, el: orbit.el };
+  }
+  canvas.setPointerCapture(ev.pointerId);
+});
+canvas.addEventListener("pointermove", (ev) => {
+  if (turning) {
+    orbit.az = turning.az - (ev.clientX - turning.x) * 0.01;
+    orbit.el = Math.max(-1.4, Math.min(1.4, turning.el + (ev.clientY - turning.y) * 0.01));
+    placeCamera();
+  } else if (drag && performance.now() - lastSent > 50) {
+    toMouse(ev);
+    if (ray.ray.intersectPlane(plane, hit)) {
+      lastSent = performance.now();
+      client.send({ cmd: "spring_pull", node: drag.node, target: [hit.x, hit.y, hit.z], stiffness: Number($("stiffness").value), damping: 2 })
+        .catch((e) => { $("force-reply").textContent = `${e.field}: ${e.detail}`; });
+    }
+  }
+});
+canvas.addEventListener("pointerup", () => {
+  if (drag) client.send({ cmd: "release" }).catch(() => {});
+  drag = null;
+  turning = null;
+});
+canvas.addEventListener("wheel", (ev) => {
+  ev.preventDefault();
+  orbit.r = Math.max(0.3, Math.min(6, orbit.r * Math.exp(ev.deltaY * 0.001)));
+  placeCamera();
+}, { passive: false });
+
+function render() {
+  charts.forEach((c) => c.draw());
+  renderer.render(scene3, camera);
+  requestAnimationFrame(render);
+}
+
+window.addEventListener("error", (e) => debug.errors.push(String(e.message)));
+resize();
+placeCamera();
+render();
+start().catch((e) => { setConnection("failed", e.message); debug.errors.push(e.message); });

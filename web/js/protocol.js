@@ -1,0 +1,161 @@
+// The live-session protocol, version 1, as docs/protocol.md states it: the binary
+// frame, the JSON messages, the REST calls that create and command a session.
+// Nothing here guesses: every offset and field is the document's.
+
+export const PROTOCOL = 1;
+export const FRAME_MAGIC = 0x464c5846;
+const HEADER = 64;
+export const FLAG = { running: 1, paused: 2, faulted: 4, stopped: 8 };
+
+/** Decodes a binary frame (docs/protocol.md §3.4) into views on the same buffer. */
+export function decodeFrame(buf) {
+  const dv = new DataView(buf);
+  if (buf.byteLength < HEADER) throw new Error("frame shorter than its header");
+  if (dv.getUint32(0, true) !== FRAME_MAGIC) throw new Error("not a FlexLab frame");
+  if (dv.getUint16(4, true) !== PROTOCOL) throw new Error(`frame of protocol ${dv.getUint16(4, true)}`);
+  if (dv.getUint16(6, true) !== 1) throw new Error("not a frame message");
+  const f = {
+    firstSeq: Number(dv.getBigUint64(8, true)),
+    rows: dv.getUint32(16, true),
+    cols: dv.getUint32(20, true),
+    nodes: dv.getUint32(24, true),
+    flags: dv.getUint32(28, true),
+    t: dv.getFloat64(32, true),
+    realTimeFactor: dv.getFloat64(40, true),
+    lost: Number(dv.getBigUint64(48, true)),
+    stateSize: dv.getUint32(56, true),
+    epoch: dv.getUint32(60, true),
+  };
+  const nt = f.rows * f.cols, np = f.nodes * 7;
+  if (buf.byteLength !== HEADER + 8 * (nt + 2 * np + f.stateSize)) throw new Error("frame size does not match its header");
+  f.telemetry = new Float64Array(buf, HEADER, nt);
+  f.poses = new Float64Array(buf, HEADER + 8 * nt, np);
+  f.rigidPoses = new Float64Array(buf, HEADER + 8 * (nt + np), np);
+  f.state = new Float64Array(buf, HEADER + 8 * (nt + 2 * np), f.stateSize);
+  return f;
+}
+
+/** The state a frame's flags name. */
+export function frameState(flags) {
+  if (flags & FLAG.stopped) return "stopped";
+  if (flags & FLAG.faulted) return "faulted";
+  if (flags & FLAG.paused) return "paused";
+  return "running";
+}
+
+async function rest(method, path, body, key) {
+  const headers = { "Content-Type": "application/json" };
+  if (key) headers["X-Control-Key"] = key;
+  const res = await fetch(path, { method, headers, body: body === undefined ? undefined : JSON.stringify(body) });
+  const text = await res.text();
+  const json = text ? JSON.parse(text) : {};
+  if (!res.ok) {
+    const e = new Error(json.detail || `${res.status}`);
+    Object.assign(e, { status: res.status, field: json.field, reply: json });
+    throw e;
+  }
+  return json;
+}
+
+/** POST /api/sessions: {id, control_key, ws, watch, status}. */
+export const createSession = (body = {}) => rest("POST", "/api/sessions", body);
+/** GET /api/sessions/{id}: its status and layout. */
+export const sessionStatus = (id) => rest("GET", `/api/sessions/${encodeURIComponent(id)}`);
+
+/**
+ * One WebSocket connection to a session, reconnecting with back-off when it drops.
+ * handlers: onHello, onLayout, onStatus, onFrame(frame, layout), onLag, onConnection(state, detail).
+ * send(cmd) resolves with the ack's result or rejects with {field, detail}.
+ */
+export class SessionClient {
+  constructor(path, handlers) {
+    this.path = path;
+    this.h = handlers;
+    this.layouts = new Map();
+    this.pending = new Map();
+    this.nextId = 1;
+    this.closed = false;
+    this.retry = 250;
+    this.connect();
+  }
+
+  connect() {
+    const proto = location.protocol === "https:" ? "wss:" : "ws:";
+    const ws = new WebSocket(`${proto}//${location.host}${this.path}`);
+    ws.binaryType = "arraybuffer";
+    this.ws = ws;
+    this.h.onConnection?.("connecting");
+    ws.onopen = () => {
+      this.retry = 250;
+      this.h.onConnection?.("open");
+    };
+    ws.onmessage = (ev) => this.receive(ev.data);
+    ws.onclose = (ev) => {
+      for (const [, p] of this.pending) p.reject({ field: "", detail: "connection closed" });
+      this.pending.clear();
+      if (this.closed || ev.code === 1001) {
+        this.h.onConnection?.("closed", ev.reason || "session ended");
+        return;
+      }
+      this.h.onConnection?.("reconnecting", `closed (${ev.code}); retrying in ${this.retry} ms`);
+      setTimeout(() => this.connect(), this.retry);
+      this.retry = Math.min(this.retry * 2, 5000);
+    };
+  }
+
+  receive(data) {
+    if (typeof data !== "string") {
+      const f = decodeFrame(data);
+      this.h.onFrame?.(f, this.layouts.get(f.epoch));
+      return;
+    }
+    const m = JSON.parse(data);
+    switch (m.type) {
+      case "hello":
+        if (m.protocol !== PROTOCOL) {
+          this.closed = true;
+          this.ws.close(4000, "unsupported protocol");
+          this.h.onConnection?.("closed", `the server speaks protocol ${m.protocol}, this page ${PROTOCOL}`);
+          return;
+        }
+        this.h.onHello?.(m);
+        break;
+      case "layout":
+        this.layouts.set(m.epoch, m);
+        this.h.onLayout?.(m);
+        break;
+      case "status":
+        this.h.onStatus?.(m);
+        break;
+      case "lag":
+        this.h.onLag?.(m);
+        break;
+      case "ack":
+      case "error": {
+        const p = this.pending.get(m.id);
+        if (!p) break;
+        this.pending.delete(m.id);
+        if (m.type === "ack") p.resolve(m.result);
+        else p.reject({ field: m.field, detail: m.detail });
+        break;
+      }
+    }
+  }
+
+  send(command) {
+    return new Promise((resolve, reject) => {
+      if (!this.ws || this.ws.readyState !== WebSocket.OPEN) {
+        reject({ field: "", detail: "not connected" });
+        return;
+      }
+      const id = this.nextId++;
+      this.pending.set(id, { resolve, reject });
+      this.ws.send(JSON.stringify({ ...command, id }));
+    });
+  }
+
+  close() {
+    this.closed = true;
+    this.ws?.close();
+  }
+}
