@@ -61,10 +61,14 @@ try {
   await until(() => document.querySelector("#ref-reply").textContent === "✓");
   await until(() => Math.abs(window.__flexlab.q - 100 * Math.PI / 180) < 0.005, null, 20000);
 
-  // A bad controller spec: the server's error, with its field, next to the control.
-  await page.fill("#spec", JSON.stringify({ type: "lqr", weights: { u: 1e7, du: 1, q: 2e5, dq: 10 }, R: -1 }));
-  await page.click("#apply-spec");
-  await until(() => document.querySelector("#spec-reply").textContent.startsWith("spec.R"));
+  // The controller form: R = −1 is refused, and the error sits next to R.
+  await page.fill('#controller input[data-path="R"]', "-1");
+  await page.click("#controller button.apply");
+  await until(() => document.querySelector('#controller input[data-path="R"]').nextSibling.textContent.includes("must be > 0"));
+  // A PID from the form runs: the status reports it.
+  await page.selectOption("#controller select", "pid");
+  await page.click("#controller button.apply");
+  await until(() => window.__flexlab.status?.controller?.type === "pid");
 
   // Pause; a watcher sees the same session, paused, and may not command it.
   await page.click("#pause");

@@ -4,6 +4,7 @@
 import * as THREE from "/node_modules/three/build/three.module.js";
 import { BeamView } from "./beam_view.js";
 import { LiveChart } from "./charts.js";
+import { ControllerForm } from "./controller_form.js";
 import { SessionClient, createSession, frameState } from "./protocol.js";
 
 const $ = (id) => document.getElementById(id);
@@ -43,7 +44,7 @@ function resize() {
 window.addEventListener("resize", resize);
 
 // ---- session ----
-let client = null, layout = null, lastStatus = null, control = false, sessionId = "";
+let client = null, layout = null, lastStatus = null, control = false, sessionId = "", form = null;
 const charts = [];
 
 function setConnection(state, detail) {
@@ -96,6 +97,7 @@ function onStatus(s) {
   $("state").className = s.state === "running" ? "ok" : s.state === "paused" ? "" : "error";
   $("speed").value = String(s.speed);
   if (document.activeElement !== $("spec")) $("spec").value = JSON.stringify(s.controller, null, 1);
+  form?.show(s.controller);
 }
 
 function onFrame(f, l) {
@@ -137,6 +139,7 @@ async function start() {
     onConnection: setConnection, onLayout, onStatus, onFrame,
     onLag: (m) => { $("lag").textContent = `lagged: ${m.lost} samples not received`; },
   });
+  form = new ControllerForm($("controller"), (c) => client.send(c));
 }
 
 // ---- controls ----

@@ -1,0 +1,95 @@
+// The controller editor: pick a law, edit its parameters in number fields, apply
+// live (a set_controller command with the whole spec, hardware/controller_design.h),
+// and see the server's answer next to the field it names ("spec.weights.q").
+// Each law starts from a spec that designs for the live L-shape (full-state rig, 1 kHz).
+
+const DEFAULTS = {
+  lqr: { type: "lqr", discrete: true, weights: { u: 1e7, du: 1, q: 2e5, dq: 10 }, R: 1, torque_limit: 20 },
+  pid: { type: "pid", measurement: "q", kp: 39, ki: 25, kd: 3.5, n: 10, tf: 0.05, bias: "equilibrium", torque_limit: 20 },
+  mpc: { type: "mpc", Hp: 200, Hc: 20, outputs: ["q", "u12"], Q: [1e3, 1e7], R1: 10, R2: 0,
+         torque_bounds: { min: -8, max: 8, about: "equilibrium" }, estimator: "none" },
+  open_loop: { type: "open_loop", torque: "equilibrium" },
+};
+
+// The fields shown per law: [path in the spec, label with unit].
+const FIELDS = {
+  lqr: [["weights.u", "Q on u (elastic) [1/m²]"], ["weights.du", "Q on u̇"], ["weights.q", "Q on q [1/rad²]"],
+        ["weights.dq", "Q on q̇"], ["R", "R [1/(N·m)²]"], ["torque_limit", "torque limit [N·m]"]],
+  pid: [["kp", "kp [N·m/rad]"], ["ki", "ki [N·m/(rad·s)]"], ["kd", "kd [N·m·s/rad]"], ["n", "derivative filter N"],
+        ["torque_limit", "torque limit [N·m]"]],
+  mpc: [["Hp", "Hp (periods)"], ["Hc", "Hc (periods)"], ["Q.0", "Q on q"], ["Q.1", "Q on u12"], ["R1", "R1 (torque)"],
+        ["R2", "R2 (torque − target)"], ["torque_bounds.min", "τ min − τ_e [N·m]"], ["torque_bounds.max", "τ max − τ_e [N·m]"]],
+  open_loop: [],
+};
+
+const get = (o, path) => path.split(".").reduce((v, k) => (v == null ? v : v[k]), o);
+function set(o, path, value) {
+  const keys = path.split(".");
+  let v = o;
+  for (const k of keys.slice(0, -1)) v = v[k];
+  v[keys[keys.length - 1]] = value;
+}
+
+export class ControllerForm {
+  /** root: the fieldset element; send(cmd) → Promise (SessionClient.send). */
+  constructor(root, send) {
+    this.root = root;
+    this.send = send;
+    this.type = root.querySelector("select");
+    this.fields = root.querySelector(".fields");
+    this.reply = root.querySelector(".reply");
+    this.specs = structuredClone(DEFAULTS);
+    this.type.replaceChildren(...Object.keys(DEFAULTS).map((t) => new Option(t, t)));
+    this.type.addEventListener("change", () => this.render());
+    root.querySelector("button.apply").addEventListener("click", () => this.apply());
+    this.render();
+  }
+
+  /** The running controller (from a status message): shown unless being edited. */
+  show(spec) {
+    if (!spec || !DEFAULTS[spec.type] || this.root.contains(document.activeElement)) return;
+    this.specs[spec.type] = structuredClone(spec);
+    if (this.type.value !== spec.type) this.type.value = spec.type;
+    this.render();
+  }
+
+  render() {
+    const t = this.type.value, spec = this.specs[t];
+    this.fields.replaceChildren(...FIELDS[t].map(([path, label]) => {
+      const row = document.createElement("label");
+      const input = Object.assign(document.createElement("input"), { type: "number", step: "any" });
+      input.dataset.path = path;
+      input.value = String(get(spec, path) ?? "");
+      const note = Object.assign(document.createElement("span"), { className: "reply" });
+      row.append(label + " ", input, note);
+      return row;
+    }));
+  }
+
+  apply() {
+    const t = this.type.value;
+    const spec = structuredClone(this.specs[t]);
+    for (const input of this.fields.querySelectorAll("input")) {
+      input.nextSibling.textContent = "";
+      if (input.value !== "") set(spec, input.dataset.path, Number(input.value));
+    }
+    this.reply.textContent = "…";
+    this.reply.className = "reply";
+    this.send({ cmd: "set_controller", spec }).then(() => {
+      this.specs[t] = spec;
+      this.reply.textContent = "✓ running";
+      this.reply.className = "reply ok";
+    }).catch((e) => {
+      // "spec.weights.q" → the field for "weights.q" (arrays: "spec.Q[1]" → "Q.1").
+      const path = (e.field || "").replace(/^spec\.?/, "").replace(/\[(\d+)\]/g, ".$1");
+      const input = [...this.fields.querySelectorAll("input")].find((i) => i.dataset.path === path);
+      const target = input ? input.nextSibling : this.reply;
+      target.textContent = e.detail;
+      target.className = "reply error";
+      if (input) {
+        this.reply.textContent = "refused";
+        this.reply.className = "reply error";
+      }
+    });
+  }
+}
