@@ -70,6 +70,15 @@ try {
   await page.click("#controller button.apply");
   await until(() => window.__flexlab.status?.controller?.type === "pid");
 
+  // Mode shapes: loaded at the present angle, one animated; its frequency is the server's.
+  await page.click("#load-modes");
+  await until(() => document.querySelector("#mode").options.length > 5);
+  await page.selectOption("#mode", "3");
+  await until(() => window.__flexlab.mode > 1);
+  await new Promise((r) => setTimeout(r, 250));  // a quarter period: the mode at its largest
+  await page.screenshot({ path: `${outDir}/dashboard-mode.png` });
+  await page.selectOption("#mode", "");
+
   // Pause; a watcher sees the same session, paused, and may not command it.
   await page.click("#pause");
   await until(() => window.__flexlab.status?.state === "paused");

@@ -149,10 +149,9 @@ export class BeamView {
   /** Node (0-based) position as drawn now. */
   nodePosition(i) { return this.pos[i]; }
 
-  /** Draws a frame: poses and rigid poses (7 per node). */
-  update(poses, rigidPoses) {
+  /** Draws a frame: poses and rigid poses (7 per node), deformation ×k. */
+  update(poses, rigidPoses, k = this.exaggeration) {
     if (poses.length !== 7 * this.nodes) return;
-    const k = this.exaggeration;
     for (let i = 0; i < this.nodes; i++) {
       readPose(rigidPoses, i, this.rpos[i], this.rquat[i]);
       readPose(poses, i, va, qa);

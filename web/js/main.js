@@ -5,6 +5,7 @@ import * as THREE from "/node_modules/three/build/three.module.js";
 import { BeamView } from "./beam_view.js";
 import { LiveChart } from "./charts.js";
 import { ControllerForm } from "./controller_form.js";
+import { ModeAnimator } from "./modes.js";
 import { SessionClient, createSession, frameState } from "./protocol.js";
 
 const $ = (id) => document.getElementById(id);
@@ -44,7 +45,7 @@ function resize() {
 window.addEventListener("resize", resize);
 
 // ---- session ----
-let client = null, layout = null, lastStatus = null, control = false, sessionId = "", form = null;
+let client = null, layout = null, lastStatus = null, control = false, sessionId = "", form = null, modes = null;
 const charts = [];
 
 function setConnection(state, detail) {
@@ -69,6 +70,7 @@ function onLayout(l) {
   layout = debug.layout = l;
   if (!view) {
     view = new BeamView(scene3, l.scene);
+    modes = new ModeAnimator(l.scene);
     view.exaggeration = Number($("exaggeration").value);
   }
   const Ts = l.Ts;
@@ -106,7 +108,10 @@ function onFrame(f, l) {
   debug.lost += f.lost;
   if (f.stateSize) debug.q = f.state[f.stateSize - 1];  // q is the last state label
   if (!l || !view) return;
-  if (f.nodes) view.update(f.poses, f.rigidPoses);
+  const modal = f.nodes && modes ? modes.poses(f.rigidPoses, performance.now() / 1000) : null;
+  if (modal) view.update(modal, f.rigidPoses, 1);  // a mode: drawn about the rigid pose, true scale
+  else if (f.nodes) view.update(f.poses, f.rigidPoses);
+  debug.q_frame = f.stateSize ? f.state[f.stateSize - 1] : null;
   charts.forEach((c) => c.push(f));
   $("clock").textContent = `t = ${f.t.toFixed(3)} s · ×${f.realTimeFactor.toFixed(2)} real time · ${frameState(f.flags)}`;
   if (f.rows) {
@@ -169,6 +174,22 @@ $("apply-force").addEventListener("click", () => command("force-reply", { cmd: "
 $("exaggeration").addEventListener("input", () => {
   $("exaggeration-value").textContent = `×${$("exaggeration").value}`;
   if (view) view.exaggeration = Number($("exaggeration").value);
+});
+$("load-modes").addEventListener("click", async () => {
+  try {
+    const list = await modes.load(layout.mechanism, debug.q ?? Math.PI / 2);
+    $("mode").replaceChildren(new Option("none (live)", ""), ...list.map((m) =>
+      new Option(`${m.index + 1}: ${m.oscillatory ? m.frequency_hz.toFixed(2) + " Hz" : "real, " + m.eigenvalue[0].toFixed(2) + " 1/s"}`, String(m.index))));
+    $("mode-info").textContent = `${list.length} modes at q = ${((debug.q ?? Math.PI / 2) / DEG).toFixed(1)}°`;
+  } catch (e) {
+    $("mode-info").textContent = `modes: ${e.message}`;
+  }
+});
+$("mode").addEventListener("change", () => {
+  const v = $("mode").value;
+  modes.select(v === "" ? null : Number(v));
+  $("mode-info").textContent = modes.mode ? `mode ${Number(v) + 1}: ${modes.mode.frequency.toFixed(3)} Hz (animated at 1 Hz)` : "";
+  debug.mode = modes.mode ? modes.mode.frequency : null;
 });
 $("freeze").addEventListener("click", () => { charts.forEach((c) => { c.frozen = !c.frozen; }); });
 $("u-pick").addEventListener("change", () => {
