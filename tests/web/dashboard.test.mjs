@@ -4,7 +4,7 @@
 // the page logs no error. Run by CTest (tests/CMakeLists.txt):
 //   node tests/web/dashboard.test.mjs <flexlab> <web dir> <out dir>
 import { spawn } from "node:child_process";
-import { mkdirSync } from "node:fs";
+import { mkdirSync, readFileSync } from "node:fs";
 import { createRequire } from "node:module";
 import { resolve } from "node:path";
 import assert from "node:assert/strict";
@@ -56,19 +56,80 @@ try {
   assert.ok(Math.abs(d1.q - Math.PI / 2) < 0.01, `holds 90°: q = ${d1.q}`);
   assert.match(await page.textContent("#connection"), /open/);
 
-  // The reference slider: 100° → the arm goes there.
-  await page.$eval("#ref", (el) => { el.value = "100"; el.dispatchEvent(new Event("change")); });
-  await until(() => document.querySelector("#ref-reply").textContent === "✓");
-  await until(() => Math.abs(window.__flexlab.q - 100 * Math.PI / 180) < 0.005, null, 20000);
+  // The 3D view is drawn (not blank): many pixels differ from the background.
+  const drawn = await page.evaluate(() => {
+    const c = document.getElementById("view"), tmp = document.createElement("canvas");
+    tmp.width = c.width; tmp.height = c.height;
+    const g = tmp.getContext("2d");
+    g.drawImage(c, 0, 0);
+    const d = g.getImageData(0, 0, tmp.width, tmp.height).data;
+    let n = 0;
+    for (let i = 0; i < d.length; i += 4) n += Math.abs(d[i] - 0xf4) + Math.abs(d[i + 1] - 0xf5) + Math.abs(d[i + 2] - 0xf7) > 60;
+    return n / (d.length / 4);
+  });
+  assert.ok(drawn > 0.005, `3D view drawn: ${(100 * drawn).toFixed(2)} % of pixels`);
+  // The charts advance.
+  const points0 = await page.evaluate(() => window.__flexlab.chartPoints);
+  await new Promise((r) => setTimeout(r, 500));
+  assert.ok((await page.evaluate(() => window.__flexlab.chartPoints)) > points0 + 300, "charts advance");
 
-  // The controller form: R = −1 is refused, and the error sits next to R.
+  // A step from the +5° button, its 10–90 % rise time from the chart's own samples.
+  const riseTime = async () => {
+    await page.click("#ref-plus");
+    await until(() => document.querySelector("#ref-reply").textContent === "✓");
+    await new Promise((r) => setTimeout(r, 1500));
+    return page.evaluate(() => {
+      const [t, q, ref] = window.__flexlab.qSeries();
+      let k = ref.length - 1;
+      while (k > 0 && Math.abs(ref[k] - ref[k - 1]) < 1e-9) k--;
+      const from = ref[k - 1], to = ref[k], step = to - from;
+      let t10 = null, t90 = null;
+      for (let i = k; i < q.length; i++) {
+        const f = (q[i] - from) / step;
+        if (t10 === null && f >= 0.1) t10 = t[i];
+        if (t90 === null && f >= 0.9) t90 = t[i];
+      }
+      return t90 === null || t10 === null ? Infinity : t90 - t10;
+    });
+  };
+  const riseStiff = await riseTime();                 // 90° → 95°, the preset's LQR
+  await until(() => Math.abs(window.__flexlab.q - 95 * Math.PI / 180) < 0.005, null, 10000);
+  // Changing an LQR weight: Q on q 100× smaller → acked → a slower step.
+  await page.fill('#controller input[data-path="weights.q"]', "2000");
+  await page.click("#controller button.apply");
+  await until(() => document.querySelector("#controller .reply").textContent.includes("running"));
+  const riseSoft = await riseTime();                  // 95° → 100°
+  assert.ok(riseSoft > 1.5 * riseStiff, `softer q weight, slower rise: ${riseStiff} s → ${riseSoft} s`);
+  console.log(`dashboard: LQR rise time ${riseStiff.toFixed(3)} s with Q_q = 2e5, ${riseSoft.toFixed(3)} s with 2e3`);
+
+  // A bad weight: the server's error next to the field it names.
   await page.fill('#controller input[data-path="R"]', "-1");
   await page.click("#controller button.apply");
   await until(() => document.querySelector('#controller input[data-path="R"]').nextSibling.textContent.includes("must be > 0"));
-  // A PID from the form runs: the status reports it.
-  await page.selectOption("#controller select", "pid");
-  await page.click("#controller button.apply");
-  await until(() => window.__flexlab.status?.controller?.type === "pid");
+  await page.fill('#controller input[data-path="R"]', "1");
+
+  // A tip drag: a spring pull while the mouse is down, the tip bends (u25), released after.
+  const u25before = await page.evaluate(() => window.__flexlab.u25);
+  const tip = await page.evaluate(() => window.__flexlab.nodeOnScreen(window.__flexlab.layout.scene.tip_node));
+  await page.mouse.move(tip.x, tip.y);
+  await page.mouse.down();
+  for (let i = 1; i <= 10; i++) {
+    await page.mouse.move(tip.x, tip.y - 8 * i);
+    await new Promise((r) => setTimeout(r, 60));
+  }
+  await until(() => window.__flexlab.liveForce > 1);
+  await new Promise((r) => setTimeout(r, 300));
+  const u25during = await page.evaluate(() => window.__flexlab.u25);
+  await page.mouse.up();
+  await until(() => window.__flexlab.liveForce === 0);
+  assert.ok(Math.abs(u25during - u25before) > 1e-4, `the drag bends the arm: u25 ${u25before} → ${u25during} m`);
+
+  // CSV export: a file with the telemetry's columns.
+  const [download] = await Promise.all([page.waitForEvent("download"), page.click("#csv")]);
+  const csv = readFileSync(await download.path(), "utf8");
+  const header = csv.slice(0, csv.indexOf("\n")).split(",");
+  for (const c of ["t", "true.q", "true.u25", "ref.0", "tau.0", "live.fx"]) assert.ok(header.includes(c), `CSV has ${c}`);
+  assert.ok(csv.split("\n").length > 1000, "CSV has the window's rows");
 
   // Mode shapes: loaded at the present angle, one animated; its frequency is the server's.
   await page.click("#load-modes");
@@ -90,6 +151,14 @@ try {
   assert.ok(await watcher.evaluate(() => document.body.classList.contains("watching")));
 
   await page.screenshot({ path: `${outDir}/dashboard.png` });
+  // The page's own frame timing over its last 600 frames (docs/performance.md).
+  const ft = await page.evaluate(() => {
+    const a = [...window.__flexlab.frameTimes].sort((x, y) => x - y);
+    return { n: a.length, median: a[a.length >> 1], p95: a[Math.floor(0.95 * a.length)],
+             dropped: a.filter((x) => x > 1.5 * (1000 / 60)).length, render: window.__flexlab.renderMs };
+  });
+  console.log(`dashboard: frame interval median ${ft.median.toFixed(1)} ms, p95 ${ft.p95.toFixed(1)} ms, ` +
+              `${ft.dropped} of ${ft.n} frames over 25 ms; last render ${ft.render.toFixed(2)} ms`);
   assert.deepEqual(problems, [], "no errors in the pages");
   console.log(`dashboard: ${d1.frames} frames, ${d1.rows} rows, screenshot ${outDir}/dashboard.png`);
 } catch (e) {

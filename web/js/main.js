@@ -107,6 +107,7 @@ function onFrame(f, l) {
   debug.rows += f.rows;
   debug.lost += f.lost;
   if (f.stateSize) debug.q = f.state[f.stateSize - 1];  // q is the last state label
+  if (f.stateSize && l) debug.u25 = f.state[l.state_labels.indexOf("u25")];
   if (!l || !view) return;
   const modal = f.nodes && modes ? modes.poses(f.rigidPoses, performance.now() / 1000) : null;
   if (modal) view.update(modal, f.rigidPoses, 1);  // a mode: drawn about the rigid pose, true scale
@@ -119,6 +120,7 @@ function onFrame(f, l) {
     const node = f.telemetry[last + cols.indexOf("live.node")];
     const fx = f.telemetry[last + cols.indexOf("live.fx")], fy = f.telemetry[last + cols.indexOf("live.fy")], fz = f.telemetry[last + cols.indexOf("live.fz")];
     view.showForce(node, fx, fy, fz);
+    debug.liveForce = Math.hypot(fx, fy, fz);
     $("force-now").textContent = node ? `${Math.hypot(fx, fy, fz).toFixed(2)} N on node ${node}` : "no force";
   }
 }
@@ -204,7 +206,14 @@ $("png").addEventListener("click", () => {
   a.download = "flexlab-view.png";
   a.click();
 });
-$("csv").addEventListener("click", () => window.open(`/api/sessions/${encodeURIComponent(sessionId)}/telemetry?format=csv`));
+$("csv").addEventListener("click", async () => {
+  const res = await fetch(`/api/sessions/${encodeURIComponent(sessionId)}/telemetry?format=csv`);
+  const a = document.createElement("a");
+  a.href = URL.createObjectURL(await res.blob());
+  a.download = `flexlab-${sessionId}.csv`;
+  a.click();
+  setTimeout(() => URL.revokeObjectURL(a.href), 1000);
+});
 
 // Drag a node: a spring pull towards the mouse (MuJoCo-style), released on mouse up.
 const ray = new THREE.Raycaster(), mouse = new THREE.Vector2(), plane = new THREE.Plane(), hit = new THREE.Vector3();
@@ -255,14 +264,32 @@ canvas.addEventListener("wheel", (ev) => {
   placeCamera();
 }, { passive: false });
 
-function render() {
+// Frame timing of the page itself (docs/performance.md): the last 600 frame intervals.
+const frameTimes = (debug.frameTimes = []);
+let lastRender = 0;
+function render(now) {
+  if (lastRender) {
+    frameTimes.push(now - lastRender);
+    if (frameTimes.length > 600) frameTimes.shift();
+  }
+  lastRender = now;
+  const t0 = performance.now();
   charts.forEach((c) => c.draw());
   renderer.render(scene3, camera);
+  debug.renderMs = performance.now() - t0;
+  debug.chartPoints = charts.length ? charts[0].n : 0;
   requestAnimationFrame(render);
 }
+/** Where node n (1-based) is on the canvas, in page pixels (for tests and tools). */
+debug.nodeOnScreen = (n) => {
+  const p = view.nodePosition(n - 1).clone().project(camera), r = canvas.getBoundingClientRect();
+  return { x: r.left + ((p.x + 1) / 2) * r.width, y: r.top + ((1 - p.y) / 2) * r.height };
+};
+/** The chart buffers of the q chart: t, q [deg], reference [deg]. */
+debug.qSeries = () => charts[0].views().map((a) => Array.from(a));
 
 window.addEventListener("error", (e) => debug.errors.push(String(e.message)));
 resize();
 placeCamera();
-render();
+requestAnimationFrame(render);
 start().catch((e) => { setConnection("failed", e.message); debug.errors.push(e.message); });
