@@ -327,6 +327,8 @@ json openapi_document() {
       {"/api/openapi.json", {{"get", {{"summary", "this document"}, {"responses", responses("OpenAPI 3")}}}}},
       {"/api/mechanisms", {{"get", {{"summary", "the mechanisms in the config directory"},
                                     {"responses", responses("[{name, description, joints, states}]")}}}}},
+      {"/api/experiments", {{"get", {{"summary", "the experiment presets in the config directory (each can run live: POST /api/sessions {preset})"},
+                                      {"responses", responses("[{name, title, runs: [label]}]")}}}}},
       {"/api/mechanisms/{name}",
        {{"get", {{"summary", "one mechanism's config and state labels"},
                  {"parameters", json::array({path_param("name", "mechanism name, e.g. lshape")})},

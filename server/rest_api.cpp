@@ -111,6 +111,33 @@ HttpReply get_mechanisms(const ApiContext& ctx) {
   return json_reply(200, list);
 }
 
+// The presets: every config/experiments/*.json with its title and run labels
+// (variants × plants, as prepare_experiment names them), sorted by name.
+HttpReply get_experiments(const ApiContext& ctx) {
+  json list = json::array();
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(ctx.config_dir + "/experiments")) {
+    if (e.path().extension() == ".json") files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  for (const auto& p : files) {
+    try {
+      const json c = json_load_file(p.string());
+      json runs = json::array();
+      const json plants = c.value("plants", json::array({"nonlinear"}));
+      const json variants = c.value("variants", json::array({json::object()}));
+      for (const auto& v : variants) {
+        const std::string label = v.value("label", "");
+        for (const auto& k : plants) runs.push_back(label.empty() ? k.get<std::string>() : label + "_" + k.get<std::string>());
+      }
+      list.push_back({{"name", p.stem().string()}, {"title", c.value("title", "")}, {"runs", runs}});
+    } catch (const std::exception& e) {
+      list.push_back({{"name", p.stem().string()}, {"error", e.what()}});
+    }
+  }
+  return json_reply(200, list);
+}
+
 // A JSON body, refusing deep nesting before it costs anything.
 json parse_body(const std::string& body) {
   struct TooDeep {};
@@ -258,7 +285,7 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
     return guarded("body", [&] { return runs_api(method, path, parse_query(query), body, ctx); });
   }
   if (path == "/api/health" || path == "/api/version" || path == "/api/openapi.json" ||
-      path == "/api/mechanisms" || path == "/api/linearize" || path == "/api/modes" ||
+      path == "/api/mechanisms" || path == "/api/experiments" || path == "/api/linearize" || path == "/api/modes" ||
       std::regex_match(path, mm, mech_route)) {
     if (!get) return error_reply(405, "method not allowed", "method", method + " " + path + ": use GET");
   } else {
@@ -275,6 +302,10 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
       return json_reply(200, {{"name", "flexlab"}, {"version", kFlexlabVersion}, {"protocol", kProtocolVersion}});
     }
     if (path == "/api/openapi.json") return json_reply(200, openapi_document());
+    if (path == "/api/experiments") {
+      allow_only(q, {});
+      return get_experiments(ctx);
+    }
     if (path == "/api/mechanisms") {
       allow_only(q, {});
       return get_mechanisms(ctx);

@@ -6,6 +6,7 @@
 //   GET /api/version                      {"name", "version", "protocol"}
 //   GET /api/mechanisms                   [{"name", "description", "joints", "states"}]
 //   GET /api/mechanisms/{name}            the mechanism's config and its state labels
+//   GET /api/experiments                  the presets: [{"name", "title", "runs"}]
 //   GET /api/linearize?mechanism=lshape&q=90[&outputs=q,u19][&format=json|csv]
 //   GET /api/modes?mechanism=lshape&q=0[&count=10][&format=json|csv]
 //   POST /api/runs                        an experiment JSON → 202 {"id", "state"} (run_store.h)

@@ -194,8 +194,10 @@ class Reader {
     const std::string& s = v.get_ref<const std::string&>();
     if (s.empty() || s.size() > 64) fail(key, "expected 1 to 64 letters, digits, '_' or '-'");
     for (const char c : s) {
+      // Run labels may hold '+' and '.' too (variants such as "E+30_nonlinear").
+      const bool label = std::string_view(key) == "run";
       const bool ok = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
-                      c == '-';
+                      c == '-' || (label && (c == '+' || c == '.'));
       if (!ok) fail(key, "expected only letters, digits, '_' or '-', got '" + clip(s, 64) + "'");
     }
     return s;

@@ -83,10 +83,14 @@ TEST(BadInput, EachGetsItsErrorAndNothingElseIsDisturbed) {
       ASSERT_NO_THROW(e = ws.read_json("error")) << text;
       EXPECT_EQ(e["field"], field) << text << " → " << e.dump();
     }
-    // An oversize message closes this connection (1009), nothing else.
-    ws.send(std::string(100 * 1024, ' '));
+    // An oversize message closes this connection (1009), nothing else. The server may
+    // close before the client has finished sending it (then the send itself fails).
     EXPECT_THROW(
-        while (true) ws.read(), std::exception);
+        {
+          ws.send(std::string(100 * 1024, ' '));
+          while (true) ws.read();
+        },
+        std::exception);
   }
   // A's REST door.
   const std::string id = a["id"], key = a["control_key"];

@@ -122,7 +122,7 @@ TEST(OpenApiRoutes, EveryDocumentedOperationIsARouteAndNothingElseIs) {
   // Paths the document does not name are not routes.
   for (const char* path : {"/api", "/api/", "/api/nope", "/api/healthz", "/api/health/x", "/api/version/",
                            "/api/openapi", "/api/mechanisms/lshape/scene", "/api/mechanisms/", "/api/linearize/x",
-                           "/api/modes/x", "/api/sessionsX", "/api/runsX", "/api/experiments", "/api/presets",
+                           "/api/modes/x", "/api/sessionsX", "/api/runsX", "/api/experimentsX", "/api/presets",
                            "/ws/sessions/s1"}) {
     for (const char* method : {"GET", "POST"}) {
       const HttpReply r = handle_api(method, path, "", ctx);

@@ -4,12 +4,15 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <map>
 #include <fstream>
 #include <numbers>
 
 #include "model/linearize.h"
 #include "model/mechanism.h"
 #include "model/modes.h"
+#include "hardware/experiment.h"
+#include "model/json_fields.h"
 #include "server/rest_api.h"
 #include "server/static_files.h"
 
@@ -126,4 +129,27 @@ TEST(StaticFiles, ServesInsideTheRootOnly) {
     EXPECT_EQ(r.status, 400u) << bad << " → " << r.body;
   }
   EXPECT_EQ(serve_static(root.string(), "/missing.js").status, 404u);
+}
+
+// The preset list names every run the way prepare_experiment labels them: each
+// listed label builds (checked on the presets with variants, "+" included).
+TEST(RestApi, ExperimentPresetsListRunsThatBuild) {
+  const json list = body(get("/api/experiments"));
+  std::map<std::string, json> by_name;
+  for (const auto& e : list) {
+    EXPECT_FALSE(e.contains("error")) << e.dump();
+    by_name[e["name"]] = e;
+  }
+  ASSERT_TRUE(by_name.count("live_lshape"));
+  EXPECT_EQ(by_name["live_lshape"]["runs"], json::array({"nonlinear"}));
+  EXPECT_EQ(by_name["fig4_9_mpc_vs_pid"]["runs"].size(), 2u);
+  for (const char* name : {"fig4_9_mpc_vs_pid", "fig4_8_mpc_modulus"}) {
+    const json config = json_load_file(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/" + name + ".json");
+    for (const auto& label : by_name[name]["runs"]) {
+      RunOptions o;
+      o.only_run = label.get<std::string>();
+      EXPECT_NO_THROW(prepare_experiment(config, FLEXLAB_CONFIG_DIR, o)) << name << " " << label;
+    }
+  }
+  EXPECT_EQ(get("/api/experiments?x=1").status, 400u);
 }

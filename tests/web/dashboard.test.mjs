@@ -140,6 +140,10 @@ try {
   await page.screenshot({ path: `${outDir}/dashboard-mode.png` });
   await page.selectOption("#mode", "");
 
+  // An experiment preset runs live: the session reports it.
+  await page.selectOption("#preset", JSON.stringify(["fig3_2_lqr_step", "nonlinear"]));
+  await until(() => window.__flexlab.status?.preset === "fig3_2_lqr_step");
+
   // Pause; a watcher sees the same session, paused, and may not command it.
   await page.click("#pause");
   await until(() => window.__flexlab.status?.state === "paused");

@@ -147,6 +147,10 @@ async function start() {
     onLag: (m) => { $("lag").textContent = `lagged: ${m.lost} samples not received`; },
   });
   form = new ControllerForm($("controller"), (c) => client.send(c));
+  // The thesis experiments, each runnable live (GET /api/experiments).
+  const presets = await (await fetch("/api/experiments")).json();
+  $("preset").append(...presets.filter((p) => !p.error).flatMap((p) =>
+    p.runs.map((r) => new Option(`${p.name} · ${r}`, JSON.stringify([p.name, r])))));
 }
 
 // ---- controls ----
@@ -160,6 +164,11 @@ for (const [id, delta] of [["ref-minus", -5], ["ref-plus", 5]]) {
     $("ref").dispatchEvent(new Event("change"));
   });
 }
+$("preset").addEventListener("change", () => {
+  if (!$("preset").value) return;
+  const [name, run] = JSON.parse($("preset").value);
+  command("preset-reply", { cmd: "preset", name, run });
+});
 $("pause").addEventListener("click", () => command("run-reply", { cmd: lastStatus?.state === "paused" ? "resume" : "pause" }));
 $("reset").addEventListener("click", () => command("run-reply", { cmd: "reset" }));
 $("step").addEventListener("click", () => command("run-reply", { cmd: "step", count: 10 }));
