@@ -37,10 +37,12 @@ bool vec_in(const Eigen::Vector3d& v, double bound) {
   return true;
 }
 bool node_ok(int n) { return n >= 1 && n <= kLimits.num_nodes; }
-bool name_ok(const std::string& s) {
+// A preset name: [A-Za-z0-9_-]{1,64}; a run label may also hold '+' and '.'.
+bool name_ok(const std::string& s, bool label = false) {
   if (s.empty() || s.size() > 64) return false;
   for (const char c : s) {
-    if (!((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-')) {
+    if (!((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-' ||
+          (label && (c == '+' || c == '.')))) {
       return false;
     }
   }
@@ -80,7 +82,7 @@ void check_command(const SessionCommand& c) {
           "set_plant: scales");
   } else if (const auto* a = std::get_if<PresetCommand>(&c.action)) {
     check(name_ok(a->name), "preset: name");
-    check(a->run.empty() || name_ok(a->run), "preset: run");
+    check(a->run.empty() || name_ok(a->run, true), "preset: run");
   } else if (const auto* a = std::get_if<StepCommand>(&c.action)) {
     check(a->count >= 1 && a->count <= kMaxStepCount, "step: count");
   } else if (const auto* a = std::get_if<SpeedCommand>(&c.action)) {
