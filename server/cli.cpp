@@ -2,6 +2,7 @@
 #include "server/http_server.h"
 #include "server/model_export.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -36,6 +37,10 @@ const char* kUsage = R"(usage:
       Linear model about the static equilibrium: F, G, H, D, u_e, τ_e.
   flexlab modes --mechanism <name | file> --q DEG[,DEG…] [--count N] [--format json|csv]
       Eigenvalues, natural frequencies [rad/s, Hz], damping, mode shapes (u7 … q).
+  flexlab bode --mechanism <name | file> --q DEG[,DEG…] [--outputs q,u25,…] [--input tau_q]
+               [--w-min 0.1] [--w-max 1e4] [--points 400] [--format json|csv]
+      Bode data of the linear model (magnitude dB, phase deg over ω rad/s) from one
+      input to each output; JSON adds the poles of F.
   flexlab serve [--host 127.0.0.1] [--port 8080] [--web DIR] [--results DIR]
                 [--token T] [--allow-host NAME,…] [--allow-origin URL,…]
                 [--max-sessions 32] [--session-idle SECONDS]
@@ -153,6 +158,36 @@ int cmd_modes(const Args& a) {
   return 0;
 }
 
+int cmd_bode(const Args& a) {
+  const Mechanism m = mechanism_arg(a);
+  if (!a.options.count("q")) throw UsageError("--q: missing");
+  const Eigen::VectorXd q = option([&] { return angles_from_degrees(a.options.at("q"), m.num_joints(), "--q"); });
+  const std::vector<std::string> outputs = comma_list(a.options.count("outputs") ? a.options.at("outputs") : "q");
+  BodeGrid grid;
+  const auto number = [&](const char* key, double fallback) {
+    if (!a.options.count(key)) return fallback;
+    char* end = nullptr;
+    const double v = std::strtod(a.options.at(key).c_str(), &end);
+    if (*end != '\0' || end == a.options.at(key).c_str()) throw UsageError(std::string("--") + key + ": expected a number");
+    return v;
+  };
+  grid.w_min = number("w-min", grid.w_min);
+  grid.w_max = number("w-max", grid.w_max);
+  const double points = number("points", grid.points);
+  if (points != std::floor(points)) throw UsageError("--points: expected an integer");
+  grid.points = static_cast<int>(std::clamp(points, 0.0, 1e6));
+  try {
+    validate(grid);
+  } catch (const std::invalid_argument& e) {  // "w_min: …" → "--w-min: …"
+    std::string msg = e.what();
+    std::replace(msg.begin(), msg.begin() + static_cast<long>(msg.find(':')), '_', '-');
+    throw UsageError("--" + msg);
+  }
+  const ExportFormat f = option([&] { return export_format(format_of(a), "--format"); });
+  std::cout << option([&] { return bode_text(m, q, outputs, a.options.count("input") ? a.options.at("input") : "", grid, f); });
+  return 0;
+}
+
 int cmd_serve(const Args& a) {
   ServerOptions o;
   if (a.options.count("host")) o.host = a.options.at("host");
@@ -196,10 +231,12 @@ int run_cli(int argc, char** argv) {
     }
     const Args a = parse_args(argc, argv, {"out", "mechanism", "q", "outputs", "format", "count", "config-dir",
                                            "host", "port", "web", "results", "token", "allow-host",
-                                           "allow-origin", "max-sessions", "session-idle"});
+                                           "allow-origin", "max-sessions", "session-idle", "input", "w-min", "w-max",
+                                           "points"});
     if (a.command == "run") return cmd_run(a);
     if (a.command == "linearize") return cmd_linearize(a);
     if (a.command == "modes") return cmd_modes(a);
+    if (a.command == "bode") return cmd_bode(a);
     if (a.command == "serve") return cmd_serve(a);
     throw UsageError("unknown command \"" + a.command + "\"");
   } catch (const UsageError& e) {

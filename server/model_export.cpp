@@ -1,5 +1,6 @@
 #include "server/model_export.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <numbers>
@@ -7,6 +8,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "control/frequency_response.h"
+#include "control/state_space.h"
 #include "model/linearize.h"
 #include "model/modes.h"
 
@@ -131,6 +134,59 @@ std::string modes_text(const Mechanism& m, const Eigen::VectorXd& q, long count,
                           {"shape", vec(md.shape)}});
   }
   return j.dump(1) + "\n";
+}
+
+void validate(const BodeGrid& g) {
+  if (!std::isfinite(g.w_min) || g.w_min <= 0 || g.w_min > 1e7) {
+    throw std::invalid_argument("w_min: expected a frequency in (0, 1e7] rad/s");
+  }
+  if (!std::isfinite(g.w_max) || g.w_max <= g.w_min || g.w_max > 1e7) {
+    throw std::invalid_argument("w_max: expected a frequency above w_min, at most 1e7 rad/s");
+  }
+  if (g.points < 2 || g.points > 5000) throw std::invalid_argument("points: expected 2 … 5000");
+}
+
+std::string bode_text(const Mechanism& m, const Eigen::VectorXd& q, const std::vector<std::string>& outputs,
+                      const std::string& input, const BodeGrid& grid, ExportFormat f) {
+  validate(grid);
+  if (outputs.empty()) throw std::invalid_argument("outputs: at least one state label");
+  const LinearModel lm = linearize(m, q, outputs);
+  const auto in = input.empty() ? lm.input_labels.begin()
+                                : std::find(lm.input_labels.begin(), lm.input_labels.end(), input);
+  if (in == lm.input_labels.end()) throw std::invalid_argument("input: unknown input " + input);
+  const int j = static_cast<int>(in - lm.input_labels.begin());
+  const StateSpace sys = state_space(lm.F, lm.G, lm.H, lm.D);
+  const Eigen::VectorXd w = logspace(std::log10(grid.w_min), std::log10(grid.w_max), grid.points);
+  std::vector<Bode> curves;
+  for (int i = 0; i < static_cast<int>(outputs.size()); ++i) curves.push_back(bode(sys, i, j, w));
+
+  Eigen::VectorXcd poles = Eigen::EigenSolver<Eigen::MatrixXd>(lm.F, false).eigenvalues();
+  std::sort(poles.data(), poles.data() + poles.size(), [](const std::complex<double>& a, const std::complex<double>& b) {
+    return std::abs(a.imag()) != std::abs(b.imag()) ? std::abs(a.imag()) < std::abs(b.imag())
+                                                    : a.real() != b.real() ? a.real() < b.real() : a.imag() < b.imag();
+  });
+  std::ostringstream out;
+  out.precision(12);
+  if (f == ExportFormat::csv) {
+    out << "omega_rad_s";
+    for (const auto& o : outputs) out << "," << o << "_mag_db," << o << "_phase_deg";
+    out << "\n";
+    for (int k = 0; k < w.size(); ++k) {
+      out << w[k];
+      for (const Bode& b : curves) out << "," << b.magnitude_db[k] << "," << b.phase_deg[k];
+      out << "\n";
+    }
+    return out.str();
+  }
+  json j_out = {{"mechanism", m.name}, {"q_rad", vec(q)}, {"input", *in}, {"outputs", json::array()},
+                {"omega_rad_s", vec(w)}, {"poles", json::array()},
+                {"units", "omega rad/s; magnitude dB of [output unit]/[input unit]; phase deg, unwrapped"}};
+  for (std::size_t i = 0; i < outputs.size(); ++i) {
+    j_out["outputs"].push_back({{"label", outputs[i]}, {"magnitude_db", vec(curves[i].magnitude_db)},
+                                {"phase_deg", vec(curves[i].phase_deg)}});
+  }
+  for (const auto& p : poles) j_out["poles"].push_back({p.real(), p.imag()});
+  return j_out.dump(1) + "\n";
 }
 
 }  // namespace flexlab

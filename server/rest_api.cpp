@@ -1,5 +1,7 @@
 #include "server/rest_api.h"
 
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -91,14 +93,29 @@ HttpReply guarded(const std::string& field_on_model_error, F&& f) {
   }
 }
 
-HttpReply get_mechanisms(const ApiContext& ctx) {
-  json list = json::array();
+// The *.json files of a config folder, sorted by name.
+std::vector<std::filesystem::path> config_files(const std::string& dir) {
   std::vector<std::filesystem::path> files;
-  for (const auto& e : std::filesystem::directory_iterator(ctx.config_dir + "/mechanisms")) {
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
     if (e.path().extension() == ".json") files.push_back(e.path());
   }
   std::sort(files.begin(), files.end());
-  for (const auto& p : files) {
+  return files;
+}
+
+// A finite number parameter (absent: `fallback`).
+double number_param(const Query& q, const std::string& k, double fallback) {
+  const auto it = q.find(k);
+  if (it == q.end()) return fallback;
+  char* end = nullptr;
+  const double v = std::strtod(it->second.c_str(), &end);
+  if (it->second.empty() || *end != '\0' || !std::isfinite(v)) throw BadRequest{k, "expected a finite number"};
+  return v;
+}
+
+HttpReply get_mechanisms(const ApiContext& ctx) {
+  json list = json::array();
+  for (const auto& p : config_files(ctx.config_dir + "/mechanisms")) {
     try {
       const Mechanism m = load_mechanism(p.string());
       const json cfg = json_load_file(p.string());
@@ -115,12 +132,7 @@ HttpReply get_mechanisms(const ApiContext& ctx) {
 // (variants × plants, as prepare_experiment names them), sorted by name.
 HttpReply get_experiments(const ApiContext& ctx) {
   json list = json::array();
-  std::vector<std::filesystem::path> files;
-  for (const auto& e : std::filesystem::directory_iterator(ctx.config_dir + "/experiments")) {
-    if (e.path().extension() == ".json") files.push_back(e.path());
-  }
-  std::sort(files.begin(), files.end());
-  for (const auto& p : files) {
+  for (const auto& p : config_files(ctx.config_dir + "/experiments")) {
     try {
       const json c = json_load_file(p.string());
       json runs = json::array();
@@ -286,6 +298,7 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
   }
   if (path == "/api/health" || path == "/api/version" || path == "/api/openapi.json" ||
       path == "/api/mechanisms" || path == "/api/experiments" || path == "/api/linearize" || path == "/api/modes" ||
+      path == "/api/bode" ||
       std::regex_match(path, mm, mech_route)) {
     if (!get) return error_reply(405, "method not allowed", "method", method + " " + path + ": use GET");
   } else {
@@ -329,6 +342,25 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
         if (m.state_index(o) < 0) throw BadRequest{"outputs", "unknown state " + o};
       }
       return text_reply(linear_model_text(m, angles, outputs, f), f);
+    }
+    if (path == "/api/bode") {
+      allow_only(q, {"mechanism", "q", "outputs", "input", "w_min", "w_max", "points", "format"});
+      const Mechanism m = mechanism_named(ctx, mech);
+      const Eigen::VectorXd angles = angles_from_degrees(require(q, "q"), m.num_joints(), "q");
+      const ExportFormat f = export_format(q.count("format") ? q.at("format") : "json", "format");
+      const std::vector<std::string> outputs = comma_list(q.count("outputs") ? q.at("outputs") : "q");
+      if (outputs.size() > 32) throw BadRequest{"outputs", "at most 32 outputs"};
+      for (const auto& o : outputs) {
+        if (m.state_index(o) < 0) throw BadRequest{"outputs", "unknown state " + o};
+      }
+      BodeGrid grid;
+      grid.w_min = number_param(q, "w_min", grid.w_min);
+      grid.w_max = number_param(q, "w_max", grid.w_max);
+      const double points = number_param(q, "points", grid.points);
+      if (points != std::floor(points) || points < 2 || points > 5000) throw BadRequest{"points", "expected an integer 2 … 5000"};
+      grid.points = static_cast<int>(points);
+      validate(grid);
+      return text_reply(bode_text(m, angles, outputs, q.count("input") ? q.at("input") : "", grid, f), f);
     }
     allow_only(q, {"mechanism", "q", "count", "format"});
     const Mechanism m = mechanism_named(ctx, mech);

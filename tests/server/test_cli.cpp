@@ -78,6 +78,35 @@ TEST(Cli, ModesCsvHasLabelledShapes) {
   EXPECT_EQ(rows, 5);
 }
 
+// The highest resonance of τ → u25 between 20 and 1000 rad/s lies at a flexible mode's
+// damped frequency, found independently by the eigen-decomposition of `flexlab modes`.
+TEST(Cli, BodePeaksAtAFlexibleMode) {
+  const auto modes = cli({"modes", "--mechanism", "lshape", "--q", "90"});
+  ASSERT_EQ(modes.code, 0) << modes.err;
+  const auto list = nlohmann::json::parse(modes.out);
+  const auto r = cli({"bode", "--mechanism", "lshape", "--q", "90", "--outputs", "u25", "--w-min", "20",
+                      "--w-max", "1000", "--points", "5000"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  const auto& mag = j["outputs"][0]["magnitude_db"];
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < mag.size(); ++i) {
+    if (mag[i].get<double>() > mag[best].get<double>()) best = i;
+  }
+  const double w_peak = j["omega_rad_s"][best].get<double>();
+  double nearest = 0;
+  for (const auto& m : list["modes"]) {
+    const double w = std::abs(m["eigenvalue"][1].get<double>());
+    if (m["oscillatory"].get<bool>() && std::abs(w - w_peak) < std::abs(nearest - w_peak)) nearest = w;
+  }
+  EXPECT_GT(best, 0u);
+  EXPECT_LT(best, mag.size() - 1);
+  EXPECT_NEAR(w_peak, nearest, 1e-3 * nearest) << "peak at " << w_peak << " rad/s";
+  EXPECT_EQ(cli({"bode", "--mechanism", "lshape", "--q", "90", "--points", "1"}).code, 2);
+  EXPECT_NE(cli({"bode", "--mechanism", "lshape", "--q", "90", "--w-min", "-1"}).err.find("--w-min: expected"),
+            std::string::npos);
+}
+
 TEST(Cli, RunWritesLabelledCsvAndSummary) {
   const std::string dir = testing::TempDir() + "/flexlab_cli_run";
   std::filesystem::remove_all(dir);

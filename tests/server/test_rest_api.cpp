@@ -3,6 +3,8 @@
 // path traversal refused, every route in the OpenAPI document.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <map>
 #include <fstream>
@@ -68,6 +70,51 @@ TEST(RestApi, ModesAreTheModelLayersModes) {
   }
 }
 
+// τ → q of a very stiff L-shape (E ×100) at q = 90° is the rigid inverted pendulum
+// J Δq̈ = τ + k Δq: G(jω) = −1/(Jω² + k), poles ±√(k/J), with (thin bars, the
+// sections' own inertia about their axes added) J = m1 L²/3 + m2 L² + m1 w²/12 +
+// m2 (w² + t²)/12 and k = g (m1 L/2 + m2 L); m = ρ w t L, L = 0.5 m, 30 × 10 mm steel.
+TEST(RestApi, BodeOfAStiffLShapeIsTheRigidPendulum) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(testing::TempDir()) / "flexlab_bode_config";
+  fs::create_directories(dir / "mechanisms");
+  json cfg = json_load_file(std::string(FLEXLAB_CONFIG_DIR) + "/mechanisms/lshape.json");
+  cfg["materials"]["steel"]["E"] = 2e13;
+  std::ofstream(dir / "mechanisms" / "stiff.json") << cfg.dump();
+  const ApiContext ctx{dir.string()};
+  const HttpReply r = handle_api("GET", "/api/bode?mechanism=stiff&q=90&outputs=q,u25&w_min=10&w_max=20&points=3", "", ctx);
+  ASSERT_EQ(r.status, 200u) << r.body;
+  const json j = body(r);
+  const double L = 0.5, w = 0.03, t = 0.01, mass = 7850 * w * t * L, g = 9.81;
+  const double J = mass * L * L / 3 + mass * L * L + mass * w * w / 12 + mass * (w * w + t * t) / 12;
+  const double k = g * (mass * L / 2 + mass * L);
+  EXPECT_EQ(j["input"], "tau_q");
+  ASSERT_EQ(j["outputs"].size(), 2u);
+  EXPECT_EQ(j["outputs"][0]["label"], "q");
+  for (int i = 0; i < 3; ++i) {
+    const double omega = j["omega_rad_s"][i].get<double>();
+    EXPECT_NEAR(omega, 10 * std::pow(2.0, i / 2.0), 1e-9);
+    const double mag = std::pow(10.0, j["outputs"][0]["magnitude_db"][i].get<double>() / 20);
+    EXPECT_NEAR(mag * (J * omega * omega + k), 1.0, 2e-3) << "ω = " << omega;
+    EXPECT_NEAR(std::remainder(j["outputs"][0]["phase_deg"][i].get<double>() - 180.0, 360.0), 0.0, 0.1);
+  }
+  // The pendulum's real pair: the two real poles nearest zero.
+  std::vector<double> real_poles;
+  for (const auto& p : j["poles"]) {
+    if (std::abs(p[1].get<double>()) < 1e-9) real_poles.push_back(p[0].get<double>());
+  }
+  std::sort(real_poles.begin(), real_poles.end(), [](double a, double b) { return std::abs(a) < std::abs(b); });
+  ASSERT_GE(real_poles.size(), 2u);
+  EXPECT_NEAR(std::max(real_poles[0], real_poles[1]), std::sqrt(k / J), 1e-3 * std::sqrt(k / J));
+  EXPECT_NEAR(std::min(real_poles[0], real_poles[1]), -std::sqrt(k / J), 1e-3 * std::sqrt(k / J));
+  EXPECT_EQ(j["poles"].size(), 50u);
+
+  const HttpReply csv = get("/api/bode?mechanism=lshape&q=90&outputs=q,u25&format=csv");
+  ASSERT_EQ(csv.status, 200u);
+  EXPECT_EQ(csv.body.substr(0, csv.body.find('\n')), "omega_rad_s,q_mag_db,q_phase_deg,u25_mag_db,u25_phase_deg");
+  EXPECT_EQ(std::count(csv.body.begin(), csv.body.end(), '\n'), 401);  // header + the default 400 frequencies
+}
+
 TEST(RestApi, BadRequestsNameTheParameter) {
   struct Case {
     std::string target;
@@ -88,6 +135,16 @@ TEST(RestApi, BadRequestsNameTheParameter) {
       {"/api/modes?mechanism=lshape&q=0&count=-3", 400, "count"},
       {"/api/modes?mechanism=lshape&q=0&q=1", 400, "q"},
       {"/api/modes?mechanism=lshape&q=%zz", 400, "query"},
+      {"/api/bode?mechanism=lshape&q=90&w_min=0", 400, "w_min"},
+      {"/api/bode?mechanism=lshape&q=90&w_min=1&w_max=0.5", 400, "w_max"},
+      {"/api/bode?mechanism=lshape&q=90&w_max=1e300", 400, "w_max"},
+      {"/api/bode?mechanism=lshape&q=90&w_max=inf", 400, "w_max"},
+      {"/api/bode?mechanism=lshape&q=90&points=1", 400, "points"},
+      {"/api/bode?mechanism=lshape&q=90&points=1000000", 400, "points"},
+      {"/api/bode?mechanism=lshape&q=90&points=2.5", 400, "points"},
+      {"/api/bode?mechanism=lshape&q=90&input=tau_x", 400, "input"},
+      {"/api/bode?mechanism=lshape&q=90&outputs=", 400, "outputs"},
+      {"/api/bode?mechanism=lshape&q=90&outputs=u99", 400, "outputs"},
       {"/api/nowhere", 404, "path"},
   };
   for (const Case& c : cases) {
@@ -104,7 +161,7 @@ TEST(RestApi, EveryRouteIsInTheOpenApiDocument) {
   const json doc = body(get("/api/openapi.json"));
   EXPECT_EQ(doc["openapi"].get<std::string>().rfind("3.", 0), 0u);
   for (const char* p : {"/api/health", "/api/version", "/api/openapi.json", "/api/mechanisms",
-                        "/api/mechanisms/{name}", "/api/linearize", "/api/modes"}) {
+                        "/api/mechanisms/{name}", "/api/linearize", "/api/modes", "/api/bode"}) {
     EXPECT_TRUE(doc["paths"].contains(p)) << p;
   }
 }
