@@ -3,7 +3,7 @@
 //
 //   { "name", "title", "mechanism": "mechanisms/lshape.json",
 //     "mechanism_overrides": { "E_scale", "rho_scale", "length_scale", "elements_per_beam",
-//                              "zero_gravity", "zero_damping" },   design model and plant
+//                              "zero_gravity", "zero_damping", "damping_scale" },   design model and plant
 //     "plant_overrides": { … the same keys … },   the plant only (robustness: the
 //                                                 controller keeps the nominal model)
 //     "q0_deg": [90],                    start at the static equilibrium there

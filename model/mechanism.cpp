@@ -257,6 +257,8 @@ Mechanism mechanism_from_json(const json& c, const MechanismOverrides& o) {
     m.alpha = json_number(c["damping"], "alpha", P + ".damping", 0.0, 0.0);
     m.beta = json_number(c["damping"], "beta", P + ".damping", 0.0, 0.0);
   }
+  m.alpha *= o.damping_scale;
+  m.beta *= o.damping_scale;
   if (o.zero_damping) m.alpha = m.beta = 0.0;
   m.gravity = c.contains("gravity") ? json_vector3(c, "gravity", P) : Eigen::Vector3d(0, -9.81, 0);
   if (o.zero_gravity) m.gravity.setZero();
@@ -275,7 +277,7 @@ MechanismOverrides mechanism_overrides_from_json(const nlohmann::json& c, const 
   const std::string p = path + "." + key;
   if (!j.is_object()) json_error(p, "expected an object");
   static const char* known[] = {"E_scale", "rho_scale", "length_scale", "elements_per_beam",
-                                "zero_gravity", "zero_damping"};
+                                "zero_gravity", "zero_damping", "damping_scale"};
   for (auto it = j.begin(); it != j.end(); ++it) {
     if (std::find(std::begin(known), std::end(known), it.key()) == std::end(known)) {
       json_error(p + "." + it.key(), "unknown override");
@@ -287,12 +289,14 @@ MechanismOverrides mechanism_overrides_from_json(const nlohmann::json& c, const 
   o.elements_per_beam = static_cast<int>(json_integer(j, "elements_per_beam", p, o.elements_per_beam, 0, 64));
   o.zero_gravity = json_bool(j, "zero_gravity", p, o.zero_gravity);
   o.zero_damping = json_bool(j, "zero_damping", p, o.zero_damping);
+  o.damping_scale = json_number(j, "damping_scale", p, o.damping_scale, 0.0, 1e3);
   return o;
 }
 
 nlohmann::json mechanism_overrides_to_json(const MechanismOverrides& o) {
   return {{"E_scale", o.E_scale},           {"rho_scale", o.rho_scale},       {"length_scale", o.length_scale},
-          {"elements_per_beam", o.elements_per_beam}, {"zero_gravity", o.zero_gravity}, {"zero_damping", o.zero_damping}};
+          {"elements_per_beam", o.elements_per_beam}, {"zero_gravity", o.zero_gravity}, {"zero_damping", o.zero_damping},
+          {"damping_scale", o.damping_scale}};
 }
 
 }  // namespace flexlab

@@ -89,6 +89,7 @@ struct MechanismOverrides {
   int elements_per_beam = 0;      // 0: as in the config
   bool zero_gravity = false;
   bool zero_damping = false;
+  double damping_scale = 1.0;     // factor on the Rayleigh α and β (0 … 1e3)
   bool operator==(const MechanismOverrides&) const = default;
 };
 
@@ -98,12 +99,13 @@ Mechanism mechanism_from_json(const nlohmann::json& config, const MechanismOverr
 Mechanism load_mechanism(const std::string& path, const MechanismOverrides& o = {});
 
 /// Reads the overrides object c[key] (absent: `base` unchanged) on top of `base`:
-///   { "E_scale", "rho_scale", "length_scale", "elements_per_beam", "zero_gravity", "zero_damping" }
+///   { "E_scale", "rho_scale", "length_scale", "elements_per_beam", "zero_gravity", "zero_damping",
+///     "damping_scale" }
 /// Unknown keys and out-of-range values throw std::invalid_argument naming
 /// "<path>.<key>.<field>".
 MechanismOverrides mechanism_overrides_from_json(const nlohmann::json& c, const std::string& key,
                                                  const std::string& path, MechanismOverrides base = {});
-/// All six fields, as mechanism_overrides_from_json reads them.
+/// All seven fields, as mechanism_overrides_from_json reads them.
 nlohmann::json mechanism_overrides_to_json(const MechanismOverrides& o);
 
 }  // namespace flexlab

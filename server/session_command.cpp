@@ -98,7 +98,8 @@ const std::vector<CommandSpec>& command_specs() {
 
 // The overrides a live plant may change (mechanism_overrides_from_json reads
 // these and elements_per_beam, which a running session refuses).
-const char* const kPlantOverrides[] = {"E_scale", "rho_scale", "length_scale", "zero_gravity", "zero_damping"};
+const char* const kPlantOverrides[] = {"E_scale", "rho_scale", "length_scale", "zero_gravity", "zero_damping",
+                                       "damping_scale"};
 
 // Reads the fields of one command object; every error carries the command's id.
 class Reader {
@@ -286,7 +287,8 @@ SetPlantCommand parse_set_plant(const Reader& r, const json& j) {
     for (const char* p : kPlantOverrides) known = known || k == p;
     if (!known) {
       r.fail("overrides." + k,
-             "unknown override; known: E_scale, rho_scale, length_scale, zero_gravity, zero_damping");
+             "unknown override; known: E_scale, rho_scale, length_scale, zero_gravity, zero_damping, "
+             "damping_scale");
     }
   }
   SetPlantCommand c;

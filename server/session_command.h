@@ -10,7 +10,8 @@
 //   apply_force     {"node": n, "force": [N,N,N], "moment": [N·m…]?, "duration": s}
 //   spring_pull     {"node": n, "target": [m,m,m], "stiffness": N/m, "damping": N·s/m?}
 //   release         {}                           ends the spring pull
-//   set_plant       {"overrides": {E_scale, rho_scale, length_scale, zero_gravity, zero_damping}}
+//   set_plant       {"overrides": {E_scale, rho_scale, length_scale, zero_gravity, zero_damping,
+//                                  damping_scale}}
 //                   overrides required ({} = the nominal plant); elements_per_beam is refused
 //   preset          {"name": "fig3_2_lqr_step", "run": "nonlinear"?}
 //   pause | resume | reset   {}

@@ -5,6 +5,8 @@
 #include <nlohmann/json.hpp>
 
 #include "model/json_fields.h"
+#include "model/linearize.h"
+#include "model/modes.h"
 #include "test_support.h"
 
 using namespace flexlab;
@@ -82,4 +84,33 @@ TEST(MechanismConfig, BadFieldsAreNamed) {
 
 TEST(MechanismConfig, MalformedFileIsReportedWithItsName) {
   EXPECT_THROW(load_mechanism("/nonexistent.json"), std::invalid_argument);
+}
+
+// damping_scale multiplies the Rayleigh α, β: light modal damping is linear in the
+// damping matrix, so every flexible mode's ζ scales by the same factor; 0 is undamped.
+TEST(MechanismConfig, DampingScaleScalesTheModalDamping) {
+  auto modes_with = [](double scale) {
+    MechanismOverrides o;
+    o.zero_gravity = true;
+    o.damping_scale = scale;
+    return modal_analysis(linearize(mechanism_from_json(lshape_json(), o), Eigen::VectorXd::Zero(1)));
+  };
+  const auto base = modes_with(1), triple = modes_with(3), none = modes_with(0);
+  int checked = 0;
+  for (std::size_t k = 0; k < base.size(); ++k) {
+    if (!base[k].oscillatory) continue;
+    EXPECT_NEAR(triple[k].damping / base[k].damping, 3.0, 1e-3) << "mode " << k;
+    EXPECT_NEAR(none[k].damping, 0.0, 1e-9) << "mode " << k;
+    ++checked;
+  }
+  EXPECT_GE(checked, 10);
+  nlohmann::json c = {{"o", {{"damping_scale", -1}}}};
+  try {
+    mechanism_overrides_from_json(c, "o", "experiment");
+    FAIL() << "a negative damping_scale was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("experiment.o.damping_scale"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(mechanism_overrides_to_json(mechanism_overrides_from_json({{"o", {{"damping_scale", 2.5}}}}, "o", ""))
+                ["damping_scale"], 2.5);
 }
