@@ -134,18 +134,24 @@ double Recorder::value(long row, std::string_view name) const {
 void Recorder::write_csv(std::ostream& out) const {
   for (std::size_t c = 0; c < names_.size(); ++c) out << (c ? "," : "") << csv_field(names_[c]);
   out << '\n';
-  char buf[64];
+  std::vector<double> row(columns_.size());
   std::string line;
   for (long r = 0; r < rows_; ++r) {
+    for (std::size_t c = 0; c < columns_.size(); ++c) row[c] = columns_[c][static_cast<std::size_t>(r)];
     line.clear();
-    for (std::size_t c = 0; c < columns_.size(); ++c) {
-      if (c) line += ',';
-      const auto res = std::to_chars(buf, buf + sizeof buf, columns_[c][static_cast<std::size_t>(r)]);
-      line.append(buf, res.ptr);
-    }
-    line += '\n';
+    append_csv_row(line, row.data(), row.size());
     out << line;
   }
+}
+
+void append_csv_row(std::string& out, const double* row, std::size_t n) {
+  char buf[64];  // the longest shortest-form double is 24 characters
+  for (std::size_t c = 0; c < n; ++c) {
+    if (c) out += ',';
+    const auto res = std::to_chars(buf, buf + sizeof buf, row[c]);
+    out.append(buf, res.ptr);
+  }
+  out += '\n';
 }
 
 void Recorder::write_csv(const std::string& path) const {

@@ -91,4 +91,8 @@ class Recorder {
   std::vector<double> scratch_;
 };
 
+/// Appends one CSV line to `out`: the n values comma-separated, each in its
+/// shortest exact (round-trip) decimal form, then '\n' (Recorder::write_csv's rows).
+void append_csv_row(std::string& out, const double* row, std::size_t n);
+
 }  // namespace flexlab

@@ -1,23 +1,25 @@
 #include "server/access.h"
 
 #include <boost/asio/ip/address.hpp>
-#include <cstdio>
 #include <random>
 
 #include "server/static_files.h"
 
 namespace flexlab {
 
-std::string generate_token() {
+std::string random_hex(int bytes) {
+  static constexpr char digits[] = "0123456789abcdef";
   std::random_device rd;
   std::string s;
-  char buf[3];
-  for (int i = 0; i < 32; ++i) {
-    std::snprintf(buf, sizeof buf, "%02x", static_cast<unsigned>(rd() & 0xff));
-    s += buf;
+  for (int i = 0; i < bytes; ++i) {
+    const unsigned b = rd() & 0xff;
+    s += digits[b >> 4];
+    s += digits[b & 15];
   }
   return s;
 }
+
+std::string generate_token() { return random_hex(32); }
 
 bool secrets_equal(std::string_view a, std::string_view b) {
   unsigned char diff = a.size() == b.size() ? 0 : 1;

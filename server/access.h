@@ -25,6 +25,8 @@ struct AccessPolicy {
   unsigned short port = 0;                   // the server's port
 };
 
+/// Hex of `bytes` bytes from std::random_device, 2 lowercase chars per byte.
+std::string random_hex(int bytes);
 /// 32 random bytes as 64 hex digits.
 std::string generate_token();
 

@@ -1,15 +1,14 @@
 #include "server/live_session.h"
 
 #include <algorithm>
-#include <charconv>
-#include <cstdio>
 #include <filesystem>
-#include <random>
 #include <regex>
 
 #include "hardware/clock.h"
+#include "hardware/recorder.h"
 #include "hardware/retune.h"
 #include "model/json_fields.h"
+#include "server/access.h"
 #include "server/protocol.h"
 #include "server/scene_export.h"
 
@@ -49,17 +48,6 @@ class SessionClock : public Clock {
 };
 
 namespace {
-
-std::string random_hex(int bytes) {
-  std::random_device rd;
-  std::string s;
-  char buf[3];
-  for (int i = 0; i < bytes; ++i) {
-    std::snprintf(buf, sizeof buf, "%02x", static_cast<unsigned>(rd() & 0xff));
-    s += buf;
-  }
-  return s;
-}
 
 // "patch.R: must be > 0" → {"patch.R", whole message}.
 CommandError command_error(const std::string& msg, const std::string& fallback_field) {
@@ -206,15 +194,7 @@ std::string telemetry_text(const SessionRun& run, ExportFormat format) {
   std::string csv;
   for (std::size_t c = 0; c < columns.size(); ++c) csv += (c ? "," : "") + columns[c].get<std::string>();
   csv += "\n";
-  char buf[32];
-  for (std::uint32_t i = 0; i < r.rows; ++i) {
-    for (std::size_t c = 0; c < nc; ++c) {
-      if (c) csv += ',';
-      const auto res = std::to_chars(buf, buf + sizeof buf, rows[i * nc + c]);
-      csv.append(buf, res.ptr);
-    }
-    csv += "\n";
-  }
+  for (std::uint32_t i = 0; i < r.rows; ++i) append_csv_row(csv, rows.data() + i * nc, nc);
   return csv;
 }
 
@@ -484,23 +464,54 @@ std::uint32_t LiveSession::flags() const {
 }
 
 json LiveSession::status() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  // What status() reports, copied under the lock; the JSON is built after it.
+  struct Snapshot {
+    const char* state;
+    std::string error;
+    double t;
+    long samples;
+    double speed, real_time_factor;
+    std::uint32_t epoch;
+    std::string preset, run, plant;
+    json controller;
+    MechanismOverrides plant_overrides;
+    int clients;
+    long slips, overruns;
+  };
+  const Snapshot s = [this] {
+    std::lock_guard<std::mutex> lock(mu_);
+    return Snapshot{stopped_ ? "stopped" : faulted_ ? "faulted" : paused_ ? "paused" : "running",
+                    error_,
+                    t_.load(),
+                    samples_.load(),
+                    speed_,
+                    rtf_.load(),
+                    run_->epoch,
+                    source_.preset,
+                    run_->run.label,
+                    run_->run.plant_kind,
+                    controller_spec_,
+                    plant_overrides_,
+                    clients_.load(),
+                    slips_,
+                    overruns_.load()};
+  }();
   return {{"id", id_},
-          {"state", stopped_ ? "stopped" : faulted_ ? "faulted" : paused_ ? "paused" : "running"},
-          {"error", error_},
-          {"t", t_.load()},
-          {"samples", samples_.load()},
-          {"speed", speed_},
-          {"real_time_factor", rtf_.load()},
-          {"epoch", run_->epoch},
-          {"preset", source_.preset},
-          {"run", run_->run.label},
-          {"plant", run_->run.plant_kind},
-          {"controller", controller_spec_},
-          {"plant_overrides", mechanism_overrides_to_json(plant_overrides_)},
-          {"clients", clients_.load()},
-          {"slips", slips_},
-          {"overruns", overruns_.load()}};
+          {"state", s.state},
+          {"error", s.error},
+          {"t", s.t},
+          {"samples", s.samples},
+          {"speed", s.speed},
+          {"real_time_factor", s.real_time_factor},
+          {"epoch", s.epoch},
+          {"preset", s.preset},
+          {"run", s.run},
+          {"plant", s.plant},
+          {"controller", s.controller},
+          {"plant_overrides", mechanism_overrides_to_json(s.plant_overrides)},
+          {"clients", s.clients},
+          {"slips", s.slips},
+          {"overruns", s.overruns}};
 }
 
 }  // namespace flexlab

@@ -25,6 +25,23 @@ T get(const char* p, std::size_t off) {
 
 }  // namespace
 
+FrameHeader frame_header(const TelemetryRing::ReadResult& r, std::size_t cols, std::size_t nodes,
+                         std::size_t state_size, std::uint32_t flags, double real_time_factor,
+                         std::uint32_t epoch) {
+  FrameHeader h;
+  h.first_seq = r.first_seq;
+  h.rows = r.rows;
+  h.cols = static_cast<std::uint32_t>(cols);
+  h.nodes = static_cast<std::uint32_t>(nodes);
+  h.flags = flags;
+  h.t = r.t;
+  h.real_time_factor = real_time_factor;
+  h.lost = r.lost;
+  h.state_size = static_cast<std::uint32_t>(state_size);
+  h.epoch = epoch;
+  return h;
+}
+
 void encode_frame(const FrameHeader& h, const double* telemetry, const std::vector<NodePose>& poses,
                   const std::vector<NodePose>& rigid_poses, const double* state, std::string& out) {
   if (rigid_poses.size() != poses.size()) throw std::invalid_argument("encode_frame: rigid_poses and poses differ in size");

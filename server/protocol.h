@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "model/node_poses.h"
+#include "server/telemetry_ring.h"
 
 namespace flexlab {
 
@@ -45,6 +46,12 @@ struct FrameHeader {
   std::uint64_t lost = 0;
   std::uint32_t state_size = 0, epoch = 0;
 };
+
+/// The header of a frame of the rows `r` read from a ring of `cols` columns, with
+/// `nodes` node poses and a state of `state_size` values.
+FrameHeader frame_header(const TelemetryRing::ReadResult& r, std::size_t cols, std::size_t nodes,
+                         std::size_t state_size, std::uint32_t flags, double real_time_factor,
+                         std::uint32_t epoch);
 
 /// Writes one frame into `out` (resized; its capacity is reused between frames).
 /// telemetry: rows·cols values, row-major; state: state_size values; rigid_poses:

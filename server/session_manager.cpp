@@ -1,30 +1,14 @@
 #include "server/session_manager.h"
 
 #include <filesystem>
-#include <random>
 #include <regex>
 
 #include "model/json_fields.h"
+#include "server/access.h"
 
 namespace flexlab {
 
 using nlohmann::json;
-
-namespace {
-
-std::string random_hex(int bytes) {
-  std::random_device rd;
-  static const char* digits = "0123456789abcdef";
-  std::string s;
-  for (int i = 0; i < bytes; ++i) {
-    const unsigned b = rd() & 0xff;
-    s += digits[b >> 4];
-    s += digits[b & 15];
-  }
-  return s;
-}
-
-}  // namespace
 
 SessionManager::SessionManager(SessionManagerOptions options) : o_(std::move(options)) {
   if (o_.max_sessions < 1) throw std::invalid_argument("sessions.max_sessions: must be >= 1");

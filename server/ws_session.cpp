@@ -196,16 +196,6 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       texts_.push_back(json{{"type", "lag"}, {"lost", r.lost}, {"from", cursor_}, {"resumed_at", r.first_seq}}.dump());
     }
     cursor_ = r.first_seq + r.rows;
-    FrameHeader h;
-    h.first_seq = r.first_seq;
-    h.rows = r.rows;
-    h.cols = static_cast<std::uint32_t>(run_->ring->cols());
-    h.flags = live_->flags();
-    h.t = r.t;
-    h.real_time_factor = live_->real_time_factor();
-    h.lost = r.lost;
-    h.state_size = static_cast<std::uint32_t>(state_.size());
-    h.epoch = run_->epoch;
     const Mechanism& m = *run_->run.mechanism;
     if (state_.size() == 2 * m.num_coords()) {
       node_poses(m, state_, pose_ws_, poses_);
@@ -218,7 +208,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       poses_.clear();
       rigid_poses_.clear();
     }
-    h.nodes = static_cast<std::uint32_t>(poses_.size());
+    const FrameHeader h = frame_header(r, run_->ring->cols(), poses_.size(), static_cast<std::size_t>(state_.size()),
+                                       live_->flags(), live_->real_time_factor(), run_->epoch);
     encode_frame(h, rows_.data(), poses_, rigid_poses_, state_.data(), frame_);
     frame_ready_ = true;
   }

@@ -201,18 +201,9 @@ void BM_ServerFrame(benchmark::State& state) {
   const std::uint64_t from = ring.next_seq() - nrows;
   for (auto _ : state) {
     const TelemetryRing::ReadResult r = ring.read(from, nrows, rows, x);
-    FrameHeader h;
-    h.first_seq = r.first_seq;
-    h.rows = r.rows;
-    h.cols = static_cast<std::uint32_t>(ring.cols());
-    h.flags = kFrameRunning;
-    h.t = r.t;
-    h.real_time_factor = 1.0;
-    h.lost = r.lost;
-    h.state_size = static_cast<std::uint32_t>(x.size());
-    h.epoch = 1;
     node_poses(m, x, ws, poses);
-    h.nodes = static_cast<std::uint32_t>(poses.size());
+    const FrameHeader h = frame_header(r, ring.cols(), poses.size(), static_cast<std::size_t>(x.size()),
+                                       kFrameRunning, 1.0, 1);
     encode_frame(h, rows.data(), poses, poses, x.data(), frame);
     benchmark::DoNotOptimize(frame.data());
   }
@@ -254,11 +245,7 @@ void BM_ServerFrameParts(benchmark::State& state) {
   std::string frame;
   const TelemetryRing::ReadResult r0 = ring.read(ring.next_seq() - 33, 33, rows, x);
   node_poses(m, x, ws, poses);
-  FrameHeader h;
-  h.rows = r0.rows;
-  h.cols = static_cast<std::uint32_t>(ring.cols());
-  h.state_size = static_cast<std::uint32_t>(x.size());
-  h.nodes = static_cast<std::uint32_t>(poses.size());
+  const FrameHeader h = frame_header(r0, ring.cols(), poses.size(), static_cast<std::size_t>(x.size()), 0, 0.0, 0);
   for (auto _ : state) {
     if (encode) {
       encode_frame(h, rows.data(), poses, poses, x.data(), frame);
