@@ -375,18 +375,22 @@ namespace {
 
 // The plant of one run: the design model's mechanism unless the overrides differ
 // (robustness), started at its own equilibrium at q0 (x0).
+// The plant of a run and (geometry) its mechanism: the design model's unless the
+// overrides differ from the design model's.
 std::shared_ptr<Plant> build_plant(const Built& b, const LinearModel& lm, const std::string& kind,
-                                   const MechanismOverrides& overrides, Eigen::VectorXd& x0) {
+                                   const MechanismOverrides& overrides, Eigen::VectorXd& x0,
+                                   std::shared_ptr<const Mechanism>& geometry) {
   const Mechanism& m = b.mech;
   x0 = lm.equilibrium.x;
-  std::optional<Mechanism> pm;  // the plant's own mechanism when it differs from the design model
+  std::shared_ptr<const Mechanism> pm;  // the plant's own mechanism when it differs from the design model
   if (!(overrides == b.overrides)) {
-    pm = load_mechanism(b.mech_file, overrides);
+    pm = std::make_shared<const Mechanism>(load_mechanism(b.mech_file, overrides));
     if (pm->state_labels() != m.state_labels()) {
       throw std::invalid_argument(P + ".plant_overrides: the plant must keep the design model's mesh");
     }
   }
-  const Mechanism& plant_mech = pm ? *pm : m;
+  geometry = pm ? pm : std::make_shared<const Mechanism>(m);
+  const Mechanism& plant_mech = *geometry;
   if (kind == "nonlinear") {
     if (pm) x0 = static_equilibrium(*pm, b.q0).x;
     return std::make_shared<ErlsPlant>(plant_mech, b.solver);
@@ -452,7 +456,9 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
     const Variant& v = *pl.v;
     const std::string& kind = pl.plant;
     Eigen::VectorXd x0;
-    std::shared_ptr<Plant> plant = build_plant(b, lm, kind, v.plant, x0);
+    std::shared_ptr<const Mechanism> plant_mech;
+    std::shared_ptr<Plant> plant = build_plant(b, lm, kind, v.plant, x0, plant_mech);
+    auto geometry = std::make_shared<PlantGeometry>(plant_mech);
     SimRigConfig rc;
     rc.sensors = b.sensors;
     if (b.torque_limit > 0) rc.torque_limit = Eigen::VectorXd::Constant(nq, b.torque_limit);
@@ -470,10 +476,10 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
     setup.keep_samples = opts.keep_samples;
     setup.sink = opts.sink;
     if (opts.live_inputs) {
-      const Mechanism* mp = &m;  // the design model's geometry locates the node
+      // The plant's own geometry locates the node (a longer plant is pulled where it is).
       auto ws = std::make_shared<NodePoseWorkspace>(m);  // used on the Loop's thread only
-      setup.live = std::make_shared<LiveInputs>([mp, ws](int node, const Eigen::VectorXd& x) {
-        const NodePose p = node_pose(*mp, x, node - 1, *ws);
+      setup.live = std::make_shared<LiveInputs>([geometry, ws](int node, const Eigen::VectorXd& x) {
+        const NodePose p = node_pose(*geometry->get(), x, node - 1, *ws);
         return NodeMotion{p.position, p.velocity};
       });
     }
@@ -485,6 +491,7 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
     part.loop = run.loop;
     part.rig = rig;
     part.mechanism = &m;
+    part.geometry = geometry;
     part.design = DesignContext{&m, &pe->lm, v.Ts, measured};
     part.controller_spec = v.controller;
     part.plant_kind = kind;
@@ -502,9 +509,13 @@ std::size_t prepared_run_count(const PreparedExperiment& pe) { return pe.parts.s
 
 PreparedRun prepared_run(const PreparedExperiment& pe, std::size_t i) { return pe.parts.at(i); }
 
-std::shared_ptr<Plant> make_run_plant(const PreparedExperiment& pe, std::size_t i, const MechanismOverrides& o) {
+std::shared_ptr<Plant> make_run_plant(const PreparedExperiment& pe, std::size_t i, const MechanismOverrides& o,
+                                      std::shared_ptr<const Mechanism>* geometry) {
   Eigen::VectorXd x0;
-  return build_plant(pe.b, pe.lm, pe.parts.at(i).plant_kind, o, x0);
+  std::shared_ptr<const Mechanism> g;
+  auto plant = build_plant(pe.b, pe.lm, pe.parts.at(i).plant_kind, o, x0, g);
+  if (geometry) *geometry = std::move(g);
+  return plant;
 }
 
 long prepared_samples(const PreparedExperiment& pe) {

@@ -40,6 +40,7 @@
 
 #include "hardware/controller_design.h"
 #include "hardware/loop.h"
+#include "hardware/plant_geometry.h"
 #include "hardware/sim_rig.h"
 #include "model/erls_plant.h"
 
@@ -88,6 +89,7 @@ struct PreparedRun {
   std::shared_ptr<Loop> loop;
   std::shared_ptr<SimRig> rig;
   const Mechanism* mechanism = nullptr;  // the design model's mechanism
+  std::shared_ptr<PlantGeometry> geometry;  // the plant's mechanism (drawing, spring pull)
   DesignContext design;
   nlohmann::json controller_spec;
   std::string plant_kind;                // "nonlinear" | "linear"
@@ -97,9 +99,11 @@ struct PreparedRun {
 std::size_t prepared_run_count(const PreparedExperiment& prepared);
 PreparedRun prepared_run(const PreparedExperiment& prepared, std::size_t i);
 /// A plant of the same kind as run i with other overrides, for a live change of
-/// its parameters (the mesh must stay: std::invalid_argument otherwise).
+/// its parameters (the mesh must stay: std::invalid_argument otherwise), and its
+/// mechanism in *geometry when given (for PlantGeometry::set).
 std::shared_ptr<Plant> make_run_plant(const PreparedExperiment& prepared, std::size_t i,
-                                      const MechanismOverrides& overrides);
+                                      const MechanismOverrides& overrides,
+                                      std::shared_ptr<const Mechanism>* geometry = nullptr);
 /// Control periods over all runs of a prepared experiment (its cost).
 long prepared_samples(const PreparedExperiment& prepared);
 /// Runs every Loop of a prepared experiment (once) and computes the report.

@@ -1,6 +1,7 @@
 #include "server/live_session.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <regex>
 
@@ -48,6 +49,16 @@ class SessionClock : public Clock {
 };
 
 namespace {
+
+// The rig's saturation per actuator [N·m], null where there is none.
+json torque_limits(const Eigen::VectorXd& limit, int actuators) {
+  json out = json::array();
+  for (int i = 0; i < actuators; ++i) {
+    if (i < limit.size() && std::isfinite(limit[i])) out.push_back(limit[i]);
+    else out.push_back(nullptr);
+  }
+  return out;
+}
 
 // "patch.R: must be > 0" → {"patch.R", whole message}.
 CommandError command_error(const std::string& msg, const std::string& fallback_field) {
@@ -146,6 +157,7 @@ std::shared_ptr<SessionRun> LiveSession::build(const SessionSource& source, std:
                {"run", r->run.label},
                {"plant", r->run.plant_kind},
                {"mechanism", m.name},
+               {"torque_limit", torque_limits(r->run.rig->config().torque_limit, r->run.rig->num_actuators())},
                {"scene", scene_json(m)}};
   return r;
 }
@@ -295,9 +307,10 @@ json LiveSession::execute(const SessionCommand& c) {
       o = plant_overrides_;
     }
     std::shared_ptr<Plant> plant;
+    std::shared_ptr<const Mechanism> geometry;
     try {
       o = mechanism_overrides_from_json(json{{"overrides", pl->given}}, "overrides", "", o);
-      plant = make_run_plant(*run->prepared, 0, o);
+      plant = make_run_plant(*run->prepared, 0, o, &geometry);
     } catch (const std::invalid_argument& e) {
       throw command_error(e.what(), "overrides");
     }
@@ -305,6 +318,7 @@ json LiveSession::execute(const SessionCommand& c) {
       std::lock_guard<std::mutex> lock(mu_);
       if (!pending_plant_) overrides_in_force_ = plant_overrides_;
       pending_plant_ = std::move(plant);
+      pending_geometry_ = std::move(geometry);
       plant_overrides_ = o;
     }
     cv_.notify_all();
@@ -324,6 +338,7 @@ json LiveSession::execute(const SessionCommand& c) {
       source_ = std::move(src);
       pending_run_ = next;
       pending_plant_.reset();
+      pending_geometry_.reset();
     }
     cv_.notify_all();
     changed();
@@ -341,6 +356,7 @@ json LiveSession::execute(const SessionCommand& c) {
       std::lock_guard<std::mutex> lock(mu_);
       pending_run_ = next;
       pending_plant_.reset();
+      pending_geometry_.reset();
     }
     cv_.notify_all();
     changed();
@@ -399,12 +415,14 @@ void LiveSession::run_thread() {
       if (pending_plant_) {
         try {
           run_->run.rig->replace_plant(std::move(pending_plant_));
+          run_->run.geometry->set(std::move(pending_geometry_));  // drawn and pulled as it now is
         } catch (const std::exception& e) {
           error_ = std::string("set_plant: ") + e.what();
           plant_overrides_ = overrides_in_force_;  // the status tells what runs
           changed();
         }
         pending_plant_.reset();
+        pending_geometry_.reset();
       }
       if (pending_speed_) {
         clock_->set_speed(*pending_speed_);

@@ -121,6 +121,7 @@ class LiveSession {
   nlohmann::json controller_spec_;
   std::shared_ptr<SessionRun> pending_run_;
   std::shared_ptr<Plant> pending_plant_;
+  std::shared_ptr<const Mechanism> pending_geometry_;  // pending_plant_'s mechanism
   MechanismOverrides plant_overrides_;     // of the plant running or about to be swapped in
   MechanismOverrides overrides_in_force_;  // of the plant running while a swap is pending
   std::optional<double> pending_speed_;

@@ -196,7 +196,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       texts_.push_back(json{{"type", "lag"}, {"lost", r.lost}, {"from", cursor_}, {"resumed_at", r.first_seq}}.dump());
     }
     cursor_ = r.first_seq + r.rows;
-    const Mechanism& m = *run_->run.mechanism;
+    const std::shared_ptr<const Mechanism> geometry = run_->run.geometry->get();  // the plant's, as drawn
+    const Mechanism& m = *geometry;
     if (state_.size() == 2 * m.num_coords()) {
       node_poses(m, state_, pose_ws_, poses_);
       // The rigid (ERLS) pose: the same q and q̇ with every elastic DOF zero.

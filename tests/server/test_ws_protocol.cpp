@@ -130,6 +130,51 @@ TEST(WsProtocol, StreamsEveryPeriodAndACommandChangesTheResponse) {
   ws.close();
 }
 
+// A plant 20 % longer than the design model (set_plant length_scale) is drawn at
+// its own length — the rigid tip at 0.6 m from the axis and 0.6 m up — and a
+// spring pull towards where that tip is pulls (almost) nothing; the design
+// model's geometry would put the tip 0.1 m away and pull 20 N.
+TEST(WsProtocol, ALongerPlantIsDrawnAndPulledAtItsLength) {
+  TestServer s;
+  const json created = create_session(s.port);
+  WsClient ws(s.port, created["ws"].get<std::string>());
+  ws.read_json("hello");
+  const json layout = ws.read_json("layout");
+  EXPECT_EQ(layout["torque_limit"], json::array({20.0}));
+  const std::size_t nc = layout["columns"].size(), ifx = index_of(layout["columns"], "live.fx"),
+                    ify = index_of(layout["columns"], "live.fy"), ifz = index_of(layout["columns"], "live.fz");
+  ws.send(R"({"cmd": "set_plant", "overrides": {"length_scale": 1.2}})");
+  EXPECT_EQ(ws.read_json("ack")["result"]["plant_overrides"]["length_scale"], 1.2);
+  DecodedFrame f;
+  const auto t0 = std::chrono::steady_clock::now();
+  bool longer = false;
+  while (!longer && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(5)) {
+    const std::string m = ws.read();
+    if (ws.text()) continue;
+    f = decode_frame(m);
+    const double* rigid = &f.rigid_poses[4 * 7];
+    longer = std::abs(std::hypot(rigid[0], rigid[1]) - 0.6) < 1e-9 && std::abs(rigid[2] - 0.6) < 1e-9;
+  }
+  ASSERT_TRUE(longer) << "the tip is still drawn at the design model's length";
+  const double q = f.state[49];
+  ws.send(json{{"cmd", "spring_pull"}, {"node", 5}, {"target", {0.6 * std::cos(q), 0.6 * std::sin(q), 0.6}},
+               {"stiffness", 200}, {"damping", 0}}.dump());
+  ws.read_json("ack");
+  double force = -1;
+  const auto t1 = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - t1 < std::chrono::milliseconds(500)) {
+    const std::string m = ws.read();
+    if (ws.text()) continue;
+    f = decode_frame(m);
+    if (f.header.rows == 0) continue;
+    const double* row = &f.telemetry[(f.header.rows - 1) * nc];
+    force = std::hypot(row[ifx], row[ify], row[ifz]);
+  }
+  EXPECT_GE(force, 0.0);
+  EXPECT_LT(force, 2.0) << "the spring pulls the tip where the design model has it";
+  ws.close();
+}
+
 TEST(WsProtocol, WatchersSeeTheSameSessionButMayNotCommandIt) {
   TestServer s;
   const json created = create_session(s.port);

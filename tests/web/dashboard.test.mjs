@@ -1,7 +1,10 @@
 // The dashboard in headless Chromium against a real `flexlab serve`: the page
 // makes its own session, draws frames, every telemetry row arrives, the reference
-// slider moves the arm there, pause pauses, a watch link watches read-only, and
-// the page logs no error. Run by CTest (tests/CMakeLists.txt):
+// step moves the arm there (and its ghost to the reference at once), weights
+// change the response, errors land beside their field, a drag bends the tip, a
+// plant change resizes the arm, recordings hold every period, Bode and poles
+// load, modes animate, pause pauses, a watch link watches read-only, and the page
+// logs no error. Run by CTest (tests/CMakeLists.txt):
 //   node tests/web/dashboard.test.mjs <flexlab> <web dir> <out dir>
 import { spawn } from "node:child_process";
 import { mkdirSync, readFileSync } from "node:fs";
@@ -73,6 +76,22 @@ try {
   await new Promise((r) => setTimeout(r, 500));
   assert.ok((await page.evaluate(() => window.__flexlab.chartPoints)) > points0 + 300, "charts advance");
 
+  // Frame timing over 10 s, one page, the session at 1 kHz (docs/performance.md): the
+  // page's animation frames and the 3D view's redraws (one per server frame, 30 Hz).
+  await page.evaluate(() => { window.__flexlab.frameTimes.length = 0; window.__flexlab.drawTimes.length = 0; });
+  await new Promise((r) => setTimeout(r, 10000));
+  const ft = await page.evaluate(() => {
+    const stats = (xs) => {
+      const a = [...xs].sort((x, y) => x - y);
+      return { n: a.length, median: a[a.length >> 1], p95: a[Math.floor(0.95 * a.length)], max: a[a.length - 1] };
+    };
+    const f = window.__flexlab.frameTimes;
+    return { frames: stats(f), draws: stats(window.__flexlab.drawTimes), dropped: f.filter((x) => x > 1.5 * (1000 / 60)).length };
+  });
+  console.log(`dashboard: 10 s at 1 kHz: ${ft.frames.n} animation frames, interval median ${ft.frames.median.toFixed(1)} ms, ` +
+              `p95 ${ft.frames.p95.toFixed(1)} ms, max ${ft.frames.max.toFixed(1)} ms, ${ft.dropped} over 25 ms (dropped); ` +
+              `3D redraws ${ft.draws.n}, interval median ${ft.draws.median.toFixed(1)} ms, p95 ${ft.draws.p95.toFixed(1)} ms`);
+
   // A step from the +5° button, its 10–90 % rise time from the chart's own samples.
   const riseTime = async () => {
     await page.click("#ref-plus");
@@ -94,6 +113,27 @@ try {
   };
   const riseStiff = await riseTime();                 // 90° → 95°, the preset's LQR
   await until(() => Math.abs(window.__flexlab.q - 95 * Math.PI / 180) < 0.005, null, 10000);
+  // The reference ghost: the rigid pose turned to the reference angle (the tip's azimuth about the motor axis z).
+  const tipAngles = () => page.evaluate(() => {
+    const d = window.__flexlab, n = d.layout.scene.tip_node;
+    const az = ([x, y]) => Math.atan2(y, x) * 180 / Math.PI;
+    return { ref: az(d.referenceNode(n)), rigid: az(d.rigidNode(n)) };
+  });
+  const settled = await tipAngles();
+  assert.ok(Math.abs(settled.ref - 95) < 0.05 && Math.abs(settled.rigid - 95) < 0.3, `settled at 95°: ${JSON.stringify(settled)}`);
+  await page.evaluate(() => { window.__flexlab.frames0 = window.__flexlab.frames; });
+  await page.click("#pause");
+  await until(() => window.__flexlab.status?.state === "paused");
+  await page.click("#ref-minus");  // while paused: the ghost goes to 90° at once, the arm stays
+  await until(() => document.querySelector("#ref-reply").textContent === "✓");
+  await page.click("#step");       // ten periods, so a frame carries the new reference
+  await until(() => Math.abs(window.__flexlab.refOffset + 5 * Math.PI / 180) < 0.01);
+  const stepped = await tipAngles();
+  assert.ok(Math.abs(stepped.ref - 90) < 0.05 && Math.abs(stepped.rigid - 95) < 0.5, `the ghost leads: ${JSON.stringify(stepped)}`);
+  await page.click("#pause");
+  await until(() => window.__flexlab.status?.state === "running");
+  await page.click("#ref-plus");
+  await until(() => Math.abs(window.__flexlab.q - 95 * Math.PI / 180) < 0.005, null, 10000);
   // Changing an LQR weight: Q on q 100× smaller → acked → a slower step.
   await page.fill('#controller input[data-path="weights.q"]', "2000");
   await page.click("#controller button.apply");
@@ -105,7 +145,7 @@ try {
   // A bad weight: the server's error next to the field it names.
   await page.fill('#controller input[data-path="R"]', "-1");
   await page.click("#controller button.apply");
-  await until(() => document.querySelector('#controller input[data-path="R"]').nextSibling.textContent.includes("must be > 0"));
+  await until(() => document.querySelector('#controller input[data-path="R"]').parentElement.querySelector(".reply").textContent.includes("must be > 0"));
   await page.fill('#controller input[data-path="R"]', "1");
 
   // A tip drag: a spring pull while the mouse is down, the tip bends (u25), released after.
@@ -123,6 +163,45 @@ try {
   await page.mouse.up();
   await until(() => window.__flexlab.liveForce === 0);
   assert.ok(Math.abs(u25during - u25before) > 1e-4, `the drag bends the arm: u25 ${u25before} → ${u25during} m`);
+
+  // A plant change through the form: the arm 10 % longer (tip at z = 0.55 m), then back.
+  await page.fill("#length", "1.1");
+  await page.click("#apply-plant");
+  await until(() => document.querySelector("#plant-reply").textContent === "✓");
+  await until(() => Math.abs(window.__flexlab.rigidNode(window.__flexlab.layout.scene.tip_node)[2] - 0.55) < 1e-3);
+  await page.fill("#length", "1");
+  await page.click("#apply-plant");
+  await until(() => Math.abs(window.__flexlab.rigidNode(window.__flexlab.layout.scene.tip_node)[2] - 0.5) < 1e-3);
+  assert.match(await page.textContent("#chart-tau .u-title"), /±20/, "torque chart shows the limit");
+
+  // Record a window: every control period, contiguous, in CSV and JSON.
+  await page.click("#record");
+  await new Promise((r) => setTimeout(r, 1200));
+  await page.click("#record");
+  const [recCsv] = await Promise.all([page.waitForEvent("download"), page.click("#record-csv")]);
+  const rec = readFileSync(await recCsv.path(), "utf8").trim().split("\n");
+  const recCols = rec[0].split(","), ti = recCols.indexOf("t");
+  const ts = rec.slice(1).map((l) => Number(l.split(",")[ti]));
+  assert.ok(ts.length > 900, `recorded ${ts.length} periods`);
+  for (let i = 1; i < ts.length; i++) assert.ok(Math.abs(ts[i] - ts[i - 1] - 0.001) < 1e-9, `period ${i}: t ${ts[i - 1]} → ${ts[i]}`);
+  const [recJson] = await Promise.all([page.waitForEvent("download"), page.click("#record-json")]);
+  const rj = JSON.parse(readFileSync(await recJson.path(), "utf8"));
+  assert.deepEqual(rj.columns, recCols);
+  assert.equal(rj.rows.length, ts.length);
+  assert.equal(rj.rows[0][ti], ts[0]);
+
+  // Charts as one PNG.
+  const [png] = await Promise.all([page.waitForEvent("download"), page.click("#png-charts")]);
+  assert.deepEqual([...readFileSync(await png.path()).subarray(0, 4)], [0x89, 0x50, 0x4e, 0x47], "a PNG file");
+
+  // Bode and pole map of the linear model at the present angle.
+  await page.click("#load-bode");
+  await until(() => window.__flexlab.bode);
+  const bode = await page.evaluate(() => window.__flexlab.bode);
+  assert.equal(bode.points, 600);
+  assert.equal(bode.poles, 50);
+  assert.ok(bode.shown >= 4 && bode.shown < 50, `pole map within 1000 rad/s: ${bode.shown}`);
+  await page.screenshot({ path: `${outDir}/dashboard-full.png`, fullPage: true });
 
   // CSV export: a file with the telemetry's columns.
   const [download] = await Promise.all([page.waitForEvent("download"), page.click("#csv")]);
@@ -155,14 +234,6 @@ try {
   assert.ok(await watcher.evaluate(() => document.body.classList.contains("watching")));
 
   await page.screenshot({ path: `${outDir}/dashboard.png` });
-  // The page's own frame timing over its last 600 frames (docs/performance.md).
-  const ft = await page.evaluate(() => {
-    const a = [...window.__flexlab.frameTimes].sort((x, y) => x - y);
-    return { n: a.length, median: a[a.length >> 1], p95: a[Math.floor(0.95 * a.length)],
-             dropped: a.filter((x) => x > 1.5 * (1000 / 60)).length, render: window.__flexlab.renderMs };
-  });
-  console.log(`dashboard: frame interval median ${ft.median.toFixed(1)} ms, p95 ${ft.p95.toFixed(1)} ms, ` +
-              `${ft.dropped} of ${ft.n} frames over 25 ms; last render ${ft.render.toFixed(2)} ms`);
   assert.deepEqual(problems, [], "no errors in the pages");
   console.log(`dashboard: ${d1.frames} frames, ${d1.rows} rows, screenshot ${outDir}/dashboard.png`);
 } catch (e) {

@@ -2,8 +2,9 @@
 // section, bent and twisted between the nodes by the beam element's own cubic
 // (Hermite) shape functions for bending and a linear blend for torsion — the
 // Euler–Bernoulli element of model/beam_element.h — from the node poses of each
-// frame (docs/protocol.md §3.4, §6). A ghost shows the rigid (ERLS) pose;
-// the deformation is drawn exaggerated ×k: pose = rigid + k·(deformed − rigid).
+// frame (docs/protocol.md §3.4, §6). Ghosts show the rigid (ERLS) pose and the
+// reference pose (the rigid pose turned about the motor axis to the reference
+// angle); the deformation is drawn exaggerated ×k: pose = rigid + k·(deformed − rigid).
 // Geometry buffers are made once; updating them allocates nothing.
 import * as THREE from "/node_modules/three/build/three.module.js";
 
@@ -16,6 +17,7 @@ const va = new THREE.Vector3(), vb = new THREE.Vector3(), vc = new THREE.Vector3
 const pa = new THREE.Vector3(), pb = new THREE.Vector3(), ma = new THREE.Vector3(), mb = new THREE.Vector3();
 const ya = new THREE.Vector3(), yb = new THREE.Vector3(), za = new THREE.Vector3(), zb = new THREE.Vector3();
 const p = new THREE.Vector3(), d = new THREE.Vector3(), y = new THREE.Vector3(), z = new THREE.Vector3();
+const qd = new THREE.Quaternion();
 
 /** Quaternion of node `i` (0-based) from a pose array (x, y, z, w, qx, qy, qz per node). */
 function readPose(poses, i, pos, quat) {
@@ -69,9 +71,12 @@ class Bar {
     this.mesh.frustumCulled = false;
   }
 
-  /** Fills the bar from the two end poses (positions, quaternions). */
-  update(posA, quatA, posB, quatB) {
-    const L = this.e.length, hw = this.e.width / 2, ht = this.e.thickness / 2;
+  /**
+   * Fills the bar from the two end poses (positions, quaternions); L [m] is the
+   * element's length now (the rigid chord: a length_scale plant changes it).
+   */
+  update(posA, quatA, posB, quatB, L) {
+    const hw = this.e.width / 2, ht = this.e.thickness / 2;
     pa.copy(posA);
     pb.copy(posB);
     ma.copy(this.x0).applyQuaternion(quatA).multiplyScalar(L);
@@ -118,17 +123,27 @@ export class BeamView {
     threeScene.add(this.group);
     const solid = new THREE.MeshStandardMaterial({ color: 0x4f86c6, metalness: 0.2, roughness: 0.5, flatShading: true });
     const ghost = new THREE.MeshBasicMaterial({ color: 0x999999, transparent: true, opacity: 0.25, depthWrite: false });
+    const refGhost = new THREE.MeshBasicMaterial({ color: 0xe08020, transparent: true, opacity: 0.3, depthWrite: false });
     this.bars = scene.elements.map((e) => new Bar(e, solid));
     this.ghosts = scene.elements.map((e) => new Bar(e, ghost));
-    for (const b of [...this.bars, ...this.ghosts]) this.group.add(b.mesh);
+    this.refGhosts = scene.elements.map((e) => new Bar(e, refGhost));
+    for (const b of [...this.bars, ...this.ghosts, ...this.refGhosts]) {
+      b.mesh.castShadow = b.mesh.material === solid;
+      this.group.add(b.mesh);
+    }
     this.exaggeration = 1;
     this.nodes = scene.nodes.length;
     this.pos = Array.from({ length: this.nodes }, () => new THREE.Vector3());
     this.quat = Array.from({ length: this.nodes }, () => new THREE.Quaternion());
     this.rpos = Array.from({ length: this.nodes }, () => new THREE.Vector3());
     this.rquat = Array.from({ length: this.nodes }, () => new THREE.Quaternion());
-    // The motor: a cylinder on the first joint's axis.
+    this.fpos = Array.from({ length: this.nodes }, () => new THREE.Vector3());
+    this.fquat = Array.from({ length: this.nodes }, () => new THREE.Quaternion());
+    // The motor: a cylinder on the first joint's axis (the reference ghost turns about it).
     const j = scene.joints[0];
+    this.axisPoint = new THREE.Vector3(...(j ? j.point0 : [0, 0, 0]));
+    this.axis = new THREE.Vector3(...(j ? j.axis0 : [0, 0, 1]));
+    this.showReference = Boolean(j);
     if (j) {
       const motor = new THREE.Mesh(new THREE.CylinderGeometry(0.03, 0.03, 0.06, 24),
         new THREE.MeshStandardMaterial({ color: 0x333333 }));
@@ -149,17 +164,37 @@ export class BeamView {
   /** Node (0-based) position as drawn now. */
   nodePosition(i) { return this.pos[i]; }
 
-  /** Draws a frame: poses and rigid poses (7 per node), deformation ×k. */
-  update(poses, rigidPoses, k = this.exaggeration) {
+  /**
+   * Draws a frame: poses and rigid poses (7 per node), deformation ×k; the
+   * reference ghost is the rigid pose turned by refOffset = reference − q [rad]
+   * about the first joint's axis (null hides it; hidden too while it lies on
+   * the rigid ghost, |refOffset| < 0.05°).
+   */
+  update(poses, rigidPoses, k = this.exaggeration, refOffset = null) {
     if (poses.length !== 7 * this.nodes) return;
+    const hasRef = this.showReference && refOffset !== null && Number.isFinite(refOffset);
+    const showRef = hasRef && Math.abs(refOffset) > 0.05 * Math.PI / 180;
+    if (hasRef) qd.setFromAxisAngle(this.axis, refOffset);
     for (let i = 0; i < this.nodes; i++) {
       readPose(rigidPoses, i, this.rpos[i], this.rquat[i]);
       readPose(poses, i, va, qa);
       exaggerate(this.rpos[i], this.rquat[i], va, qa, k, this.pos[i], this.quat[i]);
+      if (hasRef) {
+        this.fpos[i].copy(this.rpos[i]).sub(this.axisPoint).applyQuaternion(qd).add(this.axisPoint);
+        this.fquat[i].copy(this.rquat[i]).premultiply(qd);
+      }
     }
-    this.bars.forEach((b) => b.update(this.pos[b.a], this.quat[b.a], this.pos[b.b], this.quat[b.b]));
-    this.ghosts.forEach((b) => b.update(this.rpos[b.a], this.rquat[b.a], this.rpos[b.b], this.rquat[b.b]));
+    for (let e = 0; e < this.bars.length; e++) {
+      const { a, b } = this.bars[e], L = this.rpos[a].distanceTo(this.rpos[b]);
+      this.bars[e].update(this.pos[a], this.quat[a], this.pos[b], this.quat[b], L);
+      this.ghosts[e].update(this.rpos[a], this.rquat[a], this.rpos[b], this.rquat[b], L);
+      this.refGhosts[e].mesh.visible = showRef;
+      if (hasRef) this.refGhosts[e].update(this.fpos[a], this.fquat[a], this.fpos[b], this.fquat[b], L);
+    }
   }
+
+  /** Node (0-based) position in the reference ghost (valid after an update with a refOffset). */
+  referencePosition(i) { return this.fpos[i]; }
 
   /** The applied live force [N] at node (1-based; 0 hides it), drawn 2 cm per newton. */
   showForce(node, fx, fy, fz) {

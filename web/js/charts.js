@@ -1,26 +1,79 @@
 // Live charts (uPlot) of every control-period sample, not a decimated guess: each
 // chart keeps the last `window` seconds of rows in preallocated buffers and
-// redraws at the display rate. Freeze stops the scrolling (zoom by dragging).
+// redraws at the display rate. Freeze stops the scrolling (zoom by dragging;
+// double-click resets). Optional dashed limit lines (a torque's saturation).
 import uPlot from "/node_modules/uplot/dist/uPlot.esm.js";
 
 export class LiveChart {
   /**
-   * el: container; series: [{label, column, scale (multiplier), stroke}]; window [s]; Ts [s].
+   * el: container; series: [{label, column, scale (multiplier), stroke}]; window [s]; Ts [s];
+   * minSpan: the smallest y range shown (y units), so numerical noise about a
+   * constant is drawn flat instead of magnified to full height.
    */
-  constructor(el, title, series, window, Ts, yLabel) {
+  constructor(el, title, series, window, Ts, yLabel, minSpan = 1e-6) {
+    this.minSpan = minSpan;
     this.series = series;
     this.capacity = Math.ceil(window / Ts);
     this.buffers = [new Float64Array(2 * this.capacity), ...series.map(() => new Float64Array(2 * this.capacity))];
     this.n = 0;
     this.frozen = false;
     this.columns = null;
+    this.limits = null;
+    this.title = title;
     this.plot = new uPlot({
       title, width: el.clientWidth || 600, height: 180,
-      scales: { x: { time: false } },
+      scales: { x: { time: false }, y: { range: (u, min, max) => this.yRange(min, max) } },
       axes: [{ label: "t [s]" }, { label: yLabel }],
       series: [{ label: "t" }, ...series.map((s) => ({ label: s.label, stroke: s.stroke, width: 1.5 }))],
+      hooks: { draw: [(u) => this.drawLimits(u)] },
     }, this.views(), el);
   }
+
+  /** Dashed horizontal lines at these values (y units), e.g. [−20, 20]; null: none. */
+  setLimits(values) { this.limits = values && values.length ? values : null; }
+
+  /** Sets the title text (e.g. to say a column is absent). */
+  setTitle(text) {
+    const el = this.plot.root.querySelector(".u-title");
+    if (el && el.textContent !== text) el.textContent = text;
+  }
+
+  // The data's range; a limit joins it once the data come within 4× of it
+  // (a torque near saturation shows the line, one at rest keeps its detail).
+  yRange(min, max) {
+    if (!(min <= max)) return [-1, 1];
+    let lo = min, hi = max;
+    for (const v of this.limits ?? []) {
+      if (Math.max(Math.abs(min), Math.abs(max)) > 0.25 * Math.abs(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
+    }
+    if (hi - lo < this.minSpan) {
+      const mid = (hi + lo) / 2;
+      return [mid - this.minSpan / 2, mid + this.minSpan / 2];
+    }
+    const pad = (hi - lo) * 0.05;
+    return [lo - pad, hi + pad];
+  }
+
+  drawLimits(u) {
+    if (!this.limits) return;
+    const { ctx, bbox } = u;
+    ctx.save();
+    ctx.strokeStyle = "#d04040";
+    ctx.setLineDash([6, 4]);
+    ctx.lineWidth = 1;
+    for (const v of this.limits) {
+      const y = u.valToPos(v, "y", true);
+      if (y < bbox.top || y > bbox.top + bbox.height) continue;
+      ctx.beginPath();
+      ctx.moveTo(bbox.left, y);
+      ctx.lineTo(bbox.left + bbox.width, y);
+      ctx.stroke();
+    }
+    ctx.restore();
+  }
+
+  /** True when every series' column is in the layout. */
+  complete() { return Boolean(this.columns) && this.columns.every((c) => c >= 0); }
 
   views() { return this.buffers.map((b) => b.subarray(0, this.n)); }
 
@@ -29,6 +82,7 @@ export class LiveChart {
     this.columns = this.series.map((s) => layout.columns.indexOf(s.column));
     this.it = layout.columns.indexOf("t");
     this.n = 0;
+    this.drawnN = -1;
   }
 
   /** Appends every row of a frame. */
@@ -49,8 +103,10 @@ export class LiveChart {
     }
   }
 
+  /** Redraws if rows came since the last draw (and not frozen). */
   draw() {
-    if (this.frozen) return;
+    if (this.frozen || this.n === this.drawnN) return;
+    this.drawnN = this.n;
     const start = Math.max(0, this.n - this.capacity);
     this.plot.setData(this.buffers.map((b) => b.subarray(start, this.n)));
   }

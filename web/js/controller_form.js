@@ -1,7 +1,9 @@
-// The controller editor: pick a law, edit its parameters in number fields, apply
-// live (a set_controller command with the whole spec, hardware/controller_design.h),
-// and see the server's answer next to the field it names ("spec.weights.q").
-// Each law starts from a spec that designs for the live L-shape (full-state rig, 1 kHz).
+// The controller editor: pick a law, edit its parameters in number fields or
+// sliders, apply live (a set_controller command with the whole spec,
+// hardware/controller_design.h; releasing a slider applies at once), and see the
+// server's answer next to the field it names ("spec.weights.q"). Each law starts
+// from a spec that designs for the live L-shape (full-state rig, 1 kHz).
+import { attachSlider } from "./slider.js";
 
 const DEFAULTS = {
   lqr: { type: "lqr", discrete: true, weights: { u: 1e7, du: 1, q: 2e5, dq: 10 }, R: 1, torque_limit: 20 },
@@ -11,14 +13,21 @@ const DEFAULTS = {
   open_loop: { type: "open_loop", torque: "equilibrium" },
 };
 
-// The fields shown per law: [path in the spec, label with unit].
+// The fields shown per law: [path in the spec, label with unit, slider range]
+// (log: a weight, set by its decade).
+const log = (min, max) => ({ min, max, log: true });
+const lin = (min, max, step) => ({ min, max, step });
 const FIELDS = {
-  lqr: [["weights.u", "Q on u (elastic) [1/m²]"], ["weights.du", "Q on u̇"], ["weights.q", "Q on q [1/rad²]"],
-        ["weights.dq", "Q on q̇"], ["R", "R [1/(N·m)²]"], ["torque_limit", "torque limit [N·m]"]],
-  pid: [["kp", "kp [N·m/rad]"], ["ki", "ki [N·m/(rad·s)]"], ["kd", "kd [N·m·s/rad]"], ["n", "derivative filter N"],
-        ["torque_limit", "torque limit [N·m]"]],
-  mpc: [["Hp", "Hp (periods)"], ["Hc", "Hc (periods)"], ["Q.0", "Q on q"], ["Q.1", "Q on u12"], ["R1", "R1 (torque)"],
-        ["R2", "R2 (torque − target)"], ["torque_bounds.min", "τ min − τ_e [N·m]"], ["torque_bounds.max", "τ max − τ_e [N·m]"]],
+  lqr: [["weights.u", "Q on u (elastic) [1/m²]", log(1e3, 1e11)], ["weights.du", "Q on u̇", log(1e-3, 1e5)],
+        ["weights.q", "Q on q [1/rad²]", log(10, 1e9)], ["weights.dq", "Q on q̇", log(1e-3, 1e5)],
+        ["R", "R [1/(N·m)²]", log(1e-4, 1e3)], ["torque_limit", "torque limit [N·m]", lin(0.5, 40, 0.5)]],
+  pid: [["kp", "kp [N·m/rad]", lin(0, 200, 0.5)], ["ki", "ki [N·m/(rad·s)]", lin(0, 200, 0.5)],
+        ["kd", "kd [N·m·s/rad]", lin(0, 20, 0.05)], ["n", "derivative filter N", lin(1, 100, 1)],
+        ["torque_limit", "torque limit [N·m]", lin(0.5, 40, 0.5)]],
+  mpc: [["Hp", "Hp (periods)", lin(10, 1000, 10)], ["Hc", "Hc (periods)", lin(1, 200, 1)],
+        ["Q.0", "Q on q", log(1, 1e7)], ["Q.1", "Q on u12", log(1, 1e11)], ["R1", "R1 (torque)", log(1e-3, 1e4)],
+        ["R2", "R2 (torque − target)", lin(0, 100, 0.5)], ["torque_bounds.min", "τ min − τ_e [N·m]", lin(-20, 0, 0.5)],
+        ["torque_bounds.max", "τ max − τ_e [N·m]", lin(0, 20, 0.5)]],
   open_loop: [],
 };
 
@@ -55,22 +64,26 @@ export class ControllerForm {
 
   render() {
     const t = this.type.value, spec = this.specs[t];
-    this.fields.replaceChildren(...FIELDS[t].map(([path, label]) => {
+    this.fields.replaceChildren(...FIELDS[t].map(([path, label, range]) => {
       const row = document.createElement("label");
       const input = Object.assign(document.createElement("input"), { type: "number", step: "any" });
       input.dataset.path = path;
       input.value = String(get(spec, path) ?? "");
       const note = Object.assign(document.createElement("span"), { className: "reply" });
       row.append(label + " ", input, note);
+      attachSlider(input, { ...range, onRelease: () => this.apply() });
       return row;
     }));
   }
 
+  /** The reply span of a field's row. */
+  note(input) { return input.parentElement.querySelector(".reply"); }
+
   apply() {
     const t = this.type.value;
     const spec = structuredClone(this.specs[t]);
-    for (const input of this.fields.querySelectorAll("input")) {
-      input.nextSibling.textContent = "";
+    for (const input of this.fields.querySelectorAll("input[type=number]")) {
+      this.note(input).textContent = "";
       if (input.value !== "") set(spec, input.dataset.path, Number(input.value));
     }
     this.reply.textContent = "…";
@@ -82,8 +95,8 @@ export class ControllerForm {
     }).catch((e) => {
       // "spec.weights.q" → the field for "weights.q" (arrays: "spec.Q[1]" → "Q.1").
       const path = (e.field || "").replace(/^spec\.?/, "").replace(/\[(\d+)\]/g, ".$1");
-      const input = [...this.fields.querySelectorAll("input")].find((i) => i.dataset.path === path);
-      const target = input ? input.nextSibling : this.reply;
+      const input = [...this.fields.querySelectorAll("input[type=number]")].find((i) => i.dataset.path === path);
+      const target = input ? this.note(input) : this.reply;
       target.textContent = e.detail;
       target.className = "reply error";
       if (input) {

@@ -7,6 +7,9 @@ import { LiveChart } from "./charts.js";
 import { ControllerForm } from "./controller_form.js";
 import { ModeAnimator } from "./modes.js";
 import { SessionClient, createSession, frameState } from "./protocol.js";
+import { Analysis } from "./analysis.js";
+import { Recording, download } from "./recording.js";
+import { attachSlider } from "./slider.js";
 
 const $ = (id) => document.getElementById(id);
 const DEG = Math.PI / 180;
@@ -16,6 +19,8 @@ const debug = (window.__flexlab = { frames: 0, rows: 0, lost: 0, status: null, l
 const canvas = $("view");
 const renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
 renderer.shadowMap.enabled = true;
+renderer.shadowMap.type = THREE.BasicShadowMap;  // one tap: cheap in software GL (headless Chromium)
+debug.renderer = renderer;
 const scene3 = new THREE.Scene();
 scene3.background = new THREE.Color(0xf4f5f7);
 const camera = new THREE.PerspectiveCamera(45, 1, 0.01, 20);
@@ -23,20 +28,34 @@ scene3.add(new THREE.HemisphereLight(0xffffff, 0x666677, 1.2));
 const sun = new THREE.DirectionalLight(0xffffff, 1.5);
 sun.position.set(1, 2, 1.5);
 sun.castShadow = true;
+sun.shadow.mapSize.set(1024, 1024);
+Object.assign(sun.shadow.camera, { left: -1, right: 1, top: 1, bottom: -1, near: 0.1, far: 6 });
 scene3.add(sun);
-const grid = new THREE.GridHelper(2, 20, 0xbbbbbb, 0xdddddd);
-grid.position.y = -0.1;
+// Depth cues: a floor below the arm's reach (0.5 m) that takes its shadow, and a
+// 10 cm grid on it; kept small, as its shadow lookups are most of a frame's cost.
+const FLOOR_Y = -0.6;
+const floor = new THREE.Mesh(new THREE.PlaneGeometry(1.6, 1.6), new THREE.ShadowMaterial({ opacity: 0.2 }));
+floor.rotation.x = -Math.PI / 2;
+floor.position.y = FLOOR_Y;
+floor.receiveShadow = true;
+scene3.add(floor);
+debug.floor = floor;
+const grid = new THREE.GridHelper(1.6, 16, 0xbbbbbb, 0xdddddd);
+grid.position.y = FLOOR_Y + 1e-4;
 scene3.add(grid);
 let view = null;
 
 // Orbit camera: drag on empty space turns, wheel zooms, about the mechanism's centre.
 const orbit = { az: 0.6, el: 0.35, r: 1.6, target: new THREE.Vector3(0, 0.25, 0.25) };
+let dirty3d = true;  // the 3D view needs a redraw
 function placeCamera() {
+  dirty3d = true;
   const { az, el, r, target } = orbit;
   camera.position.set(target.x + r * Math.cos(el) * Math.sin(az), target.y + r * Math.sin(el), target.z + r * Math.cos(el) * Math.cos(az));
   camera.lookAt(target);
 }
 function resize() {
+  dirty3d = true;
   const w = canvas.clientWidth, h = canvas.clientHeight;
   renderer.setSize(w, h, false);
   camera.aspect = w / Math.max(h, 1);
@@ -45,8 +64,11 @@ function resize() {
 window.addEventListener("resize", resize);
 
 // ---- session ----
+let refOffset = null;  // reference − q [rad], for the reference ghost
 let client = null, layout = null, lastStatus = null, control = false, sessionId = "", form = null, modes = null;
-const charts = [];
+const charts = (debug.charts = []);
+const recording = (debug.recording = new Recording());
+const analysis = new Analysis($("bode-mag"), $("bode-phase"), $("poles"));
 
 function setConnection(state, detail) {
   $("connection").textContent = detail ? `${state}: ${detail}` : state;
@@ -81,20 +103,41 @@ function onLayout(l) {
   if (!charts.length) {
     charts.push(new LiveChart($("chart-q"), "joint angle", [
       { label: "q [deg]", column: "true.q", scale: 1 / DEG, stroke: "#2060c0" },
-      { label: "reference [deg]", column: "ref.0", scale: 1 / DEG, stroke: "#c04040" }], 10, Ts, "deg"));
+      { label: "reference [deg]", column: "ref.0", scale: 1 / DEG, stroke: "#c04040" }], 10, Ts, "deg", 0.01));
     charts.push(new LiveChart($("chart-tau"), "motor torque", [
       { label: "τ [N·m]", column: "tau.0", stroke: "#208040" },
-      { label: "command [N·m]", column: "cmd.0", stroke: "#a0a0a0" }], 10, Ts, "N·m"));
+      { label: "command [N·m]", column: "cmd.0", stroke: "#a0a0a0" }], 10, Ts, "N·m", 0.01));
     charts.push(new LiveChart($("chart-u"), "elastic DOF", [
-      { label: $("u-pick").value, column: "true." + $("u-pick").value, scale: 1000, stroke: "#8040a0" }], 10, Ts, "mm or mrad"));
+      { label: $("u-pick").value, column: "true." + $("u-pick").value, scale: 1000, stroke: "#8040a0" }], 10, Ts, "mm or mrad", 1e-3));
+    charts.push(new LiveChart($("chart-solve"), "controller solve time", [
+      { label: "MPC QP [µs]", column: "ctrl.mpc.solve_us", stroke: "#c08020" }], 10, Ts, "µs", 10));
+    charts.push(new LiveChart($("chart-force"), "applied live force", [
+      { label: "Fx [N]", column: "live.fx", stroke: "#c04040" }, { label: "Fy [N]", column: "live.fy", stroke: "#40a040" },
+      { label: "Fz [N]", column: "live.fz", stroke: "#4040c0" }], 10, Ts, "N", 0.1));
   }
   charts.forEach((c) => c.setLayout(l));
+  charts[3].setTitle(charts[3].complete() ? "controller solve time (MPC QP)" : "solve time: none reported (LQR, PID)");
+  charts[4].setTitle("applied live force");
+  showTorqueLimits();
+  if (recording.active) stopRecording("a new run began");
   $("node").max = l.scene.nodes.length;
   if (l.scene.tip_node) $("node").value = l.scene.tip_node;
 }
 
+// Dashed lines at the rig's saturation (layout.torque_limit) and the controller's own limit.
+function showTorqueLimits() {
+  const lims = [];
+  const rig = layout?.torque_limit?.[0];
+  if (rig) lims.push(-rig, rig);
+  const c = lastStatus?.controller?.torque_limit;
+  if (typeof c === "number" && c > 0 && c !== rig) lims.push(-c, c);
+  charts[1]?.setLimits(lims);
+  charts[1]?.setTitle(lims.length ? `motor torque (limits ±${[...new Set(lims.filter((v) => v > 0))].join(", ±")} N·m, dashed)` : "motor torque");
+}
+
 function onStatus(s) {
   lastStatus = debug.status = s;
+  showTorqueLimits();
   $("state").textContent = s.state + (s.error ? ` — ${s.error}` : "");
   $("state").className = s.state === "running" ? "ok" : s.state === "paused" ? "" : "error";
   $("speed").value = String(s.speed);
@@ -109,11 +152,20 @@ function onFrame(f, l) {
   if (f.stateSize) debug.q = f.state[f.stateSize - 1];  // q is the last state label
   if (f.stateSize && l) debug.u25 = f.state[l.state_labels.indexOf("u25")];
   if (!l || !view) return;
+  const iref = l.columns.indexOf("ref.0");
+  if (f.rows && iref >= 0 && f.stateSize) refOffset = f.telemetry[(f.rows - 1) * f.cols + iref] - f.state[f.stateSize - 1];
   const modal = f.nodes && modes ? modes.poses(f.rigidPoses, performance.now() / 1000) : null;
   if (modal) view.update(modal, f.rigidPoses, 1);  // a mode: drawn about the rigid pose, true scale
-  else if (f.nodes) view.update(f.poses, f.rigidPoses);
+  else if (f.nodes) view.update(f.poses, f.rigidPoses, view.exaggeration, refOffset);
+  dirty3d = true;
   debug.q_frame = f.stateSize ? f.state[f.stateSize - 1] : null;
+  debug.refOffset = refOffset;
   charts.forEach((c) => c.push(f));
+  if (recording.active) {
+    recording.push(f);
+    $("record-state").textContent = `${recording.seconds().toFixed(1)} s`;
+    if (!recording.active) stopRecording("window full");
+  }
   $("clock").textContent = `t = ${f.t.toFixed(3)} s · ×${f.realTimeFactor.toFixed(2)} real time · ${frameState(f.flags)}`;
   if (f.rows) {
     const last = (f.rows - 1) * f.cols, cols = l.columns;
@@ -178,8 +230,14 @@ $("apply-spec").addEventListener("click", () => {
   try { spec = JSON.parse($("spec").value); } catch (e) { $("spec-reply").textContent = `not JSON: ${e.message}`; $("spec-reply").className = "reply error"; return; }
   command("spec-reply", { cmd: "set_controller", spec });
 });
-$("apply-plant").addEventListener("click", () => command("plant-reply", { cmd: "set_plant", overrides: {
-  E_scale: Number($("E").value), rho_scale: Number($("rho").value), zero_gravity: !$("gravity").checked } }));
+const applyPlant = () => command("plant-reply", { cmd: "set_plant", overrides: {
+  E_scale: Number($("E").value), rho_scale: Number($("rho").value), length_scale: Number($("length").value),
+  damping_scale: Number($("damping").value), zero_gravity: !$("gravity").checked } });
+$("apply-plant").addEventListener("click", applyPlant);
+$("gravity").addEventListener("change", applyPlant);
+for (const [id, min, max, step] of [["E", 0.5, 1.5, 0.01], ["rho", 0.5, 1.5, 0.01], ["length", 0.8, 1.2, 0.005], ["damping", 0, 20, 0.1]]) {
+  attachSlider($(id), { min, max, step, onRelease: applyPlant });
+}
 $("apply-force").addEventListener("click", () => command("force-reply", { cmd: "apply_force", node: Number($("node").value),
   force: [Number($("fx").value), Number($("fy").value), Number($("fz").value)], duration: Number($("duration").value) }));
 $("exaggeration").addEventListener("input", () => {
@@ -209,12 +267,60 @@ $("u-pick").addEventListener("change", () => {
   c.plot.setSeries(1, { label: $("u-pick").value });
   if (layout) c.setLayout(layout);
 });
-$("png").addEventListener("click", () => {
+function downloadCanvas(c, name) {
   const a = document.createElement("a");
-  a.href = canvas.toDataURL("image/png");
-  a.download = "flexlab-view.png";
+  a.href = c.toDataURL("image/png");
+  a.download = name;
   a.click();
+}
+$("png").addEventListener("click", () => downloadCanvas(canvas, "flexlab-view.png"));
+// The charts (live ones, then the Bode plots if loaded) stacked into one image, each under its title.
+$("png-charts").addEventListener("click", () => {
+  const parts = [...charts.map((c) => [c.plot.root.querySelector(".u-title")?.textContent ?? "", c.plot.ctx.canvas]),
+    ...analysis.canvases().map((cv, i) => [i ? "Bode phase" : "Bode magnitude", cv])];
+  const out = document.createElement("canvas");
+  out.width = Math.max(...parts.map(([, cv]) => cv.width));
+  out.height = parts.reduce((h, [, cv]) => h + cv.height + 24, 0);
+  const ctx = out.getContext("2d");
+  ctx.fillStyle = "#fff";
+  ctx.fillRect(0, 0, out.width, out.height);
+  ctx.fillStyle = "#222";
+  ctx.font = "16px system-ui, sans-serif";
+  let y = 0;
+  for (const [title, cv] of parts) {
+    ctx.fillText(title, 8, y + 18);
+    ctx.drawImage(cv, 0, y + 24);
+    y += cv.height + 24;
+  }
+  downloadCanvas(out, "flexlab-charts.png");
 });
+function stopRecording(why) {
+  recording.stop();
+  $("record").textContent = "record";
+  $("record-state").textContent = `${recording.seconds().toFixed(2)} s recorded (${recording.rows} samples)${why ? ", " + why : ""}`;
+  $("record-csv").disabled = $("record-json").disabled = recording.rows === 0;
+}
+$("record").addEventListener("click", () => {
+  if (recording.active) return stopRecording("");
+  if (!layout) return;
+  recording.start(layout, Number($("record-window").value), { session: sessionId, mechanism: layout.mechanism, started: new Date().toISOString() });
+  $("record").textContent = "stop";
+  $("record-csv").disabled = $("record-json").disabled = true;
+});
+$("record-csv").addEventListener("click", () => download(`flexlab-${sessionId}-recording.csv`, recording.csv(), "text/csv"));
+$("record-json").addEventListener("click", () => download(`flexlab-${sessionId}-recording.json`, recording.json(), "application/json"));
+$("load-bode").addEventListener("click", async () => {
+  const q = debug.q ?? Math.PI / 2;
+  $("bode-info").textContent = "…";
+  try {
+    const j = await analysis.load(layout.mechanism, q);
+    debug.bode = { points: j.omega_rad_s.length, poles: j.poles.length, shown: analysis.drawPoles(Number($("pole-radius").value)) };
+    $("bode-info").textContent = `at q = ${(q / DEG).toFixed(1)}°: ${j.poles.length} poles; input ${j.input}`;
+  } catch (e) {
+    $("bode-info").textContent = `Bode: ${e.message}`;
+  }
+});
+$("pole-radius").addEventListener("change", () => { if (debug.bode) debug.bode.shown = analysis.drawPoles(Number($("pole-radius").value)); });
 $("csv").addEventListener("click", async () => {
   const res = await fetch(`/api/sessions/${encodeURIComponent(sessionId)}/telemetry?format=csv`);
   const a = document.createElement("a");
@@ -274,8 +380,10 @@ canvas.addEventListener("wheel", (ev) => {
 }, { passive: false });
 
 // Frame timing of the page itself (docs/performance.md): the last 600 frame intervals.
-const frameTimes = (debug.frameTimes = []);
-let lastRender = 0;
+// The 3D view is redrawn when something in it changed (a frame's poses, the
+// camera, the size), the charts when they got rows: idle frames cost nothing.
+const frameTimes = (debug.frameTimes = []), drawTimes = (debug.drawTimes = []);
+let lastRender = 0, lastDraw3d = 0;
 function render(now) {
   if (lastRender) {
     frameTimes.push(now - lastRender);
@@ -284,7 +392,13 @@ function render(now) {
   lastRender = now;
   const t0 = performance.now();
   charts.forEach((c) => c.draw());
-  renderer.render(scene3, camera);
+  if (dirty3d) {
+    renderer.render(scene3, camera);
+    dirty3d = false;
+    if (lastDraw3d) drawTimes.push(now - lastDraw3d);
+    if (drawTimes.length > 600) drawTimes.shift();
+    lastDraw3d = now;
+  }
   debug.renderMs = performance.now() - t0;
   debug.chartPoints = charts.length ? charts[0].n : 0;
   requestAnimationFrame(render);
@@ -294,6 +408,9 @@ debug.nodeOnScreen = (n) => {
   const p = view.nodePosition(n - 1).clone().project(camera), r = canvas.getBoundingClientRect();
   return { x: r.left + ((p.x + 1) / 2) * r.width, y: r.top + ((1 - p.y) / 2) * r.height };
 };
+/** Node n (1-based) of the rigid (ERLS) pose and of the reference ghost, [x, y, z] m. */
+debug.rigidNode = (n) => view.rpos[n - 1].toArray();
+debug.referenceNode = (n) => view.referencePosition(n - 1).toArray();
 /** The chart buffers of the q chart: t, q [deg], reference [deg]. */
 debug.qSeries = () => charts[0].views().map((a) => Array.from(a));
 

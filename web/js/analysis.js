@@ -1,0 +1,77 @@
+// Analysis of the linear model at the present angle (GET /api/bode, server/model_export.h):
+// Bode plots (magnitude [dB], phase [deg] over ω [rad/s], log axis) of the torque to
+// each output, and the pole map (the eigenvalues of F, × in the complex plane,
+// within a chosen radius [rad/s]).
+import uPlot from "/node_modules/uplot/dist/uPlot.esm.js";
+
+const COLOURS = ["#2060c0", "#8040a0", "#208040", "#c04040"];
+
+export class Analysis {
+  /** magEl, phaseEl: chart containers; poleCanvas: a <canvas> for the pole map. */
+  constructor(magEl, phaseEl, poleCanvas) {
+    this.magEl = magEl;
+    this.phaseEl = phaseEl;
+    this.canvas = poleCanvas;
+    this.plots = [];
+    this.data = null;
+    this.radius = 1000;
+  }
+
+  /** Fetches and draws: mechanism name, q [rad], outputs (state labels). */
+  async load(mechanism, q, outputs = ["q", "u25"]) {
+    const url = `/api/bode?mechanism=${encodeURIComponent(mechanism)}&q=${(q * 180 / Math.PI).toFixed(6)}` +
+      `&outputs=${outputs.join(",")}&w_min=1&w_max=10000&points=600`;
+    const res = await fetch(url);
+    const j = await res.json();
+    if (!res.ok) throw new Error(j.field ? `${j.field}: ${j.detail}` : j.error);
+    this.data = j;
+    this.plots.forEach((p) => p.destroy());
+    const w = j.omega_rad_s;
+    const make = (el, title, key, unit) => new uPlot({
+      title, width: el.clientWidth || 500, height: 200,
+      scales: { x: { time: false, distr: 3 } },
+      axes: [{ label: "ω [rad/s]" }, { label: unit }],
+      series: [{ label: "ω" }, ...j.outputs.map((o, i) => ({ label: `${j.input} → ${o.label}`, stroke: COLOURS[i % 4], width: 1.5 }))],
+    }, [w, ...j.outputs.map((o) => o[key].map((v) => (v === null ? NaN : v)))], el);
+    this.plots = [make(this.magEl, "Bode magnitude", "magnitude_db", "dB"), make(this.phaseEl, "Bode phase", "phase_deg", "deg")];
+    this.drawPoles();
+    return j;
+  }
+
+  /** Redraws the pole map showing poles with |λ| ≤ radius [rad/s]; returns how many. */
+  drawPoles(radius = this.radius) {
+    this.radius = radius;
+    const c = this.canvas, ctx = c.getContext("2d");
+    const W = (c.width = c.clientWidth || 300), H = (c.height = c.clientHeight || 240);
+    ctx.clearRect(0, 0, W, H);
+    if (!this.data) return 0;
+    const poles = this.data.poles.filter(([re, im]) => Math.hypot(re, im) <= radius);
+    const reMin = Math.min(-1, ...poles.map((p) => p[0])), reMax = Math.max(1, ...poles.map((p) => p[0]));
+    const imMax = Math.max(1, ...poles.map((p) => Math.abs(p[1])));
+    const m = 40, sx = (W - 2 * m) / (reMax - reMin) / 1.1, sy = (H - 2 * m) / (2 * imMax) / 1.1;
+    const X = (re) => m + (re - reMin * 1.05) * sx, Y = (im) => H / 2 - im * sy;
+    ctx.strokeStyle = "#bbb";
+    ctx.beginPath();
+    ctx.moveTo(m, H / 2); ctx.lineTo(W - m, H / 2);  // real axis
+    ctx.moveTo(X(0), m / 2); ctx.lineTo(X(0), H - m / 2);  // imaginary axis
+    ctx.stroke();
+    ctx.fillStyle = "#555";
+    ctx.font = "11px system-ui, sans-serif";
+    ctx.fillText(`Re [1/s]  ${reMin.toPrecision(3)} … ${reMax.toPrecision(3)}`, m, H - 6);
+    ctx.fillText(`Im ±${imMax.toPrecision(3)} rad/s`, X(0) + 4, m - 4);
+    ctx.strokeStyle = "#c04040";
+    for (const [re, im] of poles) {
+      const x = X(re), y = Y(im);
+      ctx.beginPath();
+      ctx.moveTo(x - 4, y - 4); ctx.lineTo(x + 4, y + 4);
+      ctx.moveTo(x - 4, y + 4); ctx.lineTo(x + 4, y - 4);
+      ctx.stroke();
+    }
+    ctx.fillText(`${poles.length} of ${this.data.poles.length} poles with |λ| ≤ ${radius} rad/s` +
+      (poles.some(([re]) => re > 0) ? "; unstable ones (Re > 0)" : ""), 6, 14);
+    return poles.length;
+  }
+
+  /** The chart canvases (for a PNG of the charts). */
+  canvases() { return this.plots.map((p) => p.ctx.canvas); }
+}

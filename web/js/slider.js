@@ -1,0 +1,32 @@
+// A range slider bound to a number field: dragging the slider writes the field,
+// typing in the field moves the slider; releasing the slider calls onRelease
+// (the dashboard applies the value live then). Log sliders cover decades
+// (weights 1e-3 … 1e9): the slider holds log10(value).
+
+/**
+ * number: the <input type=number>; opts: {min, max, step, log, onRelease}.
+ * Returns the range input (inserted after the number field).
+ */
+export function attachSlider(number, { min, max, step = "any", log = false, onRelease = null }) {
+  const range = Object.assign(document.createElement("input"), { type: "range" });
+  range.min = String(log ? Math.log10(min) : min);
+  range.max = String(log ? Math.log10(max) : max);
+  range.step = log ? "0.01" : String(step);
+  range.className = "slider";
+  const toRange = () => {
+    const v = Number(number.value);
+    if (number.value === "" || !Number.isFinite(v) || (log && v <= 0)) return;
+    range.value = String(log ? Math.log10(v) : v);
+  };
+  const fromRange = () => {
+    const r = Number(range.value);
+    // Three significant digits for a log slider: weights are set by their decade.
+    number.value = String(log ? Number((10 ** r).toPrecision(3)) : r);
+  };
+  number.addEventListener("input", toRange);
+  range.addEventListener("input", fromRange);
+  if (onRelease) range.addEventListener("change", () => onRelease(Number(number.value)));
+  number.after(range);
+  toRange();
+  return range;
+}
