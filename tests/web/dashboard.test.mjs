@@ -219,6 +219,17 @@ try {
   await page.screenshot({ path: `${outDir}/dashboard-mode.png` });
   await page.selectOption("#mode", "");
 
+  // LQG: the LQR on a Kalman filter of the session's 50 sensors (one variance field for all);
+  // a bad variance is refused beside that field, a good one runs.
+  await page.selectOption("#controller select", "lqg");
+  const noise = '#controller input[data-path="estimator.measurement_noise.*"]';
+  await page.fill(noise, "-1");
+  await page.click("#controller button.apply");
+  await until((sel) => document.querySelector(sel).parentElement.querySelector(".reply").textContent.includes("must be"), noise);
+  await page.fill(noise, "1e-4");
+  await page.click("#controller button.apply");
+  await until(() => window.__flexlab.status?.controller?.estimator?.measurement_noise?.length === 50);
+
   // An experiment preset runs live: the session reports it.
   await page.selectOption("#preset", JSON.stringify(["fig3_2_lqr_step", "nonlinear"]));
   await until(() => window.__flexlab.status?.preset === "fig3_2_lqr_step");

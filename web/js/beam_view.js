@@ -151,6 +151,13 @@ export class BeamView {
       motor.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), new THREE.Vector3(...j.axis0));
       motor.translateY(-0.03);
       this.group.add(motor);
+      // The base the motor stands on: a 12 × 12 × 2 cm plate below it, square to the axis.
+      const base = new THREE.Mesh(new THREE.BoxGeometry(0.12, 0.02, 0.12), new THREE.MeshStandardMaterial({ color: 0x777777 }));
+      base.quaternion.copy(motor.quaternion);
+      base.position.copy(motor.position);
+      base.translateY(-0.04);
+      base.castShadow = true;
+      this.group.add(base);
     }
     const g = new THREE.Vector3(...scene.gravity);
     this.gravityArrow = new THREE.ArrowHelper(g.clone().normalize(), new THREE.Vector3(-0.35, 0.45, 0), 0.15, 0x888888);

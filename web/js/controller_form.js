@@ -2,11 +2,14 @@
 // sliders, apply live (a set_controller command with the whole spec,
 // hardware/controller_design.h; releasing a slider applies at once), and see the
 // server's answer next to the field it names ("spec.weights.q"). Each law starts
-// from a spec that designs for the live L-shape (full-state rig, 1 kHz).
+// from a spec that designs for the live L-shape (full-state rig, 1 kHz); LQG is
+// the LQR on a Kalman filter of the session's sensors (an "estimator" in the spec).
 import { attachSlider } from "./slider.js";
 
 const DEFAULTS = {
   lqr: { type: "lqr", discrete: true, weights: { u: 1e7, du: 1, q: 2e5, dq: 10 }, R: 1, torque_limit: 20 },
+  lqg: { type: "lqr", discrete: true, weights: { u: 1e7, du: 1, q: 2e5, dq: 10 }, R: 1, torque_limit: 20,
+         estimator: { process_noise: 1, measurement_noise: [] } },
   pid: { type: "pid", measurement: "q", kp: 39, ki: 25, kd: 3.5, n: 10, tf: 0.05, bias: "equilibrium", torque_limit: 20 },
   mpc: { type: "mpc", Hp: 200, Hc: 20, outputs: ["q", "u12"], Q: [1e3, 1e7], R1: 10, R2: 0,
          torque_bounds: { min: -8, max: 8, about: "equilibrium" }, estimator: "none" },
@@ -21,6 +24,10 @@ const FIELDS = {
   lqr: [["weights.u", "Q on u (elastic) [1/m²]", log(1e3, 1e11)], ["weights.du", "Q on u̇", log(1e-3, 1e5)],
         ["weights.q", "Q on q [1/rad²]", log(10, 1e9)], ["weights.dq", "Q on q̇", log(1e-3, 1e5)],
         ["R", "R [1/(N·m)²]", log(1e-4, 1e3)], ["torque_limit", "torque limit [N·m]", lin(0.5, 40, 0.5)]],
+  lqg: [["weights.u", "Q on u (elastic) [1/m²]", log(1e3, 1e11)], ["weights.q", "Q on q [1/rad²]", log(10, 1e9)],
+        ["weights.dq", "Q on q̇", log(1e-3, 1e5)], ["R", "R [1/(N·m)²]", log(1e-4, 1e3)],
+        ["torque_limit", "torque limit [N·m]", lin(0.5, 40, 0.5)],
+        ["estimator.process_noise", "process noise [N²·m²·s]", log(1e-4, 1e4)]],  // + the sensors' (fields())
   pid: [["kp", "kp [N·m/rad]", lin(0, 200, 0.5)], ["ki", "ki [N·m/(rad·s)]", lin(0, 200, 0.5)],
         ["kd", "kd [N·m·s/rad]", lin(0, 20, 0.05)], ["n", "derivative filter N", lin(1, 100, 1)],
         ["torque_limit", "torque limit [N·m]", lin(0.5, 40, 0.5)]],
@@ -31,13 +38,18 @@ const FIELDS = {
   open_loop: [],
 };
 
-const get = (o, path) => path.split(".").reduce((v, k) => (v == null ? v : v[k]), o);
+// Paths: "a.b.0"; a last key "*" means every entry of the array (shows the first).
+const get = (o, path) => path.split(".").reduce((v, k) => (v == null ? v : k === "*" ? v[0] : v[k]), o);
 function set(o, path, value) {
   const keys = path.split(".");
   let v = o;
   for (const k of keys.slice(0, -1)) v = v[k];
-  v[keys[keys.length - 1]] = value;
+  const last = keys[keys.length - 1];
+  if (last === "*") v.fill(value);
+  else v[last] = value;
 }
+const kind = (spec) => (spec.type === "lqr" && spec.estimator ? "lqg" : spec.type);
+const MAX_SENSOR_FIELDS = 4;
 
 export class ControllerForm {
   /** root: the fieldset element; send(cmd) → Promise (SessionClient.send). */
@@ -48,23 +60,44 @@ export class ControllerForm {
     this.fields = root.querySelector(".fields");
     this.reply = root.querySelector(".reply");
     this.specs = structuredClone(DEFAULTS);
+    this.sensors = [];
     this.type.replaceChildren(...Object.keys(DEFAULTS).map((t) => new Option(t, t)));
     this.type.addEventListener("change", () => this.render());
     root.querySelector("button.apply").addEventListener("click", () => this.apply());
     this.render();
   }
 
+  /** The session's sensors (the layout's "y." columns): LQG has a noise variance per sensor. */
+  setSensors(labels) {
+    this.sensors = labels;
+    const e = this.specs.lqg.estimator;
+    // 1e-4: smaller variances on all 50 states of a full-state rig make the filter Riccati equation
+    // ill-posed numerically (lightly damped modes the torque does not reach).
+    if (e.measurement_noise.length !== labels.length) e.measurement_noise = labels.map(() => (labels.length > MAX_SENSOR_FIELDS ? 1e-4 : 1e-8));
+    this.render();
+  }
+
   /** The running controller (from a status message): shown unless being edited. */
   show(spec) {
-    if (!spec || !DEFAULTS[spec.type] || this.root.contains(document.activeElement)) return;
-    this.specs[spec.type] = structuredClone(spec);
-    if (this.type.value !== spec.type) this.type.value = spec.type;
+    if (!spec || !DEFAULTS[kind(spec)] || this.root.contains(document.activeElement)) return;
+    this.specs[kind(spec)] = structuredClone(spec);
+    if (this.type.value !== kind(spec)) this.type.value = kind(spec);
     this.render();
+  }
+
+  /** The fields of law t: FIELDS, and for LQG a variance per sensor (one for all when many). */
+  fieldsOf(t) {
+    if (t !== "lqg") return FIELDS[t];
+    const noise = log(1e-16, 1e-2);
+    const per = this.sensors.length <= MAX_SENSOR_FIELDS
+      ? this.sensors.map((s, i) => [`estimator.measurement_noise.${i}`, `noise variance of ${s}`, noise])
+      : [["estimator.measurement_noise.*", `noise variance of every sensor (${this.sensors.length})`, noise]];
+    return [...FIELDS.lqg, ...per];
   }
 
   render() {
     const t = this.type.value, spec = this.specs[t];
-    this.fields.replaceChildren(...FIELDS[t].map(([path, label, range]) => {
+    this.fields.replaceChildren(...this.fieldsOf(t).map(([path, label, range]) => {
       const row = document.createElement("label");
       const input = Object.assign(document.createElement("input"), { type: "number", step: "any" });
       input.dataset.path = path;
@@ -95,7 +128,9 @@ export class ControllerForm {
     }).catch((e) => {
       // "spec.weights.q" → the field for "weights.q" (arrays: "spec.Q[1]" → "Q.1").
       const path = (e.field || "").replace(/^spec\.?/, "").replace(/\[(\d+)\]/g, ".$1");
-      const input = [...this.fields.querySelectorAll("input[type=number]")].find((i) => i.dataset.path === path);
+      const inputs = [...this.fields.querySelectorAll("input[type=number]")];
+      const input = inputs.find((i) => i.dataset.path === path) ??
+        inputs.find((i) => i.dataset.path.endsWith(".*") && path.startsWith(i.dataset.path.slice(0, -2)));
       const target = input ? this.note(input) : this.reply;
       target.textContent = e.detail;
       target.className = "reply error";

@@ -116,6 +116,7 @@ function onLayout(l) {
       { label: "Fz [N]", column: "live.fz", stroke: "#4040c0" }], 10, Ts, "N", 0.1));
   }
   charts.forEach((c) => c.setLayout(l));
+  form?.setSensors(l.columns.filter((c) => c.startsWith("y.")).map((c) => c.slice(2)));
   charts[3].setTitle(charts[3].complete() ? "controller solve time (MPC QP)" : "solve time: none reported (LQR, PID)");
   charts[4].setTitle("applied live force");
   showTorqueLimits();
