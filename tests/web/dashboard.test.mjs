@@ -244,6 +244,7 @@ try {
   await until(() => window.__flexlab.status?.state === "paused", null, 15000, watcher);
   assert.ok(await watcher.evaluate(() => document.body.classList.contains("watching")));
 
+  await page.evaluate(() => window.scrollTo(0, 0));
   await page.screenshot({ path: `${outDir}/dashboard.png` });
   assert.deepEqual(problems, [], "no errors in the pages");
   console.log(`dashboard: ${d1.frames} frames, ${d1.rows} rows, screenshot ${outDir}/dashboard.png`);

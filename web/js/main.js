@@ -136,6 +136,16 @@ function showTorqueLimits() {
   charts[1]?.setTitle(lims.length ? `motor torque (limits ±${[...new Set(lims.filter((v) => v > 0))].join(", ±")} N·m, dashed)` : "motor torque");
 }
 
+// The reference slider follows the session's reference (a preset or another tab may change it).
+let shownRef = null;
+function showReference(ref) {
+  const deg = Math.round(ref / DEG * 10) / 10;
+  if (deg === shownRef || document.activeElement === $("ref")) return;
+  shownRef = deg;
+  $("ref").value = String(deg);
+  $("ref-value").textContent = `${deg}°`;
+}
+
 function onStatus(s) {
   lastStatus = debug.status = s;
   showTorqueLimits();
@@ -154,7 +164,11 @@ function onFrame(f, l) {
   if (f.stateSize && l) debug.u25 = f.state[l.state_labels.indexOf("u25")];
   if (!l || !view) return;
   const iref = l.columns.indexOf("ref.0");
-  if (f.rows && iref >= 0 && f.stateSize) refOffset = f.telemetry[(f.rows - 1) * f.cols + iref] - f.state[f.stateSize - 1];
+  if (f.rows && iref >= 0 && f.stateSize) {
+    const ref = f.telemetry[(f.rows - 1) * f.cols + iref];
+    refOffset = ref - f.state[f.stateSize - 1];
+    showReference(ref);
+  }
   const modal = f.nodes && modes ? modes.poses(f.rigidPoses, performance.now() / 1000) : null;
   if (modal) view.update(modal, f.rigidPoses, 1);  // a mode: drawn about the rigid pose, true scale
   else if (f.nodes) view.update(f.poses, f.rigidPoses, view.exaggeration, refOffset);
