@@ -243,6 +243,8 @@ try {
   await watcher.goto(share);
   await until(() => window.__flexlab.status?.state === "paused", null, 15000, watcher);
   assert.ok(await watcher.evaluate(() => document.body.classList.contains("watching")));
+  const pe = await watcher.evaluate(() => ["pause", "record", "png"].map((id) => getComputedStyle(document.getElementById(id)).pointerEvents));
+  assert.deepEqual(pe, ["none", "auto", "auto"], "a watcher may record and save pictures but not command");
 
   await page.evaluate(() => window.scrollTo(0, 0));
   await page.screenshot({ path: `${outDir}/dashboard.png` });

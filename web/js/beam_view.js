@@ -132,6 +132,7 @@ export class BeamView {
       this.group.add(b.mesh);
     }
     this.exaggeration = 1;
+    this.k = 1;  // the exaggeration of the last update
     this.nodes = scene.nodes.length;
     this.pos = Array.from({ length: this.nodes }, () => new THREE.Vector3());
     this.quat = Array.from({ length: this.nodes }, () => new THREE.Quaternion());
@@ -168,8 +169,13 @@ export class BeamView {
     this.group.add(this.forceArrow);
   }
 
-  /** Node (0-based) position as drawn now. */
+  /** Node (0-based) position as drawn now (deformation exaggerated). */
   nodePosition(i) { return this.pos[i]; }
+
+  /** Node (0-based) position as it is (the drawing's exaggeration undone), a new vector. */
+  truePosition(i) {
+    return this.pos[i].clone().sub(this.rpos[i]).divideScalar(this.k).add(this.rpos[i]);
+  }
 
   /**
    * Draws a frame: poses and rigid poses (7 per node), deformation ×k; the
@@ -179,6 +185,7 @@ export class BeamView {
    */
   update(poses, rigidPoses, k = this.exaggeration, refOffset = null) {
     if (poses.length !== 7 * this.nodes) return;
+    this.k = k;
     const hasRef = this.showReference && refOffset !== null && Number.isFinite(refOffset);
     const showRef = hasRef && Math.abs(refOffset) > 0.05 * Math.PI / 180;
     if (hasRef) qd.setFromAxisAngle(this.axis, refOffset);

@@ -1,7 +1,8 @@
 // Live charts (uPlot) of every control-period sample, not a decimated guess: each
 // chart keeps the last `window` seconds of rows in preallocated buffers and
-// redraws at the display rate. Freeze stops the scrolling (zoom by dragging;
-// double-click resets). Optional dashed limit lines (a torque's saturation).
+// redraws when rows came (at most once per animation frame). Freeze stops the
+// scrolling on a copy of the window (zoom by dragging; double-click resets).
+// Optional dashed limit lines (a torque's saturation).
 import uPlot from "/node_modules/uplot/dist/uPlot.esm.js";
 
 export class LiveChart {
@@ -13,9 +14,10 @@ export class LiveChart {
   constructor(el, title, series, window, Ts, yLabel, minSpan = 1e-6) {
     this.minSpan = minSpan;
     this.series = series;
-    this.capacity = Math.ceil(window / Ts);
-    this.buffers = [new Float64Array(2 * this.capacity), ...series.map(() => new Float64Array(2 * this.capacity))];
-    this.n = 0;
+    this.window = window;
+    this.allocate(Ts);
+    this.version = 0;     // bumped by every change to draw
+    this.drawn = -1;      // the version drawn last
     this.frozen = false;
     this.columns = null;
     this.limits = null;
@@ -29,8 +31,39 @@ export class LiveChart {
     }, this.views(), el);
   }
 
+  /** Buffers for `window` seconds at period Ts (twice that: one copy per capacity rows). */
+  allocate(Ts) {
+    this.Ts = Ts;
+    this.capacity = Math.ceil(this.window / Ts);
+    this.buffers = [new Float64Array(2 * this.capacity), ...this.series.map(() => new Float64Array(2 * this.capacity))];
+    this.n = 0;
+  }
+
   /** Dashed horizontal lines at these values (y units), e.g. [−20, 20]; null: none. */
-  setLimits(values) { this.limits = values && values.length ? values : null; }
+  setLimits(values) {
+    this.limits = values && values.length ? values : null;
+    this.version++;
+  }
+
+  /** Renames series i (0-based, the legend too) and reads it from another column. */
+  setSeries(i, label, column, layout) {
+    this.series[i].label = label;
+    this.series[i].column = column;
+    const el = this.plot.root.querySelectorAll(".u-legend .u-series .u-label")[i + 1];
+    if (el) el.textContent = label;
+    if (layout) this.setLayout(layout);
+  }
+
+  /** Freezes (on a copy of the window, so zooming keeps working) or scrolls again. */
+  freeze(on) {
+    this.frozen = on;
+    if (on) {
+      const start = Math.max(0, this.n - this.capacity);
+      this.plot.setData(this.buffers.map((b) => b.slice(start, this.n)));
+    } else {
+      this.version++;
+    }
+  }
 
   /** Sets the title text (e.g. to say a column is absent). */
   setTitle(text) {
@@ -79,10 +112,11 @@ export class LiveChart {
 
   /** Column indices for this layout. */
   setLayout(layout) {
+    if (layout.Ts !== this.Ts) this.allocate(layout.Ts);  // a preset at another period: still `window` s
     this.columns = this.series.map((s) => layout.columns.indexOf(s.column));
     this.it = layout.columns.indexOf("t");
     this.n = 0;
-    this.drawnN = -1;
+    this.version++;
   }
 
   /** Appends every row of a frame. */
@@ -101,12 +135,13 @@ export class LiveChart {
       }
       this.n++;
     }
+    if (frame.rows) this.version++;
   }
 
   /** Redraws if rows came since the last draw (and not frozen). */
   draw() {
-    if (this.frozen || this.n === this.drawnN) return;
-    this.drawnN = this.n;
+    if (this.frozen || this.version === this.drawn) return;
+    this.drawn = this.version;
     const start = Math.max(0, this.n - this.capacity);
     this.plot.setData(this.buffers.map((b) => b.subarray(start, this.n)));
   }

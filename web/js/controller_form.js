@@ -32,7 +32,8 @@ const FIELDS = {
         ["kd", "kd [N·m·s/rad]", lin(0, 20, 0.05)], ["n", "derivative filter N", lin(1, 100, 1)],
         ["torque_limit", "torque limit [N·m]", lin(0.5, 40, 0.5)]],
   mpc: [["Hp", "Hp (periods)", lin(10, 1000, 10)], ["Hc", "Hc (periods)", lin(1, 200, 1)],
-        ["Q.0", "Q on q", log(1, 1e7)], ["Q.1", "Q on u12", log(1, 1e11)], ["R1", "R1 (torque)", log(1e-3, 1e4)],
+        ["Q.0", (s) => `Q on ${s.outputs?.[0] ?? "output 1"}`, log(1, 1e7)],
+        ["Q.1", (s) => `Q on ${s.outputs?.[1] ?? "output 2"}`, log(1, 1e11)], ["R1", "R1 (torque)", log(1e-3, 1e4)],
         ["R2", "R2 (torque − target)", lin(0, 100, 0.5)], ["torque_bounds.min", "τ min − τ_e [N·m]", lin(-20, 0, 0.5)],
         ["torque_bounds.max", "τ max − τ_e [N·m]", lin(0, 20, 0.5)]],
   open_loop: [],
@@ -43,7 +44,10 @@ const get = (o, path) => path.split(".").reduce((v, k) => (v == null ? v : k ===
 function set(o, path, value) {
   const keys = path.split(".");
   let v = o;
-  for (const k of keys.slice(0, -1)) v = v[k];
+  for (const [i, k] of keys.slice(0, -1).entries()) {
+    if (v[k] == null) v[k] = /^\d+$/.test(keys[i + 1]) ? [] : {};  // a spec without the group yet
+    v = v[k];
+  }
   const last = keys[keys.length - 1];
   if (last === "*") v.fill(value);
   else v[last] = value;
@@ -62,7 +66,11 @@ export class ControllerForm {
     this.specs = structuredClone(DEFAULTS);
     this.sensors = [];
     this.type.replaceChildren(...Object.keys(DEFAULTS).map((t) => new Option(t, t)));
-    this.type.addEventListener("change", () => this.render());
+    this.type.addEventListener("change", () => { this.editing = true; this.render(); });
+    // Being edited (typing, a slider, another law picked): the running controller's
+    // status does not overwrite the form until it is applied.
+    this.editing = false;
+    this.fields.addEventListener("input", () => { this.editing = true; });
     root.querySelector("button.apply").addEventListener("click", () => this.apply());
     this.render();
   }
@@ -79,7 +87,7 @@ export class ControllerForm {
 
   /** The running controller (from a status message): shown unless being edited. */
   show(spec) {
-    if (!spec || !DEFAULTS[kind(spec)] || this.root.contains(document.activeElement)) return;
+    if (!spec || !DEFAULTS[kind(spec)] || this.editing) return;
     this.specs[kind(spec)] = structuredClone(spec);
     if (this.type.value !== kind(spec)) this.type.value = kind(spec);
     this.render();
@@ -103,7 +111,7 @@ export class ControllerForm {
       input.dataset.path = path;
       input.value = String(get(spec, path) ?? "");
       const note = Object.assign(document.createElement("span"), { className: "reply" });
-      row.append(label + " ", input, note);
+      row.append((typeof label === "function" ? label(spec) : label) + " ", input, note);
       attachSlider(input, { ...range, onRelease: () => this.apply() });
       return row;
     }));
@@ -123,6 +131,7 @@ export class ControllerForm {
     this.reply.className = "reply";
     this.send({ cmd: "set_controller", spec }).then(() => {
       this.specs[t] = spec;
+      this.editing = false;  // the status shows it from now on
       this.reply.textContent = "✓ running";
       this.reply.className = "reply ok";
     }).catch((e) => {

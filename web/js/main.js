@@ -65,6 +65,7 @@ window.addEventListener("resize", resize);
 
 // ---- session ----
 let refOffset = null;  // reference − q [rad], for the reference ghost
+let lastLook = "";     // what the 3D view showed last (time, exaggeration, reference)
 let client = null, layout = null, lastStatus = null, control = false, sessionId = "", form = null, modes = null;
 const charts = (debug.charts = []);
 const recording = (debug.recording = new Recording());
@@ -75,16 +76,17 @@ function setConnection(state, detail) {
   $("connection").className = state === "open" ? "ok" : "warn";
 }
 
+/** Shows a command's answer in el; resolves to true (acked) or false (refused, shown). */
 function reply(el, promise) {
   el.textContent = "…";
   el.className = "reply";
-  promise.then(() => { el.textContent = "✓"; el.className = "reply ok"; })
-    .catch((e) => {
+  return promise.then(() => { el.textContent = "✓"; el.className = "reply ok"; return true; },
+    (e) => {
       // The detail usually starts with the field already ("spec.R: must be > 0").
-      el.textContent = !e.field || e.detail.startsWith(e.field) ? e.detail : `${e.field}: ${e.detail}`;
+      el.textContent = !e.field || !e.detail || e.detail.startsWith(e.field) ? (e.detail ?? String(e)) : `${e.field}: ${e.detail}`;
       el.className = "reply error";
+      return false;
     });
-  return promise;
 }
 const command = (replyId, cmd) => reply($(replyId), client.send(cmd));
 
@@ -137,10 +139,11 @@ function showTorqueLimits() {
 }
 
 // The reference slider follows the session's reference (a preset or another tab may change it).
-let shownRef = null;
+let shownRef = null, refEditing = false;
+$("ref").addEventListener("input", () => { refEditing = true; });
 function showReference(ref) {
   const deg = Math.round(ref / DEG * 10) / 10;
-  if (deg === shownRef || document.activeElement === $("ref")) return;
+  if (deg === shownRef || refEditing) return;
   shownRef = deg;
   $("ref").value = String(deg);
   $("ref-value").textContent = `${deg}°`;
@@ -154,6 +157,7 @@ function onStatus(s) {
   $("speed").value = String(s.speed);
   if (document.activeElement !== $("spec")) $("spec").value = JSON.stringify(s.controller, null, 1);
   form?.show(s.controller);
+  showPlant(s.plant_overrides);
 }
 
 function onFrame(f, l) {
@@ -172,7 +176,10 @@ function onFrame(f, l) {
   const modal = f.nodes && modes ? modes.poses(f.rigidPoses, performance.now() / 1000) : null;
   if (modal) view.update(modal, f.rigidPoses, 1);  // a mode: drawn about the rigid pose, true scale
   else if (f.nodes) view.update(f.poses, f.rigidPoses, view.exaggeration, refOffset);
-  dirty3d = true;
+  // Redraw when the picture changed: new rows, a mode, another exaggeration or reference.
+  const look = `${f.t}|${view.exaggeration}|${refOffset}`;
+  if (modal || look !== lastLook) dirty3d = true;
+  lastLook = look;
   debug.q_frame = f.stateSize ? f.state[f.stateSize - 1] : null;
   debug.refOffset = refOffset;
   charts.forEach((c) => c.push(f));
@@ -223,7 +230,7 @@ async function start() {
 // ---- controls ----
 $("ref").addEventListener("change", () => {
   $("ref-value").textContent = `${$("ref").value}°`;
-  command("ref-reply", { cmd: "set_reference", value: Number($("ref").value) * DEG, ramp: 0 });
+  command("ref-reply", { cmd: "set_reference", value: Number($("ref").value) * DEG, ramp: 0 }).finally(() => { refEditing = false; });
 });
 for (const [id, delta] of [["ref-minus", -5], ["ref-plus", 5]]) {
   $(id).addEventListener("click", () => {
@@ -245,19 +252,34 @@ $("apply-spec").addEventListener("click", () => {
   try { spec = JSON.parse($("spec").value); } catch (e) { $("spec-reply").textContent = `not JSON: ${e.message}`; $("spec-reply").className = "reply error"; return; }
   command("spec-reply", { cmd: "set_controller", spec });
 });
-const applyPlant = () => command("plant-reply", { cmd: "set_plant", overrides: {
-  E_scale: Number($("E").value), rho_scale: Number($("rho").value), length_scale: Number($("length").value),
-  damping_scale: Number($("damping").value), zero_gravity: !$("gravity").checked } });
-$("apply-plant").addEventListener("click", applyPlant);
-$("gravity").addEventListener("change", applyPlant);
-for (const [id, min, max, step] of [["E", 0.5, 1.5, 0.01], ["rho", 0.5, 1.5, 0.01], ["length", 0.8, 1.2, 0.005], ["damping", 0, 20, 0.1]]) {
-  attachSlider($(id), { min, max, step, onRelease: applyPlant });
+// The plant form: each field one override; a slider release or the gravity box
+// sends that override alone (set_plant merges), "apply" sends them all; the fields
+// show the session's overrides (a preset's too) unless being edited.
+const PLANT = [["E", "E_scale", 0.5, 1.5, 0.01], ["rho", "rho_scale", 0.5, 1.5, 0.01],
+  ["length", "length_scale", 0.8, 1.2, 0.005], ["damping", "damping_scale", 0, 20, 0.1]];
+const plantOverride = (id, key) => (key === "damping_scale"
+  ? { damping_scale: Number($(id).value), zero_damping: false }  // a damping slider means damping
+  : { [key]: Number($(id).value) });
+const sendPlant = (overrides) => command("plant-reply", { cmd: "set_plant", overrides }).finally(() => { plantEditing = false; });
+let plantEditing = false;
+$("plant").addEventListener("input", () => { plantEditing = true; });
+$("apply-plant").addEventListener("click", () => sendPlant(Object.assign({ zero_gravity: !$("gravity").checked },
+  ...PLANT.map(([id, key]) => plantOverride(id, key)))));
+$("gravity").addEventListener("change", () => sendPlant({ zero_gravity: !$("gravity").checked }));
+for (const [id, key, min, max, step] of PLANT) {
+  attachSlider($(id), { min, max, step, onRelease: () => sendPlant(plantOverride(id, key)) });
+}
+function showPlant(o) {
+  if (!o || plantEditing) return;
+  for (const [id, key] of PLANT) $(id).value = String(key === "damping_scale" && o.zero_damping ? 0 : o[key]);
+  $("gravity").checked = !o.zero_gravity;
+  for (const [id] of PLANT) $(id).dispatchEvent(new Event("sync"));
 }
 $("apply-force").addEventListener("click", () => command("force-reply", { cmd: "apply_force", node: Number($("node").value),
   force: [Number($("fx").value), Number($("fy").value), Number($("fz").value)], duration: Number($("duration").value) }));
 $("exaggeration").addEventListener("input", () => {
   $("exaggeration-value").textContent = `×${$("exaggeration").value}`;
-  if (view) view.exaggeration = Number($("exaggeration").value);
+  if (view) view.exaggeration = Number($("exaggeration").value);  // drawn with the next frame
 });
 $("load-modes").addEventListener("click", async () => {
   try {
@@ -275,13 +297,12 @@ $("mode").addEventListener("change", () => {
   $("mode-info").textContent = modes.mode ? `mode ${Number(v) + 1}: ${modes.mode.frequency.toFixed(3)} Hz (animated at 1 Hz)` : "";
   debug.mode = modes.mode ? modes.mode.frequency : null;
 });
-$("freeze").addEventListener("click", () => { charts.forEach((c) => { c.frozen = !c.frozen; }); });
-$("u-pick").addEventListener("change", () => {
-  const c = charts[2];
-  c.series[0].column = "true." + $("u-pick").value;
-  c.plot.setSeries(1, { label: $("u-pick").value });
-  if (layout) c.setLayout(layout);
+$("freeze").addEventListener("click", () => {
+  const on = !charts[0]?.frozen;
+  charts.forEach((c) => c.freeze(on));
+  $("freeze").textContent = on ? "scroll charts" : "freeze charts";
 });
+$("u-pick").addEventListener("change", () => charts[2].setSeries(0, $("u-pick").value, "true." + $("u-pick").value, layout));
 function downloadCanvas(c, name) {
   const a = document.createElement("a");
   a.href = c.toDataURL("image/png");
@@ -312,23 +333,32 @@ $("png-charts").addEventListener("click", () => {
 function stopRecording(why) {
   recording.stop();
   $("record").textContent = "record";
-  $("record-state").textContent = `${recording.seconds().toFixed(2)} s recorded (${recording.rows} samples)${why ? ", " + why : ""}`;
+  $("record-state").textContent = `${recording.seconds().toFixed(2)} s recorded (${recording.rows} samples)` +
+    (recording.meta.lost ? `, ${recording.meta.lost} lost to lag` : "") + (why ? `, ${why}` : "");
   $("record-csv").disabled = $("record-json").disabled = recording.rows === 0;
 }
 $("record").addEventListener("click", () => {
   if (recording.active) return stopRecording("");
   if (!layout) return;
   recording.start(layout, Number($("record-window").value), { session: sessionId, mechanism: layout.mechanism, started: new Date().toISOString() });
+  if (recording.shortened) $("record-state").textContent = `window shortened to ${(recording.maxRows * layout.Ts).toFixed(1)} s (memory)`;
   $("record").textContent = "stop";
   $("record-csv").disabled = $("record-json").disabled = true;
 });
-$("record-csv").addEventListener("click", () => download(`flexlab-${sessionId}-recording.csv`, recording.csv(), "text/csv"));
-$("record-json").addEventListener("click", () => download(`flexlab-${sessionId}-recording.json`, recording.json(), "application/json"));
+function exportRecording(ext, make) {
+  try {
+    download(`flexlab-${sessionId}-recording.${ext}`, make());
+  } catch (e) {
+    $("record-state").textContent = `${ext.toUpperCase()} export failed: ${e.message}`;
+  }
+}
+$("record-csv").addEventListener("click", () => exportRecording("csv", () => recording.csv()));
+$("record-json").addEventListener("click", () => exportRecording("json", () => recording.json()));
 $("load-bode").addEventListener("click", async () => {
   const q = debug.q ?? Math.PI / 2;
   $("bode-info").textContent = "…";
   try {
-    const j = await analysis.load(layout.mechanism, q);
+    const j = await analysis.load(layout.mechanism, q, ["q", $("u-pick").value]);
     debug.bode = { points: j.omega_rad_s.length, poles: j.poles.length, shown: analysis.drawPoles(Number($("pole-radius").value)) };
     $("bode-info").textContent = `at q = ${(q / DEG).toFixed(1)}°: ${j.poles.length} poles; input ${j.input}`;
   } catch (e) {
@@ -338,6 +368,11 @@ $("load-bode").addEventListener("click", async () => {
 $("pole-radius").addEventListener("change", () => { if (debug.bode) debug.bode.shown = analysis.drawPoles(Number($("pole-radius").value)); });
 $("csv").addEventListener("click", async () => {
   const res = await fetch(`/api/sessions/${encodeURIComponent(sessionId)}/telemetry?format=csv`);
+  if (!res.ok) {
+    const e = await res.json().catch(() => ({}));
+    $("record-state").textContent = `CSV: ${res.status} ${e.detail ?? e.error ?? ""}`;
+    return;
+  }
   const a = document.createElement("a");
   a.href = URL.createObjectURL(await res.blob());
   a.download = `flexlab-${sessionId}.csv`;
@@ -362,7 +397,9 @@ canvas.addEventListener("pointerdown", (ev) => {
       const dd = view.nodePosition(i).distanceTo(hits[0].point);
       if (dd < bestD && !layout.scene.nodes[i].fixed) { best = i; bestD = dd; }
     }
-    drag = { node: best + 1 };
+    // The spring pulls the node's true position; the drawing is exaggerated, so the
+    // target is the true position moved as the mouse moves from the drawn node.
+    drag = { node: best + 1, offset: view.nodePosition(best).clone().sub(view.truePosition(best)) };
     plane.setFromNormalAndCoplanarPoint(camera.getWorldDirection(new THREE.Vector3()), view.nodePosition(best));
   } else {
     turning = { x: ev.clientX, y: ev.clientY, az: orbit.az, el: orbit.el };
@@ -377,6 +414,7 @@ canvas.addEventListener("pointermove", (ev) => {
   } else if (drag && performance.now() - lastSent > 50) {
     toMouse(ev);
     if (ray.ray.intersectPlane(plane, hit)) {
+      hit.sub(drag.offset);
       lastSent = performance.now();
       client.send({ cmd: "spring_pull", node: drag.node, target: [hit.x, hit.y, hit.z], stiffness: Number($("stiffness").value), damping: 2 })
         .catch((e) => { $("force-reply").textContent = `${e.field}: ${e.detail}`; });

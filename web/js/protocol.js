@@ -105,7 +105,14 @@ export class SessionClient {
 
   receive(data) {
     if (typeof data !== "string") {
-      const f = decodeFrame(data);
+      let f;
+      try {
+        f = decodeFrame(data);
+      } catch (e) {  // a malformed frame: drop it and reconnect (docs/protocol.md §9)
+        this.h.onConnection?.("reconnecting", `bad frame: ${e.message}`);
+        this.ws.close(4002, "bad frame");
+        return;
+      }
       this.h.onFrame?.(f, this.layouts.get(f.epoch));
       return;
     }
@@ -122,6 +129,9 @@ export class SessionClient {
         break;
       case "layout":
         this.layouts.set(m.epoch, m);
+        // Frames of the previous run may still come (its last rows); older ones do not.
+        for (const e of this.layouts.keys()) if (e < m.epoch && e !== this.lastEpoch) this.layouts.delete(e);
+        this.lastEpoch = m.epoch;
         this.h.onLayout?.(m);
         break;
       case "status":

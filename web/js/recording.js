@@ -1,10 +1,14 @@
 // Records a window of telemetry in the page: every row of every frame (all the
-// layout's columns, SI units as docs/protocol.md §4), from "record" until stop or
+// layout's columns, SI units as docs/protocol.md §3.2), from "record" until stop or
 // until the window [s] is full, then exports it as CSV (a header of column names,
-// one row per control period) or JSON {columns, rows, ...}. Rows are kept in
-// Float64Array chunks; a new layout (reset, preset) ends the recording.
+// one row per control period) or JSON {columns, rows, lost, ...}. Rows are kept in
+// Float64Array chunks, at most MAX_VALUES numbers (the window is shortened to fit
+// and says so); rows the server could not deliver (a lag) are counted in `lost`;
+// a new layout (reset, preset) ends the recording. Exports are Blobs built chunk
+// by chunk (no one giant string).
 
 const CHUNK_ROWS = 4096;
+const MAX_VALUES = 16e6;  // 128 MB of samples
 
 export class Recording {
   constructor() {
@@ -22,8 +26,10 @@ export class Recording {
     this.cols = this.columns.length;
     this.chunks = [];
     this.rows = 0;
-    this.maxRows = Math.max(1, Math.round(seconds / layout.Ts));
-    this.meta = { ...meta, Ts: layout.Ts, epoch: layout.epoch, run: layout.run, preset: layout.preset };
+    const wanted = Math.max(1, Math.round(seconds / layout.Ts));
+    this.maxRows = Math.min(wanted, Math.floor(MAX_VALUES / this.cols));
+    this.shortened = this.maxRows < wanted;
+    this.meta = { ...meta, Ts: layout.Ts, epoch: layout.epoch, run: layout.run, preset: layout.preset, lost: 0 };
     this.active = true;
   }
 
@@ -32,6 +38,7 @@ export class Recording {
   /** Appends a frame's telemetry rows; stops itself when the window is full. */
   push(frame) {
     if (!this.active || frame.cols !== this.cols) return;
+    this.meta.lost += frame.lost;
     for (let r = 0; r < frame.rows && this.rows < this.maxRows; r++) {
       const k = this.rows % CHUNK_ROWS;
       if (k === 0) this.chunks.push(new Float64Array(CHUNK_ROWS * this.cols));
@@ -49,23 +56,31 @@ export class Recording {
     return c.subarray(o, o + this.cols);
   }
 
+  // One string per chunk of rows, each row made by `line`.
+  parts(line, sep) {
+    const out = [];
+    for (let c = 0; c * CHUNK_ROWS < this.rows; c++) {
+      const lines = [];
+      for (let i = c * CHUNK_ROWS; i < Math.min(this.rows, (c + 1) * CHUNK_ROWS); i++) lines.push(line(this.row(i)));
+      out.push((c ? sep : "") + lines.join(sep));
+    }
+    return out;
+  }
+
   csv() {
-    const lines = [this.columns.join(",")];
-    for (let i = 0; i < this.rows; i++) lines.push(Array.from(this.row(i), (v) => String(v)).join(","));
-    return lines.join("\n") + "\n";
+    return new Blob([this.columns.join(",") + "\n", ...this.parts((r) => r.join(","), "\n"), "\n"], { type: "text/csv" });
   }
 
   json() {
-    const rows = [];
-    for (let i = 0; i < this.rows; i++) rows.push(Array.from(this.row(i)));
-    return JSON.stringify({ ...this.meta, columns: this.columns, rows, units: "SI: m, rad, s, N, N·m" });
+    const head = JSON.stringify({ ...this.meta, columns: this.columns, units: "SI: m, rad, s, N, N·m" }).slice(0, -1);
+    return new Blob([head, ',"rows":[', ...this.parts((r) => `[${Array.from(r, (v) => (Number.isFinite(v) ? String(v) : "null")).join(",")}]`, ","), "]}"], { type: "application/json" });
   }
 }
 
-/** Offers text as a file download. */
-export function download(name, text, type) {
+/** Offers a Blob as a file download. */
+export function download(name, blob) {
   const a = document.createElement("a");
-  a.href = URL.createObjectURL(new Blob([text], { type }));
+  a.href = URL.createObjectURL(blob);
   a.download = name;
   a.click();
   setTimeout(() => URL.revokeObjectURL(a.href), 1000);

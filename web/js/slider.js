@@ -24,6 +24,7 @@ export function attachSlider(number, { min, max, step = "any", log = false, onRe
     number.value = String(log ? Number((10 ** r).toPrecision(3)) : r);
   };
   number.addEventListener("input", toRange);
+  number.addEventListener("sync", toRange);  // a value set by code (the session's)
   range.addEventListener("input", fromRange);
   if (onRelease) range.addEventListener("change", () => onRelease(Number(number.value)));
   number.after(range);
