@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 
 #include "control/discrete_kalman.h"
 #include "control/discretize.h"
+#include "control/hybrid_force.h"
 #include "control/eigenvalues.h"
 #include "control/kalman.h"
 #include "control/matrix_checks.h"
@@ -16,6 +18,7 @@
 #include "control/state_feedback.h"
 #include "control/steady_state_target.h"
 #include "model/json_fields.h"
+#include "model/rigid_counterpart.h"
 
 namespace flexlab {
 
@@ -481,6 +484,50 @@ std::shared_ptr<Controller> design_pid(const json& s, const DesignContext& ctx, 
 
 }  // namespace
 
+namespace {
+
+// Hybrid position/force control (control/hybrid_force.h) around an inner position
+// controller; the rigid counterpart (model/rigid_counterpart.h) at the design angle
+// gives J and the moment arm, its gravity torque at 0 and 90° the a cos q + b sin q law.
+std::shared_ptr<Controller> design_hybrid(const json& s, const DesignContext& ctx, const std::string& path) {
+  const Mechanism& mech = *ctx.mechanism;
+  if (mech.num_joints() != 1) json_error(path + ".type", "hybrid force control is for one-joint mechanisms");
+  if (!s.contains("inner")) json_error(path + ".inner", "missing: the position controller (pid, lqr, mpc …)");
+  if (s["inner"].is_object() && s["inner"].value("type", "") == "hybrid") json_error(path + ".inner.type", "must not be hybrid");
+  std::shared_ptr<Controller> inner = design_controller(s["inner"], ctx, path + ".inner");
+  const double q_design = ctx.model->equilibrium.x[ctx.model->equilibrium.x.size() - 1];
+  const RigidCounterpart rc = rigid_counterpart(mech, q_design);
+  HybridForceParams p;
+  p.estimator.J = rc.J;
+  p.estimator.L1 = rc.arm;
+  p.estimator.Ts = ctx.Ts;
+  p.gravity_cos = rigid_counterpart(mech, 0.0).tau_g;
+  p.gravity_sin = rigid_counterpart(mech, std::numbers::pi / 2).tau_g;
+  const std::string ep = path + ".estimator";
+  const json e = s.value("estimator", json::object());
+  if (!e.is_object()) json_error(ep, "expected an object");
+  const std::string src = json_string(e, "source", ep, "encoder");
+  if (src == "accelerometer") {
+    json_error(ep + ".source", "no rig here measures the joint acceleration yet: use \"encoder\"");
+  } else if (src != "encoder") {
+    json_error(ep + ".source", "expected \"encoder\" or \"accelerometer\"");
+  }
+  p.estimator.cutoff = json_number(e, "cutoff", ep, 20.0, 1e-6, std::numbers::pi / ctx.Ts * 0.999);
+  p.estimator.damping = json_number(e, "damping", ep, std::numbers::sqrt2 / 2, 1e-3, 10.0);
+  p.theta = json_number(s, "theta_deg", path, 5.0, 0.0, 1e4) * std::numbers::pi / 180;
+  p.band = json_number(s, "band", path, 0.0, 0.0, 1e3);
+  p.rate_limit = json_number(s, "rate_limit_deg", path, 60.0, 1e-6, 1e5) * std::numbers::pi / 180;
+  p.q_index = -1;
+  const int kq = 2 * mech.num_coords() - 1;
+  for (std::size_t i = 0; i < ctx.measured_states.size(); ++i) {
+    if (ctx.measured_states[i] == kq) p.q_index = static_cast<int>(i);
+  }
+  if (p.q_index < 0) json_error(path, "the rig does not measure q, which the force estimator needs");
+  return std::make_shared<HybridForceController>(inner, p);
+}
+
+}  // namespace
+
 std::shared_ptr<Controller> design_controller(const json& spec, const DesignContext& ctx,
                                               const std::string& path) {
   if (!ctx.mechanism || !ctx.model) throw std::invalid_argument(path + ": no mechanism/model to design for");
@@ -497,7 +544,8 @@ std::shared_ptr<Controller> design_controller(const json& spec, const DesignCont
   if (type == "lqr") return design_lqr(spec, ctx, path);
   if (type == "mpc") return design_mpc(spec, ctx, path);
   if (type == "pid") return design_pid(spec, ctx, path);
-  json_error(path + ".type", "unknown controller \"" + type + "\" (open_loop, lqr, mpc, pid)");
+  if (type == "hybrid") return design_hybrid(spec, ctx, path);
+  json_error(path + ".type", "unknown controller \"" + type + "\" (open_loop, lqr, mpc, pid, hybrid)");
 }
 
 }  // namespace flexlab

@@ -23,6 +23,12 @@
 //   { "type": "pid", "measurement": "q", "kp", "ki", "kd", "n", "tf", "tt",
 //     "torque_limit": 20 | "torque_bounds": { as for mpc }, "bias": "equilibrium" | N·m,
 //     "derivative_on": "measurement" | "error", "anti_windup": "back_calculation" | "conditional_integration" }
+//   { "type": "hybrid", "inner": { a pid, lqr or mpc spec }, "theta_deg": 5, "band": 0,
+//     "rate_limit_deg": 60, "estimator": { "source": "encoder", "cutoff": 20, "damping": 0.707 } }
+//     Hybrid position/force control (control/hybrid_force.h, thesis ch. 6): the tip force
+//     estimated from the joint angle (J, moment arm and gravity torque from the rigid
+//     counterpart, model/rigid_counterpart.h) shifts the inner loop's reference by
+//     Θ∫f̂ dt (Θ = theta_deg deg/(N·s)), with a dead-band [N] and a rate limit [deg/s].
 // Units: SI (torques N·m, angles rad, weights in cost per unit²). Weights: Q is
 // diagonal over the state groups u (u7 … u30), du, q, dq with per-label overrides.
 // Every field is checked; an error names it ("controller.weights.q: must be ≥ 0"),
