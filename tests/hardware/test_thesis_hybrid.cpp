@@ -3,7 +3,9 @@
 // q_ref = 90° with Θ = 5 deg/(N·s) must move the arm to 80° ± 0.5° (Θ·∫f dt = −10°)
 // with the torque within ±2.5 N·m; the filtered force estimate follows the applied
 // force (its lag and error are printed for docs/experiments.md); before the push
-// the estimate is zero and the reference does not move.
+// the estimate is zero and the reference does not move. At rest with an encoder of
+// 2^16 counts per turn and a noisy strain channel (fig6_hybrid_noise) the reference
+// drifts by less than 0.1° in 10 s.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -48,4 +50,44 @@ TEST(ThesisFig6_5, AOneSecondPushMovesTheArmTenDegreesWithinTheTorqueBand) {
   std::printf("fig6_5: final q %.3f deg, shift %.3f deg, |tau| max %.3f N m, estimate error in the push %.3f N, "
               "lag to half the force %.3f s\n",
               q[n - 1] * deg, delta[n - 1] * deg, tau.cwiseAbs().maxCoeff(), err, t_half);
+}
+
+TEST(ThesisFig6_5, AtRestWithSensorNoiseTheReferenceDoesNotDrift) {
+  const std::string dir = FLEXLAB_CONFIG_DIR;
+  const ExperimentResult r = run_experiment(json_load_file(dir + "/experiments/fig6_hybrid_noise.json"), dir);
+  ASSERT_TRUE(r.ok()) << r.summary.dump(1);
+  const Recorder& rec = r.runs.at(0).loop->recorder();
+  const Eigen::VectorXd t = rec.column("t"), delta = rec.column("ctrl.hybrid.delta"), f = rec.column("ctrl.force.estimate");
+  const double deg = 180 / std::numbers::pi;
+  EXPECT_GE(t[t.size() - 1], 9.99);
+  EXPECT_LT(delta.cwiseAbs().maxCoeff() * deg, 0.1);
+  std::printf("fig6_hybrid_noise: max |shift| %.4f deg over %.1f s, max |f estimate| %.4f N\n",
+              delta.cwiseAbs().maxCoeff() * deg, t[t.size() - 1], f.cwiseAbs().maxCoeff());
+}
+
+// The same push with radial (+y) and axial (+z) parts added, F = (2, 3, 3) N fixed in
+// space at the tip. The axial part makes no torque about the axis; the tangential
+// part at angle q is F_t = −F_x sin q + F_y cos q (−2 N at 90°, −1.45 N at 80°), so the
+// estimate must follow F_t(q(t)) and the shift must be Θ∫F_t dt along the recorded motion.
+TEST(ThesisFig6_5, AForceWithRadialAndAxialPartsIsEstimatedByItsTangentialPart) {
+  const std::string dir = FLEXLAB_CONFIG_DIR;
+  nlohmann::json c = json_load_file(dir + "/experiments/fig6_5_hybrid.json");
+  c["scenario"]["load_pulses"][0]["force"] = {2.0, 3.0, 3.0};
+  const ExperimentResult r = run_experiment(c, dir);
+  ASSERT_TRUE(r.ok()) << r.summary.dump(1);
+  const Recorder& rec = r.runs.at(0).loop->recorder();
+  const Eigen::VectorXd t = rec.column("t"), q = rec.column("true.q"), f = rec.column("ctrl.force.estimate"),
+                        delta = rec.column("ctrl.hybrid.delta");
+  const double deg = 180 / std::numbers::pi, Ts = 1e-3, theta = 5 / deg;
+  double err = 0, impulse = 0;
+  for (Eigen::Index k = 0; k < t.size(); ++k) {
+    const bool pushed = t[k] >= 1.0 - 1e-9 && t[k] < 2.0 - 1e-9;
+    const double ft = pushed ? -2.0 * std::sin(q[k]) + 3.0 * std::cos(q[k]) : 0.0;
+    impulse += ft * Ts;
+    if (t[k] >= 1.3 && t[k] < 2.0) err = std::max(err, std::abs(f[k] - ft));
+  }
+  EXPECT_LT(err, 0.1);
+  EXPECT_NEAR(delta[delta.size() - 1], theta * impulse, 0.05 / deg);
+  std::printf("fig6_5 with F = (2, 3, 3) N: estimate − F_t(q) within %.3f N in the push; shift %.3f deg, "
+              "Θ∫F_t dt %.3f deg\n", err, delta[delta.size() - 1] * deg, theta * impulse * deg);
 }
