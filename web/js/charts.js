@@ -7,7 +7,9 @@ import uPlot from "/node_modules/uplot/dist/uPlot.esm.js";
 
 export class LiveChart {
   /**
-   * el: container; series: [{label, column, scale (multiplier), stroke}]; window [s]; Ts [s];
+   * el: container; series: [{label, column, scale (multiplier), stroke}] — or, instead of
+   * a column, derive(layout) → ((telemetry, rowOffset) → value) or null when the layout
+   * lacks what it needs; window [s]; Ts [s];
    * minSpan: the smallest y range shown (y units), so numerical noise about a
    * constant is drawn flat instead of magnified to full height.
    */
@@ -19,7 +21,7 @@ export class LiveChart {
     this.version = 0;     // bumped by every change to draw
     this.drawn = -1;      // the version drawn last
     this.frozen = false;
-    this.columns = null;
+    this.readers = null;
     this.limits = null;
     this.title = title;
     this.plot = new uPlot({
@@ -106,14 +108,19 @@ export class LiveChart {
   }
 
   /** True when every series' column is in the layout. */
-  complete() { return Boolean(this.columns) && this.columns.every((c) => c >= 0); }
+  complete() { return Boolean(this.readers) && this.readers.every((f) => f !== null); }
 
   views() { return this.buffers.map((b) => b.subarray(0, this.n)); }
 
   /** Column indices for this layout. */
   setLayout(layout) {
     if (layout.Ts !== this.Ts) this.allocate(layout.Ts);  // a preset at another period: still `window` s
-    this.columns = this.series.map((s) => layout.columns.indexOf(s.column));
+    // One reader per series: a column's value, or a value derived from the row.
+    this.readers = this.series.map((s) => {
+      if (s.derive) return s.derive(layout);
+      const c = layout.columns.indexOf(s.column);
+      return c < 0 ? null : (tel, o) => tel[o + c];
+    });
     this.it = layout.columns.indexOf("t");
     this.n = 0;
     this.version++;
@@ -121,7 +128,7 @@ export class LiveChart {
 
   /** Appends every row of a frame. */
   push(frame) {
-    if (!this.columns) return;
+    if (!this.readers) return;
     for (let r = 0; r < frame.rows; r++) {
       if (this.n === 2 * this.capacity) {  // keep the newest `capacity`: one copy per capacity rows
         for (const b of this.buffers) b.copyWithin(0, this.capacity);
@@ -129,9 +136,9 @@ export class LiveChart {
       }
       const o = r * frame.cols;
       this.buffers[0][this.n] = frame.telemetry[o + this.it];
-      for (let i = 0; i < this.columns.length; i++) {
-        const c = this.columns[i];
-        this.buffers[i + 1][this.n] = c < 0 ? NaN : frame.telemetry[o + c] * (this.series[i].scale ?? 1);
+      for (let i = 0; i < this.readers.length; i++) {
+        const f = this.readers[i];
+        this.buffers[i + 1][this.n] = f === null ? NaN : f(frame.telemetry, o) * (this.series[i].scale ?? 1);
       }
       this.n++;
     }

@@ -13,6 +13,10 @@ const DEFAULTS = {
   pid: { type: "pid", measurement: "q", kp: 39, ki: 25, kd: 3.5, n: 10, tf: 0.05, bias: "equilibrium", torque_limit: 20 },
   mpc: { type: "mpc", Hp: 200, Hc: 20, outputs: ["q", "u12"], Q: [1e3, 1e7], R1: 10, R2: 0,
          torque_bounds: { min: -8, max: 8, about: "equilibrium" }, estimator: "none" },
+  // Compliant: hybrid position/force control (thesis ch. 6) around the LQR: a push on
+  // the tip shifts the reference by Θ∫f̂ dt, so the arm yields and stays.
+  hybrid: { type: "hybrid", theta_deg: 5, band: 0.05, rate_limit_deg: 60, estimator: { source: "encoder", cutoff: 20 },
+            inner: { type: "lqr", discrete: true, weights: { u: 1e7, du: 1, q: 2e5, dq: 10 }, R: 1, torque_limit: 20 } },
   open_loop: { type: "open_loop", torque: "equilibrium" },
 };
 
@@ -36,6 +40,11 @@ const FIELDS = {
         ["Q.1", (s) => `Q on ${s.outputs?.[1] ?? "output 2"}`, log(1, 1e11)], ["R1", "R1 (torque)", log(1e-3, 1e4)],
         ["R2", "R2 (torque − target)", lin(0, 100, 0.5)], ["torque_bounds.min", "τ min − τ_e [N·m]", lin(-20, 0, 0.5)],
         ["torque_bounds.max", "τ max − τ_e [N·m]", lin(0, 20, 0.5)]],
+  hybrid: [["theta_deg", "Θ [deg/(N·s)]", lin(0, 50, 0.5)], ["band", "dead-band [N]", lin(0, 2, 0.01)],
+           ["rate_limit_deg", "shift rate limit [deg/s]", lin(1, 360, 1)],
+           ["estimator.cutoff", "estimate low-pass [rad/s]", log(1, 500)],
+           ["inner.weights.q", "inner LQR: Q on q [1/rad²]", log(10, 1e9)], ["inner.R", "inner LQR: R", log(1e-4, 1e3)],
+           ["inner.torque_limit", "torque limit [N·m]", lin(0.5, 40, 0.5)]],
   open_loop: [],
 };
 
@@ -65,7 +74,7 @@ export class ControllerForm {
     this.reply = root.querySelector(".reply");
     this.specs = structuredClone(DEFAULTS);
     this.sensors = [];
-    this.type.replaceChildren(...Object.keys(DEFAULTS).map((t) => new Option(t, t)));
+    this.type.replaceChildren(...Object.keys(DEFAULTS).map((t) => new Option(t === "hybrid" ? "compliant (hybrid force)" : t, t)));
     this.type.addEventListener("change", () => { this.editing = true; this.render(); });
     // Being edited (typing, a slider, another law picked): the running controller's
     // status does not overwrite the form until it is applied.

@@ -113,18 +113,41 @@ function onLayout(l) {
       { label: $("u-pick").value, column: "true." + $("u-pick").value, scale: 1000, stroke: "#8040a0" }], 10, Ts, "mm or mrad", 1e-3));
     charts.push(new LiveChart($("chart-solve"), "controller solve time", [
       { label: "MPC QP [µs]", column: "ctrl.mpc.solve_us", stroke: "#c08020" }], 10, Ts, "µs", 10));
-    charts.push(new LiveChart($("chart-force"), "applied live force", [
-      { label: "Fx [N]", column: "live.fx", stroke: "#c04040" }, { label: "Fy [N]", column: "live.fy", stroke: "#40a040" },
-      { label: "Fz [N]", column: "live.fz", stroke: "#4040c0" }], 10, Ts, "N", 0.1));
+    charts.push(new LiveChart($("chart-force"), "tip force", [
+      { label: "applied, tangential [N]", derive: tangentialForce, stroke: "#c04040" },
+      { label: "estimated [N]", column: "ctrl.force.estimate", stroke: "#2060c0" },
+      { label: "|applied| [N]", derive: forceMagnitude, stroke: "#bbbbbb" }], 10, Ts, "N", 0.1));
   }
   charts.forEach((c) => c.setLayout(l));
   form?.setSensors(l.columns.filter((c) => c.startsWith("y.")).map((c) => c.slice(2)));
   charts[3].setTitle(charts[3].complete() ? "controller solve time (MPC QP)" : "solve time: none reported (LQR, PID)");
-  charts[4].setTitle("applied live force");
+  charts[4].setTitle(charts[4].complete() ? "tip force: applied (tangential) and estimated"
+    : "tip force applied (estimate: run the preset live_lshape_compliant)");
   showTorqueLimits();
   if (recording.active) stopRecording("a new run began");
   $("node").max = l.scene.nodes.length;
   if (l.scene.tip_node) $("node").value = l.scene.tip_node;
+}
+
+// The live force's component along the direction of increasing q at the node it acts
+// on (axis × radius, the first joint's): what a force estimator about the motor axis sees.
+function tangentialForce(l) {
+  const c = (n) => l.columns.indexOf(n), ix = c("live.fx"), iy = c("live.fy"), iz = c("live.fz"), inode = c("live.node");
+  const j = l.scene.joints[0];
+  if (ix < 0 || inode < 0 || !j) return null;
+  const a = new THREE.Vector3(...j.axis0), p0 = new THREE.Vector3(...j.point0), r = new THREE.Vector3(), t = new THREE.Vector3();
+  return (tel, o) => {
+    if (!tel[o + inode] || !view) return 0;
+    const node = tel[o + inode] - 1;
+    r.copy(view.rpos[node]).sub(p0);
+    t.crossVectors(a, r.addScaledVector(a, -r.dot(a)));
+    const len = t.length();
+    return len > 1e-9 ? (t.x * tel[o + ix] + t.y * tel[o + iy] + t.z * tel[o + iz]) / len : 0;
+  };
+}
+function forceMagnitude(l) {
+  const [ix, iy, iz] = ["live.fx", "live.fy", "live.fz"].map((n) => l.columns.indexOf(n));
+  return ix < 0 ? null : (tel, o) => Math.hypot(tel[o + ix], tel[o + iy], tel[o + iz]);
 }
 
 // Dashed lines at the rig's saturation (layout.torque_limit) and the controller's own limit.
