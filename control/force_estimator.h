@@ -12,8 +12,9 @@
 // torque it makes about the axis, divided by L1).
 // τ_m is the torque applied over the period that ends at the sample (the rig's
 // applied torque: what acts at the sampling instant). q̈_meas, by the chosen source:
-//   accelerometer  a joint accelerometer's reading at the sample, paired with τ_m and
-//                  τ_g(q_k);
+//   accelerometer  a joint accelerometer's reading for the period that ends now (its
+//                  mean over the period, as hardware/sim_rig.h models it), paired
+//                  with τ_m of that period and τ_g(q_k);
 //   encoder        the second difference of the angle, (q_k − 2q_{k−1} + q_{k−2})/Ts²:
 //                  exactly the mean of the accelerations of the two periods when each
 //                  is constant, so it is paired with the mean of those periods' torques

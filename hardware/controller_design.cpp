@@ -508,7 +508,14 @@ std::shared_ptr<Controller> design_hybrid(const json& s, const DesignContext& ct
   if (!e.is_object()) json_error(ep, "expected an object");
   const std::string src = json_string(e, "source", ep, "encoder");
   if (src == "accelerometer") {
-    json_error(ep + ".source", "no rig here measures the joint acceleration yet: use \"encoder\"");
+    p.estimator.source = AccelerationSource::accelerometer;
+    const int kdq = mech.num_coords() - 1;  // the state dq (x = [u̇, q̇, u, q])
+    for (std::size_t i = 0; i < ctx.measured_rates.size(); ++i) {
+      if (ctx.measured_rates[i] == kdq) p.acc_index = static_cast<int>(i);
+    }
+    if (p.acc_index < 0) {
+      json_error(ep + ".source", "the rig has no joint accelerometer (a sensor {\"state\": \"dq\", \"derivative\": true})");
+    }
   } else if (src != "encoder") {
     json_error(ep + ".source", "expected \"encoder\" or \"accelerometer\"");
   }

@@ -24,7 +24,8 @@
 //     "torque_limit": 20 | "torque_bounds": { as for mpc }, "bias": "equilibrium" | N·m,
 //     "derivative_on": "measurement" | "error", "anti_windup": "back_calculation" | "conditional_integration" }
 //   { "type": "hybrid", "inner": { a pid, lqr or mpc spec }, "theta_deg": 5, "band": 0,
-//     "rate_limit_deg": 60, "estimator": { "source": "encoder", "cutoff": 20, "damping": 0.707 } }
+//     "rate_limit_deg": 60, "estimator": { "source": "encoder" | "accelerometer", "cutoff": 20, "damping": 0.707 } }
+//     ("accelerometer": the rig has a sensor { "state": "dq", "derivative": true })
 //     Hybrid position/force control (control/hybrid_force.h, thesis ch. 6): the tip force
 //     estimated from the joint angle (J, moment arm and gravity torque from the rigid
 //     counterpart, model/rigid_counterpart.h) shifts the inner loop's reference by
@@ -58,7 +59,8 @@ struct DesignContext {
   const Mechanism* mechanism = nullptr;
   const LinearModel* model = nullptr;  // full-state linearization at the design point
   double Ts = 0.0;                     // the Loop's control period [s]
-  std::vector<int> measured_states;    // state index of each rig measurement, in order
+  std::vector<int> measured_states;    // state index of each rig measurement, in order (−1: a rate sensor)
+  std::vector<int> measured_rates;     // per measurement: the state whose derivative it is, else −1 (may be empty)
 };
 
 /// Builds the controller `spec` describes (path names the spec in errors).

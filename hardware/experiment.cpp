@@ -69,6 +69,7 @@ std::vector<SensorSpec> sensors_from_json(const json& c, const Mechanism& m) {
       spec.model.noise_std = json_number(s[i], "noise_std", p, 0.0, 0.0);
       spec.model.quantum = json_number(s[i], "quantum", p, 0.0, 0.0);
       spec.model.delay_samples = static_cast<int>(json_integer(s[i], "delay_samples", p, 0, 0, 10000));
+      spec.derivative = json_bool(s[i], "derivative", p, false);
       out.push_back(spec);
     }
   } else if (c.contains("observer")) {
@@ -96,7 +97,10 @@ std::shared_ptr<Estimator> observer_from_json(const json& c, const Mechanism& m,
   const int ny = static_cast<int>(sensors.size());
   if (ny == 0) json_error(p, "needs at least one sensor");
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(ny, ns);
-  for (int i = 0; i < ny; ++i) H(i, sensors[i].state_index) = 1.0;
+  for (int i = 0; i < ny; ++i) {
+    if (sensors[i].derivative) json_error(P + ".sensors[" + std::to_string(i) + "].derivative", "the observer takes states only");
+    H(i, sensors[i].state_index) = 1.0;
+  }
   const Eigen::MatrixXd Gtau = lm.G.leftCols(nq);
   const double qn = json_number(o, "process_noise", p, 1.0, 1e-300);
   Eigen::MatrixXd Rn = Eigen::MatrixXd::Zero(ny, ny);
@@ -426,8 +430,11 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
 
   // Every controller is designed before anything runs, so a bad variant fails the
   // whole config up front with its field named.
-  std::vector<int> measured;
-  for (const auto& sp : b.sensors) measured.push_back(sp.state_index);
+  std::vector<int> measured, rates;  // per sensor: the state it measures, or the state whose rate it measures
+  for (const auto& sp : b.sensors) {
+    measured.push_back(sp.derivative ? -1 : sp.state_index);
+    rates.push_back(sp.derivative ? sp.state_index : -1);
+  }
   if (measured.empty()) {
     for (int i = 0; i < static_cast<int>(xe.size()); ++i) measured.push_back(i);
   }
@@ -441,7 +448,7 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
     const Variant& v = b.variants[vi];
     const std::string path =
         v.label.empty() ? P + ".controller" : P + ".variants[" + std::to_string(vi) + "].controller";
-    DesignContext ctx{&m, &lm, v.Ts, measured};
+    DesignContext ctx{&m, &lm, v.Ts, measured, rates};
     for (const std::string& kind : b.plants) {
       const std::string label = v.label.empty() ? kind : v.label + "_" + kind;
       if (!opts.only_run.empty() && label != opts.only_run) continue;
@@ -492,7 +499,7 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
     part.rig = rig;
     part.mechanism = &m;
     part.geometry = geometry;
-    part.design = DesignContext{&m, &pe->lm, v.Ts, measured};
+    part.design = DesignContext{&m, &pe->lm, v.Ts, measured, rates};
     part.controller_spec = v.controller;
     part.plant_kind = kind;
     part.plant_overrides = v.plant;

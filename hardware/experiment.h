@@ -17,7 +17,9 @@
 //                     "Ts": 0.001 } ],   optional: one run per variant and plant; the
 //                                        patch merges into "controller" (a different
 //                                        "type" replaces it); runs are "<label>_<plant>"
-//     "sensors": [ { "state": "q", "noise_std", "quantum", "delay_samples" } ]
+//     "sensors": [ { "state": "q", "noise_std", "quantum", "delay_samples",
+//                    "derivative": false } ]     (true: the state's rate, e.g. a joint
+//                                                 accelerometer on "dq", labelled "ddq")
 //                                        (none: every state, ideal — H = I),
 //     "observer": { "type": "kalman", "process_noise", "measurement_noise": […],
 //                   "initial_error": { "q": 0.01 } },   (recorded alongside; measures the sensors)

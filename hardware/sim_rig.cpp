@@ -56,7 +56,7 @@ SimRig::SimRig(std::shared_ptr<Plant> plant, SimRigConfig config)
       config_error(path + ".delay_samples",
                    "must be >= 0, got " + std::to_string(m.delay_samples));
     }
-    if (spec.label.empty()) spec.label = state_labels[spec.state_index];
+    if (spec.label.empty()) spec.label = (spec.derivative ? "d" : "") + state_labels[spec.state_index];
     if (!seen.insert(spec.label).second) {
       config_error(path + ".label", "duplicate measurement label '" + spec.label +
                                         "' (give the sensor its own label)");
@@ -83,6 +83,7 @@ SimRig::SimRig(std::shared_ptr<Plant> plant, SimRigConfig config)
 
 void SimRig::clear_sensor_state() {
   delay_lines_.assign(config_.sensors.size(), {});
+  prev_x_.resize(0);
   applied_ = Eigen::VectorXd::Zero(plant_->num_actuators());
 }
 
@@ -100,6 +101,9 @@ Measurement SimRig::read() {
   for (std::size_t s = 0; s < config_.sensors.size(); ++s) {
     const SensorSpec& spec = config_.sensors[s];
     double v = x[spec.state_index];
+    if (spec.derivative) {  // the mean rate over the period that ends now
+      v = prev_x_.size() && m.t > prev_t_ ? (x[spec.state_index] - prev_x_[spec.state_index]) / (m.t - prev_t_) : 0.0;
+    }
     if (spec.model.noise_std > 0.0) {
       std::normal_distribution<double> noise(0.0, spec.model.noise_std);
       v += noise(rng_);
@@ -111,6 +115,8 @@ Measurement SimRig::read() {
     while (static_cast<int>(line.size()) > spec.model.delay_samples + 1) line.pop_front();
     m.y[static_cast<Eigen::Index>(s)] = line.front();
   }
+  prev_x_ = x;
+  prev_t_ = m.t;
   return m;
 }
 

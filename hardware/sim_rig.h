@@ -37,6 +37,12 @@ struct SensorSpec {
   int state_index = 0;  // 0-based index into plant->state()
   SensorModel model{};
   std::string label{};  // measurement label; empty = plant->state_labels()[state_index]
+                        // ("d" + it for a derivative sensor: "ddq")
+  bool derivative = false;  // senses the rate of x[state_index] (on "dq": a joint accelerometer
+                            // [rad/s²]) as its mean over the last period, (x_k − x_{k−1})/(t_k − t_{k−1}):
+                            // an ADC that averages over its sample period. A point sample of ẋ
+                            // would alias the fast modes each torque step excites into a bias.
+                            // 0 at the first read.
 };
 
 struct SimRigConfig {
@@ -89,6 +95,8 @@ class SimRig : public Rig {
   std::mt19937_64 rng_;
   std::vector<std::deque<double>> delay_lines_;  // per sensor, newest at the back
   Eigen::VectorXd applied_;
+  Eigen::VectorXd prev_x_;       // the state at the last read (for rate sensors); empty before it
+  double prev_t_ = 0;
 };
 
 }  // namespace flexlab

@@ -97,6 +97,27 @@ TEST(SimRig, DelayShiftsByExactlyDSamples) {
   }
 }
 
+// A rate sensor on a free mass's velocity under a constant force F is an accelerometer
+// reading F/m: the period's mean rate (exact here), 0 at the first read; its label is
+// "d" + the state's; a reset forgets the previous state.
+TEST(SimRig, RateSensorReadsTheMeanAccelerationOfThePeriod) {
+  auto plant = free_mass(2.0);
+  SimRigConfig c;
+  c.sensors.push_back(SensorSpec{0, {}, {}, true});
+  c.sensors.push_back(SensorSpec{0, {}, {}});
+  SimRig rig(plant, c);
+  EXPECT_EQ(rig.measurement_labels()[0], "d" + plant->state_labels()[0]);
+  for (int pass = 0; pass < 2; ++pass) {
+    rig.reset(0.0, Eigen::Vector2d(0.5, 0.0));
+    rig.write(Eigen::VectorXd::Constant(1, 3.0), {});
+    for (int k = 0; k < 5; ++k) {
+      const Measurement m = rig.read();
+      EXPECT_NEAR(m.y[0], k == 0 ? 0.0 : 1.5, 1e-9) << "pass " << pass << ", read " << k;
+      rig.advance_to((k + 1) * 0.01);
+    }
+  }
+}
+
 TEST(SimRig, SaturationIsSymmetricPerActuator) {
   auto plant = free_mass(1.0);
   SimRigConfig c;

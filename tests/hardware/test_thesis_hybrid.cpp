@@ -91,3 +91,34 @@ TEST(ThesisFig6_5, AForceWithRadialAndAxialPartsIsEstimatedByItsTangentialPart) 
   std::printf("fig6_5 with F = (2, 3, 3) N: estimate − F_t(q) within %.3f N in the push; shift %.3f deg, "
               "Θ∫F_t dt %.3f deg\n", err, delta[delta.size() - 1] * deg, theta * impulse * deg);
 }
+
+// The same push with the force estimated from a joint accelerometer (a sensor on the
+// derivative of dq, 0.05 rad/s² of noise) instead of the encoder's second difference,
+// and the PID of fig4_9 as the inner loop (it needs only q): the arm still ends at
+// 80° ± 0.5° within ±2.5 N·m.
+TEST(ThesisFig6_5, AJointAccelerometerEstimatesTheForceToo) {
+  const std::string dir = FLEXLAB_CONFIG_DIR;
+  nlohmann::json c = json_load_file(dir + "/experiments/fig6_5_hybrid.json");
+  c["sensors"] = nlohmann::json::parse(R"([{"state": "q", "quantum": 9.587379924285257e-05},
+                                           {"state": "dq", "derivative": true, "noise_std": 0.05}])");
+  c["controller"]["estimator"]["source"] = "accelerometer";
+  c["controller"]["band"] = 0.02;
+  c["controller"]["inner"] = nlohmann::json::parse(R"({"type": "pid", "measurement": "q", "kp": 39.0, "ki": 25.0,
+      "kd": 3.5, "n": 10, "tf": 0.05, "bias": "equilibrium", "torque_limit": 2.5})");
+  const ExperimentResult r = run_experiment(c, dir);
+  ASSERT_TRUE(r.ok()) << r.summary.dump(1);
+  const Recorder& rec = r.runs.at(0).loop->recorder();
+  ASSERT_TRUE(rec.has_column("y.ddq"));
+  const Eigen::VectorXd t = rec.column("t"), q = rec.column("true.q"), f = rec.column("ctrl.force.estimate"),
+                        tau = rec.column("tau.0");
+  const double deg = 180 / std::numbers::pi;
+  double err = 0;
+  for (Eigen::Index k = 0; k < t.size(); ++k) {
+    if (t[k] >= 1.3 && t[k] < 2.0) err = std::max(err, std::abs(f[k] + 2.0));
+  }
+  EXPECT_NEAR(q[q.size() - 1] * deg, 80.0, 0.5);
+  EXPECT_LE(tau.cwiseAbs().maxCoeff(), 2.5 + 1e-9);
+  EXPECT_LT(err, 0.2);
+  std::printf("fig6_5 with an accelerometer and PID: final q %.3f deg, estimate error in the push %.3f N\n",
+              q[q.size() - 1] * deg, err);
+}
