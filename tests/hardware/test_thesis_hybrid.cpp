@@ -17,14 +17,22 @@
 
 using namespace flexlab;
 
+namespace {
+
+const std::string kConfig = FLEXLAB_CONFIG_DIR;
+const double kDeg = 180 / std::numbers::pi;
+
+nlohmann::json config(const std::string& name) { return json_load_file(kConfig + "/experiments/" + name + ".json"); }
+
+}  // namespace
+
 TEST(ThesisFig6_5, AOneSecondPushMovesTheArmTenDegreesWithinTheTorqueBand) {
-  const std::string dir = FLEXLAB_CONFIG_DIR;
-  const ExperimentResult r = run_experiment(json_load_file(dir + "/experiments/fig6_5_hybrid.json"), dir);
+  const ExperimentResult r = run_experiment(config("fig6_5_hybrid"), kConfig);
   ASSERT_TRUE(r.ok()) << r.summary.dump(1);
   const Recorder& rec = r.runs.at(0).loop->recorder();
   const Eigen::VectorXd t = rec.column("t"), q = rec.column("true.q"), tau = rec.column("tau.0");
   const Eigen::VectorXd f_hat = rec.column("ctrl.force.estimate"), delta = rec.column("ctrl.hybrid.delta");
-  const double deg = 180 / std::numbers::pi;
+  const double deg = kDeg;
   const Eigen::Index n = t.size();
   EXPECT_NEAR(q[n - 1] * deg, 80.0, 0.5) << "final angle";
   EXPECT_NEAR(delta[n - 1] * deg, -10.0, 0.5) << "final reference shift";
@@ -53,12 +61,11 @@ TEST(ThesisFig6_5, AOneSecondPushMovesTheArmTenDegreesWithinTheTorqueBand) {
 }
 
 TEST(ThesisFig6_5, AtRestWithSensorNoiseTheReferenceDoesNotDrift) {
-  const std::string dir = FLEXLAB_CONFIG_DIR;
-  const ExperimentResult r = run_experiment(json_load_file(dir + "/experiments/fig6_hybrid_noise.json"), dir);
+  const ExperimentResult r = run_experiment(config("fig6_hybrid_noise"), kConfig);
   ASSERT_TRUE(r.ok()) << r.summary.dump(1);
   const Recorder& rec = r.runs.at(0).loop->recorder();
   const Eigen::VectorXd t = rec.column("t"), delta = rec.column("ctrl.hybrid.delta"), f = rec.column("ctrl.force.estimate");
-  const double deg = 180 / std::numbers::pi;
+  const double deg = kDeg;
   EXPECT_GE(t[t.size() - 1], 9.99);
   EXPECT_LT(delta.cwiseAbs().maxCoeff() * deg, 0.1);
   std::printf("fig6_hybrid_noise: max |shift| %.4f deg over %.1f s, max |f estimate| %.4f N\n",
@@ -70,15 +77,14 @@ TEST(ThesisFig6_5, AtRestWithSensorNoiseTheReferenceDoesNotDrift) {
 // part at angle q is F_t = −F_x sin q + F_y cos q (−2 N at 90°, −1.45 N at 80°), so the
 // estimate must follow F_t(q(t)) and the shift must be Θ∫F_t dt along the recorded motion.
 TEST(ThesisFig6_5, AForceWithRadialAndAxialPartsIsEstimatedByItsTangentialPart) {
-  const std::string dir = FLEXLAB_CONFIG_DIR;
-  nlohmann::json c = json_load_file(dir + "/experiments/fig6_5_hybrid.json");
+  nlohmann::json c = config("fig6_5_hybrid");
   c["scenario"]["load_pulses"][0]["force"] = {2.0, 3.0, 3.0};
-  const ExperimentResult r = run_experiment(c, dir);
+  const ExperimentResult r = run_experiment(c, kConfig);
   ASSERT_TRUE(r.ok()) << r.summary.dump(1);
   const Recorder& rec = r.runs.at(0).loop->recorder();
   const Eigen::VectorXd t = rec.column("t"), q = rec.column("true.q"), f = rec.column("ctrl.force.estimate"),
                         delta = rec.column("ctrl.hybrid.delta");
-  const double deg = 180 / std::numbers::pi, Ts = 1e-3, theta = 5 / deg;
+  const double deg = kDeg, Ts = 1e-3, theta = 5 / deg;
   double err = 0, impulse = 0;
   for (Eigen::Index k = 0; k < t.size(); ++k) {
     const bool pushed = t[k] >= 1.0 - 1e-9 && t[k] < 2.0 - 1e-9;
@@ -97,21 +103,20 @@ TEST(ThesisFig6_5, AForceWithRadialAndAxialPartsIsEstimatedByItsTangentialPart) 
 // and the PID of fig4_9 as the inner loop (it needs only q): the arm still ends at
 // 80° ± 0.5° within ±2.5 N·m.
 TEST(ThesisFig6_5, AJointAccelerometerEstimatesTheForceToo) {
-  const std::string dir = FLEXLAB_CONFIG_DIR;
-  nlohmann::json c = json_load_file(dir + "/experiments/fig6_5_hybrid.json");
+  nlohmann::json c = config("fig6_5_hybrid");
   c["sensors"] = nlohmann::json::parse(R"([{"state": "q", "quantum": 9.587379924285257e-05},
                                            {"state": "dq", "derivative": true, "noise_std": 0.05}])");
   c["controller"]["estimator"]["source"] = "accelerometer";
   c["controller"]["band"] = 0.02;
   c["controller"]["inner"] = nlohmann::json::parse(R"({"type": "pid", "measurement": "q", "kp": 39.0, "ki": 25.0,
       "kd": 3.5, "n": 10, "tf": 0.05, "bias": "equilibrium", "torque_limit": 2.5})");
-  const ExperimentResult r = run_experiment(c, dir);
+  const ExperimentResult r = run_experiment(c, kConfig);
   ASSERT_TRUE(r.ok()) << r.summary.dump(1);
   const Recorder& rec = r.runs.at(0).loop->recorder();
   ASSERT_TRUE(rec.has_column("y.ddq"));
   const Eigen::VectorXd t = rec.column("t"), q = rec.column("true.q"), f = rec.column("ctrl.force.estimate"),
                         tau = rec.column("tau.0");
-  const double deg = 180 / std::numbers::pi;
+  const double deg = kDeg;
   double err = 0;
   for (Eigen::Index k = 0; k < t.size(); ++k) {
     if (t[k] >= 1.3 && t[k] < 2.0) err = std::max(err, std::abs(f[k] + 2.0));
