@@ -230,33 +230,38 @@ try {
   await page.click("#controller button.apply");
   await until(() => window.__flexlab.status?.controller?.estimator?.measurement_noise?.length === 50);
 
-  // Compliant mode (hybrid force control, thesis ch. 6): a 1 s push of (2, 0, 0) N on the
-  // tip moves the arm by Θ·F_t·T ≈ −10° and it stays there; the chart shows the estimate.
+  // Compliant mode (hybrid force control, thesis ch. 6): the editor switches a running
+  // session to it; the compliant preset (which records the estimate) then takes a 1 s push
+  // of (2, 0, 0) N on the tip at 90°: the arm moves by Θ·F_t·T ≈ −10° and stays there.
   await page.selectOption("#controller select", "hybrid");
   await page.click("#controller button.apply");
   await until(() => window.__flexlab.status?.controller?.type === "hybrid");
-  await new Promise((r) => setTimeout(r, 500));
+  await page.selectOption("#preset", JSON.stringify(["live_lshape_compliant", "nonlinear"]));
+  await until(() => window.__flexlab.status?.preset === "live_lshape_compliant");
+  await until(() => /estimated/.test(document.querySelector("#chart-force .u-title").textContent));
+  // The new run's frames (its clock restarts at 0; the old run's was past 20 s).
+  await until(() => window.__flexlab.layout?.preset === "live_lshape_compliant" && window.__flexlab.t > 0.5 &&
+    window.__flexlab.t < 5, null, 30000);
   const q0 = await page.evaluate(() => window.__flexlab.q);
   await page.fill("#fx", "2");
   await page.fill("#fy", "0");
   await page.fill("#fz", "0");
   await page.fill("#duration", "1");
-  await page.click("#apply-force");
-  await new Promise((r) => setTimeout(r, 3000));
-  const q1 = await page.evaluate(() => window.__flexlab.q);
-  await new Promise((r) => setTimeout(r, 1000));
-  const q2 = await page.evaluate(() => window.__flexlab.q);
-  const expected = -5 * 2 * Math.sin(q0);  // deg: Θ · F_t · 1 s with F_t = −2 sin q0
-  const moved = (q1 - q0) * 180 / Math.PI;
-  assert.ok(Math.abs(moved - expected) < 1.5, `compliant: pushed ${moved.toFixed(2)}°, Θ·F_t·T = ${expected.toFixed(2)}°`);
-  assert.ok(Math.abs(q2 - q1) * 180 / Math.PI < 0.2, "and it stays where it was pushed");
-  console.log(`dashboard: compliant push moved the arm ${moved.toFixed(2)}° (Θ·F_t·T = ${expected.toFixed(2)}°)`);
-  // The compliant preset records the estimate: the force chart shows it.
-  await page.selectOption("#preset", JSON.stringify(["live_lshape_compliant", "nonlinear"]));
-  await until(() => window.__flexlab.status?.preset === "live_lshape_compliant");
-  await until(() => /estimated/.test(document.querySelector("#chart-force .u-title").textContent));
+  const tPush = await page.evaluate(() => window.__flexlab.t);
   await page.click("#apply-force");
   await until(() => window.__flexlab.charts[4].views()[2].some((v) => v < -1), null, 5000);  // F_t = −2 N at 90°: increasing q is −x
+  // In the session's own time (a loaded machine may run it slower than the wall clock).
+  await until((t) => window.__flexlab.t > t + 3, tPush, 30000);
+  const q1 = await page.evaluate(() => window.__flexlab.q);
+  await until((t) => window.__flexlab.t > t + 4.5, tPush, 30000);
+  const q2 = await page.evaluate(() => window.__flexlab.q);
+  const deg = (x) => (x * 180 / Math.PI).toFixed(2);
+  const expected = -5 * 2 * Math.sin(q0) * (2 - 0.05) / 2;  // deg: Θ · F_t · 1 s, F_t = −2 sin q0 less the 0.05 N dead-band
+  const moved = (q1 - q0) * 180 / Math.PI;
+  assert.ok(Math.abs(moved - expected) < 1.0, `compliant: pushed ${moved.toFixed(2)}°, Θ·F_t·T = ${expected.toFixed(2)}°`);
+  assert.ok(Math.abs(q2 - q1) * 180 / Math.PI < 0.3, `and it stays where it was pushed: q ${deg(q0)}° → ${deg(q1)}° → ${deg(q2)}°`);
+  console.log(`dashboard: compliant push moved the arm ${moved.toFixed(2)}° (Θ·F_t·T = ${expected.toFixed(2)}°); ` +
+              `1.5 s later ${((q2 - q1) * 180 / Math.PI).toFixed(3)}° more`);
 
   // An experiment preset runs live: the session reports it.
   await page.selectOption("#preset", JSON.stringify(["fig3_2_lqr_step", "nonlinear"]));

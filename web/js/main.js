@@ -185,6 +185,7 @@ function onStatus(s) {
 
 function onFrame(f, l) {
   debug.frames++;
+  debug.t = f.t;  // the session's simulated time [s]
   debug.rows += f.rows;
   debug.lost += f.lost;
   if (f.stateSize) debug.q = f.state[f.stateSize - 1];  // q is the last state label
