@@ -1,0 +1,295 @@
+#include "hardware/network_rig.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <set>
+#include <sstream>
+
+namespace flexlab {
+
+using namespace rigproto;
+
+namespace {
+
+void require(bool ok, const std::string& field, const std::string& what) {
+  if (!ok) throw std::invalid_argument("network_rig." + field + ": " + what);
+}
+
+std::uint32_t random_session() {
+  std::random_device rd;
+  std::uint32_t s = 0;
+  while (s == 0) s = rd();
+  return s;
+}
+
+std::string format_value(double v) {
+  std::ostringstream o;
+  o.precision(6);
+  o << v;
+  return o.str();
+}
+
+}  // namespace
+
+NetworkRig::NetworkRig(NetworkRigConfig config)
+    : config_(std::move(config)),
+      address_(parse_udp_url(config_.url)),
+      peer_(UdpSocket::resolve(address_.host, address_.port)),
+      socket_("", 0),
+      session_(random_session()),
+      t_origin_ns_(monotonic_ns()) {
+  require(std::isfinite(config_.period) && config_.period > 0 && config_.period <= 1.0, "period",
+          "must be in (0, 1] s");
+  require(config_.stale_periods >= 1 && config_.stale_periods <= 10000, "stale_periods", "must be 1 … 10000");
+  require(config_.rig_watchdog_periods >= 1 && config_.rig_watchdog_periods <= 10000, "rig_watchdog_periods",
+          "must be 1 … 10000");
+  require(std::isfinite(config_.connect_timeout) && config_.connect_timeout > 0, "connect_timeout",
+          "must be > 0 s");
+  for (int i = 0; i < config_.torque_limit.size(); ++i) {
+    require(config_.torque_limit[i] > 0, "torque_limit[" + std::to_string(i) + "]", "must be > 0");
+  }
+  rx_.resize(kMaxPacketBytes + 1);
+  tx_loop_.reserve(kMaxPacketBytes);
+  handshake();
+}
+
+NetworkRig::~NetworkRig() {
+  try {
+    send_command(estop_ ? std::uint32_t{kCommandEstop} : 0u, zero_);
+  } catch (...) {
+  }
+}
+
+void NetworkRig::handshake() {
+  std::vector<std::uint8_t> hello;
+  const std::uint64_t t_end = monotonic_ns() + static_cast<std::uint64_t>(config_.connect_timeout * 1e9);
+  std::uint64_t next_hello = 0;
+  while (monotonic_ns() < t_end) {
+    if (monotonic_ns() >= next_hello) {
+      encode_hello({PacketType::kHello, 0, session_, ++tx_seq_, monotonic_ns()},
+                   {static_cast<std::uint32_t>(std::llround(config_.period * 1e9)),
+                    static_cast<std::uint16_t>(config_.rig_watchdog_periods)},
+                   hello);
+      socket_.send_to(peer_, hello);
+      next_hello = monotonic_ns() + 100'000'000;
+    }
+    UdpPeer from;
+    const std::size_t n = socket_.receive(rx_, 0.01, &from);
+    if (n == 0) continue;
+    const Frame f = decode_frame({rx_.data(), n});
+    if (f.error != DecodeError::kNone || f.header.type != PacketType::kDescription ||
+        f.header.session != session_) {
+      continue;  // sensor packets of an earlier session, noise
+    }
+    if (decode_description(f, description_) != DecodeError::kNone) {
+      throw std::runtime_error("rig " + config_.url + ": its description is malformed");
+    }
+    rig_id_ = f.header.rig_id;
+    last_seq_ = f.header.seq;  // one sequence per sender and session, over every type
+    break;
+  }
+  if (rig_id_ == 0 && description_.sensors.empty()) {
+    throw std::runtime_error("rig " + config_.url + ": no answer to HELLO within " +
+                             format_value(config_.connect_timeout) + " s (is the rig, or flexlab-rig, running there?)");
+  }
+  const int na = static_cast<int>(description_.actuators.size());
+  const int ns = static_cast<int>(description_.sensors.size());
+  if (na < 1 || ns < 1) throw std::runtime_error("rig " + config_.url + ": describes no sensors or no actuators");
+  std::set<std::string> seen;
+  for (const Channel& c : description_.sensors) {
+    if (c.name.empty() || !seen.insert(c.name).second) {
+      throw std::runtime_error("rig " + config_.url + ": sensor names must be unique and non-empty");
+    }
+    labels_.push_back(c.name);
+  }
+  if (!config_.expect_sensors.empty() && config_.expect_sensors != labels_) {
+    std::string have, want;
+    for (const auto& l : labels_) have += (have.empty() ? "" : ", ") + l;
+    for (const auto& l : config_.expect_sensors) want += (want.empty() ? "" : ", ") + l;
+    throw std::invalid_argument("network_rig.expect_sensors: the rig measures [" + have +
+                                "] but the controller needs [" + want + "]");
+  }
+  if (config_.torque_limit.size() != 0 && config_.torque_limit.size() != na) {
+    throw std::invalid_argument("network_rig.torque_limit: " + std::to_string(config_.torque_limit.size()) +
+                                " values for a rig with " + std::to_string(na) + " actuators");
+  }
+  limit_.resize(na);
+  for (int i = 0; i < na; ++i) {
+    const Channel& a = description_.actuators[i];
+    double lim = std::min(std::abs(a.min), std::abs(a.max));
+    if (!std::isfinite(lim) || lim <= 0) lim = INFINITY;
+    if (config_.torque_limit.size() != 0) lim = std::min(lim, config_.torque_limit[i]);
+    limit_[i] = lim;
+  }
+  zero_ = Eigen::VectorXd::Zero(na);
+  applied_ = zero_;
+  y_ = Eigen::VectorXd::Zero(ns);
+  packet_.values.reserve(ns);
+  packet_.applied.reserve(na);
+  command_.torque.reserve(na);
+  last_rx_ns_ = monotonic_ns();  // the description counts as the rig's first sign of life
+}
+
+double NetworkRig::time() const { return static_cast<double>(monotonic_ns() - t_origin_ns_) * 1e-9; }
+
+void NetworkRig::receive_all() {
+  const int ns = static_cast<int>(description_.sensors.size());
+  const int na = static_cast<int>(description_.actuators.size());
+  long accepted = 0, lost = 0, replay = 0, checksum = 0, other = 0;
+  bool fresh = false;
+  for (;;) {
+    const std::size_t n = socket_.receive(rx_, 0.0);
+    if (n == 0) break;
+    const Frame f = decode_frame({rx_.data(), n});
+    if (f.error == DecodeError::kChecksum) {
+      ++checksum;
+      continue;
+    }
+    if (f.error != DecodeError::kNone || f.header.rig_id != rig_id_ || f.header.session != session_ ||
+        f.header.type != PacketType::kSensor) {
+      if (!(f.error == DecodeError::kNone && f.header.type == PacketType::kDescription)) ++other;
+      continue;
+    }
+    if (f.header.seq <= last_seq_) {
+      ++replay;
+      continue;
+    }
+    if (decode_sensor(f, ns, na, packet_) != DecodeError::kNone) {
+      ++other;
+      continue;
+    }
+    lost += f.header.seq - last_seq_ - 1;
+    last_seq_ = f.header.seq;
+    ++accepted;
+    fresh = true;
+    for (int i = 0; i < ns; ++i) y_[i] = packet_.values[i];
+    last_rx_ns_ = monotonic_ns();
+  }
+  const double age = static_cast<double>(monotonic_ns() - last_rx_ns_) * 1e-9;
+  std::lock_guard lock(stats_mutex_);
+  stats_.sensor_accepted += accepted;
+  stats_.lost += lost;
+  stats_.refused_replay += replay;
+  stats_.refused_checksum += checksum;
+  stats_.refused_other += other;
+  if (!fresh) ++stats_.repeats;
+  if (fresh) stats_.rig_status = packet_.status;
+  if (fresh) have_packet_ = true;
+  stats_.last_age = age;
+}
+
+void NetworkRig::fault(const std::string& why) {
+  armed_ = false;
+  faulted_ = true;
+  try {
+    send_command(estop_ ? std::uint32_t{kCommandEstop} : 0u, zero_);
+  } catch (...) {
+  }
+  applied_ = zero_;
+  {
+    std::lock_guard lock(stats_mutex_);
+    if (stats_.fault.empty()) stats_.fault = why;
+  }
+  throw RigFault(why);
+}
+
+Measurement NetworkRig::read() {
+  if (estop_) fault("rig: e-stop");
+  if (faulted_) {
+    std::lock_guard lock(stats_mutex_);
+    throw RigFault(stats_.fault);
+  }
+  receive_all();
+  const double age = static_cast<double>(monotonic_ns() - last_rx_ns_) * 1e-9;
+  if (age > config_.stale_periods * config_.period) {
+    fault("rig.watchdog: no valid sensor packet for " + format_value(age * 1e3) + " ms (limit " +
+          std::to_string(config_.stale_periods) + " periods of " + format_value(config_.period * 1e3) +
+          " ms): commands zeroed");
+  }
+  if (have_packet_) {
+    const std::uint32_t st = packet_.status;
+    if (armed_ && (st & kStatusEstop)) fault("rig: the rig reports its e-stop latched");
+    if (armed_ && (st & kStatusWatchdog)) fault("rig: the rig's command watchdog tripped (it got no command in time)");
+    if (armed_ && (st & kStatusFault)) fault("rig: the rig reports a fault");
+    for (int i = 0; i < y_.size(); ++i) {
+      const Channel& c = description_.sensors[i];
+      if (!(y_[i] >= c.min && y_[i] <= c.max)) {
+        fault("rig.limits: " + c.name + " = " + format_value(y_[i]) + " " + c.unit + " outside [" +
+              format_value(c.min) + ", " + format_value(c.max) + "]");
+      }
+    }
+  }
+  return {time(), y_};
+}
+
+void NetworkRig::write(const Eigen::VectorXd& torque, const std::vector<NodalLoad>&) {
+  if (torque.size() != zero_.size()) {
+    throw std::invalid_argument("network_rig.write: " + std::to_string(torque.size()) + " torques for " +
+                                std::to_string(zero_.size()) + " actuators");
+  }
+  if (estop_ || faulted_ || !armed_) {
+    applied_ = zero_;
+    send_command(estop_ ? std::uint32_t{kCommandEstop} : 0u, zero_);
+    return;
+  }
+  for (int i = 0; i < torque.size(); ++i) {
+    if (!std::isfinite(torque[i])) fault("rig: non-finite torque command");
+    applied_[i] = std::clamp(torque[i], -limit_[i], limit_[i]);
+  }
+  send_command(kCommandArm, applied_);
+}
+
+void NetworkRig::send_command(std::uint32_t flags, const Eigen::VectorXd& torque) {
+  command_.flags = flags;
+  command_.torque.assign(torque.data(), torque.data() + torque.size());  // keeps its capacity
+  encode_command({PacketType::kCommand, rig_id_, session_, ++tx_seq_, monotonic_ns()}, command_, tx_loop_);
+  socket_.send_to(peer_, tx_loop_);
+  std::lock_guard lock(stats_mutex_);
+  ++stats_.commands_sent;
+}
+
+void NetworkRig::arm() {
+  if (estop_ || faulted_) {
+    throw std::invalid_argument("rig.arm: the rig is " + std::string(estop_ ? "e-stopped" : "faulted") +
+                                "; clear it first");
+  }
+  armed_ = true;
+}
+
+void NetworkRig::disarm() { armed_ = false; }
+
+void NetworkRig::estop() {
+  estop_ = true;
+  armed_ = false;
+  // From the calling thread at once, on its own buffer; twice, in case one is lost.
+  std::vector<std::uint8_t> tx;
+  Command c{kCommandEstop, std::vector<double>(zero_.size(), 0.0)};
+  for (int i = 0; i < 2; ++i) {
+    encode_command({PacketType::kCommand, rig_id_, session_, ++tx_seq_, monotonic_ns()}, c, tx);
+    socket_.send_to(peer_, tx);
+  }
+}
+
+void NetworkRig::clear() {
+  estop_ = false;
+  faulted_ = false;
+  armed_ = false;
+  std::vector<std::uint8_t> tx;
+  Command c{kCommandClear, std::vector<double>(zero_.size(), 0.0)};
+  encode_command({PacketType::kCommand, rig_id_, session_, ++tx_seq_, monotonic_ns()}, c, tx);
+  socket_.send_to(peer_, tx);
+  std::lock_guard lock(stats_mutex_);
+  stats_.fault.clear();
+}
+
+NetworkRigStats NetworkRig::stats() const {
+  std::lock_guard lock(stats_mutex_);
+  NetworkRigStats s = stats_;
+  s.armed = armed_;
+  s.estopped = estop_;
+  s.faulted = faulted_;
+  return s;
+}
+
+}  // namespace flexlab

@@ -1,0 +1,285 @@
+// NetworkRig against a scripted rig written here with the protocol's encoders: the
+// handshake, what it accepts and refuses, our watchdog, limits, arming and e-stop.
+#include "hardware/network_rig.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <future>
+#include <optional>
+#include <thread>
+
+namespace flexlab {
+namespace {
+
+using namespace rigproto;
+
+// The rig side, by hand: answers HELLO with a description, sends what the test asks,
+// and reads the commands that come back.
+struct ScriptedRig {
+  UdpSocket socket{"127.0.0.1", 0};
+  UdpPeer host{};
+  std::uint32_t session = 0;
+  std::uint32_t seq = 0;
+  Description description{Mechanism::kLShape, 1'000'000, 20,
+                          {{"q", "rad", -0.5, 3.5}, {"u25", "m", -INFINITY, INFINITY}},
+                          {{"tau", "N.m", -20, 20}}};
+  std::vector<std::uint8_t> buf = std::vector<std::uint8_t>(2048);
+
+  std::string url() const { return "udp://127.0.0.1:" + std::to_string(socket.local_port()); }
+
+  // Waits for a HELLO and answers it.
+  bool answer_hello(double timeout = 2.0) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout);
+    while (std::chrono::steady_clock::now() < end) {
+      UdpPeer from;
+      const std::size_t n = socket.receive(buf, 0.05, &from);
+      if (n == 0) continue;
+      const Frame f = decode_frame({buf.data(), n});
+      Hello h;
+      if (decode_hello(f, h) != DecodeError::kNone) continue;
+      host = from;
+      session = f.header.session;
+      std::vector<std::uint8_t> out;
+      encode_description({PacketType::kDescription, 7, session, ++seq, monotonic_ns()}, description, out);
+      socket.send_to(host, out);
+      return true;
+    }
+    return false;
+  }
+
+  std::vector<std::uint8_t> sensor_packet(double q, std::uint32_t status = 0, std::optional<std::uint32_t> s = {},
+                                          std::uint32_t sess = 0) {
+    std::vector<std::uint8_t> out;
+    encode_sensor({PacketType::kSensor, 7, sess ? sess : session, s ? *s : ++seq, monotonic_ns()},
+                  {monotonic_ns(), 0, status, {q, 1e-4}, {0.0}}, out);
+    return out;
+  }
+  void send(const std::vector<std::uint8_t>& p) { socket.send_to(host, p); }
+
+  // The next command from the host (nullopt after timeout).
+  std::optional<Command> next_command(double timeout = 1.0) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout);
+    while (std::chrono::steady_clock::now() < end) {
+      const std::size_t n = socket.receive(buf, 0.05);
+      if (n == 0) continue;
+      Command c;
+      if (decode_command(decode_frame({buf.data(), n}), 1, c) == DecodeError::kNone) return c;
+    }
+    return std::nullopt;
+  }
+  // The last of the commands waiting now.
+  std::optional<Command> last_command() {
+    std::optional<Command> last;
+    while (auto c = next_command(0.02)) last = c;
+    return last;
+  }
+};
+
+std::unique_ptr<NetworkRig> connect(ScriptedRig& fake, NetworkRigConfig cfg = {}) {
+  cfg.url = fake.url();
+  auto answered = std::async(std::launch::async, [&] { return fake.answer_hello(); });
+  auto rig = std::make_unique<NetworkRig>(cfg);
+  EXPECT_TRUE(answered.get());
+  return rig;
+}
+
+void settle() { std::this_thread::sleep_for(std::chrono::milliseconds(20)); }
+
+TEST(NetworkRig, HandshakeGivesTheRigsChannels) {
+  ScriptedRig fake;
+  auto rig = connect(fake);
+  EXPECT_EQ(rig->measurement_labels(), (std::vector<std::string>{"q", "u25"}));
+  EXPECT_EQ(rig->num_actuators(), 1);
+  EXPECT_NE(fake.session, 0u);
+}
+
+TEST(NetworkRig, NoRigThereIsAClearError) {
+  UdpSocket silent("127.0.0.1", 0);  // bound, never answers
+  NetworkRigConfig cfg;
+  cfg.url = "udp://127.0.0.1:" + std::to_string(silent.local_port());
+  cfg.connect_timeout = 0.3;
+  try {
+    NetworkRig rig(cfg);
+    FAIL() << "connected to nothing";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("no answer to HELLO"), std::string::npos) << e.what();
+  }
+}
+
+TEST(NetworkRig, RefusesARigThatMeasuresOtherThings) {
+  ScriptedRig fake;
+  NetworkRigConfig cfg;
+  cfg.expect_sensors = {"q"};
+  cfg.url = fake.url();
+  auto answered = std::async(std::launch::async, [&] { return fake.answer_hello(); });
+  EXPECT_THROW(NetworkRig rig(cfg), std::invalid_argument);
+  answered.get();
+}
+
+TEST(NetworkRig, BadConfigNamesTheField) {
+  NetworkRigConfig cfg;
+  cfg.url = "udp://127.0.0.1:9";
+  cfg.stale_periods = 0;
+  try {
+    NetworkRig rig(cfg);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("network_rig.stale_periods"), std::string::npos) << e.what();
+  }
+  cfg.url = "http://x:1";
+  EXPECT_THROW(NetworkRig rig(cfg), std::invalid_argument);
+}
+
+TEST(NetworkRig, TakesTheNewestPacketAndRefusesReplaysCorruptionAndStrangers) {
+  ScriptedRig fake;
+  NetworkRigConfig cfg;
+  cfg.stale_periods = 1000;  // this test reads slowly
+  auto rig = connect(fake, cfg);
+  fake.send(fake.sensor_packet(1.0));
+  const auto p2 = fake.sensor_packet(1.1);
+  const std::uint32_t seq2 = fake.seq;
+  fake.send(p2);
+  settle();
+  EXPECT_DOUBLE_EQ(rig->read().y[0], 1.1);  // the newest of the two
+
+  fake.send(p2);  // replayed
+  auto corrupt = fake.sensor_packet(2.0);
+  corrupt[40] ^= 1;
+  fake.send(corrupt);
+  fake.send(fake.sensor_packet(2.5, 0, {}, fake.session + 1));  // another session's
+  fake.send(fake.sensor_packet(2.6, 0, 1));                      // an old seq
+  settle();
+  EXPECT_DOUBLE_EQ(rig->read().y[0], 1.1);  // none of them taken
+  NetworkRigStats s = rig->stats();
+  EXPECT_EQ(s.sensor_accepted, 2);
+  EXPECT_EQ(s.refused_replay, 2);
+  EXPECT_EQ(s.refused_checksum, 1);
+  EXPECT_EQ(s.refused_other, 1);
+  EXPECT_EQ(s.repeats, 1);
+
+  fake.seq += 3;  // three packets lost on the way (the corrupted one was lost too)
+  fake.send(fake.sensor_packet(1.2));
+  settle();
+  EXPECT_DOUBLE_EQ(rig->read().y[0], 1.2);
+  EXPECT_EQ(rig->stats().lost, static_cast<long>(fake.seq - seq2 - 1));
+  EXPECT_GE(rig->stats().lost, 4);
+}
+
+TEST(NetworkRig, NothingMovesBeforeArmingAndTorqueIsClampedOnOurSide) {
+  ScriptedRig fake;
+  NetworkRigConfig cfg;
+  cfg.torque_limit = Eigen::VectorXd::Constant(1, 5.0);  // below the rig's 20
+  auto rig = connect(fake, cfg);
+  fake.last_command();
+  rig->write(Eigen::VectorXd::Constant(1, 3.0), {});
+  auto c = fake.next_command();
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->flags & kCommandArm, 0u);
+  EXPECT_EQ(c->torque[0], 0.0);
+  EXPECT_EQ(rig->applied_torque()[0], 0.0);
+
+  rig->arm();
+  rig->write(Eigen::VectorXd::Constant(1, 3.0), {});
+  c = fake.next_command();
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->flags, std::uint32_t{kCommandArm});
+  EXPECT_EQ(c->torque[0], 3.0);
+  rig->write(Eigen::VectorXd::Constant(1, -9.0), {});
+  c = fake.next_command();
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->torque[0], -5.0);
+  EXPECT_EQ(rig->applied_torque()[0], -5.0);
+
+  rig->disarm();
+  rig->write(Eigen::VectorXd::Constant(1, 3.0), {});
+  c = fake.next_command();
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->flags & kCommandArm, 0u);
+  EXPECT_EQ(c->torque[0], 0.0);
+}
+
+TEST(NetworkRig, OurWatchdogZeroesTheCommandAndFaults) {
+  ScriptedRig fake;
+  NetworkRigConfig cfg;
+  cfg.stale_periods = 5;  // 5 ms at 1 kHz
+  auto rig = connect(fake, cfg);
+  rig->arm();
+  fake.send(fake.sensor_packet(1.0));
+  settle();
+  rig->read();  // fresh: the age counts from its arrival here
+  // The next read, 10 ms (10 periods) later with nothing new, is stale.
+  std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  fake.last_command();
+  try {
+    rig->read();
+    FAIL() << "a stale rig was read";
+  } catch (const RigFault& e) {
+    EXPECT_NE(std::string(e.what()).find("rig.watchdog"), std::string::npos) << e.what();
+  }
+  auto c = fake.next_command();
+  ASSERT_TRUE(c) << "no zero command on the fault";
+  EXPECT_EQ(c->torque[0], 0.0);
+  EXPECT_EQ(c->flags & kCommandArm, 0u);
+  NetworkRigStats s = rig->stats();
+  EXPECT_TRUE(s.faulted);
+  EXPECT_FALSE(s.armed);
+  EXPECT_NE(s.fault.find("rig.watchdog"), std::string::npos);
+  // Faulted: commands stay zero; arming is refused until cleared.
+  rig->write(Eigen::VectorXd::Constant(1, 3.0), {});
+  c = fake.next_command();
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->torque[0], 0.0);
+  EXPECT_THROW(rig->arm(), std::invalid_argument);
+  rig->clear();
+  c = fake.next_command();
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->flags, std::uint32_t{kCommandClear});
+  EXPECT_NO_THROW(rig->arm());
+}
+
+TEST(NetworkRig, PositionOutsideTheDescribedRangeFaults) {
+  ScriptedRig fake;
+  auto rig = connect(fake);
+  rig->arm();
+  fake.send(fake.sensor_packet(3.6));  // q's range is [−0.5, 3.5]
+  settle();
+  try {
+    rig->read();
+    FAIL();
+  } catch (const RigFault& e) {
+    EXPECT_NE(std::string(e.what()).find("rig.limits: q = 3.6 rad"), std::string::npos) << e.what();
+  }
+}
+
+TEST(NetworkRig, RigReportingItsWatchdogWhileArmedFaults) {
+  ScriptedRig fake;
+  auto rig = connect(fake);
+  rig->arm();
+  fake.send(fake.sensor_packet(1.0, kStatusWatchdog));
+  settle();
+  EXPECT_THROW(rig->read(), RigFault);
+}
+
+TEST(NetworkRig, EstopIsSentAtOnceFromTheCallingThreadAndLatches) {
+  ScriptedRig fake;
+  auto rig = connect(fake);
+  rig->arm();
+  fake.last_command();
+  std::thread([&] { rig->estop(); }).join();  // e.g. the REST thread, while the Loop waits
+  auto c = fake.next_command(0.2);
+  ASSERT_TRUE(c) << "no e-stop packet";
+  EXPECT_EQ(c->flags, std::uint32_t{kCommandEstop});
+  EXPECT_EQ(c->torque[0], 0.0);
+  rig->write(Eigen::VectorXd::Constant(1, 3.0), {});  // the Loop's next period
+  c = fake.last_command();
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->flags, std::uint32_t{kCommandEstop});
+  EXPECT_EQ(c->torque[0], 0.0);
+  EXPECT_THROW(rig->read(), RigFault);
+  EXPECT_THROW(rig->arm(), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace flexlab
