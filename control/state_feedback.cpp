@@ -29,17 +29,37 @@ StateFeedbackController::StateFeedbackController(StateFeedbackParams p) : p_(std
                                   num(p_.u_max[i]) + ")");
     }
   }
+  if (p_.input_delay < 0 || p_.input_delay > 100) {
+    throw std::invalid_argument("state_feedback.input_delay: must be 0 … 100, got " + std::to_string(p_.input_delay));
+  }
+  if (p_.input_delay > 0) {
+    require_shape(w, "A_d", p_.A_d, n, n, "states × states");
+    require_shape(w, "B_d", p_.B_d, n, m, "states × inputs");
+    require_finite(w, "A_d", p_.A_d);
+    require_finite(w, "B_d", p_.B_d);
+    pending_.resize(m, p_.input_delay);
+  }
   dx_.resize(n);
   u_.resize(m);
+  step_.resize(n);
+  fill_pending(p_.u_e);
+}
+
+void StateFeedbackController::fill_pending(const Eigen::VectorXd& u) {
+  for (Eigen::Index j = 0; j < pending_.cols(); ++j) pending_.col(j) = u;
+  head_ = 0;
+  acting_ = u;
 }
 
 void StateFeedbackController::reset(double t0) {
   if (p_.estimator) p_.estimator->reset(t0, p_.x_e);
   saturated_ = 0;
+  fill_pending(p_.u_e);
 }
 
-void StateFeedbackController::take_over(double t, const Eigen::VectorXd&, const Eigen::VectorXd& x_hat_prev) {
+void StateFeedbackController::take_over(double t, const Eigen::VectorXd& u_prev, const Eigen::VectorXd& x_hat_prev) {
   reset(t);
+  if (u_prev.size() == p_.u_e.size() && u_prev.allFinite()) fill_pending(u_prev);
   const Eigen::Index n = p_.K.cols();
   if (p_.estimator && x_hat_prev.size() >= n && x_hat_prev.head(n).allFinite()) {
     p_.estimator->reset(t, x_hat_prev.head(n));
@@ -68,13 +88,30 @@ Eigen::VectorXd StateFeedbackController::update(double t, const Eigen::VectorXd&
     }
     dx_ = y;
   }
+  const int d = p_.input_delay;
+  if (d > 0) {
+    // Predict to t_{k+d} through the commands already on their way (oldest first).
+    dx_ -= p_.x_e;
+    for (int j = 0; j < d; ++j) {
+      du_ = pending_.col((head_ + j) % d) - p_.u_e;
+      step_.noalias() = p_.A_d * dx_;
+      step_.noalias() += p_.B_d * du_;
+      dx_ = step_;
+    }
+    dx_ += p_.x_e;
+    acting_ = pending_.col(head_);
+  }
   const Eigen::VectorXd rt = reference - p_.r_e;
   dx_ -= p_.x_e + p_.Nx * rt;
   u_ = p_.u_e + p_.Nu * rt - p_.K * dx_;
   const Eigen::VectorXd raw = u_;
   u_ = u_.cwiseMax(p_.u_min).cwiseMin(p_.u_max);
   saturated_ = (raw - u_).cwiseAbs().maxCoeff() > 0 ? 1.0 : 0.0;
-  if (p_.estimator) p_.estimator->update(t, y, u_);
+  if (d > 0) {
+    pending_.col(head_) = u_;  // the oldest has begun to act: its slot takes the newest
+    head_ = (head_ + 1) % d;
+  }
+  if (p_.estimator) p_.estimator->update(t, y, d > 0 ? acting_ : u_);
   return u_;
 }
 

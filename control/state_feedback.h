@@ -7,7 +7,15 @@
 // x the measured full state (y = x) or, with an estimator, its predictive estimate
 // x̂(t_k) (the estimator is then updated with y_k and the command u_k). Nx, Nu map a
 // reference to the model's steady state (steady_state_target.h), so a step in r moves
-// the set-point state and the feed-forward torque together. Units: the model's (SI):
+// the set-point state and the feed-forward torque together.
+// Input delay d ≥ 1 (a real rig: the command computed from period k's sensors acts
+// from period k + 1): the law acts on the state predicted for when u_k begins to act,
+//     Δx̂_{k+d} = A_dᵈ Δx_k + Σ_{j<d} A_d^{d−1−j} B_d (u_{k−d+j} − u_e),
+// with the d commands already sent but not yet acting (oldest first; u_e at reset,
+// the previous command at a take-over), A_d, B_d the discrete model at the loop
+// period. For a linear plant that makes the delayed loop's response the undelayed
+// one's, d periods later. The estimator is then updated with the command acting now.
+// Units: the model's (SI):
 // x as the plant state, u [N·m], r the referenced outputs' units (rad).
 #pragma once
 
@@ -29,6 +37,8 @@ struct StateFeedbackParams {
   Eigen::MatrixXd Nx, Nu;     // n×nr, m×nr: reference → set-point state / input
   Eigen::VectorXd u_min, u_max;  // absolute command limits (m); empty = none
   std::shared_ptr<Estimator> estimator{};  // empty: y is the full state
+  int input_delay = 0;        // d: periods between a command and its action (0 … 100)
+  Eigen::MatrixXd A_d, B_d;   // n×n, n×m discrete model at the loop period (required when d ≥ 1)
 };
 
 class StateFeedbackController final : public Controller {
@@ -50,8 +60,13 @@ class StateFeedbackController final : public Controller {
   const StateFeedbackParams& params() const { return p_; }
 
  private:
+  void fill_pending(const Eigen::VectorXd& u);
+
   StateFeedbackParams p_;
-  Eigen::VectorXd dx_, u_;
+  Eigen::VectorXd dx_, u_, acting_;
+  Eigen::MatrixXd pending_;  // m × d: commands sent, not yet acting; column (head_ + j) % d is the j-th oldest
+  Eigen::VectorXd du_, step_;  // prediction work space
+  int head_ = 0;
   double saturated_ = 0;
 };
 

@@ -213,6 +213,11 @@ std::shared_ptr<Controller> design_lqr(const json& s, const DesignContext& ctx, 
   p.Nu = tg.Nu;
   p.u_min = Eigen::VectorXd::Constant(nq, -limit);
   p.u_max = Eigen::VectorXd::Constant(nq, limit);
+  p.input_delay = static_cast<int>(json_integer(s, "input_delay", path, 0, 0, 100));
+  if (p.input_delay > 0) {
+    p.A_d = dt.A;
+    p.B_d = dt.B;
+  }
   if (s.contains("estimator")) {
     const std::string ep = path + ".estimator";
     const json& e = s["estimator"];

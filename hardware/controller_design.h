@@ -7,7 +7,9 @@
 //   { "type": "lqr", "discrete": false,
 //     "weights": { "u": 1e6, "du": 1, "q": 4e4, "dq": 10, "overrides": { "u25": 1e8 } },
 //     "R": 1.0, "torque_limit": 20,                   LQR, full state (H = I)
-//     "estimator": { "process_noise", "measurement_noise": […] } }   → LQG (measures the rig's sensors)
+//     "estimator": { "process_noise", "measurement_noise": […] },   → LQG (measures the rig's sensors)
+//     "input_delay": 0 }   periods between a measurement and its command acting (a real rig: 1);
+//                          the law acts on the model's prediction that far ahead (state_feedback.h)
 //   { "type": "mpc", "Hp": 20, "Hc": 5, "outputs": ["q", "u19"], "Q": [1e3, 1e6],
 //     "R1": 1e-3, "R2": 0.0,
 //     "torque_bounds": { "min": -8, "max": 8, "about": "equilibrium" | "zero" },

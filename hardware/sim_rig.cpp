@@ -64,6 +64,9 @@ SimRig::SimRig(std::shared_ptr<Plant> plant, SimRigConfig config)
     labels_.push_back(spec.label);
   }
   const int na = plant_->num_actuators();
+  if (config_.actuator_delay_samples < 0 || config_.actuator_delay_samples > 1000) {
+    config_error("actuator_delay_samples", "must be 0 … 1000, got " + std::to_string(config_.actuator_delay_samples));
+  }
   if (config_.torque_limit.size() != 0) {
     if (config_.torque_limit.size() != na) {
       config_error("torque_limit", "has " + std::to_string(config_.torque_limit.size()) +
@@ -83,6 +86,7 @@ SimRig::SimRig(std::shared_ptr<Plant> plant, SimRigConfig config)
 
 void SimRig::clear_sensor_state() {
   delay_lines_.assign(config_.sensors.size(), {});
+  command_line_.clear();
   prev_x_.resize(0);
   applied_ = Eigen::VectorXd::Zero(plant_->num_actuators());
 }
@@ -129,6 +133,13 @@ void SimRig::write(const Eigen::VectorXd& actuator_torque, const std::vector<Nod
       if (tau[i] > l) tau[i] = l;
       if (tau[i] < -l) tau[i] = -l;
     }
+  }
+  if (config_.actuator_delay_samples > 0) {
+    // The line holds the d commands written before this one; the oldest acts now.
+    if (command_line_.empty()) command_line_.assign(config_.actuator_delay_samples, tau);
+    command_line_.push_back(std::move(tau));
+    tau = std::move(command_line_.front());
+    command_line_.pop_front();
   }
   plant_->set_input(tau, loads);
   applied_ = std::move(tau);

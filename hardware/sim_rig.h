@@ -8,7 +8,10 @@
 //                                               per control period, so d periods)
 // Until d samples have been taken a delayed sensor returns its first sample.
 // Measurement.t is the time of the read (a delayed value is d reads older).
-// Actuators: optional symmetric saturation |τ_i| <= torque_limit_i [N·m].
+// Actuators: optional symmetric saturation |τ_i| <= torque_limit_i [N·m], and an
+// optional delay of d writes (actuator_delay_samples): the torque written at t_k
+// acts from t_{k+d}, as on a real rig, where the command computed from the sensors
+// of period k reaches the drive in period k + 1 (the first write fills the line).
 // read()/write()/advance_to() forward to the plant; its errors propagate
 // (std::invalid_argument from set_input, DivergenceError from advance_to).
 #pragma once
@@ -52,6 +55,8 @@ struct SimRigConfig {
   Eigen::VectorXd torque_limit{};
   /// Seed of the noise generator (std::mt19937_64).
   std::uint64_t seed = 0;
+  /// Writes between a command and its action (>= 0; 0: at once).
+  int actuator_delay_samples = 0;
 };
 
 class SimRig : public Rig {
@@ -65,7 +70,7 @@ class SimRig : public Rig {
   int num_actuators() const override { return plant_->num_actuators(); }
   double time() const override { return plant_->time(); }
   Measurement read() override;
-  /// Saturates, then holds the torque and loads on the plant.
+  /// Saturates, delays (actuator_delay_samples), then holds the torque and loads on the plant.
   void write(const Eigen::VectorXd& actuator_torque,
              const std::vector<NodalLoad>& loads) override;
   void advance_to(double t) override { plant_->advance_to(t); }
@@ -94,6 +99,7 @@ class SimRig : public Rig {
   std::vector<std::string> labels_;
   std::mt19937_64 rng_;
   std::vector<std::deque<double>> delay_lines_;  // per sensor, newest at the back
+  std::deque<Eigen::VectorXd> command_line_;     // written, not yet acting (oldest at the front)
   Eigen::VectorXd applied_;
   Eigen::VectorXd prev_x_;       // the state at the last read (for rate sensors); empty before it
   double prev_t_ = 0;
