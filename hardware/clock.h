@@ -2,16 +2,17 @@
 //
 // After each control period the Loop calls wait_until(t_{k+1}) with the rig time
 // [s] the period ended at. BatchClock never waits (a batch run: as fast as
-// possible). WallClock keeps t_sim = t_start + speed · (wall time since start):
-// it sleeps until the absolute deadline wall_start + (t − t_start) / speed
-// (std::this_thread::sleep_until on steady_clock, so errors never accumulate),
-// and counts an overrun whenever a deadline has already passed when it is asked
-// to wait for it. Behind schedule it does not sleep until it has caught up.
+// possible). RealTimeClock (hardware/realtime_clock.h) keeps t_sim = t_start +
+// speed · (wall time since start) by absolute deadlines, with timing statistics:
+// live sessions, hardware runs and the rig emulator use it.
 #pragma once
 
-#include <chrono>
+#include <cstdint>
 
 namespace flexlab {
+
+/// CLOCK_MONOTONIC [ns]: the time base of the real-time clock and the rig protocol.
+std::uint64_t monotonic_ns();
 
 class Clock {
  public:
@@ -28,30 +29,6 @@ class BatchClock : public Clock {
  public:
   void start(double) override {}
   void wait_until(double) override {}
-};
-
-class WallClock : public Clock {
- public:
-  /// speed: simulated seconds per wall second (> 0; 1 = real time, 10 = ten times faster).
-  /// Throws std::invalid_argument otherwise.
-  explicit WallClock(double speed = 1.0);
-
-  void start(double t) override;
-  void wait_until(double t) override;
-  long overruns() const override { return overruns_; }
-
-  double speed() const { return speed_; }
-  /// Largest lateness seen at a deadline [wall s] since start().
-  double max_lateness() const { return max_lateness_; }
-
- private:
-  using clock = std::chrono::steady_clock;
-  double speed_;
-  double t_start_ = 0.0;
-  clock::time_point wall_start_{};
-  bool started_ = false;
-  long overruns_ = 0;
-  double max_lateness_ = 0.0;
 };
 
 }  // namespace flexlab

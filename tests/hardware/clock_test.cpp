@@ -1,6 +1,7 @@
-// Clocks: a BatchClock never waits; a WallClock never lets simulated time run
-// ahead of speed × wall time, and counts missed deadlines. Only lower bounds on
-// elapsed time are checked (a loaded machine is slower, never faster).
+// Clocks: a BatchClock never waits; a RealTimeClock at any speed never lets simulated
+// time run ahead of speed × wall time, and counts missed deadlines (its timing
+// statistics: realtime_clock_test.cpp). Only lower bounds on elapsed time are
+// checked (a loaded machine is slower, never faster).
 #include "hardware/clock.h"
 
 #include <gtest/gtest.h>
@@ -10,6 +11,7 @@
 
 #include "control/open_loop.h"
 #include "hardware/loop.h"
+#include "hardware/realtime_clock.h"
 #include "hardware/sim_rig.h"
 #include "tests/hardware/test_plants.h"
 
@@ -22,8 +24,8 @@ double seconds_since(steady::time_point t) {
   return std::chrono::duration<double>(steady::now() - t).count();
 }
 
-TEST(WallClock, PacesTheLoopAtItsSpeed) {
-  auto clock = std::make_shared<WallClock>(10.0);
+TEST(RealTimeClock, PacesTheLoopAtItsSpeed) {
+  auto clock = std::make_shared<RealTimeClock>(10.0);
   Loop loop({.rig = std::make_shared<SimRig>(test::free_mass(1.0)),
              .controller = std::make_shared<OpenLoopController>(1),
              .scenario = {.duration = 0.2, .Ts = 0.01},
@@ -38,7 +40,7 @@ TEST(WallClock, PacesTheLoopAtItsSpeed) {
   EXPECT_GE(elapsed, 0.02 * 0.99);
 }
 
-TEST(WallClock, CountsOverruns) {
+TEST(RealTimeClock, CountsOverrunsAndHowFarBehind) {
   // A rig that takes longer than a period to advance misses every deadline.
   class SlowRig : public SimRig {
    public:
@@ -48,7 +50,7 @@ TEST(WallClock, CountsOverruns) {
       SimRig::advance_to(t);
     }
   };
-  auto clock = std::make_shared<WallClock>(1.0);
+  auto clock = std::make_shared<RealTimeClock>(1.0);
   Loop loop({.rig = std::make_shared<SlowRig>(test::free_mass(1.0)),
              .controller = std::make_shared<OpenLoopController>(1),
              .scenario = {.duration = 0.005, .Ts = 0.001},
@@ -57,22 +59,33 @@ TEST(WallClock, CountsOverruns) {
   ASSERT_TRUE(r.ok) << r.error;
   EXPECT_EQ(r.overruns, 5);
   EXPECT_EQ(clock->overruns(), 5);
-  EXPECT_GT(clock->max_lateness(), 0.002 * 5 - 0.001);
+  EXPECT_GT(clock->behind(), 0.002 * 5 - 0.001);  // 5 periods of 3 ms for 1 ms each
 }
 
-TEST(WallClock, DirectUseAndRestart) {
-  WallClock clock(2.0);
+TEST(RealTimeClock, SpeedRestartAndStart) {
+  RealTimeClock clock(2.0);
   clock.start(10.0);
-  const auto t0 = steady::now();
+  auto t0 = steady::now();
   clock.wait_until(10.02);  // 0.01 s of wall time at 2×
   EXPECT_GE(seconds_since(t0), 0.01 * 0.99);
   EXPECT_EQ(clock.overruns(), 0);
   clock.wait_until(10.0);  // already past: an overrun, no wait
   EXPECT_EQ(clock.overruns(), 1);
-  clock.start(20.0);  // e.g. after a pause
+  EXPECT_GT(clock.behind(), 0.0);
+  clock.set_speed(0.5);  // from the next restart
+  clock.restart(20.0);   // e.g. after a pause: the statistics go on
+  EXPECT_EQ(clock.overruns(), 1);
+  EXPECT_EQ(clock.behind(), 0.0);
+  t0 = steady::now();
+  clock.wait_until(20.01);  // 0.02 s of wall time at 0.5×
+  EXPECT_GE(seconds_since(t0), 0.02 * 0.99);
+  EXPECT_EQ(clock.timing().periods, 3);
+  clock.start(30.0);  // a new run: statistics reset
   EXPECT_EQ(clock.overruns(), 0);
-  EXPECT_THROW(WallClock(0.0), std::invalid_argument);
-  EXPECT_THROW(WallClock(-1.0), std::invalid_argument);
+  EXPECT_EQ(clock.timing().periods, 0);
+  EXPECT_THROW(RealTimeClock(0.0), std::invalid_argument);
+  EXPECT_THROW(RealTimeClock(-1.0), std::invalid_argument);
+  EXPECT_THROW(clock.set_speed(NAN), std::invalid_argument);
 }
 
 TEST(BatchClock, NeverWaits) {
