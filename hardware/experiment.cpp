@@ -158,6 +158,7 @@ struct Built {
   Scenario scenario;
   std::vector<SensorSpec> sensors;
   double torque_limit = 0;       // rig saturation [N·m], 0 = none
+  int actuator_delay = 0;        // rig periods between a command and its action
   std::vector<Variant> variants;
 };
 
@@ -200,6 +201,7 @@ Built parse(const json& c, const std::string& config_dir) {
   }
   b.sensors = sensors_from_json(c, b.mech);
   b.torque_limit = json_number(c, "torque_limit", P, 0.0, 0.0);
+  b.actuator_delay = static_cast<int>(json_integer(c, "actuator_delay_samples", P, 0, 0, 1000));
   const json base = c.value("controller", json{{"type", "open_loop"}});
   if (!base.is_object()) json_error(P + ".controller", "expected an object");
   const MechanismOverrides plant0 = mechanism_overrides_from_json(c, "plant_overrides", P, b.overrides);
@@ -310,6 +312,14 @@ json observer_report(const json& spec, const Mechanism& m, const Eigen::VectorXd
   return out;
 }
 
+// A state's recorded values: the true state where the rig knows it (simulation),
+// else what was measured (a hardware run).
+Eigen::VectorXd measured_or_true(const Recorder& rec, const std::string& label, const std::string& field) {
+  if (rec.has_column("true." + label)) return rec.column("true." + label);
+  if (rec.has_column("y." + label)) return rec.column("y." + label);
+  json_error(field, "\"" + label + "\" is neither known nor measured on this rig");
+}
+
 json step_report(const json& spec, const Mechanism& m, const LinearModel& lm, const ExperimentRun& r,
                  const Scenario& s) {
   json out = json::object();
@@ -326,7 +336,7 @@ json step_report(const json& spec, const Mechanism& m, const LinearModel& lm, co
   const double y0 = s.reference_initial.size() ? s.reference_initial[0] : 0.0;
   const double y1 = s.reference.back().value[0];
   const Eigen::VectorXd t = rec.column("t");
-  const Eigen::VectorXd y = rec.column("true." + sig);
+  const Eigen::VectorXd y = measured_or_true(rec, sig, rp);
   const StepMetrics sm = step_metrics(t, y, t_step, y0, y1, tol);
   out["signal"] = sig;
   out["step_deg"] = (y1 - y0) * 180.0 / std::numbers::pi;
@@ -347,7 +357,7 @@ json step_report(const json& spec, const Mechanism& m, const LinearModel& lm, co
     if (!v.is_string()) json_error(rp + ".vibration", "expected state labels");
     const std::string l = v.get<std::string>();
     state_of(m, l, rp + ".vibration");
-    const DecayMetrics dm = decay_metrics(t, rec.column("true." + l), t_step, fraction);
+    const DecayMetrics dm = decay_metrics(t, measured_or_true(rec, l, rp + ".vibration"), t_step, fraction);
     out["vibration"][l] = {{"peak_m_or_rad", dm.peak}, {"decay_time_s", dm.decay_time},
                            {"late_amplitude", dm.late_amplitude}};
   }
@@ -458,6 +468,10 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
     }
   }
   if (plan.empty()) json_error(P, "has no run labelled \"" + opts.only_run + "\"");
+  if (opts.make_rig && plan.size() != 1) {
+    json_error(P, "a hardware rig runs one run at a time; choose it (only_run) among " +
+                      std::to_string(plan.size()));
+  }
 
   for (Planned& pl : plan) {
     const Variant& v = *pl.v;
@@ -469,11 +483,25 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
     SimRigConfig rc;
     rc.sensors = b.sensors;
     if (b.torque_limit > 0) rc.torque_limit = Eigen::VectorXd::Constant(nq, b.torque_limit);
+    rc.actuator_delay_samples = b.actuator_delay;
     auto rig = std::make_shared<SimRig>(plant, rc);
     rig->reset(0.0, x0);
 
     LoopSetup setup;
     setup.rig = rig;
+    if (opts.make_rig) {
+      std::shared_ptr<Rig> hw = opts.make_rig(*rig, v.Ts);
+      if (!hw || hw->measurement_labels() != rig->measurement_labels() ||
+          hw->num_actuators() != rig->num_actuators()) {
+        std::string have, want;
+        if (hw) for (const auto& l : hw->measurement_labels()) have += (have.empty() ? "" : ", ") + l;
+        for (const auto& l : rig->measurement_labels()) want += (want.empty() ? "" : ", ") + l;
+        throw std::invalid_argument("rig: measures [" + have + "] with " +
+                                    std::to_string(hw ? hw->num_actuators() : 0) + " actuator(s), but " + P +
+                                    ".sensors are [" + want + "] with " + std::to_string(rig->num_actuators()));
+      }
+      setup.rig = hw;
+    }
     setup.controller = pl.controller;
     setup.scenario = b.scenario;
     setup.scenario.Ts = v.Ts;

@@ -10,6 +10,9 @@
 //     "plants": ["nonlinear", "linear"], one run each (linear: about q0)
 //     "solver": { "rtol", "atol_position", "atol_velocity", "max_step" },
 //     "torque_limit": 20,                the rig's actuator saturation [N·m] (0: none)
+//     "actuator_delay_samples": 1,       the simulated rig's command acts this many periods
+//                                        late, as a real rig's does (0: at once; a network
+//                                        rig brings its own)
 //     "controller": { "type": "open_loop" | "lqr" | "mpc" | "pid", … }
 //                                        (hardware/controller_design.h), designed on the
 //                                        linear model at q0 for the loop period Ts
@@ -35,6 +38,7 @@
 // samples ("step": hardware/step_metrics.h, per run).
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -74,6 +78,13 @@ struct RunOptions {
   bool keep_samples = true;            // LoopSetup::keep_samples
   std::shared_ptr<SampleSink> sink{};  // LoopSetup::sink
   bool live_inputs = false;            // give each Loop LiveInputs (spring pull through node_poses)
+  /// A hardware run: the Loop runs against the rig this returns instead of the simulated
+  /// one, which it is given (the run's model twin, kept in PreparedRun::rig: its sensors
+  /// and torque limit are the experiment's) with the period Ts. Called once, after the
+  /// controller is designed; one run only (only_run or first_run_only). The rig must
+  /// measure the twin's sensors, in order, and drive as many actuators
+  /// (std::invalid_argument otherwise).
+  std::function<std::shared_ptr<Rig>(const SimRig& twin, double Ts)> make_rig{};
 };
 
 /// Validates the whole config (std::invalid_argument naming the field,

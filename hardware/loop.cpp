@@ -212,7 +212,12 @@ bool Loop::step() {
     s.estimate = estimator_ ? &x_hat : nullptr;
     recorder_.pack(s, row_.data());
     if (keep_samples_) recorder_.record_row(row_.data());
-    if (sink_) sink_->on_sample(row_.data(), row_.size(), x);
+    if (sink_) {
+      // The state a view draws: the true one, or where the rig cannot know it (a real
+      // rig) the controller's estimate (empty if it has none).
+      if (has_true_state_) sink_->on_sample(row_.data(), row_.size(), x);
+      else sink_->on_sample(row_.data(), row_.size(), controller_->state_estimate());
+    }
     ++k_;
     result_.samples = k_;
 

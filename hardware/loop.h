@@ -1,5 +1,5 @@
 // Loop: runs a Controller against a Rig through a Scenario, records every period,
-// and is paced by a Clock. The batch run (BatchClock), the live run (WallClock,
+// and is paced by a Clock. The batch run (BatchClock), the live run (RealTimeClock,
 // the server calling step()) and a hardware run (a network Rig) are this one Loop.
 //
 // Period k (k = 0 … N−1, N = sample_count(scenario)), τ_k = k·Ts, t_k = t0 + τ_k
@@ -30,7 +30,8 @@
 // scenario's schedule ends at its duration and its last reference then holds);
 // `live` adds what a person changes meanwhile (hardware/live_inputs.h: reference
 // override, force pulses, spring pull — recorded as live.*); `sink` sees each
-// period's row as it is made; `keep_samples = false` keeps the Recorder's columns
+// period's row as it is made (with the true state, or on a rig that cannot know it
+// the controller's state estimate); `keep_samples = false` keeps the Recorder's columns
 // but no rows (a live session keeps its own bounded window).
 // Any exception inside a period (DivergenceError from the plant, a rejected
 // input, a non-finite command) ends the run: the samples recorded so far are

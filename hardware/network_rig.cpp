@@ -49,7 +49,7 @@ NetworkRig::NetworkRig(NetworkRigConfig config)
   for (int i = 0; i < config_.torque_limit.size(); ++i) {
     require(config_.torque_limit[i] > 0, "torque_limit[" + std::to_string(i) + "]", "must be > 0");
   }
-  rx_.resize(kMaxPacketBytes + 1);
+  rx_.resize(kMaxDescriptionBytes + 1);
   tx_loop_.reserve(kMaxPacketBytes);
   handshake();
 }
@@ -201,6 +201,14 @@ Measurement NetworkRig::read() {
     throw RigFault(stats_.fault);
   }
   receive_all();
+  // Nothing is returned before the rig's first sensor packet (zeros would be taken
+  // for a measurement): wait for it up to the watchdog's time.
+  const std::uint64_t first_deadline = monotonic_ns() + static_cast<std::uint64_t>(config_.stale_periods * config_.period * 1e9);
+  while (!have_packet_ && monotonic_ns() < first_deadline) {
+    socket_.wait_readable(config_.period);
+    receive_all();
+  }
+  if (!have_packet_) fault("rig.watchdog: no sensor packet within " + std::to_string(config_.stale_periods) + " periods of connecting");
   const double age = static_cast<double>(monotonic_ns() - last_rx_ns_) * 1e-9;
   if (age > config_.stale_periods * config_.period) {
     fault("rig.watchdog: no valid sensor packet for " + format_value(age * 1e3) + " ms (limit " +

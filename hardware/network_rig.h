@@ -34,6 +34,7 @@
 #include <string>
 #include <vector>
 
+#include "hardware/clock.h"
 #include "hardware/rig.h"
 #include "hardware/rig_protocol.h"
 #include "hardware/udp_socket.h"

@@ -63,11 +63,11 @@ void begin(const Header& h, PacketType type, std::vector<std::uint8_t>& out) {
   put_u16(out, 0);
 }
 
-void finish(std::vector<std::uint8_t>& out) {
+void finish(std::vector<std::uint8_t>& out, std::size_t limit = kMaxPacketBytes) {
   const std::size_t payload = out.size() - kHeaderBytes;
-  if (out.size() + kCrcBytes > kMaxPacketBytes) {
+  if (out.size() + kCrcBytes > limit) {
     throw std::invalid_argument("rig_protocol: packet of " + std::to_string(out.size() + kCrcBytes) +
-                                " bytes exceeds " + std::to_string(kMaxPacketBytes));
+                                " bytes exceeds " + std::to_string(limit));
   }
   out[28] = static_cast<std::uint8_t>(payload);
   out[29] = static_cast<std::uint8_t>(payload >> 8);
@@ -161,7 +161,7 @@ void encode_description(const Header& h, const Description& p, std::vector<std::
       put_f64(out, c.max);
     }
   }
-  finish(out);
+  finish(out, kMaxDescriptionBytes);
 }
 
 void encode_sensor(const Header& h, const Sensor& p, std::vector<std::uint8_t>& out) {

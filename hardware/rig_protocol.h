@@ -39,7 +39,8 @@ inline constexpr std::uint32_t kMagic = 0x52584C46;  // "FLXR" in little-endian 
 inline constexpr std::uint16_t kVersion = 1;
 inline constexpr std::size_t kHeaderBytes = 32;
 inline constexpr std::size_t kCrcBytes = 4;
-inline constexpr std::size_t kMaxPacketBytes = 1400;  // below a 1500-byte MTU
+inline constexpr std::size_t kMaxPacketBytes = 1400;  // below a 1500-byte MTU: every packet but…
+inline constexpr std::size_t kMaxDescriptionBytes = 8192;  // …a DESCRIPTION (sent once: may fragment)
 inline constexpr int kMaxChannels = 64;               // sensors, and actuators, each
 inline constexpr std::size_t kNameBytes = 16;
 inline constexpr std::size_t kUnitBytes = 8;
@@ -127,7 +128,8 @@ struct Frame {
 Frame decode_frame(std::span<const std::uint8_t> datagram);
 
 /// Encoders: a whole datagram (header, payload, crc) in `out` (cleared first; no
-/// allocation once out has kMaxPacketBytes of capacity). They throw
+/// allocation once out has kMaxPacketBytes of capacity; a DESCRIPTION may take up to
+/// kMaxDescriptionBytes, so receive buffers hold kMaxDescriptionBytes + 1). They throw
 /// std::invalid_argument for what cannot be encoded (too many channels, a name too long).
 void encode_hello(const Header& h, const Hello& p, std::vector<std::uint8_t>& out);
 void encode_description(const Header& h, const Description& p, std::vector<std::uint8_t>& out);

@@ -13,7 +13,8 @@ class SampleSink {
   virtual ~SampleSink() = default;
   /// row: the period's values in the Loop's recorder column order
   /// (Loop::recorder().column_names(), n of them); true_state: the rig's true
-  /// state at the start of the period (empty if the rig does not know it).
+  /// state at the start of the period, or where the rig does not know it (a real
+  /// rig) the controller's state estimate (possibly augmented; empty if none).
   virtual void on_sample(const double* row, std::size_t n, const Eigen::VectorXd& true_state) = 0;
 };
 

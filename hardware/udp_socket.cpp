@@ -10,7 +10,6 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
-#include <ctime>
 #include <stdexcept>
 
 namespace flexlab {
@@ -20,12 +19,6 @@ namespace {
   throw std::runtime_error(std::string("udp: ") + call + ": " + std::strerror(errno));
 }
 }  // namespace
-
-std::uint64_t monotonic_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000'000ull + static_cast<std::uint64_t>(ts.tv_nsec);
-}
 
 UdpPeer UdpSocket::resolve(const std::string& host, std::uint16_t port) {
   UdpPeer p;
@@ -81,28 +74,35 @@ void UdpSocket::send_to(const UdpPeer& peer, std::span<const std::uint8_t> bytes
   if (n < 0 && errno != ECONNREFUSED && errno != EAGAIN && errno != EWOULDBLOCK) fail("sendto");
 }
 
-std::size_t UdpSocket::receive(std::span<std::uint8_t> buf, double timeout, UdpPeer* from) {
+bool UdpSocket::wait_readable(double timeout) {
   pollfd p{fd_, POLLIN, 0};
   const int ms = timeout <= 0 ? 0 : static_cast<int>(std::ceil(timeout * 1e3));
   for (;;) {
     const int r = ::poll(&p, 1, ms);
     if (r < 0 && errno == EINTR) continue;
     if (r < 0) fail("poll");
-    if (r == 0) return 0;
-    break;
+    return r > 0;
   }
-  sockaddr_in a{};
-  socklen_t n = sizeof a;
-  const ssize_t got = ::recvfrom(fd_, buf.data(), buf.size(), MSG_DONTWAIT | MSG_TRUNC,
-                                 reinterpret_cast<sockaddr*>(&a), &n);
-  if (got < 0) {
-    if (errno == EAGAIN || errno == EWOULDBLOCK || errno == ECONNREFUSED || errno == EINTR) return 0;
-    fail("recvfrom");
+}
+
+std::size_t UdpSocket::receive(std::span<std::uint8_t> buf, double timeout, UdpPeer* from) {
+  if (!wait_readable(timeout)) return 0;
+  for (;;) {
+    sockaddr_in a{};
+    socklen_t n = sizeof a;
+    const ssize_t got = ::recvfrom(fd_, buf.data(), buf.size(), MSG_DONTWAIT | MSG_TRUNC,
+                                   reinterpret_cast<sockaddr*>(&a), &n);
+    if (got < 0) {
+      // An ICMP "port unreachable" for an earlier send is reported here: not a datagram.
+      if (errno == ECONNREFUSED || errno == EINTR) continue;
+      if (errno == EAGAIN || errno == EWOULDBLOCK) return 0;
+      fail("recvfrom");
+    }
+    if (from) from->addr = a;
+    // MSG_TRUNC reports the datagram's real size: a longer one is cut to buf's size
+    // and the decoder refuses it on its length.
+    return std::min(static_cast<std::size_t>(got), buf.size());
   }
-  if (from) from->addr = a;
-  // MSG_TRUNC reports the datagram's real size: a longer one is reported as it is,
-  // so the decoder sees a length mismatch and refuses it.
-  return std::min(static_cast<std::size_t>(got), buf.size());
 }
 
 }  // namespace flexlab

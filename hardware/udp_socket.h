@@ -34,15 +34,14 @@ class UdpSocket {
   std::uint16_t local_port() const;
 
   void send_to(const UdpPeer& peer, std::span<const std::uint8_t> bytes);
-  /// Waits up to timeout [s] for a datagram; returns its size (0 if none came),
+  /// Waits up to timeout [s] (0 = poll) until a datagram can be read; true if one can.
+  bool wait_readable(double timeout);
+  /// Waits up to timeout [s] for a datagram; returns its size (0 if none came, or an empty one),
   /// the bytes in buf (truncated to buf's size) and the sender in *from.
   std::size_t receive(std::span<std::uint8_t> buf, double timeout, UdpPeer* from = nullptr);
 
  private:
   int fd_ = -1;
 };
-
-/// The monotonic clock (CLOCK_MONOTONIC) [ns]: the protocol's time base.
-std::uint64_t monotonic_ns();
 
 }  // namespace flexlab

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "hardware/experiment.h"
+#include "hardware/hardware_run.h"
 #include "model/json_fields.h"
 #include "model/linearize.h"
 #include "model/mechanism.h"
@@ -30,8 +31,13 @@ using nlohmann::json;
 
 const char* kUsage = R"(usage:
   flexlab run <experiment.json | name> [--out DIR]
+              [--rig udp://HOST:PORT --arm [--run LABEL] [--stale-periods 20]
+               [--rig-watchdog-periods 20] [--fifo] [--mlock]]
       Runs an experiment (config/experiments/<name>.json); writes one CSV per
       plant (every control-period sample, labelled columns) and a JSON summary.
+      With --rig, one run of it drives a real rig (or flexlab-rig) over the rig
+      protocol (docs/rig-protocol.md) in real time; --arm is required (it moves
+      the rig); --fifo/--mlock ask for SCHED_FIFO and locked memory.
   flexlab linearize --mechanism <name | file> --q DEG[,DEG…] [--outputs q,u19,…]
                     [--format json|csv]
       Linear model about the static equilibrium: F, G, H, D, u_e, τ_e.
@@ -43,12 +49,14 @@ const char* kUsage = R"(usage:
       input to each output; JSON adds the poles of F.
   flexlab serve [--host 127.0.0.1] [--port 8080] [--web DIR] [--results DIR]
                 [--token T] [--allow-host NAME,…] [--allow-origin URL,…]
-                [--max-sessions 32] [--session-idle SECONDS]
+                [--max-sessions 32] [--session-idle SECONDS] [--rig udp://HOST:PORT]
       HTTP and WebSocket server: live sessions (/api/sessions, /ws/sessions/{id};
       docs/protocol.md), the REST API under /api/ (OpenAPI at /api/openapi.json),
       the dashboard's files; scripted runs (POST /api/runs) kept under --results
       (default results/); stops on Ctrl-C (SIGINT) or SIGTERM. Bound off loopback,
       state-changing requests need the access token (printed at start unless --token).
+      With --rig, a session created with {"hardware": true} drives that rig (one at a
+      time; nothing moves before "arm"), and the token is required even on loopback.
 common options:
   --config-dir DIR   where mechanisms/ and experiments/ live (default: the source tree's config/)
 exit codes: 0 ok, 1 the run failed (divergence, solver failure), 2 bad arguments or config.
@@ -72,6 +80,10 @@ Args parse_args(int argc, char** argv, const std::vector<std::string>& known) {
     std::string s = argv[i];
     if (s.rfind("--", 0) == 0) {
       const std::string key = s.substr(2);
+      if (key == "arm" || key == "fifo" || key == "mlock") {  // flags: no value
+        a.options[key] = "yes";
+        continue;
+      }
       if (std::find(known.begin(), known.end(), key) == known.end()) {
         throw UsageError("unknown option --" + key);
       }
@@ -108,12 +120,42 @@ Mechanism mechanism_arg(const Args& a) {
   return load_mechanism(resolve(config_dir(a), "mechanisms", a.options.at("mechanism")));
 }
 
+// An integer option in lo … hi.
+long int_option(const Args& a, const std::string& key, long lo, long hi) {
+  char* end = nullptr;
+  const std::string& v = a.options.at(key);
+  const long n = std::strtol(v.c_str(), &end, 10);
+  if (v.empty() || *end != '\0' || n < lo || n > hi) {
+    throw UsageError("--" + key + ": expected " + std::to_string(lo) + " … " + std::to_string(hi) + ", got " + v);
+  }
+  return n;
+}
+
 int cmd_run(const Args& a) {
   if (a.positional.size() != 1) throw UsageError("run: expected one experiment");
   const std::string dir = config_dir(a);
   const std::string file = resolve(dir, "experiments", a.positional[0]);
   const json cfg = json_load_file(file);
-  const ExperimentResult r = run_experiment(cfg, dir);
+  for (const char* k : {"arm", "run", "stale-periods", "rig-watchdog-periods", "fifo", "mlock"}) {
+    if (a.options.count(k) && !a.options.count("rig")) throw UsageError(std::string("--") + k + ": only with --rig");
+  }
+  ExperimentResult r;
+  if (a.options.count("rig")) {
+    HardwareRunOptions h;
+    h.url = a.options.at("rig");
+    h.arm = a.options.count("arm") > 0;
+    if (a.options.count("run")) h.run = a.options.at("run");
+    if (a.options.count("stale-periods")) h.stale_periods = static_cast<int>(int_option(a, "stale-periods", 1, 10000));
+    if (a.options.count("rig-watchdog-periods")) {
+      h.rig_watchdog_periods = static_cast<int>(int_option(a, "rig-watchdog-periods", 1, 10000));
+    }
+    h.realtime.sched_fifo = a.options.count("fifo") > 0;
+    h.realtime.lock_memory = a.options.count("mlock") > 0;
+    r = run_experiment_on_rig(cfg, dir, h);
+    std::cerr << "flexlab: " << r.summary["hardware"]["realtime"]["note"].get<std::string>() << "\n";
+  } else {
+    r = run_experiment(cfg, dir);
+  }
   const std::string out = a.options.count("out") ? a.options.at("out") : "out";
   for (const auto& p : write_experiment_outputs(r, out)) std::cout << "wrote " << p << "\n";
   for (const auto& run : r.runs) {
@@ -201,16 +243,11 @@ int cmd_serve(const Args& a) {
   o.config_dir = config_dir(a);
   o.results_dir = a.options.count("results") ? a.options.at("results") : "results";
   if (a.options.count("token")) o.token = a.options.at("token");
+  if (a.options.count("rig")) o.rig_url = a.options.at("rig");
   if (a.options.count("allow-host")) o.allowed_hosts = comma_list(a.options.at("allow-host"));
   if (a.options.count("allow-origin")) o.allowed_origins = comma_list(a.options.at("allow-origin"));
-  auto positive = [&](const char* key, long max) {
-    char* end = nullptr;
-    const long v = std::strtol(a.options.at(key).c_str(), &end, 10);
-    if (*end != '\0' || v < 1 || v > max) throw UsageError(std::string("--") + key + ": expected 1 … " + std::to_string(max));
-    return v;
-  };
-  if (a.options.count("max-sessions")) o.max_sessions = static_cast<int>(positive("max-sessions", 1000));
-  if (a.options.count("session-idle")) o.session_idle = std::chrono::seconds(positive("session-idle", 86400 * 7));
+  if (a.options.count("max-sessions")) o.max_sessions = static_cast<int>(int_option(a, "max-sessions", 1, 1000));
+  if (a.options.count("session-idle")) o.session_idle = std::chrono::seconds(int_option(a, "session-idle", 1, 86400 * 7));
   HttpServer server(o);
   const unsigned short port = server.start();
   std::cout << "flexlab: serving http://" << o.host << ":" << port << "/";
@@ -232,7 +269,7 @@ int run_cli(int argc, char** argv) {
     const Args a = parse_args(argc, argv, {"out", "mechanism", "q", "outputs", "format", "count", "config-dir",
                                            "host", "port", "web", "results", "token", "allow-host",
                                            "allow-origin", "max-sessions", "session-idle", "input", "w-min", "w-max",
-                                           "points"});
+                                           "points", "rig", "run", "stale-periods", "rig-watchdog-periods"});
     if (a.command == "run") return cmd_run(a);
     if (a.command == "linearize") return cmd_linearize(a);
     if (a.command == "modes") return cmd_modes(a);

@@ -29,6 +29,16 @@ if(load_tests)
   gtest_discover_tests(test_load DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
 endif()
 
+# The hardware loop end to end (NetworkRig ↔ flexlab-rig's emulator over loopback, in
+# real time, with faults): paced to the wall clock, so it runs alone (RUN_SERIAL).
+file(GLOB rig_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/rig/*.cpp)
+if(rig_tests)
+  add_executable(test_rig ${rig_tests})
+  target_link_libraries(test_rig PRIVATE flexlab_hardware GTest::gtest_main)
+  target_compile_definitions(test_rig PRIVATE FLEXLAB_CONFIG_DIR="${FLEXLAB_SOURCE_DIR}/config")
+  gtest_discover_tests(test_rig DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
+endif()
+
 if(FLEXLAB_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
@@ -41,6 +51,9 @@ if(FLEXLAB_BUILD_BENCHMARKS)
   add_executable(flexlab_sessions_per_core ${CMAKE_CURRENT_SOURCE_DIR}/bench/sessions_per_core/sessions_per_core.cpp)
   target_link_libraries(flexlab_sessions_per_core PRIVATE flexlab_app)
   target_compile_definitions(flexlab_sessions_per_core PRIVATE FLEXLAB_CONFIG_DIR="${FLEXLAB_SOURCE_DIR}/config")
+  # Real-time jitter of RealTimeClock (10 s at 1 kHz, empty body): its own main.
+  add_executable(flexlab_rt_jitter ${CMAKE_CURRENT_SOURCE_DIR}/bench/rt_jitter/rt_jitter.cpp)
+  target_link_libraries(flexlab_rt_jitter PRIVATE flexlab_hardware)
 endif()
 
 # The command parser under libFuzzer for a bounded time (scripts/fuzz builds it with

@@ -1,0 +1,227 @@
+// The hardware path end to end over loopback: FlexLab's Loop with a NetworkRig and a
+// RealTimeClock against flexlab-rig's emulator (the nonlinear plant), in real time.
+// The reference is the same experiment on the SimRig in batch (an independent run of
+// the same plant without the network). Faults: packet loss, a frozen rig, a dead host,
+// an e-stop. These tests pace to the wall clock: they run alone (RUN_SERIAL).
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+#include <thread>
+
+#include "hardware/experiment.h"
+#include "hardware/hardware_run.h"
+#include "hardware/network_rig.h"
+#include "hardware/rig_emulator.h"
+#include "model/json_fields.h"
+
+namespace flexlab {
+namespace {
+
+using nlohmann::json;
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+json experiment(double duration) {
+  json c = json_load_file(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/rig_lshape_lqr.json");
+  c["scenario"]["duration"] = duration;
+  return c;
+}
+
+struct Emulator {
+  RigEmulator rig;
+  explicit Emulator(const json& c, RigFaults f = {})
+      : rig(RigEmulatorConfig{c, FLEXLAB_CONFIG_DIR, "127.0.0.1", 0, 1, f, {}}) {
+    rig.start();
+  }
+  std::string url() const { return "udp://127.0.0.1:" + std::to_string(rig.port()); }
+};
+
+HardwareRunOptions options(const Emulator& e) {
+  HardwareRunOptions o;
+  o.url = e.url();
+  o.arm = true;
+  return o;
+}
+
+// q [rad] of a run, sample by sample: the true angle on the SimRig, the encoder's on the rig.
+Eigen::VectorXd q_of(const ExperimentRun& r) {
+  const Recorder& rec = r.loop->recorder();
+  return rec.has_column("true.q") ? rec.column("true.q") : rec.column("y.q");
+}
+
+TEST(HardwareLoop, LqrThroughTheEmulatorTracksLikeTheSimRig) {
+  const json c = experiment(10.0);
+  const ExperimentResult sim = run_experiment(c, FLEXLAB_CONFIG_DIR);
+  ASSERT_TRUE(sim.ok());
+  Emulator emu(c);
+  const ExperimentResult hw = run_experiment_on_rig(c, FLEXLAB_CONFIG_DIR, options(emu));
+  ASSERT_TRUE(hw.ok()) << hw.runs[0].result.error;
+  ASSERT_EQ(hw.runs[0].result.samples, 10000);
+
+  const Eigen::VectorXd qs = q_of(sim.runs[0]), qh = q_of(hw.runs[0]);
+  const double max_diff = (qs - qh).cwiseAbs().maxCoeff() * kDeg;
+  const double rms_diff = std::sqrt((qs - qh).squaredNorm() / qs.size()) * kDeg;
+  const json& ss = sim.summary["step"]["nonlinear"];
+  const json& sh = hw.summary["step"]["nonlinear"];
+  const json& t = hw.summary["hardware"]["timing"];
+  const json& r = hw.summary["hardware"]["rig"];
+  std::printf("sim vs rig: max |dq| %.4f deg, rms %.4f deg; rise %.4f / %.4f s, settling %.4f / %.4f s, "
+              "overshoot %.2f / %.2f %%, peak torque %.2f / %.2f N.m\n",
+              max_diff, rms_diff, ss["rise_time_s"].get<double>(), sh["rise_time_s"].get<double>(),
+              ss["settling_time_s"].get<double>(), sh["settling_time_s"].get<double>(),
+              ss["overshoot_percent"].get<double>(), sh["overshoot_percent"].get<double>(),
+              ss["peak_abs_torque"].get<double>(), sh["peak_abs_torque"].get<double>());
+  std::printf("timing: %ld periods, %ld overruns, jitter p50 %.1f p99 %.1f max %.1f us, compute p99 %.1f us; "
+              "rig: %ld accepted, %ld lost, %ld repeats\n",
+              t["periods"].get<long>(), t["overruns"].get<long>(), t["jitter_p50_s"].get<double>() * 1e6,
+              t["jitter_p99_s"].get<double>() * 1e6, t["jitter_max_s"].get<double>() * 1e6,
+              t["compute_p99_s"].get<double>() * 1e6, r["sensor_accepted"].get<long>(), r["lost"].get<long>(),
+              r["repeats"].get<long>());
+  // The network adds about one period of delay: the step response stays the SimRig's
+  // within a fraction of the 5° step, and both end on the reference.
+  EXPECT_LT(max_diff, 0.5);
+  EXPECT_NEAR(sh["rise_time_s"].get<double>(), ss["rise_time_s"].get<double>(), 0.02);
+  EXPECT_NEAR(sh["overshoot_percent"].get<double>(), ss["overshoot_percent"].get<double>(), 5.0);
+  EXPECT_LT(std::abs(sh["final_error_deg"].get<double>()), 0.05);
+  EXPECT_EQ(r["refused_checksum"].get<long>(), 0);
+  EXPECT_EQ(r["refused_replay"].get<long>(), 0);
+  EXPECT_EQ(t["periods"].get<long>(), 10000);
+}
+
+TEST(HardwareLoop, FivePercentSensorLossKeepsControl) {
+  const json c = experiment(4.0);
+  RigFaults f;
+  f.loss = 0.05;
+  f.seed = 7;
+  Emulator emu(c, f);
+  const ExperimentResult hw = run_experiment_on_rig(c, FLEXLAB_CONFIG_DIR, options(emu));
+  ASSERT_TRUE(hw.ok()) << hw.runs[0].result.error;
+  const json& r = hw.summary["hardware"]["rig"];
+  const json& sh = hw.summary["step"]["nonlinear"];
+  const double lost = r["lost"].get<double>() / (r["lost"].get<double>() + r["sensor_accepted"].get<double>());
+  std::printf("5 %% loss: %.2f %% of sensor packets lost, %ld repeats; rise %.4f s, overshoot %.2f %%, final error %.4f deg\n",
+              100 * lost, r["repeats"].get<long>(), sh["rise_time_s"].get<double>(),
+              sh["overshoot_percent"].get<double>(), sh["final_error_deg"].get<double>());
+  EXPECT_NEAR(lost, 0.05, 0.02);
+  EXPECT_LT(std::abs(sh["final_error_deg"].get<double>()), 0.05);
+  EXPECT_LT(sh["overshoot_percent"].get<double>(), 15.0);
+}
+
+TEST(HardwareLoop, AFrozenRigTripsOurWatchdogAndTheCommandsGoToZero) {
+  const json c = experiment(5.0);
+  Emulator emu(c);
+  HardwareRunOptions o = options(emu);
+  o.stale_periods = 20;
+  std::atomic<long> repeats_at_freeze{-1};
+  std::thread freezer;
+  o.on_connected = [&](NetworkRig& rig) {
+    freezer = std::thread([&] {
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+      RigFaults f;
+      f.frozen = true;
+      repeats_at_freeze = rig.stats().repeats;
+      emu.rig.set_faults(f);
+    });
+  };
+  const ExperimentResult hw = run_experiment_on_rig(c, FLEXLAB_CONFIG_DIR, o);
+  freezer.join();
+  ASSERT_FALSE(hw.ok());
+  const std::string error = hw.runs[0].result.error;
+  EXPECT_NE(error.find("rig.watchdog"), std::string::npos) << error;
+  // Our periods that found no new packet after the freeze: the watchdog's 20 (± the
+  // period the freeze fell in and the last one's phase).
+  const long silent = hw.summary["hardware"]["rig"]["repeats"].get<long>() - repeats_at_freeze.load();
+  std::printf("frozen after %ld periods of the run; %ld silent periods until: %s\n", hw.runs[0].result.samples,
+              silent, error.c_str());
+  EXPECT_LE(silent, 20 + 2);
+  EXPECT_GE(silent, 20 - 2);
+  // Thawed, the rig reads what we sent last: disarmed, zero torque.
+  RigFaults thaw;
+  emu.rig.set_faults(thaw);
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  const RigEmulatorStats s = emu.rig.stats();
+  EXPECT_FALSE(s.armed);
+  ASSERT_EQ(s.last_torque.size(), 1u);
+  EXPECT_EQ(s.last_torque[0], 0.0);
+}
+
+TEST(HardwareLoop, ADeadHostTripsTheRigsWatchdog) {
+  Emulator emu(experiment(1.0));
+  NetworkRigConfig nc;
+  nc.url = emu.url();
+  nc.rig_watchdog_periods = 10;
+  nc.stale_periods = 1000;
+  auto host = std::make_unique<NetworkRig>(nc);
+  host->arm();
+  const Eigen::VectorXd tau = Eigen::VectorXd::Constant(1, 0.0);
+  for (int i = 0; i < 50; ++i) {  // 50 periods of commands…
+    host->read();
+    host->write(tau, {});
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  ASSERT_TRUE(emu.rig.stats().armed);
+  const long last = emu.rig.stats().periods;  // …then the host dies without a word
+  long tripped_at = -1;
+  for (int i = 0; i < 200 && tripped_at < 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    const RigEmulatorStats s = emu.rig.stats();
+    if (s.watchdog_trips > 0) tripped_at = s.periods;
+  }
+  ASSERT_GE(tripped_at, 0) << "the rig's watchdog never tripped";
+  const RigEmulatorStats s = emu.rig.stats();
+  std::printf("host silent from rig period %ld; the rig's watchdog tripped at %ld\n", last, tripped_at);
+  EXPECT_LE(tripped_at - last, 10 + 3);
+  EXPECT_FALSE(s.armed);
+  EXPECT_NE(s.status & rigproto::kStatusWatchdog, 0u);
+  EXPECT_EQ(s.last_torque[0], 0.0);
+}
+
+TEST(HardwareLoop, EstopStopsTheMotorWithinOnePeriod) {
+  const json c = experiment(5.0);
+  Emulator emu(c);
+  HardwareRunOptions o = options(emu);
+  std::atomic<long> pressed_at{-1}, latched_at{-1};
+  std::thread button;
+  o.on_connected = [&](NetworkRig& rig) {
+    button = std::thread([&] {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // in the step's transient
+      pressed_at = emu.rig.stats().periods;
+      rig.estop();  // e.g. the REST thread
+      for (int i = 0; i < 1000 && latched_at < 0; ++i) {
+        const RigEmulatorStats s = emu.rig.stats();
+        if (s.estops > 0) latched_at = s.periods;
+        std::this_thread::sleep_for(std::chrono::microseconds(100));
+      }
+    });
+  };
+  const ExperimentResult hw = run_experiment_on_rig(c, FLEXLAB_CONFIG_DIR, o);
+  button.join();
+  ASSERT_FALSE(hw.ok());
+  EXPECT_NE(hw.runs[0].result.error.find("e-stop"), std::string::npos) << hw.runs[0].result.error;
+  ASSERT_GE(latched_at.load(), 0);
+  std::printf("e-stop pressed at rig period %ld, latched at %ld\n", pressed_at.load(), latched_at.load());
+  EXPECT_LE(latched_at - pressed_at, 1);
+  const RigEmulatorStats s = emu.rig.stats();
+  EXPECT_FALSE(s.armed);
+  EXPECT_NE(s.status & rigproto::kStatusEstop, 0u);
+  EXPECT_EQ(s.last_torque[0], 0.0);
+}
+
+TEST(HardwareLoop, NoArmNoRunAndNoRigAClearError) {
+  const json c = experiment(1.0);
+  HardwareRunOptions o;
+  o.url = "udp://127.0.0.1:9";
+  EXPECT_THROW(run_experiment_on_rig(c, FLEXLAB_CONFIG_DIR, o), std::invalid_argument);  // --arm missing
+  o.arm = true;
+  try {
+    run_experiment_on_rig(c, FLEXLAB_CONFIG_DIR, o);
+    FAIL() << "ran on no rig";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("no answer to HELLO"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace flexlab
