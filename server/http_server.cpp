@@ -14,6 +14,7 @@
 #include <thread>
 #include <vector>
 
+#include "hardware/rig_protocol.h"
 #include "server/access.h"
 #include "server/rest_api.h"
 #include "server/run_store.h"
@@ -235,7 +236,9 @@ HttpServer::HttpServer(ServerOptions options) : impl_(std::make_unique<Impl>()) 
   beast::error_code ec;
   const auto addr = net::ip::make_address(options.host, ec);
   if (ec) throw std::invalid_argument("--host: not an IP address: " + options.host);
-  if (!addr.is_loopback() && options.token.empty()) options.token = generate_token();
+  // Off loopback, and wherever a real rig can be armed, commands need the token.
+  if ((!addr.is_loopback() || !options.rig_url.empty()) && options.token.empty()) options.token = generate_token();
+  if (!options.rig_url.empty()) rigproto::parse_udp_url(options.rig_url);  // "--rig: …" early
   if (!options.token.empty() && options.token.size() < 16) {
     throw std::invalid_argument("--token: at least 16 characters");
   }
@@ -252,6 +255,7 @@ HttpServer::HttpServer(ServerOptions options) : impl_(std::make_unique<Impl>()) 
   so.config_dir = s.sh.o.config_dir;
   so.max_sessions = s.sh.o.max_sessions;
   so.idle_timeout = s.sh.o.session_idle;
+  so.rig_url = s.sh.o.rig_url;
   s.sessions = std::make_unique<SessionManager>(so);
   s.commands = std::make_unique<net::thread_pool>(s.sh.o.command_threads);
   s.sh.runs = s.runs.get();

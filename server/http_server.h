@@ -35,6 +35,7 @@ struct ServerOptions {
   int max_sessions = 32;                    // live sessions at once
   std::chrono::seconds session_idle{600};   // a session with no client and no command expires
   int command_threads = 2;                  // designs for live commands
+  std::string rig_url;                      // a rig hardware sessions drive; its token is required even on loopback
 };
 
 class HttpServer {

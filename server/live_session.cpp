@@ -6,6 +6,8 @@
 #include <regex>
 
 #include "hardware/clock.h"
+#include "hardware/realtime_clock.h"
+#include "hardware/hardware_run.h"
 #include "hardware/recorder.h"
 #include "hardware/retune.h"
 #include "model/json_fields.h"
@@ -17,35 +19,32 @@ namespace flexlab {
 
 using nlohmann::json;
 
-// The session's clock: the wall clock at the session's speed, re-anchored when the
-// run falls more than max_lag behind (a "slip": the session runs slower than asked
+// The session's clock: real time at the session's speed (RealTimeClock: absolute
+// deadlines, timing statistics over the whole session), re-anchored when the run
+// falls more than max_lag behind (a "slip": the session runs slower than asked
 // rather than racing to catch up), and free-running while paused steps are taken.
-// Used only on the session thread.
+// Stepped on the session thread; timing() from any thread.
 class SessionClock : public Clock {
  public:
-  SessionClock(double speed, double max_lag) : speed_(speed), max_lag_(max_lag), wall_(speed) {}
-  void start(double t) override {
-    wall_ = WallClock(speed_);
-    wall_.start(t);
-  }
+  SessionClock(double speed, double max_lag) : max_lag_(max_lag), rt_(speed) {}
+  void start(double t) override { rt_.restart(t); }
   void wait_until(double t) override {
     if (free_run) return;
-    wall_.wait_until(t);
-    if (wall_.max_lateness() > max_lag_) {
+    rt_.wait_until(t);
+    if (rt_.behind() > max_lag_) {
       ++slips;
-      overruns_ += wall_.overruns();
-      start(t);
+      rt_.restart(t);
     }
   }
-  long overruns() const override { return overruns_ + wall_.overruns(); }
-  void set_speed(double s) { speed_ = s; }
+  long overruns() const override { return rt_.overruns(); }
+  void set_speed(double s) { rt_.set_speed(s); }
+  TimingStats timing() const { return rt_.timing(); }
   bool free_run = false;
   long slips = 0;
 
  private:
-  double speed_, max_lag_;
-  WallClock wall_;
-  long overruns_ = 0;
+  double max_lag_;
+  RealTimeClock rt_;
 };
 
 namespace {
@@ -58,6 +57,25 @@ json torque_limits(const Eigen::VectorXd& limit, int actuators) {
     else out.push_back(nullptr);
   }
   return out;
+}
+
+// Why a command cannot act on this session's rig, or null if it can: a hardware
+// session has no virtual loads, plant or pace of its own; a simulated one no arming.
+const char* refused_on_hardware(const SessionCommand& c, bool hardware) {
+  const auto& a = c.action;
+  const bool rig_command = std::holds_alternative<ArmCommand>(a) || std::holds_alternative<EstopCommand>(a) ||
+                           std::holds_alternative<ClearFaultCommand>(a);
+  if (!hardware) return rig_command ? "this session runs a simulated rig (no arming or e-stop)" : nullptr;
+  if (std::holds_alternative<ApplyForceCommand>(a) || std::holds_alternative<SpringPullCommand>(a)) {
+    return "a hardware rig takes no virtual loads";
+  }
+  if (std::holds_alternative<SetPlantCommand>(a)) return "a hardware rig's plant is the real one";
+  if (std::holds_alternative<PauseCommand>(a) || std::holds_alternative<ResumeCommand>(a) ||
+      std::holds_alternative<StepCommand>(a)) {
+    return "a hardware session cannot pause or step (disarm instead)";
+  }
+  if (std::holds_alternative<SpeedCommand>(a)) return "a hardware session runs at 1x";
+  return nullptr;
 }
 
 // "patch.R: must be > 0" → {"patch.R", whole message}.
@@ -136,6 +154,23 @@ std::shared_ptr<SessionRun> LiveSession::build(const SessionSource& source, std:
   ro.sink = relay;
   ro.live_inputs = true;
   auto r = std::make_shared<SessionRun>();
+  if (!options_.rig_url.empty()) {
+    ro.make_rig = [&](const SimRig& twin, double Ts) {
+      NetworkRigConfig nc;
+      nc.url = options_.rig_url;
+      nc.period = Ts;
+      nc.stale_periods = options_.stale_periods;
+      nc.rig_watchdog_periods = options_.rig_watchdog_periods;
+      nc.expect_sensors = twin.measurement_labels();  // what the controller is designed for
+      nc.torque_limit = twin.config().torque_limit;
+      try {
+        r->hardware = std::make_shared<NetworkRig>(nc);
+      } catch (const std::runtime_error& e) {
+        throw std::invalid_argument(std::string("rig: ") + e.what());  // a refused source, not a crash
+      }
+      return r->hardware;
+    };
+  }
   r->prepared = prepare_experiment(source.experiment, options_.config_dir, ro);
   r->run = prepared_run(*r->prepared, 0);
   const Loop& loop = *r->run.loop;
@@ -158,6 +193,7 @@ std::shared_ptr<SessionRun> LiveSession::build(const SessionSource& source, std:
                {"plant", r->run.plant_kind},
                {"mechanism", m.name},
                {"torque_limit", torque_limits(r->run.rig->config().torque_limit, r->run.rig->num_actuators())},
+               {"rig", r->hardware ? json(options_.rig_url) : json(nullptr)},
                {"scene", scene_json(m)}};
   return r;
 }
@@ -244,6 +280,9 @@ json LiveSession::execute(const SessionCommand& c) {
   Loop& loop = *run->run.loop;
   LiveInputs& live = *loop.live();
   json result = json::object();
+  if (const char* why = refused_on_hardware(c, run->hardware != nullptr)) {
+    throw CommandError{"cmd", c.name + ": " + why, std::nullopt};
+  }
   auto rebuild = [&](const SessionSource& src) {
     try {
       std::uint32_t epoch;
@@ -384,6 +423,28 @@ json LiveSession::execute(const SessionCommand& c) {
     }
     cv_.notify_all();
     changed();
+  } else if (const auto* ac = std::get_if<ArmCommand>(&c.action)) {
+    bool faulted;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      faulted = faulted_ && run == run_;
+    }
+    if (ac->arm && faulted) throw CommandError{"cmd", "arm: the run has stopped on a fault; reset first", std::nullopt};
+    try {
+      ac->arm ? run->hardware->arm() : run->hardware->disarm();
+    } catch (const std::invalid_argument& e) {
+      throw CommandError{"cmd", e.what(), std::nullopt};
+    }
+    changed();
+    result["armed"] = ac->arm;
+  } else if (std::holds_alternative<EstopCommand>(c.action)) {
+    run->hardware->estop();
+    changed();
+    result["estopped"] = true;
+  } else if (std::holds_alternative<ClearFaultCommand>(c.action)) {
+    run->hardware->clear();
+    changed();
+    result["cleared"] = true;
   } else {
     throw CommandError{"cmd", c.name + " is a setting of a WebSocket connection", std::nullopt};
   }
@@ -495,6 +556,7 @@ json LiveSession::status() const {
     MechanismOverrides plant_overrides;
     int clients;
     long slips, overruns;
+    std::shared_ptr<NetworkRig> hardware;
   };
   const Snapshot s = [this] {
     std::lock_guard<std::mutex> lock(mu_);
@@ -512,8 +574,14 @@ json LiveSession::status() const {
                     plant_overrides_,
                     clients_.load(),
                     slips_,
-                    overruns_.load()};
+                    overruns_.load(),
+                    run_->hardware};
   }();
+  json rig = nullptr;
+  if (s.hardware) {
+    rig = rig_stats_json(s.hardware->stats());
+    rig["url"] = options_.rig_url;
+  }
   return {{"id", id_},
           {"state", s.state},
           {"error", s.error},
@@ -529,7 +597,9 @@ json LiveSession::status() const {
           {"plant_overrides", mechanism_overrides_to_json(s.plant_overrides)},
           {"clients", s.clients},
           {"slips", s.slips},
-          {"overruns", s.overruns}};
+          {"overruns", s.overruns},
+          {"timing", timing_json(clock_->timing())},
+          {"rig", rig}};
 }
 
 }  // namespace flexlab

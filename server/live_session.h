@@ -13,6 +13,11 @@
 // diverged plant, a refused input) stops with its error; reset or a preset starts
 // again. A reset or a preset makes a new run: the layout epoch increases, telemetry
 // sequence numbers go on increasing.
+// A hardware session (options.rig_url) runs the same Loop on a NetworkRig: each run
+// connects anew (the rig disarms), nothing moves before "arm", "estop" is latched at
+// once and faults the run, "clear_fault" clears the latches (then reset to run again).
+// It runs at 1× only and takes no virtual loads, plant changes, pause or steps (each
+// refused with its reason). Its status adds "rig" (NetworkRigStats).
 #pragma once
 
 #include <atomic>
@@ -26,6 +31,7 @@
 #include <thread>
 
 #include "hardware/experiment.h"
+#include "hardware/network_rig.h"
 #include "server/model_export.h"
 #include "server/rate_limit.h"
 #include "server/session_command.h"
@@ -38,6 +44,9 @@ struct LiveSessionOptions {
   double speed = 1.0;              // ×, kMinSpeed … kMaxSpeed
   double telemetry_seconds = 10.0; // simulated time kept in the ring [s]
   double max_lag = 0.25;           // [wall s] further behind, the clock re-anchors (a "slip")
+  std::string rig_url;             // non-empty: a hardware session on this rig (udp://host:port)
+  int stale_periods = 20;          // a hardware session's watchdogs (hardware/network_rig.h)
+  int rig_watchdog_periods = 20;
 };
 
 /// What a session runs: an experiment config (from a preset or given whole) and which of its runs.
@@ -54,6 +63,7 @@ struct SessionRun {
   std::shared_ptr<TelemetryRing> ring;
   std::uint32_t epoch = 0;
   nlohmann::json layout;  // the protocol's "layout" message
+  std::shared_ptr<NetworkRig> hardware;  // the rig the Loop drives; null: the simulated rig
 };
 
 class LiveSession {
@@ -67,6 +77,8 @@ class LiveSession {
   LiveSession& operator=(const LiveSession&) = delete;
 
   const std::string& id() const { return id_; }
+  /// Bound to a rig (options.rig_url), not simulated.
+  bool hardware() const { return !options_.rig_url.empty(); }
   /// The secret that gives control rights (hex).
   const std::string& control_key() const { return control_key_; }
 

@@ -150,6 +150,10 @@ json command_schema() {
               {{"value", number(kMinSpeed, kMaxSpeed, "×, 0.1 … 10")}}, json::array({"value"})),
       command("display", "a WebSocket connection's frame rate: parsed, then refused here with 400 (field \"cmd\")",
               {{"rate", number(kMinDisplayRate, kMaxDisplayRate, "[Hz]")}}, json::array({"rate"})),
+      command("arm", "a hardware session: enable the rig's motors (nothing moves before); refused while e-stopped or faulted"),
+      command("disarm", "a hardware session: motors off (zero commands)"),
+      command("estop", "a hardware session: motors off at once, latched; the run faults (also POST /api/sessions/{id}/estop)"),
+      command("clear_fault", "a hardware session: clear our and the rig's e-stop and watchdog latches (then reset, then arm)"),
   });
   return {{"description", "one command (docs/protocol.md, \"Commands\"); unknown commands and fields are refused"},
           {"oneOf", commands}};
@@ -174,7 +178,16 @@ json status_schema() {
             {"plant_overrides", ref("PlantOverrides")},
             {"clients", {{"type", "integer"}, {"description", "WebSocket connections attached"}}},
             {"slips", {{"type", "integer"}, {"description", "times the clock re-anchored (> 0.25 wall s late)"}}},
-            {"overruns", {{"type", "integer"}, {"description", "periods that missed their wall-clock deadline"}}}}}};
+            {"overruns", {{"type", "integer"}, {"description", "periods that missed their wall-clock deadline"}}},
+            {"timing", {{"type", "object"},
+                        {"description", "the session clock's statistics [s]: periods, overruns, jitter_p50_s, jitter_p99_s, "
+                                        "jitter_max_s (wake-up lateness), compute_p50_s, compute_p99_s, compute_max_s "
+                                        "(a period's work); percentiles to ±6 %"}}},
+            {"rig", {{"type", "object"}, {"nullable", true},
+                     {"description", "a hardware session's rig (null when simulated): url, armed, estopped, faulted, "
+                                     "fault, rig_status (bits: armed, e-stop, watchdog, fault, saturated), "
+                                     "sensor_accepted, lost, refused_replay, refused_checksum, refused_other, repeats, "
+                                     "commands_sent, last_age_s (docs/rig-protocol.md)"}}}}}};
 }
 
 json layout_schema() {
@@ -263,6 +276,18 @@ json sessions_paths() {
                 {"429", error_response("rate limited (error \"rate limited\")")},
                 {"500", error_response("the session failed running it (error \"internal error\")")}},
                true))}}}}},
+      {"/api/sessions/{id}/estop",
+       {{"post",
+         {{"summary", "e-stop a hardware session's rig: always wins (no control key, no rate limit)"},
+          {"description", "Latched at once and sent to the rig from this request's thread; the run faults with \"rig: "
+                          "e-stop\". The access token, where the server needs one, still applies. A simulated "
+                          "session answers 400."},
+          {"security", kTokenSecurity},
+          {"parameters", json::array({id})},
+          {"responses",
+           access_errors(session_errors({{"200", json_response("e-stopped", ref("Ack"))},
+                                         {"400", error_response("the session runs a simulated rig")}},
+                                        true))}}}}},
       {"/api/sessions/{id}/telemetry",
        {{"get",
          {{"summary", "the telemetry window the current run keeps (up to telemetry_capacity rows)"},
@@ -292,7 +317,10 @@ json schemas() {
           {"run", {{"type", "string"}, {"pattern", "^[A-Za-z0-9_-]{0,64}$"}, {"default", ""},
                    {"description", "which run of the experiment (its label, e.g. nonlinear); \"\" = the first"}}},
           {"speed", {{"type", "number"}, {"minimum", kMinSpeed}, {"maximum", kMaxSpeed}, {"default", 1.0},
-                     {"description", "simulated seconds per wall second"}}}}}}},
+                     {"description", "simulated seconds per wall second"}}},
+          {"hardware", {{"type", "boolean"}, {"default", false},
+                        {"description", "drive the server's rig (flexlab serve --rig) instead of simulating; one "
+                                        "session at a time; speed 1 only"}}}}}}},
       {"SessionStatus", status_schema()},
       {"Layout", layout_schema()},
       {"PlantOverrides",
@@ -327,6 +355,8 @@ json openapi_document() {
       {"/api/health", {{"get", {{"summary", "liveness"}, {"responses", responses("{status: ok}")}}}}},
       {"/api/version", {{"get", {{"summary", "server and protocol version"}, {"responses", responses("{name, version, protocol}")}}}}},
       {"/api/openapi.json", {{"get", {{"summary", "this document"}, {"responses", responses("OpenAPI 3")}}}}},
+      {"/api/rig", {{"get", {{"summary", "the rig hardware sessions drive (flexlab serve --rig) and which session drives it"},
+                             {"responses", responses("{url: udp://… or null, session: id or null}")}}}}},
       {"/api/mechanisms", {{"get", {{"summary", "the mechanisms in the config directory"},
                                     {"responses", responses("[{name, description, joints, states}]")}}}}},
       {"/api/experiments", {{"get", {{"summary", "the experiment presets in the config directory (each can run live: POST /api/sessions {preset})"},

@@ -226,7 +226,7 @@ HttpReply sessions_api(const std::string& method, const std::string& path, const
     if (method != "GET" && method != "HEAD") return error_reply(405, "method not allowed", "method", "use GET or POST");
     return json_reply(200, ctx.sessions->list());
   }
-  static const std::regex route("/api/sessions/([A-Za-z0-9_-]{1,64})(/commands|/telemetry)?");
+  static const std::regex route("/api/sessions/([A-Za-z0-9_-]{1,64})(/commands|/telemetry|/estop)?");
   std::smatch m;
   if (!std::regex_match(path, m, route)) return error_reply(404, "not found", "path", path);
   const std::string id = m[1].str(), sub = m[2].str();
@@ -235,6 +235,17 @@ HttpReply sessions_api(const std::string& method, const std::string& path, const
   const bool needs_key = (sub.empty() && method == "DELETE") || sub == "/commands";
   if (needs_key && !secrets_equal(ctx.control_key, s->control_key())) {
     return error_reply(403, "forbidden", "control_key", "this needs the session's control key (X-Control-Key)");
+  }
+  if (sub == "/estop") {
+    // The e-stop always wins: no control key, no rate limit (the access token, where
+    // the server needs one, still applies to every state-changing request).
+    if (method != "POST") return error_reply(405, "method not allowed", "method", "use POST");
+    SessionCommand c{std::nullopt, "estop", EstopCommand{}};
+    try {
+      return json_reply(200, {{"type", "ack"}, {"cmd", "estop"}, {"result", s->execute(c)}});
+    } catch (const CommandError& e) {
+      return error_reply(400, "bad command", e.field, e.detail);
+    }
   }
   if (sub == "/commands") {
     if (method != "POST") return error_reply(405, "method not allowed", "method", "use POST");
@@ -298,7 +309,7 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
   }
   if (path == "/api/health" || path == "/api/version" || path == "/api/openapi.json" ||
       path == "/api/mechanisms" || path == "/api/experiments" || path == "/api/linearize" || path == "/api/modes" ||
-      path == "/api/bode" ||
+      path == "/api/bode" || path == "/api/rig" ||
       std::regex_match(path, mm, mech_route)) {
     if (!get) return error_reply(405, "method not allowed", "method", method + " " + path + ": use GET");
   } else {
@@ -315,6 +326,11 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
       return json_reply(200, {{"name", "flexlab"}, {"version", kFlexlabVersion}, {"protocol", kProtocolVersion}});
     }
     if (path == "/api/openapi.json") return json_reply(200, openapi_document());
+    if (path == "/api/rig") {
+      allow_only(q, {});
+      if (!ctx.sessions) return error_reply(503, "unavailable", "", "live sessions are off");
+      return json_reply(200, ctx.sessions->rig());
+    }
     if (path == "/api/experiments") {
       allow_only(q, {});
       return get_experiments(ctx);

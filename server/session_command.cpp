@@ -92,6 +92,10 @@ const std::vector<CommandSpec>& command_specs() {
       {"step", {"count"}},
       {"speed", {"value"}},
       {"display", {"rate"}},
+      {"arm", {}},
+      {"disarm", {}},
+      {"estop", {}},
+      {"clear_fault", {}},
   };
   return specs;
 }
@@ -389,6 +393,12 @@ SessionCommand parse_object(const json& j, const CommandLimits& limits) {
     out.action = StepCommand{c ? static_cast<long>(r.integer(*c, "count", 1, kMaxStepCount)) : 1L};
   } else if (name == "speed") {
     out.action = SpeedCommand{r.required_number("value", kMinSpeed, kMaxSpeed)};
+  } else if (name == "arm" || name == "disarm") {
+    out.action = ArmCommand{name == "arm"};
+  } else if (name == "estop") {
+    out.action = EstopCommand{};
+  } else if (name == "clear_fault") {
+    out.action = ClearFaultCommand{};
   } else {  // display
     out.action = DisplayCommand{r.required_number("rate", kMinDisplayRate, kMaxDisplayRate)};
   }

@@ -18,6 +18,11 @@
 //   step            {"count": periods?}          while paused; default 1
 //   speed           {"value": ×}                 0.1 … 10
 //   display         {"rate": Hz}                 frames per second to this client, 1 … 120
+//   arm | disarm    {}                           a hardware session's rig (hardware/network_rig.h):
+//                                                arming needs control rights and the access token
+//   estop           {}                           a hardware session: motors off at once, latched;
+//                                                allowed to every client of the session
+//   clear_fault     {}                           clears our and the rig's e-stop/watchdog latches
 //
 // Units SI; nodes 1-based as in the mechanism's DOF labels. Unknown commands and
 // unknown fields are errors. Every error names the field ("force[1]", "node",
@@ -101,11 +106,17 @@ struct SpeedCommand {
 struct DisplayCommand {
   double rate = 30.0;  // [Hz]
 };
+struct ArmCommand {
+  bool arm = true;  // false: disarm
+};
+struct EstopCommand {};
+struct ClearFaultCommand {};
 
 using CommandAction =
     std::variant<SetControllerCommand, SetReferenceCommand, ApplyForceCommand, SpringPullCommand,
                  ReleaseCommand, SetPlantCommand, PresetCommand, PauseCommand, ResumeCommand,
-                 ResetCommand, StepCommand, SpeedCommand, DisplayCommand>;
+                 ResetCommand, StepCommand, SpeedCommand, DisplayCommand, ArmCommand, EstopCommand,
+                 ClearFaultCommand>;
 
 struct SessionCommand {
   std::optional<long long> id;  // the client's id, echoed

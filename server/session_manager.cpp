@@ -38,22 +38,47 @@ void SessionManager::stop_all() {
   for (auto& [id, s] : all) s->stop();
 }
 
+// One session at a time drives the rig (call with mu_ held).
+void SessionManager::require_rig_free() const {
+  if (rig_reserved_) json_error("body.hardware", "another hardware session is being created");
+  for (const auto& [id, s] : sessions_) {
+    if (s->hardware()) json_error("body.hardware", "the rig is in use by session " + id + " (delete it first)");
+  }
+}
+
 std::shared_ptr<LiveSession> SessionManager::create(const json& req) {
   const std::string P = "body";
   if (!req.is_object()) json_error(P, "expected an object");
   for (auto it = req.begin(); it != req.end(); ++it) {
-    static const char* known[] = {"preset", "experiment", "run", "speed"};
+    static const char* known[] = {"preset", "experiment", "run", "speed", "hardware"};
     if (std::find(std::begin(known), std::end(known), it.key()) == std::end(known)) {
-      json_error("body." + it.key(), "unknown field (expected preset, experiment, run, speed)");
+      json_error("body." + it.key(), "unknown field (expected preset, experiment, run, speed, hardware)");
     }
   }
   if (req.contains("preset") && req.contains("experiment")) json_error("body.experiment", "give a preset or an experiment, not both");
+  const bool hardware = json_bool(req, "hardware", P, false);
+  if (hardware && o_.rig_url.empty()) {
+    json_error("body.hardware", "this server has no rig (start it with flexlab serve --rig udp://HOST:PORT)");
+  }
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (static_cast<int>(sessions_.size()) >= o_.max_sessions) {
       throw std::length_error("at most " + std::to_string(o_.max_sessions) + " live sessions");
     }
+    if (hardware) {
+      require_rig_free();
+      rig_reserved_ = true;  // until this session is in the map or has failed
+    }
   }
+  struct Release {
+    SessionManager* m;
+    bool on;
+    ~Release() {
+      if (!on) return;
+      std::lock_guard<std::mutex> lock(m->mu_);
+      m->rig_reserved_ = false;
+    }
+  } release{this, hardware};
   static const std::regex name_ok("[A-Za-z0-9_-]{1,64}");
   SessionSource src;
   if (req.contains("experiment")) {
@@ -73,6 +98,10 @@ std::shared_ptr<LiveSession> SessionManager::create(const json& req) {
   lo.config_dir = o_.config_dir;
   lo.speed = json_number(req, "speed", P, 1.0, kMinSpeed, kMaxSpeed);
   lo.telemetry_seconds = o_.telemetry_seconds;
+  if (hardware) {
+    if (lo.speed != 1.0) json_error("body.speed", "a hardware session runs at 1x");
+    lo.rig_url = o_.rig_url;
+  }
   std::string id;
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -95,6 +124,15 @@ std::shared_ptr<LiveSession> SessionManager::create(const json& req) {
   }
   sessions_[id] = s;
   return s;
+}
+
+json SessionManager::rig() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  json out = {{"url", o_.rig_url.empty() ? json(nullptr) : json(o_.rig_url)}, {"session", nullptr}};
+  for (const auto& [id, s] : sessions_) {
+    if (s->hardware()) out["session"] = id;
+  }
+  return out;
 }
 
 std::shared_ptr<LiveSession> SessionManager::find(const std::string& id) const {

@@ -30,6 +30,7 @@ struct SessionManagerOptions {
   std::chrono::seconds idle_timeout{600};
   double telemetry_seconds = 10.0;
   std::string default_preset = "live_lshape";
+  std::string rig_url;  // a rig sessions may be bound to ({"hardware": true}); "" = none
 };
 
 class SessionManager {
@@ -49,12 +50,17 @@ class SessionManager {
   /// Removes the sessions idle longer than the timeout now (the reaper calls it every second).
   int reap();
   std::size_t size() const;
+  /// {"url": the rig's URL or null, "session": the id of the session driving it or null}.
+  nlohmann::json rig() const;
   /// Stops every session (the server's shutdown); idempotent.
   void stop_all();
 
  private:
+  void require_rig_free() const;
+
   SessionManagerOptions o_;
   mutable std::mutex mu_;
+  bool rig_reserved_ = false;  // a hardware session is being built (mu_)
   std::map<std::string, std::shared_ptr<LiveSession>> sessions_;
   std::condition_variable cv_;
   bool stopping_ = false;

@@ -100,10 +100,12 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       o_.display_rate = d->rate;
       return queue_text(ack(cmd, {{"rate", d->rate}}));
     }
-    if (!o_.control) {
+    // The e-stop always wins: watchers may send it too, and no rate limit holds it back.
+    const bool estop = std::holds_alternative<EstopCommand>(cmd.action);
+    if (!o_.control && !estop) {
       return queue_text(error_message({"", "this connection watches; commands need control rights", cmd.id}));
     }
-    if (!limiter_.allow(std::chrono::steady_clock::now())) {
+    if (!estop && !limiter_.allow(std::chrono::steady_clock::now())) {
       return queue_text(error_message(
           {"", "rate limited: retry in " + std::to_string(limiter_.retry_after(std::chrono::steady_clock::now())) + " s",
            cmd.id}));
@@ -198,6 +200,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     cursor_ = r.first_seq + r.rows;
     const std::shared_ptr<const Mechanism> geometry = run_->run.geometry->get();  // the plant's, as drawn
     const Mechanism& m = *geometry;
+    // A hardware run's state is the controller's estimate, possibly augmented: its head is the state.
+    if (state_.size() > 2 * m.num_coords()) state_.conservativeResize(2 * m.num_coords());
     if (state_.size() == 2 * m.num_coords()) {
       node_poses(m, state_, pose_ws_, poses_);
       // The rigid (ERLS) pose: the same q and q̇ with every elastic DOF zero.
