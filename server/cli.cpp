@@ -49,7 +49,8 @@ const char* kUsage = R"(usage:
       input to each output; JSON adds the poles of F.
   flexlab serve [--host 127.0.0.1] [--port 8080] [--web DIR] [--results DIR]
                 [--token T] [--allow-host NAME,…] [--allow-origin URL,…]
-                [--max-sessions 32] [--session-idle SECONDS] [--rig udp://HOST:PORT]
+                [--max-sessions 32] [--session-idle SECONDS] [--rig udp://HOST:PORT [--fifo] [--mlock]
+                 [--stale-periods 20] [--rig-watchdog-periods 20]]
       HTTP and WebSocket server: live sessions (/api/sessions, /ws/sessions/{id};
       docs/protocol.md), the REST API under /api/ (OpenAPI at /api/openapi.json),
       the dashboard's files; scripted runs (POST /api/runs) kept under --results
@@ -244,6 +245,15 @@ int cmd_serve(const Args& a) {
   o.results_dir = a.options.count("results") ? a.options.at("results") : "results";
   if (a.options.count("token")) o.token = a.options.at("token");
   if (a.options.count("rig")) o.rig_url = a.options.at("rig");
+  if (a.options.count("stale-periods")) o.stale_periods = static_cast<int>(int_option(a, "stale-periods", 1, 10000));
+  if (a.options.count("rig-watchdog-periods")) {
+    o.rig_watchdog_periods = static_cast<int>(int_option(a, "rig-watchdog-periods", 1, 10000));
+  }
+  o.realtime.sched_fifo = a.options.count("fifo") > 0;
+  o.realtime.lock_memory = a.options.count("mlock") > 0;
+  if ((o.realtime.sched_fifo || o.realtime.lock_memory) && o.rig_url.empty()) {
+    throw UsageError("--fifo/--mlock: only with --rig (they apply to the hardware session's thread)");
+  }
   if (a.options.count("allow-host")) o.allowed_hosts = comma_list(a.options.at("allow-host"));
   if (a.options.count("allow-origin")) o.allowed_origins = comma_list(a.options.at("allow-origin"));
   if (a.options.count("max-sessions")) o.max_sessions = static_cast<int>(int_option(a, "max-sessions", 1, 1000));

@@ -71,7 +71,11 @@ HttpReply route(const http::request<http::string_body>& req, const Shared& sh) {
   const std::string method(req.method_string());
   try {
     const bool api = target.rfind("/api/", 0) == 0 || target == "/api";
-    if (auto denied = check_access(req, sh, api && state_changing(req.method()))) return *denied;
+    // An e-stop needs no token: stopping a rig must never wait for credentials (Host
+    // and Origin are still checked, so no foreign page can send it).
+    static const std::regex estop_route("/api/sessions/[A-Za-z0-9_-]{1,64}/estop");
+    const bool estop = std::regex_match(target, estop_route);
+    if (auto denied = check_access(req, sh, api && state_changing(req.method()) && !estop)) return *denied;
     if (api) {
       ApiContext ctx{sh.o.config_dir, sh.runs, sh.sessions, ""};
       const auto key = req.find("X-Control-Key");
@@ -256,6 +260,9 @@ HttpServer::HttpServer(ServerOptions options) : impl_(std::make_unique<Impl>()) 
   so.max_sessions = s.sh.o.max_sessions;
   so.idle_timeout = s.sh.o.session_idle;
   so.rig_url = s.sh.o.rig_url;
+  so.realtime = s.sh.o.realtime;
+  so.stale_periods = s.sh.o.stale_periods;
+  so.rig_watchdog_periods = s.sh.o.rig_watchdog_periods;
   s.sessions = std::make_unique<SessionManager>(so);
   s.commands = std::make_unique<net::thread_pool>(s.sh.o.command_threads);
   s.sh.runs = s.runs.get();

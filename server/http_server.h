@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include "hardware/realtime_clock.h"
+
 namespace flexlab {
 
 struct ServerOptions {
@@ -36,6 +38,8 @@ struct ServerOptions {
   std::chrono::seconds session_idle{600};   // a session with no client and no command expires
   int command_threads = 2;                  // designs for live commands
   std::string rig_url;                      // a rig hardware sessions drive; its token is required even on loopback
+  RealTimeOptions realtime{};               // a hardware session's thread (SCHED_FIFO, mlockall)
+  int stale_periods = 20, rig_watchdog_periods = 20;  // a hardware session's watchdogs (network_rig.h)
 };
 
 class HttpServer {

@@ -86,10 +86,21 @@ CommandError command_error(const std::string& msg, const std::string& fallback_f
 }
 
 // Forwards the Loop's rows to the run's ring (made once the Loop tells its columns).
+// The state drawn is the Loop's (true, or the controller's estimate); where it has none
+// but the rig measures every state (a y.<label> column per state label, a full-state
+// controller on a real rig), the measured state from the row.
 struct RingRelay : SampleSink {
   std::shared_ptr<TelemetryRing> ring;
+  std::vector<std::size_t> state_columns;  // row index of y.<label> per state label; empty: not all measured
+  Eigen::VectorXd measured;
   void on_sample(const double* row, std::size_t n, const Eigen::VectorXd& x) override {
-    if (ring) ring->on_sample(row, n, x);
+    if (!ring) return;
+    if (x.size() == 0 && !state_columns.empty()) {
+      for (std::size_t i = 0; i < state_columns.size(); ++i) measured[static_cast<Eigen::Index>(i)] = row[state_columns[i]];
+      ring->on_sample(row, n, measured);
+    } else {
+      ring->on_sample(row, n, x);
+    }
   }
 };
 
@@ -156,15 +167,9 @@ std::shared_ptr<SessionRun> LiveSession::build(const SessionSource& source, std:
   auto r = std::make_shared<SessionRun>();
   if (!options_.rig_url.empty()) {
     ro.make_rig = [&](const SimRig& twin, double Ts) {
-      NetworkRigConfig nc;
-      nc.url = options_.rig_url;
-      nc.period = Ts;
-      nc.stale_periods = options_.stale_periods;
-      nc.rig_watchdog_periods = options_.rig_watchdog_periods;
-      nc.expect_sensors = twin.measurement_labels();  // what the controller is designed for
-      nc.torque_limit = twin.config().torque_limit;
       try {
-        r->hardware = std::make_shared<NetworkRig>(nc);
+        r->hardware = std::make_shared<NetworkRig>(
+            network_rig_config(options_.rig_url, twin, Ts, options_.stale_periods, options_.rig_watchdog_periods));
       } catch (const std::runtime_error& e) {
         throw std::invalid_argument(std::string("rig: ") + e.what());  // a refused source, not a crash
       }
@@ -178,6 +183,16 @@ std::shared_ptr<SessionRun> LiveSession::build(const SessionSource& source, std:
   const auto capacity = static_cast<std::size_t>(std::clamp(options_.telemetry_seconds / Ts, 1024.0, 131072.0));
   r->ring = std::make_shared<TelemetryRing>(loop.recorder().column_names().size(), capacity, first_seq);
   relay->ring = r->ring;
+  const std::vector<std::string>& columns = loop.recorder().column_names();
+  for (const std::string& l : r->run.mechanism->state_labels()) {
+    const auto c = std::find(columns.begin(), columns.end(), "y." + l);
+    if (c == columns.end()) {
+      relay->state_columns.clear();
+      break;
+    }
+    relay->state_columns.push_back(static_cast<std::size_t>(c - columns.begin()));
+  }
+  relay->measured.resize(static_cast<Eigen::Index>(relay->state_columns.size()));
   r->ring->set_state(r->run.rig->true_state(), r->run.rig->time());  // the 3D view before the first period
   r->epoch = epoch;
   const Mechanism& m = *r->run.mechanism;
@@ -194,6 +209,10 @@ std::shared_ptr<SessionRun> LiveSession::build(const SessionSource& source, std:
                {"mechanism", m.name},
                {"torque_limit", torque_limits(r->run.rig->config().torque_limit, r->run.rig->num_actuators())},
                {"rig", r->hardware ? json(options_.rig_url) : json(nullptr)},
+               {"state_source", !r->hardware                                       ? "true"
+                                : r->run.loop->controller().state_estimate().size() ? "estimate"
+                                : !relay->state_columns.empty()                     ? "measured"
+                                                                                    : "none"},
                {"scene", scene_json(m)}};
   return r;
 }
@@ -256,14 +275,19 @@ std::chrono::steady_clock::duration LiveSession::idle_for() const {
   return std::chrono::steady_clock::now() - last_activity_;
 }
 
-void LiveSession::attach(bool) {
+void LiveSession::attach(bool control) {
   ++clients_;
+  if (control) ++control_clients_;
   touch();
   changed();
 }
 
-void LiveSession::detach(bool) {
+void LiveSession::detach(bool control) {
   --clients_;
+  // Nobody left to watch over an armed rig: it is disarmed (REST-only use never attaches).
+  if (control && --control_clients_ == 0) {
+    if (auto run = current(); run->hardware) run->hardware->disarm();
+  }
   touch();
   changed();
 }
@@ -452,6 +476,11 @@ json LiveSession::execute(const SessionCommand& c) {
 }
 
 void LiveSession::run_thread() {
+  if (hardware()) {
+    const RealTimeSetup rt = apply_realtime(options_.realtime);
+    std::lock_guard<std::mutex> lock(mu_);
+    realtime_note_ = rt.note;
+  }
   using wall = std::chrono::steady_clock;
   auto rtf_wall = wall::now();
   double rtf_t = 0.0;
@@ -557,6 +586,7 @@ json LiveSession::status() const {
     int clients;
     long slips, overruns;
     std::shared_ptr<NetworkRig> hardware;
+    std::string realtime_note;
   };
   const Snapshot s = [this] {
     std::lock_guard<std::mutex> lock(mu_);
@@ -575,12 +605,14 @@ json LiveSession::status() const {
                     clients_.load(),
                     slips_,
                     overruns_.load(),
-                    run_->hardware};
+                    run_->hardware,
+                    realtime_note_};
   }();
   json rig = nullptr;
   if (s.hardware) {
     rig = rig_stats_json(s.hardware->stats());
     rig["url"] = options_.rig_url;
+    rig["realtime"] = s.realtime_note;
   }
   return {{"id", id_},
           {"state", s.state},

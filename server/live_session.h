@@ -32,6 +32,7 @@
 
 #include "hardware/experiment.h"
 #include "hardware/network_rig.h"
+#include "hardware/realtime_clock.h"
 #include "server/model_export.h"
 #include "server/rate_limit.h"
 #include "server/session_command.h"
@@ -47,6 +48,7 @@ struct LiveSessionOptions {
   std::string rig_url;             // non-empty: a hardware session on this rig (udp://host:port)
   int stale_periods = 20;          // a hardware session's watchdogs (hardware/network_rig.h)
   int rig_watchdog_periods = 20;
+  RealTimeOptions realtime{};      // a hardware session's thread: SCHED_FIFO, mlockall (where permitted)
 };
 
 /// What a session runs: an experiment config (from a preset or given whole) and which of its runs.
@@ -102,7 +104,8 @@ class LiveSession {
   /// Changes whenever status() would (state, error, speed, epoch, controller).
   std::uint64_t status_version() const { return status_version_.load(); }
 
-  /// Clients attached (for idle expiry and the status).
+  /// Clients attached (for idle expiry and the status). When the last control
+  /// connection of a hardware session detaches, its rig is disarmed.
   void attach(bool control);
   void detach(bool control);
   int clients() const { return clients_.load(); }
@@ -147,11 +150,13 @@ class LiveSession {
   std::chrono::steady_clock::time_point last_activity_;
   RateLimiter rest_limiter_{50.0, 100};
 
+  std::string realtime_note_;  // what apply_realtime granted a hardware session's thread (mu_)
   std::atomic<double> rtf_{0.0};
   std::atomic<double> t_{0.0};
   std::atomic<long> samples_{0};
   std::atomic<long> overruns_{0};
   std::atomic<int> clients_{0};
+  std::atomic<int> control_clients_{0};
   std::atomic<bool> stopped_{false};
   std::atomic<std::uint64_t> status_version_{1};
   std::thread thread_;

@@ -101,6 +101,9 @@ std::shared_ptr<LiveSession> SessionManager::create(const json& req) {
   if (hardware) {
     if (lo.speed != 1.0) json_error("body.speed", "a hardware session runs at 1x");
     lo.rig_url = o_.rig_url;
+    lo.realtime = o_.realtime;
+    lo.stale_periods = o_.stale_periods;
+    lo.rig_watchdog_periods = o_.rig_watchdog_periods;
   }
   std::string id;
   {

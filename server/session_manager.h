@@ -31,6 +31,8 @@ struct SessionManagerOptions {
   double telemetry_seconds = 10.0;
   std::string default_preset = "live_lshape";
   std::string rig_url;  // a rig sessions may be bound to ({"hardware": true}); "" = none
+  RealTimeOptions realtime{};  // for a hardware session's thread
+  int stale_periods = 20, rig_watchdog_periods = 20;
 };
 
 class SessionManager {

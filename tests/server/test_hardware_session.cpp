@@ -97,8 +97,8 @@ TEST(HardwareSession, ArmsOnlyWithTheTokenAndTheKeyAndEstopAlwaysWins) {
   }
   EXPECT_TRUE(b.emu.stats().armed);
 
-  // The e-stop needs no control key and wins at once.
-  const test::Reply stop = b.post("/api/sessions/" + id + "/estop", json::object());
+  // The e-stop needs neither the control key nor the token, and wins at once.
+  const test::Reply stop = b.post("/api/sessions/" + id + "/estop", json::object(), "", false);
   ASSERT_EQ(stop.status, 200u) << stop.body;
   for (int i = 0; i < 100 && b.emu.stats().estops == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
   EXPECT_EQ(b.emu.stats().estops, 1);
@@ -155,6 +155,27 @@ TEST(HardwareSession, AWatcherMayEstopButNotArm) {
   for (int i = 0; i < 100 && b.emu.stats().estops == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
   EXPECT_EQ(b.emu.stats().estops, 1);
   EXPECT_FALSE(b.emu.stats().armed);
+}
+
+TEST(HardwareSession, TheLastControlConnectionLeavingDisarmsTheRig) {
+  Bench b;
+  const test::Reply created = b.post("/api/sessions", {{"experiment", experiment()}, {"hardware", true}});
+  ASSERT_EQ(created.status, 201u) << created.body;
+  const std::string id = created.json()["id"], key = created.json()["control_key"];
+  {
+    test::WsClient control(b.server->port, created.json()["ws"].get<std::string>() + "&token=" + kToken);
+    control.read_json("status");
+    control.send(json{{"id", 1}, {"cmd", "arm"}}.dump());
+    EXPECT_TRUE(control.read_json("ack")["result"]["armed"].get<bool>());
+    for (int i = 0; i < 300 && !b.emu.stats().armed; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    ASSERT_TRUE(b.emu.stats().armed);
+    control.close();
+  }
+  const json s = wait_for(b, id, [](const json& s) { return !s["rig"]["armed"].get<bool>(); });
+  EXPECT_FALSE(s["rig"]["armed"].get<bool>());
+  for (int i = 0; i < 300 && b.emu.stats().armed; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_FALSE(b.emu.stats().armed);
+  EXPECT_EQ(s["state"], "running");  // disarmed, not faulted: arming again works
 }
 
 TEST(HardwareSession, NoRigConfiguredOrNoneAnsweringIsAClearError) {

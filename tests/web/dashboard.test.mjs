@@ -4,30 +4,52 @@
 // change the response, errors land beside their field, a drag bends the tip, a
 // plant change resizes the arm, recordings hold every period, Bode and poles
 // load, modes animate, pause pauses, a watch link watches read-only, and the page
-// logs no error. Run by CTest (tests/CMakeLists.txt):
+// logs no error. Then a rig: flexlab-rig emulates one, a second `flexlab serve
+// --rig … --token …` drives it; the page needs the token from its URL, its rig
+// panel runs a hardware session, arms it (the arm steps, the counters count, the
+// view draws the measured state), e-stops it (also from a watcher, also with the
+// WebSocket down), recovers (clear fault, reset, arm), and shows a watchdog trip
+// (the rig frozen). Run by CTest (tests/CMakeLists.txt):
 //   node tests/web/dashboard.test.mjs <flexlab> <web dir> <out dir>
-import { spawn } from "node:child_process";
-import { mkdirSync, readFileSync } from "node:fs";
+// (flexlab is <build>/server/flexlab; flexlab-rig is taken from <build>/hardware/).
+import { spawn, spawnSync } from "node:child_process";
+import { randomBytes } from "node:crypto";
+import { existsSync, mkdirSync, readFileSync } from "node:fs";
 import { createRequire } from "node:module";
-import { resolve } from "node:path";
+import { dirname, resolve } from "node:path";
 import assert from "node:assert/strict";
 
 const [flexlab, webDir, outDir] = process.argv.slice(2);
 const require = createRequire(resolve(webDir, "package.json"));
 const { chromium } = require("playwright-core");
 mkdirSync(outDir, { recursive: true });
+const rigEmulator = resolve(dirname(flexlab), "..", "hardware", "flexlab-rig");
+if (!existsSync(rigEmulator)) {
+  console.error(`dashboard test: no rig emulator at ${rigEmulator} (next to ${flexlab}'s build dir): build the target flexlab-rig`);
+  process.exit(1);
+}
 
-const server = spawn(flexlab, ["serve", "--port", "0", "--web", webDir, "--results", `${outDir}/results`]);
-const port = await new Promise((done, reject) => {
-  let out = "";
-  server.stdout.on("data", (d) => {
-    out += d;
-    const m = out.match(/serving http:\/\/127\.0\.0\.1:(\d+)\//);
-    if (m) done(Number(m[1]));
+/** Spawns a process and resolves with the first match of `pattern` in its stdout. */
+function started(cmd, args, pattern, what) {
+  const proc = spawn(cmd, args);
+  const match = new Promise((done, reject) => {
+    let out = "";
+    proc.stdout.on("data", (d) => {
+      out += d;
+      const m = out.match(pattern);
+      if (m) done(m);
+    });
+    proc.stderr.on("data", (d) => { out += d; });
+    proc.on("exit", (code) => reject(new Error(`${what} exited ${code}: ${out}`)));
+    setTimeout(() => reject(new Error(`${what} did not start: ${out}`)), 20000);
   });
-  server.on("exit", (code) => reject(new Error(`flexlab serve exited ${code}: ${out}`)));
-  setTimeout(() => reject(new Error("flexlab serve did not start")), 20000);
-});
+  return { proc, match };
+}
+const serving = /serving http:\/\/127\.0\.0\.1:(\d+)\//;
+const { proc: server, match: served } = started(flexlab, ["serve", "--port", "0", "--web", webDir, "--results", `${outDir}/results`],
+  serving, "flexlab serve");
+const port = Number((await served)[1]);
+let rig = null, rigServer = null;  // the rig part's processes
 
 const browser = await chromium.launch({
   executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
@@ -60,7 +82,7 @@ try {
   assert.match(await page.textContent("#connection"), /open/);
 
   // The 3D view is drawn (not blank): many pixels differ from the background.
-  const drawn = await page.evaluate(() => {
+  const drawnFraction = (on) => on.evaluate(() => {
     const c = document.getElementById("view"), tmp = document.createElement("canvas");
     tmp.width = c.width; tmp.height = c.height;
     const g = tmp.getContext("2d");
@@ -70,7 +92,11 @@ try {
     for (let i = 0; i < d.length; i += 4) n += Math.abs(d[i] - 0xf4) + Math.abs(d[i + 1] - 0xf5) + Math.abs(d[i + 2] - 0xf7) > 60;
     return n / (d.length / 4);
   });
+  const drawn = await drawnFraction(page);
   assert.ok(drawn > 0.005, `3D view drawn: ${(100 * drawn).toFixed(2)} % of pixels`);
+  // No rig on this server: no rig panel, no E-STOP; the session clock's timing in the header.
+  assert.deepEqual(await page.evaluate(() => [document.getElementById("rig").hidden, document.getElementById("estop").hidden]), [true, true]);
+  await until(() => /\d+ periods · \d+ overruns · jitter p50 \d+ \/ p99 \d+ \/ max \d+ µs · compute p99 \d+ µs/.test(document.getElementById("timing").textContent));
   // The charts advance.
   const points0 = await page.evaluate(() => window.__flexlab.chartPoints);
   await new Promise((r) => setTimeout(r, 500));
@@ -281,14 +307,177 @@ try {
 
   await page.evaluate(() => window.scrollTo(0, 0));
   await page.screenshot({ path: `${outDir}/dashboard.png` });
-  assert.deepEqual(problems, [], "no errors in the pages");
   console.log(`dashboard: ${d1.frames} frames, ${d1.rows} rows, screenshot ${outDir}/dashboard.png`);
+  await watcher.close();
+  await page.close();  // its drawing would load the CPU the rig's loops need
+
+  // ---- A rig: flexlab-rig emulates one on a free UDP port, a second server drives it ----
+  // Both real-time (SCHED_FIFO, as a rig's target and `flexlab serve --fifo` would run;
+  // where that is not allowed, niced, or as they are): their 1 kHz loops share the
+  // machine with Chromium's software GL and maybe builds, and 20 ms without a packet
+  // trips a watchdog.
+  const fifo = spawnSync("chrt", ["-f", "10", "true"]).status === 0;
+  const raised = (cmd, args) => (fifo ? ["chrt", ["-f", "10", cmd, ...args]] : ["nice", ["-n", "-10", cmd, ...args]]);
+  const emu = started(...raised(rigEmulator, ["--experiment", "rig_lshape_lqr", "--port", "0"]),
+    /listening on (udp:\/\/127\.0\.0\.1:\d+)/, "flexlab-rig");
+  rig = emu.proc;
+  const rigUrl = (await emu.match)[1];
+  const token = randomBytes(16).toString("hex");  // 32 characters
+  // Watchdogs of 100 periods: this test is about the page (test_rig times the watchdogs),
+  // and a loaded 2-core machine can starve a 20-period one.
+  const rs = started(...raised(flexlab, ["serve", "--port", "0", "--web", webDir, "--results", `${outDir}/results-rig`,
+    "--rig", rigUrl, "--token", token, "--stale-periods", "100", "--rig-watchdog-periods", "100"]), serving, "flexlab serve --rig");
+  rigServer = rs.proc;
+  const base = `http://127.0.0.1:${(await rs.match)[1]}`;
+  const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+  // Without the token (a rig's server needs it even on loopback) the page says so.
+  const bare = await browser.newPage();
+  bare.on("pageerror", (e) => problems.push(`page without token: ${e.message}`));
+  await bare.goto(`${base}/`);
+  await until(() => /needs its access token: open the URL it printed/.test(document.getElementById("connection").textContent), null, 15000, bare);
+  assert.equal(await bare.evaluate(() => document.getElementById("rig").hidden), false, "the rig panel shows without the token");
+  await bare.close();
+
+  // With it: the page's own simulated session, the rig panel with the rig's URL and preset.
+  const hw = await browser.newPage({ viewport: { width: 1400, height: 900 } });
+  pageRef = hw;
+  hw.on("console", (m) => { if (m.type() === "error") problems.push(`rig page console: ${m.text()}`); });
+  hw.on("pageerror", (e) => problems.push(`rig page: ${e.message}`));
+  await hw.goto(`${base}/?token=${token}`);
+  const on = (fn, arg, timeout = 15000) => until(fn, arg, timeout, hw);
+  await on(() => window.__flexlab.frames > 10 && window.__flexlab.status?.state === "running" && window.__flexlab.presets);
+  const panel = await hw.evaluate(() => ({ hidden: document.getElementById("rig").hidden, url: document.querySelector("#rig .rig-url").textContent,
+    preset: document.querySelector("#rig .rig-preset").value, estop: document.getElementById("estop").hidden }));
+  assert.deepEqual(panel, { hidden: false, url: rigUrl, preset: JSON.stringify(["rig_lshape_lqr", "nonlinear"]), estop: true });
+  const simId = await hw.evaluate(() => window.__flexlab.session);
+
+  // Run on the rig: a hardware session, disarmed; the simulated one deleted; refused controls disabled.
+  const stateIs = (want) => document.querySelector("#rig .rig-state").textContent === want;
+  await hw.click("#rig .rig-run");
+  await on((id) => window.__flexlab.session !== id && window.__flexlab.hardware && window.__flexlab.status?.rig &&
+    document.querySelector("#rig .rig-state").textContent === "disarmed", simId);
+  const hwId = await hw.evaluate(() => window.__flexlab.session);
+  assert.deepEqual(await (await fetch(`${base}/api/rig`)).json(), { url: rigUrl, session: hwId });
+  for (let i = 0; (await fetch(`${base}/api/sessions/${simId}`)).status !== 404; i++) {
+    assert.ok(i < 50, "the page's simulated session is deleted");
+    await sleep(100);
+  }
+  const refused = await hw.evaluate(() => ["pause", "step", "speed", "force", "plant"].map((id) =>
+    [id, document.getElementById(id).disabled, document.getElementById(id).title]));
+  for (const [id, disabled, title] of refused) assert.ok(disabled && title === "not on a real rig", `#${id} on a rig: disabled ${disabled}, "${title}"`);
+  assert.equal(await hw.evaluate(() => document.getElementById("estop").hidden), false, "the E-STOP is shown");
+  // 15 frames a second, not 30: less drawing on a busy machine (a status still comes with the next frame).
+  await hw.evaluate(() => window.__flexlab.rigPanel.hooks.send({ cmd: "display", rate: 15 }));
+
+  // Arm: ARMED, the rig steps to the scenario's reference (95° from t = 1 s) — in the q chart
+  // (the measured q) and the 3D view (drawn from the measured state: this LQR keeps no estimate).
+  // On a loaded machine a watchdog may trip by itself: said, cleared and armed again (twice at most).
+  const recover = async () => {
+    const epoch = await hw.evaluate(() => window.__flexlab.status.epoch);
+    await hw.click("#rig .rig-clear");
+    await on(() => document.querySelector("#rig .rig-cmd-reply").textContent === "clear_fault ✓");
+    await hw.click("#rig .rig-reset");
+    await on((e) => window.__flexlab.status?.epoch > e && window.__flexlab.status.state === "running" &&
+      document.querySelector("#rig .rig-state").textContent === "disarmed", epoch);
+  };
+  let spurious = 0;
+  const arm = async () => {
+    for (;;) {
+      await hw.click("#rig .rig-arm");
+      await on(stateIs, "ARMED", 3000);
+      await sleep(1000);
+      const s = await hw.evaluate(() => ({ state: document.querySelector("#rig .rig-state").textContent, error: window.__flexlab.status.error }));
+      if (s.state === "ARMED") return;
+      assert.ok(++spurious <= 2 && /watchdog/.test(s.error), `armed, then ${s.state}: ${s.error}`);
+      console.log(`dashboard: rig: armed, then ${s.state} by itself (${s.error}): a loaded machine; clear, reset, arm again`);
+      await recover();
+    }
+  };
+  await on((id) => window.__flexlab.polled?.id === id && window.__flexlab.polled.rig, hwId);
+  const p0 = await hw.evaluate(() => window.__flexlab.polled);
+  await arm();
+  await on(() => Math.abs(window.__flexlab.q - 95 * Math.PI / 180) < 0.2 * Math.PI / 180 && window.__flexlab.t > 1.5, null, 10000);
+  const [, qs] = await hw.evaluate(() => window.__flexlab.qSeries());
+  assert.ok(qs.length > 500 && Math.abs(qs[qs.length - 1] - 95) < 0.3 && Math.min(...qs) < 91, `the q chart: ${qs.length} points, ` +
+    `${Math.min(...qs).toFixed(2)}° … ${qs[qs.length - 1].toFixed(2)}°`);
+  await on((n) => window.__flexlab.polled.rig.sensor_accepted > n + 1000, p0.rig.sensor_accepted, 5000);
+  const p1 = await hw.evaluate(() => window.__flexlab.polled);
+  assert.ok(p1.rig.commands_sent > p0.rig.commands_sent + 1000 && p1.timing.periods > p0.timing.periods + 1000,
+    `the rig's counters count: ${JSON.stringify(p0.rig)} → ${JSON.stringify(p1.rig)}`);
+  const cells = Object.fromEntries(await hw.evaluate(() => [...document.querySelectorAll("#rig .rig-counters tr")].map((tr) =>
+    [tr.cells[0].textContent, tr.cells[1].textContent])));
+  assert.ok(Number(cells["packets accepted"]) > p0.rig.sensor_accepted && /^\d+ · \d+$/.test(cells["periods · overruns"]) &&
+    /^\d+ \/ \d+ \/ \d+$/.test(cells["jitter p50 / p99 / max [µs]"]), `the panel's counters: ${JSON.stringify(cells)}`);
+  const pose = await hw.evaluate(() => {
+    const d = window.__flexlab, [x, y] = d.rigidNode(d.layout.scene.tip_node);
+    return { source: d.poseSource, tip: Math.atan2(y, x) * 180 / Math.PI, q: d.q * 180 / Math.PI, text: document.getElementById("pose-source").textContent };
+  });
+  assert.ok(pose.source === "measured" && /measured state/.test(pose.text) && Math.abs(pose.tip - pose.q) < 0.1,
+    `the 3D view draws the measured state: ${JSON.stringify(pose)}`);
+  assert.ok((await drawnFraction(hw)) > 0.005, "the 3D view is drawn on the rig");
+  await hw.screenshot({ path: `${outDir}/dashboard-rig.png` });
+
+  // E-STOP: E-STOPPED within 1 s, the run faulted naming the e-stop; Arm waits for clear + reset.
+  await hw.click("#estop");
+  await on(stateIs, "E-STOPPED", 3000);
+  const estop = await hw.evaluate(() => window.__flexlab.rigPanel.estopTimes);  // [ms] after the click, in the page
+  assert.ok(estop.shown < 1000, `E-STOPPED on screen within 1 s of the click: ${JSON.stringify(estop)}`);
+  await on(() => /e-stop/.test(window.__flexlab.status?.error) && window.__flexlab.status.state === "faulted", null, 2000);
+  await on(() => window.__flexlab.rigPanel.estopTimes.WebSocket !== undefined, null, 3000);  // acked on the WebSocket too
+  const stopped = await hw.evaluate(() => ({ reply: document.querySelector("#rig .rig-cmd-reply").textContent, times: window.__flexlab.rigPanel.estopTimes,
+    fault: document.querySelector("#rig .rig-fault").textContent, arm: document.querySelector("#rig .rig-arm").disabled }));
+  assert.ok(/e-stop sent/.test(stopped.reply) && /e-stop/.test(stopped.fault) && stopped.arm, `e-stopped: ${JSON.stringify(stopped)}`);
+  await recover();
+  await arm();
+
+  // A frozen rig: our watchdog trips (no sensor packet for 20 periods), shown in large type.
+  rig.kill("SIGSTOP");
+  await on(() => !document.querySelector("#rig .rig-watchdog").hidden &&
+    /WATCHDOG: .*rig\.watchdog/.test(document.querySelector("#rig .rig-watchdog").textContent), null, 3000);
+  assert.equal(await hw.evaluate(() => document.querySelector("#rig .rig-state").textContent), "faulted");
+  rig.kill("SIGCONT");
+  await sleep(300);
+  await recover();
+  assert.equal(await hw.evaluate(() => document.querySelector("#rig .rig-watchdog").hidden), true, "the watchdog cleared");
+  await arm();
+
+  // A watcher (no token, no control key) e-stops over its WebSocket.
+  const hwWatch = await browser.newPage();
+  hwWatch.on("pageerror", (e) => problems.push(`rig watcher: ${e.message}`));
+  await hwWatch.goto(`${base}/?watch=${hwId}`);
+  await until(() => window.__flexlab.hardware && !document.getElementById("estop").hidden && window.__flexlab.frames > 3, null, 15000, hwWatch);
+  await hwWatch.click("#estop");
+  await until(() => window.__flexlab.rigPanel.estopTimes?.WebSocket !== undefined, null, 3000, hwWatch);
+  await on(stateIs, "E-STOPPED", 3000);
+  const watchEstop = await hwWatch.evaluate(() => window.__flexlab.rigPanel.estopTimes);
+  await hwWatch.close();
+
+  // With the page's WebSocket down, the E-STOP goes over REST.
+  await recover();
+  await arm();
+  await hw.evaluate(() => { window.__flexlab.dropConnection(); document.getElementById("estop").click(); });
+  await on(() => /REST/.test(document.querySelector("#rig .rig-cmd-reply").textContent), null, 3000);
+  await on(stateIs, "E-STOPPED", 3000);
+  const end = await hw.evaluate(() => window.__flexlab.polled);
+  const ms = (t) => Object.entries(t).filter(([k]) => k !== "pressed").map(([k, v]) => `${k} ${v.toFixed(0)} ms`).join(", ");
+  console.log(`dashboard: rig: E-STOP → ${ms(stopped.times)}; from a watcher: ${ms(watchEstop)}; ${end.rig.sensor_accepted} packets accepted, ` +
+    `${end.rig.lost} lost, ${end.rig.repeats} repeats; ${spurious} watchdog trips by themselves (${fifo ? "SCHED_FIFO" : "niced"}); ` +
+    `jitter p99 ${(end.timing.jitter_p99_s * 1e6).toFixed(0)} µs; screenshot ${outDir}/dashboard-rig.png`);
+  assert.deepEqual(problems, [], "no errors in the pages");
 } catch (e) {
   failed = true;
   console.error("dashboard test failed:", e.message, problems);
   try { console.error("spec-reply:", await pageRef?.textContent("#spec-reply")); } catch {}
+  try {
+    console.error("state:", await pageRef?.textContent("#state"), "| rig:", await pageRef?.evaluate(() =>
+      [...document.querySelectorAll("#rig .rig-state, #rig .rig-fault, #rig .rig-watchdog, #rig .rig-cmd-reply")].map((e) => e.textContent).join(" | ")));
+  } catch {}
 } finally {
   await browser.close();
   server.kill("SIGTERM");
+  rigServer?.kill("SIGTERM");
+  rig?.kill("SIGCONT");
+  rig?.kill("SIGTERM");
 }
 process.exit(failed ? 1 : 0);

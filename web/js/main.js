@@ -1,12 +1,16 @@
 // The dashboard: one live session per tab (or ?watch=<id> to watch someone's),
 // its mechanism in 3D, live charts, and the controls that send the protocol's
-// commands (docs/protocol.md), each answered next to its control.
+// commands (docs/protocol.md), each answered next to its control. ?token=<token>
+// (the URL `flexlab serve` prints) is the server's access token, passed on to
+// every REST call and WebSocket. On a server with a rig, the rig panel moves the
+// page to a hardware session; there the controls the server refuses are disabled.
 import * as THREE from "/node_modules/three/build/three.module.js";
 import { BeamView } from "./beam_view.js";
 import { LiveChart } from "./charts.js";
 import { ControllerForm } from "./controller_form.js";
 import { ModeAnimator } from "./modes.js";
-import { SessionClient, createSession, frameState } from "./protocol.js";
+import { SessionClient, createSession, deleteSession, frameState, sessionStatus, setAccessToken } from "./protocol.js";
+import { RigPanel, timingText } from "./rig_panel.js";
 import { Analysis } from "./analysis.js";
 import { Recording, download } from "./recording.js";
 import { attachSlider } from "./slider.js";
@@ -14,6 +18,8 @@ import { attachSlider } from "./slider.js";
 const $ = (id) => document.getElementById(id);
 const DEG = Math.PI / 180;
 const debug = (window.__flexlab = { frames: 0, rows: 0, lost: 0, status: null, layout: null, errors: [] });
+const params = new URLSearchParams(location.search);
+setAccessToken(params.get("token"));
 
 // ---- 3D ----
 const canvas = $("view");
@@ -67,13 +73,17 @@ window.addEventListener("resize", resize);
 let refOffset = null;  // reference − q [rad], for the reference ghost
 let lastLook = "";     // what the 3D view showed last (time, exaggeration, reference)
 let client = null, layout = null, lastStatus = null, control = false, sessionId = "", form = null, modes = null;
+let hardware = false;     // the session drives the server's rig (layout.rig)
+let own = null;           // {id, key}: the session this page created (deleted when it moves to another)
+let poseSource = "";      // what the 3D view draws: "true", "estimate", "measured" or "none"
+const NOT_ON_RIG = "not on a real rig";
 const charts = (debug.charts = []);
 const recording = (debug.recording = new Recording());
 const analysis = new Analysis($("bode-mag"), $("bode-phase"), $("poles"));
 
 function setConnection(state, detail) {
   $("connection").textContent = detail ? `${state}: ${detail}` : state;
-  $("connection").className = state === "open" ? "ok" : "warn";
+  $("connection").className = state === "open" ? "ok" : state === "failed" ? "error" : "warn";
 }
 
 /** Shows a command's answer in el; resolves to true (acked) or false (refused, shown). */
@@ -90,8 +100,31 @@ function reply(el, promise) {
 }
 const command = (replyId, cmd) => reply($(replyId), client.send(cmd));
 
+// A chart's column for a state label: the true state (a simulated rig), else the
+// measurement, else the estimate (a hardware session has no true.* columns).
+function pickColumn(l, label) {
+  return ["true.", "y.", "est."].map((p) => p + label).find((c) => l.columns.includes(c)) ?? `true.${label}`;
+}
+const SOURCE = { "true.": "", "y.": " measured", "est.": " estimated" };
+const sourceOf = (column) => SOURCE[column.slice(0, column.indexOf(".") + 1)] ?? "";
+
+// The controls a hardware session refuses (docs/protocol.md §5): disabled, with a tooltip.
+function setHardware(on) {
+  hardware = debug.hardware = on;
+  for (const id of ["pause", "step", "speed", "force", "plant"]) {
+    $(id).disabled = on;
+    $(id).title = on ? NOT_ON_RIG : "";
+  }
+  for (const el of $("force").querySelectorAll("input, button")) el.title = on ? NOT_ON_RIG : "";
+  for (const el of $("plant").querySelectorAll("input, button")) el.title = on ? NOT_ON_RIG : "";
+  canvas.title = on ? `turn: drag; pulling a node: ${NOT_ON_RIG}` : "";
+  $("drag-hint").textContent = on ? `pulling a node: ${NOT_ON_RIG}` : "drag a node to pull it";
+}
+
 function onLayout(l) {
   layout = debug.layout = l;
+  if (Boolean(l.rig) !== hardware) setHardware(Boolean(l.rig));
+  rig.setSession(sessionId, hardware);
   if (!view) {
     view = new BeamView(scene3, l.scene);
     modes = new ModeAnimator(l.scene);
@@ -118,6 +151,9 @@ function onLayout(l) {
       { label: "estimated [N]", column: "ctrl.force.estimate", stroke: "#2060c0" },
       { label: "|applied| [N]", derive: forceMagnitude, stroke: "#bbbbbb" }], 10, Ts, "N", 0.1));
   }
+  const qc = pickColumn(l, "q"), uc = pickColumn(l, $("u-pick").value);
+  charts[0].setSeries(0, `q${sourceOf(qc)} [deg]`, qc);
+  charts[2].setSeries(0, `${$("u-pick").value}${sourceOf(uc)}`, uc);
   charts.forEach((c) => c.setLayout(l));
   form?.setSensors(l.columns.filter((c) => c.startsWith("y.")).map((c) => c.slice(2)));
   charts[3].setTitle(charts[3].complete() ? "controller solve time (MPC QP)" : "solve time: none reported (LQR, PID)");
@@ -174,6 +210,8 @@ function showReference(ref) {
 
 function onStatus(s) {
   lastStatus = debug.status = s;
+  rig.status(s);
+  showTiming(s);
   showTorqueLimits();
   $("state").textContent = s.state + (s.error ? ` — ${s.error}` : "");
   $("state").className = s.state === "running" ? "ok" : s.state === "paused" ? "" : "error";
@@ -185,26 +223,40 @@ function onStatus(s) {
 
 function onFrame(f, l) {
   debug.frames++;
+  debug.frame = f;
   debug.t = f.t;  // the session's simulated time [s]
   debug.rows += f.rows;
   debug.lost += f.lost;
-  if (f.stateSize) debug.q = f.state[f.stateSize - 1];  // q is the last state label
-  if (f.stateSize && l) debug.u25 = f.state[l.state_labels.indexOf("u25")];
+  // The frame's state: what layout.state_source says it is (true, the controller's
+  // estimate, or the measured state of a rig that measures every state).
+  const x = l && f.stateSize === l.state_labels.length ? f.state : null;
+  let source = l ? l.state_source : "none";
+  if (x) debug.q = x[x.length - 1];  // q is the last state label
+  if (x && l) debug.u25 = x[l.state_labels.indexOf("u25")];
   if (!l || !view) return;
   const iref = l.columns.indexOf("ref.0");
-  if (f.rows && iref >= 0 && f.stateSize) {
+  if (f.rows && iref >= 0 && x) {
     const ref = f.telemetry[(f.rows - 1) * f.cols + iref];
-    refOffset = ref - f.state[f.stateSize - 1];
+    refOffset = ref - x[x.length - 1];
     showReference(ref);
   }
-  const modal = f.nodes && modes ? modes.poses(f.rigidPoses, performance.now() / 1000) : null;
-  if (modal) view.update(modal, f.rigidPoses, 1);  // a mode: drawn about the rigid pose, true scale
-  else if (f.nodes) view.update(f.poses, f.rigidPoses, view.exaggeration, refOffset);
+  // Node poses: the frame's (the server draws the true state, the controller's estimate,
+  // or the measured state when the rig measures every state: docs/protocol.md §5).
+  const poses = f.nodes ? f.poses : null, rigid = f.nodes ? f.rigidPoses : null;
+  if (!poses && (f.rows || f.stateSize)) source = "none";  // rows but no state to draw
+  if (source !== poseSource && (poses || source === "none")) {
+    poseSource = debug.poseSource = source;
+    $("pose-source").textContent = !hardware ? "" : source === "none" ? " · no state estimate: the 3D view is not updated"
+      : ` · drawn from the ${source === "measured" ? "measured state" : "controller's estimate"}`;
+  }
+  const modal = poses && modes ? modes.poses(rigid, performance.now() / 1000) : null;
+  if (modal) view.update(modal, rigid, 1);  // a mode: drawn about the rigid pose, true scale
+  else if (poses) view.update(poses, rigid, view.exaggeration, refOffset);
   // Redraw when the picture changed: new rows, a mode, another exaggeration or reference.
   const look = `${f.t}|${view.exaggeration}|${refOffset}`;
   if (modal || look !== lastLook) dirty3d = true;
   lastLook = look;
-  debug.q_frame = f.stateSize ? f.state[f.stateSize - 1] : null;
+  debug.q_frame = x ? x[x.length - 1] : null;
   debug.refOffset = refOffset;
   charts.forEach((c) => c.push(f));
   if (recording.active) {
@@ -223,32 +275,78 @@ function onFrame(f, l) {
   }
 }
 
-async function start() {
-  const params = new URLSearchParams(location.search);
-  let path;
-  if (params.get("watch")) {
-    sessionId = params.get("watch");
-    path = `/ws/sessions/${encodeURIComponent(sessionId)}`;
-    $("share").textContent = "watching (read-only)";
-  } else {
-    const s = await createSession({ preset: params.get("preset") || "live_lshape" });
-    path = s.ws;
-    sessionId = s.id;
-    control = true;
-    const link = `${location.origin}/?watch=${s.id}`;
-    $("share").href = link;
+// Connects the page to a session: a control connection with its key (created is the
+// POST's answer) or, without, a watch connection to id. The previous one is closed.
+function attach(id, created) {
+  client?.close();
+  if (recording.active) stopRecording("the page moved to another session");
+  sessionId = debug.session = id;
+  control = Boolean(created);
+  layout = lastStatus = null;
+  const onRig = Boolean(created?.status?.rig);  // a watcher learns it from the layout
+  if (onRig !== hardware) setHardware(onRig);
+  rig.setSession(id, onRig);
+  $("lag").textContent = $("timing").textContent = $("pose-source").textContent = "";
+  poseSource = "";
+  if (control) {
+    $("share").href = `${location.origin}/?watch=${id}`;
     $("share").textContent = "share (watch) link";
+  } else {
+    $("share").textContent = "watching (read-only)";
   }
   document.body.classList.toggle("watching", !control);
-  client = new SessionClient(path, {
+  client = new SessionClient(control ? created.ws : `/ws/sessions/${encodeURIComponent(id)}`, {
     onConnection: setConnection, onLayout, onStatus, onFrame,
     onLag: (m) => { $("lag").textContent = `lagged: ${m.lost} samples not received`; },
   });
+}
+
+// The page moves to a hardware session it created; the simulated one it made before is deleted.
+async function onHardwareSession(created) {
+  const old = own;
+  own = { id: created.id, key: created.control_key };
+  attach(created.id, created);
+  if (old) await deleteSession(old.id, old.key).catch(() => {});
+}
+const rig = (debug.rigPanel = new RigPanel($("rig"), $("estop"), { send: (c) => client.send(c), onSession: onHardwareSession }));
+
+// The session's timing (status.timing) in the header, for every session.
+function showTiming(s) {
+  if (s.id === sessionId && s.timing) $("timing").textContent = `timing: ${timingText(s.timing)}`;
+}
+
+// Status snapshots once a second (docs/protocol.md §3.3: the timing and the rig's
+// counters change without a status message): GET /api/sessions/{id}.
+let polling = false;
+setInterval(async () => {
+  if (!sessionId || polling || document.hidden) return;
+  polling = true;
+  try {
+    const s = await sessionStatus(sessionId);
+    debug.polled = s;
+    rig.status(s);
+    showTiming(s);
+    if (!rig.root.hidden) await rig.refresh();
+  } catch { /* the next poll tries again; the WebSocket shows the connection */ } finally {
+    polling = false;
+  }
+}, 1000);
+
+async function start() {
   form = new ControllerForm($("controller"), (c) => client.send(c));
+  rig.refresh().catch((e) => debug.errors.push(`GET /api/rig: ${e.message}`));
+  if (params.get("watch")) {
+    attach(params.get("watch"), null);
+  } else {
+    const s = await createSession({ preset: params.get("preset") || "live_lshape" });
+    own = { id: s.id, key: s.control_key };
+    attach(s.id, s);
+  }
   // The thesis experiments, each runnable live (GET /api/experiments).
-  const presets = await (await fetch("/api/experiments")).json();
+  const presets = (debug.presets = await (await fetch("/api/experiments")).json());
   $("preset").append(...presets.filter((p) => !p.error).flatMap((p) =>
     p.runs.map((r) => new Option(`${p.name} · ${r}`, JSON.stringify([p.name, r])))));
+  rig.setPresets(presets);
 }
 
 // ---- controls ----
@@ -326,7 +424,11 @@ $("freeze").addEventListener("click", () => {
   charts.forEach((c) => c.freeze(on));
   $("freeze").textContent = on ? "scroll charts" : "freeze charts";
 });
-$("u-pick").addEventListener("change", () => charts[2].setSeries(0, $("u-pick").value, "true." + $("u-pick").value, layout));
+$("u-pick").addEventListener("change", () => {
+  if (!layout) return;
+  const u = $("u-pick").value, c = pickColumn(layout, u);
+  charts[2].setSeries(0, `${u}${sourceOf(c)}`, c, layout);
+});
 function downloadCanvas(c, name) {
   const a = document.createElement("a");
   a.href = c.toDataURL("image/png");
@@ -415,7 +517,7 @@ function toMouse(ev) {
 canvas.addEventListener("pointerdown", (ev) => {
   toMouse(ev);
   const hits = view ? ray.intersectObjects(view.bars.map((b) => b.mesh)) : [];
-  if (hits.length && control) {
+  if (hits.length && control && !hardware) {
     let best = 0, bestD = Infinity;
     for (let i = 0; i < view.nodes; i++) {
       const dd = view.nodePosition(i).distanceTo(hits[0].point);
@@ -488,6 +590,8 @@ debug.nodeOnScreen = (n) => {
 /** Node n (1-based) of the rigid (ERLS) pose and of the reference ghost, [x, y, z] m. */
 debug.rigidNode = (n) => view.rpos[n - 1].toArray();
 debug.referenceNode = (n) => view.referencePosition(n - 1).toArray();
+/** Closes the session's WebSocket (it reconnects by itself): what the page does while it is down. */
+debug.dropConnection = () => client.ws.close();
 /** The chart buffers of the q chart: t, q [deg], reference [deg]. */
 debug.qSeries = () => charts[0].views().map((a) => Array.from(a));
 

@@ -1,5 +1,6 @@
 // The live-session protocol, version 1, as docs/protocol.md states it: the binary
-// frame, the JSON messages, the REST calls that create and command a session.
+// frame, the JSON messages, the REST calls that create, command and e-stop a
+// session, and the access token they carry.
 // Nothing here guesses: every offset and field is the document's.
 
 export const PROTOCOL = 1;
@@ -43,24 +44,45 @@ export function frameState(flags) {
   return "running";
 }
 
+// The server's access token (docs/protocol.md §2), from the page's own URL
+// (?token=…, as `flexlab serve` prints it); "" = none: a loopback server without
+// a rig needs none. REST calls send it as a bearer token, WebSocket URLs as ?token=.
+let accessToken = "";
+export function setAccessToken(token) { accessToken = token || ""; }
+/** The message of a 401 (docs/protocol.md §8.3: a state-changing request without the token). */
+export const TOKEN_NEEDED = "this server needs its access token: open the URL it printed";
+
+/** path with the access token added to its query (unchanged without a token). */
+export function withToken(path) {
+  if (!accessToken) return path;
+  return `${path}${path.includes("?") ? "&" : "?"}token=${encodeURIComponent(accessToken)}`;
+}
+
 async function rest(method, path, body, key) {
   const headers = { "Content-Type": "application/json" };
   if (key) headers["X-Control-Key"] = key;
+  if (accessToken) headers.Authorization = `Bearer ${accessToken}`;
   const res = await fetch(path, { method, headers, body: body === undefined ? undefined : JSON.stringify(body) });
   const text = await res.text();
   const json = text ? JSON.parse(text) : {};
   if (!res.ok) {
-    const e = new Error(json.detail || `${res.status}`);
-    Object.assign(e, { status: res.status, field: json.field, reply: json });
+    const e = new Error(res.status === 401 ? TOKEN_NEEDED : json.detail || `${res.status}`);
+    Object.assign(e, { status: res.status, field: json.field, reply: json, detail: e.message });
     throw e;
   }
   return json;
 }
 
-/** POST /api/sessions: {id, control_key, ws, watch, status}. */
+/** POST /api/sessions: {id, control_key, ws, watch, status}; body {preset, run, speed, hardware}. */
 export const createSession = (body = {}) => rest("POST", "/api/sessions", body);
 /** GET /api/sessions/{id}: its status and layout. */
 export const sessionStatus = (id) => rest("GET", `/api/sessions/${encodeURIComponent(id)}`);
+/** DELETE /api/sessions/{id} (the control key needed): {deleted: id}. */
+export const deleteSession = (id, key) => rest("DELETE", `/api/sessions/${encodeURIComponent(id)}`, undefined, key);
+/** GET /api/rig: {url: "udp://…" or null, session: id or null}. */
+export const rigInfo = () => rest("GET", "/api/rig");
+/** POST /api/sessions/{id}/estop: a hardware session's e-stop, no control key (the token if the server has one). */
+export const estopSession = (id) => rest("POST", `/api/sessions/${encodeURIComponent(id)}/estop`);
 
 /**
  * One WebSocket connection to a session, reconnecting with back-off when it drops.
@@ -81,7 +103,7 @@ export class SessionClient {
 
   connect() {
     const proto = location.protocol === "https:" ? "wss:" : "ws:";
-    const ws = new WebSocket(`${proto}//${location.host}${this.path}`);
+    const ws = new WebSocket(`${proto}//${location.host}${withToken(this.path)}`);
     ws.binaryType = "arraybuffer";
     this.ws = ws;
     this.h.onConnection?.("connecting");
@@ -164,8 +186,10 @@ export class SessionClient {
     });
   }
 
+  /** Closes the connection for good; no handler is called after this. */
   close() {
     this.closed = true;
+    this.h = {};
     this.ws?.close();
   }
 }
