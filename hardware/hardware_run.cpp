@@ -23,6 +23,18 @@ json timing_json(const TimingStats& t) {
           {"compute_p99_s", t.compute_p99}, {"compute_max_s", t.compute_max}};
 }
 
+NetworkRigConfig network_rig_config(const std::string& url, const SimRig& twin, double Ts, int stale_periods,
+                                    int rig_watchdog_periods) {
+  NetworkRigConfig nc;
+  nc.url = url;
+  nc.period = Ts;
+  nc.stale_periods = stale_periods;
+  nc.rig_watchdog_periods = rig_watchdog_periods;
+  nc.expect_sensors = twin.measurement_labels();
+  nc.torque_limit = twin.config().torque_limit;
+  return nc;
+}
+
 ExperimentResult run_experiment_on_rig(const json& config, const std::string& config_dir,
                                        const HardwareRunOptions& o) {
   if (!o.arm) {
@@ -36,14 +48,7 @@ ExperimentResult run_experiment_on_rig(const json& config, const std::string& co
   ro.first_run_only = o.run.empty();
   ro.clock = clock;
   ro.make_rig = [&](const SimRig& twin, double Ts) {
-    NetworkRigConfig nc;
-    nc.url = o.url;
-    nc.period = Ts;
-    nc.stale_periods = o.stale_periods;
-    nc.rig_watchdog_periods = o.rig_watchdog_periods;
-    nc.expect_sensors = twin.measurement_labels();  // what the controller was designed for
-    nc.torque_limit = twin.config().torque_limit;
-    rig = std::make_shared<NetworkRig>(nc);
+    rig = std::make_shared<NetworkRig>(network_rig_config(o.url, twin, Ts, o.stale_periods, o.rig_watchdog_periods));
     return rig;
   };
   auto prepared = prepare_experiment(config, config_dir, ro);

@@ -35,6 +35,11 @@ struct HardwareRunOptions {
   std::function<void(NetworkRig&)> on_connected{};
 };
 
+/// The NetworkRig of a run whose model twin is `twin` (period Ts): it must measure the
+/// twin's sensors (what the controller is designed for) and keeps the twin's torque limit.
+NetworkRigConfig network_rig_config(const std::string& url, const SimRig& twin, double Ts, int stale_periods,
+                                    int rig_watchdog_periods);
+
 /// std::invalid_argument for a config or option that cannot run (naming the field,
 /// "--arm" missing); std::runtime_error when the rig does not answer.
 ExperimentResult run_experiment_on_rig(const nlohmann::json& config, const std::string& config_dir,

@@ -65,7 +65,8 @@ struct ScriptedRig {
       const std::size_t n = socket.receive(buf, 0.05);
       if (n == 0) continue;
       Command c;
-      if (decode_command(decode_frame({buf.data(), n}), 1, c) == DecodeError::kNone) return c;
+      const int na = static_cast<int>(description.actuators.size());
+      if (decode_command(decode_frame({buf.data(), n}), na, c) == DecodeError::kNone) return c;
     }
     return std::nullopt;
   }
@@ -165,6 +166,25 @@ TEST(NetworkRig, TakesTheNewestPacketAndRefusesReplaysCorruptionAndStrangers) {
   EXPECT_DOUBLE_EQ(rig->read().y[0], 1.2);
   EXPECT_EQ(rig->stats().lost, static_cast<long>(fake.seq - seq2 - 1));
   EXPECT_GE(rig->stats().lost, 4);
+}
+
+// The Feriba-3's four cable motors, each with its own limit: clamped one by one.
+TEST(NetworkRig, FourMotorsOfACableRobotAreClampedEach) {
+  ScriptedRig fake;
+  fake.description.mechanism = Mechanism::kFeriba3;
+  fake.description.sensors = {{"theta1", "rad", -INFINITY, INFINITY}, {"theta2", "rad", -INFINITY, INFINITY},
+                              {"theta3", "rad", -INFINITY, INFINITY}, {"theta4", "rad", -INFINITY, INFINITY}};
+  fake.description.actuators = {{"tau1", "N.m", -0.1, 0.1}, {"tau2", "N.m", -0.2, 0.2},
+                                {"tau3", "N.m", -0.3, 0.3}, {"tau4", "N.m", -0.4, 0.4}};
+  auto rig = connect(fake);
+  EXPECT_EQ(rig->num_actuators(), 4);
+  EXPECT_EQ(rig->description().mechanism, Mechanism::kFeriba3);
+  fake.last_command();
+  rig->arm();
+  rig->write(Eigen::Vector4d(1.0, -1.0, 0.25, -0.05), {});
+  const auto c = fake.next_command();
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->torque, (std::vector<double>{0.1, -0.2, 0.25, -0.05}));
 }
 
 TEST(NetworkRig, NothingMovesBeforeArmingAndTorqueIsClampedOnOurSide) {
