@@ -4,23 +4,22 @@
 
 namespace flexlab {
 
-Eigen::VectorXd BumplessTransfer::start(double t, const Eigen::VectorXd& u_prev,
-                                        const Eigen::VectorXd& u_new) {
+void BumplessTransfer::start(double t, const Eigen::VectorXd& u_prev, Eigen::VectorXd& u) {
   t_switch = t;
-  active = T > 0 && u_prev.size() == u_new.size() && u_prev.allFinite();
-  if (!active) return u_new;
-  offset = u_prev - u_new;
-  return u_prev;
+  active = T > 0 && u_prev.size() == u.size() && u_prev.allFinite();
+  if (!active) return;
+  offset = u_prev - u;
+  u = u_prev;
 }
 
-Eigen::VectorXd BumplessTransfer::apply(double t, const Eigen::VectorXd& u_new) {
-  if (!active) return u_new;
+void BumplessTransfer::apply(double t, Eigen::VectorXd& u) {
+  if (!active) return;
   const double decay = std::exp(-(t - t_switch) / T);
   if (decay < 1e-12) {
     active = false;
-    return u_new;
+    return;
   }
-  return u_new + decay * offset;
+  u += decay * offset;
 }
 
 }  // namespace flexlab

@@ -20,10 +20,12 @@ struct BumplessTransfer {
   double t_switch = 0.0;
   Eigen::VectorXd offset;
 
-  /// Called with the new controller's first command; returns the blended command.
-  Eigen::VectorXd start(double t, const Eigen::VectorXd& u_prev, const Eigen::VectorXd& u_new);
-  /// The blended command at t (u_new itself once the offset is below 1e-12 of it).
-  Eigen::VectorXd apply(double t, const Eigen::VectorXd& u_new);
+  /// Called with the new controller's first command in u; leaves the blended
+  /// command (u_prev) in u.
+  void start(double t, const Eigen::VectorXd& u_prev, Eigen::VectorXd& u);
+  /// Blends the command u in place at t (u unchanged once e^{−(t − t_s)/T} < 1e-12).
+  /// Neither allocates once the offset is sized.
+  void apply(double t, Eigen::VectorXd& u);
 };
 
 }  // namespace flexlab

@@ -30,6 +30,7 @@ DiscreteKalmanFilter::DiscreteKalmanFilter(DiscreteKalmanParams p) : p_(std::mov
   x_pred_ = p_.x_e;
   x_filt_ = p_.x_e;
   innov_.resize(q);
+  du_.resize(m);
 }
 
 void DiscreteKalmanFilter::reset(double, const Eigen::VectorXd& x0_hat) {
@@ -59,7 +60,8 @@ void DiscreteKalmanFilter::update(double t, const Eigen::VectorXd& y, const Eige
   x_filt_ -= p_.x_e;
   x_pred_ = p_.x_e;
   x_pred_.noalias() += p_.A * x_filt_;
-  x_pred_.noalias() += p_.B * (u - p_.u_e);
+  du_ = u - p_.u_e;  // a plain vector: a product with an expression would allocate its temporary
+  x_pred_.noalias() += p_.B * du_;
   x_filt_ += p_.x_e;
 }
 

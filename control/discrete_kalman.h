@@ -47,7 +47,7 @@ class DiscreteKalmanFilter final : public Estimator {
  private:
   DiscreteKalmanParams p_;
   Eigen::MatrixXd M_, P_;
-  Eigen::VectorXd x_pred_, x_filt_, innov_;
+  Eigen::VectorXd x_pred_, x_filt_, innov_, du_;  // filtered() and update() allocate nothing
   double t_filtered_ = -1e300;  // time of the last measurement update
 };
 

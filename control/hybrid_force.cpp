@@ -48,7 +48,8 @@ void HybridForceController::take_over(double t, const Eigen::VectorXd& u_prev, c
   tau_prev_ = u_prev.size() ? u_prev[0] : 0.0;
 }
 
-Eigen::VectorXd HybridForceController::update(double t, const Eigen::VectorXd& y, const Eigen::VectorXd& reference) {
+const Eigen::VectorXd& HybridForceController::update(double t, const Eigen::VectorXd& y,
+                                                     const Eigen::VectorXd& reference) {
   if (p_.q_index >= y.size() || p_.acc_index >= y.size()) {
     throw std::invalid_argument("y: the measurements have no entry " + std::to_string(std::max(p_.q_index, p_.acc_index)));
   }
@@ -62,7 +63,7 @@ Eigen::VectorXd HybridForceController::update(double t, const Eigen::VectorXd& y
   delta_ += rate * p_.estimator.Ts;
   ref_ = reference;
   ref_[p_.reference_index] += delta_;
-  Eigen::VectorXd u = inner_->update(t, y, ref_);
+  const Eigen::VectorXd& u = inner_->update(t, y, ref_);
   tau_prev_ = u.size() ? u[0] : 0.0;
   return u;
 }
@@ -73,11 +74,11 @@ std::vector<std::string> HybridForceController::signal_labels() const {
   return out;
 }
 
-Eigen::VectorXd HybridForceController::signals() const {
-  const Eigen::VectorXd inner = inner_->signals();
-  Eigen::VectorXd out(3 + inner.size());
-  out << est_.raw(), est_.estimate(), delta_, inner;
-  return out;
+const Eigen::VectorXd& HybridForceController::signals() const {
+  const Eigen::VectorXd& inner = inner_->signals();
+  signals_.resize(3 + inner.size());  // a no-op once sized
+  signals_ << est_.raw(), est_.estimate(), delta_, inner;
+  return signals_;
 }
 
 }  // namespace flexlab

@@ -42,11 +42,12 @@ class HybridForceController : public Controller {
   std::string name() const override { return "hybrid(" + inner_->name() + ")"; }
   int num_actuators() const override { return inner_->num_actuators(); }
   void reset(double t0) override;
-  Eigen::VectorXd update(double t, const Eigen::VectorXd& y, const Eigen::VectorXd& reference) override;
+  /// The inner controller's command (no allocation of its own).
+  const Eigen::VectorXd& update(double t, const Eigen::VectorXd& y, const Eigen::VectorXd& reference) override;
   void take_over(double t, const Eigen::VectorXd& u_prev, const Eigen::VectorXd& x_hat_prev) override;
-  Eigen::VectorXd state_estimate() const override { return inner_->state_estimate(); }
+  const Eigen::VectorXd& state_estimate() const override { return inner_->state_estimate(); }
   std::vector<std::string> signal_labels() const override;
-  Eigen::VectorXd signals() const override;
+  const Eigen::VectorXd& signals() const override;
 
   double delta() const { return delta_; }
   const ForceEstimator& estimator() const { return est_; }
@@ -57,6 +58,7 @@ class HybridForceController : public Controller {
   ForceEstimator est_;
   double delta_ = 0, tau_prev_ = 0;
   Eigen::VectorXd ref_;  // scratch: the shifted reference
+  mutable Eigen::VectorXd signals_;  // signals()'s values (sized on first use)
 };
 
 }  // namespace flexlab

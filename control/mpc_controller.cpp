@@ -231,12 +231,12 @@ void MpcController::take_over(double t, const Eigen::VectorXd& u_prev, const Eig
   }
 }
 
-Eigen::VectorXd MpcController::state_estimate() const {
-  return p_.estimator ? p_.estimator->estimate() : Eigen::VectorXd();
+const Eigen::VectorXd& MpcController::state_estimate() const {
+  return p_.estimator ? p_.estimator->estimate() : empty();
 }
 
-Eigen::VectorXd MpcController::update(double t, const Eigen::VectorXd& y,
-                                      const Eigen::VectorXd& reference) {
+const Eigen::VectorXd& MpcController::update(double t, const Eigen::VectorXd& y,
+                                             const Eigen::VectorXd& reference) {
   if (reference.size() != m_) {
     throw std::invalid_argument("mpc: reference has " + std::to_string(reference.size()) +
                                 " entries, expected " + std::to_string(m_));
@@ -320,13 +320,12 @@ std::vector<std::string> MpcController::signal_labels() const {
   return {"mpc.status", "mpc.iterations", "mpc.active", "mpc.solve_us", "mpc.d_u", "mpc.slack"};
 }
 
-Eigen::VectorXd MpcController::signals() const {
-  Eigen::VectorXd s(6);
+const Eigen::VectorXd& MpcController::signals() const {
   const bool ok = status_ == MpcStatus::ok;
-  s << static_cast<double>(status_), qp_result_.iterations,
+  signals_ << static_cast<double>(status_), qp_result_.iterations,
       static_cast<double>(qp_result_.active.size()), solve_us_, du_.size() ? du_[0] : 0.0,
       (soft_ && ok) ? qp_result_.z[nz_ - 1] : 0.0;
-  return s;
+  return signals_;
 }
 
 }  // namespace flexlab

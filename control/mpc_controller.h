@@ -70,14 +70,13 @@ class MpcController final : public Controller {
   /// Seeds the estimator from x_hat_prev (the whole augmented estimate if the sizes
   /// match, else its first n entries as the plant state) and w_{−1} from u_prev.
   void take_over(double t, const Eigen::VectorXd& u_prev, const Eigen::VectorXd& x_hat_prev) override;
-  Eigen::VectorXd state_estimate() const override;
+  const Eigen::VectorXd& state_estimate() const override;
   /// One period: estimate → target → gradient and bounds → warm-started QP → w_0.
-  /// Once warmed the only heap allocation is the returned vector (the Controller
-  /// contract returns by value).
-  Eigen::VectorXd update(double t, const Eigen::VectorXd& y,
-                         const Eigen::VectorXd& reference) override;
+  /// Once warmed no heap allocation.
+  const Eigen::VectorXd& update(double t, const Eigen::VectorXd& y,
+                                const Eigen::VectorXd& reference) override;
   std::vector<std::string> signal_labels() const override;
-  Eigen::VectorXd signals() const override;
+  const Eigen::VectorXd& signals() const override;
 
   MpcStatus status() const { return status_; }
   const std::string& status_message() const { return qp_result_.message; }
@@ -105,6 +104,7 @@ class MpcController final : public Controller {
   QpResult qp_result_;
   MpcStatus status_ = MpcStatus::ok;
   double solve_us_ = 0;
+  mutable Eigen::VectorXd signals_ = Eigen::VectorXd::Zero(6);  // signals()'s values
 };
 
 }  // namespace flexlab

@@ -34,8 +34,8 @@ OpenLoopController::OpenLoopController(Eigen::VectorXd torque) : torque_(std::mo
   check_torque(torque_);
 }
 
-Eigen::VectorXd OpenLoopController::update(double, const Eigen::VectorXd&,
-                                           const Eigen::VectorXd&) {
+const Eigen::VectorXd& OpenLoopController::update(double, const Eigen::VectorXd&,
+                                                  const Eigen::VectorXd&) {
   return torque_;
 }
 

@@ -18,8 +18,9 @@ class OpenLoopController : public Controller {
   std::string name() const override { return "open_loop"; }
   int num_actuators() const override { return static_cast<int>(torque_.size()); }
   void reset(double) override {}
-  Eigen::VectorXd update(double t, const Eigen::VectorXd& y,
-                         const Eigen::VectorXd& reference) override;
+  /// The torque (no allocation).
+  const Eigen::VectorXd& update(double t, const Eigen::VectorXd& y,
+                                const Eigen::VectorXd& reference) override;
 
   const Eigen::VectorXd& torque() const { return torque_; }
   /// Changes the torque (same size, finite); takes effect at the next update.

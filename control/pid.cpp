@@ -144,8 +144,8 @@ double PidController::step(double t, double y_m, double r) {
   return u_;
 }
 
-Eigen::VectorXd PidController::update(double t, const Eigen::VectorXd& y,
-                                      const Eigen::VectorXd& reference) {
+const Eigen::VectorXd& PidController::update(double t, const Eigen::VectorXd& y,
+                                             const Eigen::VectorXd& reference) {
   if (y.size() <= p_.measurement_index)
     update_fail("y has " + std::to_string(y.size()) + " entries, pid.measurement_index = " +
                 std::to_string(p_.measurement_index) + " needs at least " +
@@ -159,17 +159,17 @@ Eigen::VectorXd PidController::update(double t, const Eigen::VectorXd& y,
                   " (or an empty reference for r = 0)");
     r = reference(p_.reference_index);
   }
-  return Eigen::VectorXd::Constant(1, step(t, y(p_.measurement_index), r));
+  command_[0] = step(t, y(p_.measurement_index), r);
+  return command_;
 }
 
 std::vector<std::string> PidController::signal_labels() const {
   return {"e", "p_term", "i_term", "d_term", "u_unsat", "saturated"};
 }
 
-Eigen::VectorXd PidController::signals() const {
-  Eigen::VectorXd s(6);
-  s << e_, kp_e_, i_, d_, v_, saturated() ? 1.0 : 0.0;
-  return s;
+const Eigen::VectorXd& PidController::signals() const {
+  signals_ << e_, kp_e_, i_, d_, v_, saturated() ? 1.0 : 0.0;
+  return signals_;
 }
 
 void PidController::set_params(const PidParams& params) {

@@ -82,16 +82,15 @@ class PidController final : public Controller {
   /// u (1 entry) from y[measurement_index] and reference[reference_index] (an empty
   /// reference means r = 0). Throws std::invalid_argument (state unchanged) if an index
   /// is out of range, a value is not finite, or t is before the previous update / t0.
-  /// Apart from the returned vector (the Controller contract returns by value) no
-  /// heap allocation.
-  Eigen::VectorXd update(double t, const Eigen::VectorXd& y,
-                         const Eigen::VectorXd& reference) override;
+  /// No heap allocation (the returned vector is a member).
+  const Eigen::VectorXd& update(double t, const Eigen::VectorXd& y,
+                                const Eigen::VectorXd& reference) override;
   /// The same law on scalars: returns u [N·m]; allocates nothing.
   double step(double t, double y_m, double r);
 
   /// "e", "p_term", "i_term", "d_term", "u_unsat", "saturated" (1 or 0).
   std::vector<std::string> signal_labels() const override;
-  Eigen::VectorXd signals() const override;
+  const Eigen::VectorXd& signals() const override;
 
   /// Validates first; on error throws and keeps the old params and state (strong
   /// guarantee). Otherwise bumpless (see above): the next output continues from the
@@ -114,6 +113,8 @@ class PidController final : public Controller {
   double t_prev_ = 0;
   double y_prev_ = 0;  // previous measurement (the previous error is e_)
   double e_ = 0, kp_e_ = 0, i_ = 0, d_ = 0, v_ = 0, u_ = 0;
+  Eigen::VectorXd command_ = Eigen::VectorXd::Zero(1);          // update()'s u
+  mutable Eigen::VectorXd signals_ = Eigen::VectorXd::Zero(6);  // signals()'s values
 };
 
 }  // namespace flexlab

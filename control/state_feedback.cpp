@@ -42,6 +42,11 @@ StateFeedbackController::StateFeedbackController(StateFeedbackParams p) : p_(std
   dx_.resize(n);
   u_.resize(m);
   step_.resize(n);
+  du_.resize(m);
+  rt_.resize(nr);
+  ref_u_.resize(m);
+  fb_u_.resize(m);
+  raw_.resize(m);
   fill_pending(p_.u_e);
 }
 
@@ -66,12 +71,12 @@ void StateFeedbackController::take_over(double t, const Eigen::VectorXd& u_prev,
   }
 }
 
-Eigen::VectorXd StateFeedbackController::state_estimate() const {
-  return p_.estimator ? p_.estimator->estimate() : Eigen::VectorXd();
+const Eigen::VectorXd& StateFeedbackController::state_estimate() const {
+  return p_.estimator ? p_.estimator->estimate() : empty();
 }
 
-Eigen::VectorXd StateFeedbackController::update(double t, const Eigen::VectorXd& y,
-                                                const Eigen::VectorXd& reference) {
+const Eigen::VectorXd& StateFeedbackController::update(double t, const Eigen::VectorXd& y,
+                                                       const Eigen::VectorXd& reference) {
   const Eigen::Index n = p_.K.cols(), nr = p_.r_e.size();
   if (reference.size() != nr) {
     throw std::invalid_argument(p_.name + ": reference has " + std::to_string(reference.size()) +
@@ -101,12 +106,16 @@ Eigen::VectorXd StateFeedbackController::update(double t, const Eigen::VectorXd&
     dx_ += p_.x_e;
     acting_ = pending_.col(head_);
   }
-  const Eigen::VectorXd rt = reference - p_.r_e;
-  dx_ -= p_.x_e + p_.Nx * rt;
-  u_ = p_.u_e + p_.Nu * rt - p_.K * dx_;
-  const Eigen::VectorXd raw = u_;
+  // Products into work vectors, then the same sums as u = u_e + Nu r̃ − K Δx.
+  rt_ = reference - p_.r_e;
+  step_.noalias() = p_.Nx * rt_;
+  dx_ -= p_.x_e + step_;
+  ref_u_.noalias() = p_.Nu * rt_;
+  fb_u_.noalias() = p_.K * dx_;
+  u_ = p_.u_e + ref_u_ - fb_u_;
+  raw_ = u_;
   u_ = u_.cwiseMax(p_.u_min).cwiseMin(p_.u_max);
-  saturated_ = (raw - u_).cwiseAbs().maxCoeff() > 0 ? 1.0 : 0.0;
+  saturated_ = (raw_ - u_).cwiseAbs().maxCoeff() > 0 ? 1.0 : 0.0;
   if (d > 0) {
     pending_.col(head_) = u_;  // the oldest has begun to act: its slot takes the newest
     head_ = (head_ + 1) % d;

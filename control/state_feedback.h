@@ -51,11 +51,16 @@ class StateFeedbackController final : public Controller {
   void reset(double t0) override;
   /// Seeds the estimator (if any) with the first n entries of x_hat_prev.
   void take_over(double t, const Eigen::VectorXd& u_prev, const Eigen::VectorXd& x_hat_prev) override;
-  Eigen::VectorXd state_estimate() const override;
-  Eigen::VectorXd update(double t, const Eigen::VectorXd& y,
-                         const Eigen::VectorXd& reference) override;
+  const Eigen::VectorXd& state_estimate() const override;
+  /// No heap allocation (the estimator's own update aside: DiscreteKalmanFilter and
+  /// KalmanObserver allocate nothing).
+  const Eigen::VectorXd& update(double t, const Eigen::VectorXd& y,
+                                const Eigen::VectorXd& reference) override;
   std::vector<std::string> signal_labels() const override { return {p_.name + ".saturated"}; }
-  Eigen::VectorXd signals() const override { return Eigen::VectorXd::Constant(1, saturated_); }
+  const Eigen::VectorXd& signals() const override {
+    signals_[0] = saturated_;
+    return signals_;
+  }
 
   const StateFeedbackParams& params() const { return p_; }
 
@@ -66,6 +71,8 @@ class StateFeedbackController final : public Controller {
   Eigen::VectorXd dx_, u_, acting_;
   Eigen::MatrixXd pending_;  // m × d: commands sent, not yet acting; column (head_ + j) % d is the j-th oldest
   Eigen::VectorXd du_, step_;  // prediction work space
+  Eigen::VectorXd rt_, ref_u_, fb_u_, raw_;  // r − r_e, Nu r̃, K Δx, u before the clamp
+  mutable Eigen::VectorXd signals_ = Eigen::VectorXd::Zero(1);
   int head_ = 0;
   double saturated_ = 0;
 };

@@ -52,10 +52,17 @@ void LiveInputs::clear() {
 }
 
 Eigen::VectorXd LiveInputs::reference(double t, const Eigen::VectorXd& scenario_reference) {
+  Eigen::VectorXd out;
+  reference(t, scenario_reference, out);
+  return out;
+}
+
+void LiveInputs::reference(double t, const Eigen::VectorXd& scenario_reference, Eigen::VectorXd& out) {
   std::lock_guard<std::mutex> lock(mu_);
   if (!override_ || override_->to.size() != scenario_reference.size()) {
     last_reference_ = scenario_reference;
-    return scenario_reference;
+    out = scenario_reference;
+    return;
   }
   Ramp& r = *override_;
   if (!r.started) {
@@ -65,7 +72,7 @@ Eigen::VectorXd LiveInputs::reference(double t, const Eigen::VectorXd& scenario_
   }
   const double s = r.T > 0 ? std::clamp((t - r.t0) / r.T, 0.0, 1.0) : 1.0;
   last_reference_ = r.from + s * (r.to - r.from);
-  return last_reference_;
+  out = last_reference_;
 }
 
 void LiveInputs::add_loads(double t, const Eigen::VectorXd& x, std::vector<NodalLoad>& loads,

@@ -53,9 +53,13 @@ class LiveInputs {
   // ---- the Loop's thread ----
   /// The reference at t given the scenario's.
   Eigen::VectorXd reference(double t, const Eigen::VectorXd& scenario_reference);
+  /// The same into `out` (not scenario_reference itself): no heap allocation once
+  /// out is sized, except the first period of a new override (it keeps where it starts).
+  void reference(double t, const Eigen::VectorXd& scenario_reference, Eigen::VectorXd& out);
   /// Appends the live loads at t to `loads` (x: true state, may be empty) and
   /// writes [node, fx, fy, fz] of the total live force to `record` (node: the
-  /// spring's, else the last pulse's, 0 if none).
+  /// spring's, else the last pulse's, 0 if none). No heap allocation of its own once
+  /// loads has room for kMaxLivePulses + 1 more (what node_motion does is its own).
   void add_loads(double t, const Eigen::VectorXd& x, std::vector<NodalLoad>& loads,
                  Eigen::VectorXd& record);
 

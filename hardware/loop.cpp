@@ -95,6 +95,9 @@ void Loop::start() {
     signal_map_.push_back(static_cast<int>(i));
   }
   signals_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(signal_map_.size()));
+  // Room for every load at once (scenario pulses, live pulses and the spring), so a
+  // pulse starting mid-run does not allocate.
+  loads_.reserve(scenario_.load_pulses.size() + (live_ ? kMaxLivePulses + 1 : 0));
   clock_->start(t0_);
   started_ = true;
 }
@@ -118,7 +121,8 @@ void Loop::take_pending_controller(double t) {
   }
   if (!next) return;
   try {
-    next->take_over(t, last_command_, controller_->state_estimate());
+    x_hat_prev_ = controller_->state_estimate();  // a copy: the new one may share its estimator
+    next->take_over(t, last_command_, x_hat_prev_);
   } catch (const std::exception& e) {
     last_switch_error_ = std::string("controller '") + next->name() + "' refused the take-over: " + e.what();
     return;  // the old controller keeps running
@@ -148,48 +152,52 @@ bool Loop::step() {
     phase = "controller switch";
     if (started_ && k_ > 0) take_pending_controller(t);
 
+    // No heap allocation from here on once the run is going (tests/alloc): the rig and
+    // the controller return references to their own vectors, the rest is in members.
     phase = "rig.read";
-    const Measurement m = rig_->read();
-    const Eigen::VectorXd x = has_true_state_ ? rig_->true_state() : Eigen::VectorXd();
+    const Measurement& m = rig_->read();  // valid until the next read()
+    const Eigen::VectorXd& x = has_true_state_ ? rig_->true_state() : no_state_;
 
     phase = "reference";
-    const Eigen::VectorXd r = live_ ? live_->reference(t, reference_at(scenario_, tau)) : reference_at(scenario_, tau);
+    reference_at(scenario_, tau, r_scenario_);
+    if (live_) live_->reference(t, r_scenario_, r_live_);
+    const Eigen::VectorXd& r = live_ ? r_live_ : r_scenario_;
 
     phase = "controller.update";
-    Eigen::VectorXd u = controller_->update(t, m.y, r);
-    if (u.size() != num_actuators_) {
+    u_ = controller_->update(t, m.y, r);
+    if (u_.size() != num_actuators_) {
       throw std::runtime_error("controller '" + controller_->name() + "' returned " +
-                               std::to_string(u.size()) + " values for " +
+                               std::to_string(u_.size()) + " values for " +
                                std::to_string(num_actuators_) + " actuators");
     }
-    if (!u.allFinite()) {
+    if (!u_.allFinite()) {
       throw std::runtime_error("controller '" + controller_->name() +
                                "' returned a non-finite command");
     }
     if (blend_next_) {
-      u = bumpless_.start(t, last_command_, u);
+      bumpless_.start(t, last_command_, u_);
       blend_next_ = false;
     } else {
-      u = bumpless_.apply(t, u);
+      bumpless_.apply(t, u_);
     }
-    last_command_ = u;
+    last_command_ = u_;
 
     phase = "rig.write";
-    const Eigen::VectorXd d = disturbance_torque_at(scenario_, tau, num_actuators_);
-    const Eigen::VectorXd u_cmd = u + d;
-    loads_ = loads_at(scenario_, tau);
+    disturbance_torque_at(scenario_, tau, num_actuators_, d_);
+    u_cmd_ = u_ + d_;
+    loads_at(scenario_, tau, loads_);
     if (live_) live_->add_loads(t, x, loads_, live_record_);
-    rig_->write(u_cmd, loads_);
-    Eigen::VectorXd u_applied = rig_->applied_torque();
-    if (u_applied.size() == 0) u_applied = u_cmd;
+    rig_->write(u_cmd_, loads_);
+    const Eigen::VectorXd& applied = rig_->applied_torque();
+    const Eigen::VectorXd& u_applied = applied.size() == 0 ? u_cmd_ : applied;
 
     // The estimator is predictive: estimate() is x̂(t_k) until update() makes it x̂(t_{k+1}).
-    const Eigen::VectorXd x_hat = estimator_ ? estimator_->estimate() : Eigen::VectorXd();
+    if (estimator_) x_hat_ = estimator_->estimate();
     phase = "estimator.update";
     if (estimator_) estimator_->update(t, m.y, u_applied);
 
     phase = "record";
-    const Eigen::VectorXd own = controller_->signals();
+    const Eigen::VectorXd& own = controller_->signals();
     if (switches_ == 0 && own.size() == signals_.size()) {
       signals_ = own;
     } else {
@@ -198,18 +206,17 @@ bool Loop::step() {
         if (signal_map_[i] >= 0) signals_[signal_map_[i]] = own[static_cast<Eigen::Index>(i)];
       }
     }
-    const Eigen::VectorXd& signals = signals_;
     RecordedSample s;
     s.t = t;
     s.true_state = has_true_state_ ? &x : nullptr;
     s.measurements = &m.y;
     s.reference = &r;
-    s.command = &u;
-    s.disturbance = &d;
+    s.command = &u_;
+    s.disturbance = &d_;
     s.applied = &u_applied;
     s.live_load = live_ ? &live_record_ : nullptr;
-    s.controller_signals = &signals;
-    s.estimate = estimator_ ? &x_hat : nullptr;
+    s.controller_signals = &signals_;
+    s.estimate = estimator_ ? &x_hat_ : nullptr;
     recorder_.pack(s, row_.data());
     if (keep_samples_) recorder_.record_row(row_.data());
     if (sink_) {

@@ -37,6 +37,13 @@
 // input, a non-finite command) ends the run: the samples recorded so far are
 // kept (sample k is kept if it failed only while advancing to t_{k+1}) and
 // LoopResult says what happened. Units: time [s], torques [N·m].
+// Allocation: once the run is going (after its first few periods) step() allocates
+// nothing of its own — the period's vectors are members, the scenario is evaluated
+// into them, and the rig, the controller and the estimator hand back references to
+// theirs (the contracts in rig.h, controller.h, estimator.h). What still may: the
+// plant under a SimRig (set_input, advance_to), a live spring pull's node_motion,
+// a Recorder run past the rows it reserved, a SampleSink, a controller switch, an
+// error. tests/alloc/loop_alloc_test.cpp counts it.
 #pragma once
 
 #include <Eigen/Dense>
@@ -133,9 +140,15 @@ class Loop {
   std::shared_ptr<LiveInputs> live_;
   bool keep_samples_ = true;
   bool unbounded_ = false;
+  // The period's values (members, so a period allocates nothing once they are sized).
   std::vector<double> row_;               // the period's packed row
   std::vector<NodalLoad> loads_;
   Eigen::VectorXd live_record_;
+  Eigen::VectorXd no_state_;              // empty: the true state of a rig that has none
+  Eigen::VectorXd r_scenario_, r_live_;   // the scenario's reference, the live one
+  Eigen::VectorXd u_, d_, u_cmd_;         // the command (blended), the disturbance, their sum
+  Eigen::VectorXd x_hat_;                 // the estimator's x̂(t_k), taken before its update
+  Eigen::VectorXd x_hat_prev_;            // the old controller's estimate at a switch
   Scenario scenario_;
   Eigen::VectorXd x0_hat_;
   Recorder recorder_;

@@ -125,6 +125,7 @@ void NetworkRig::handshake() {
   zero_ = Eigen::VectorXd::Zero(na);
   applied_ = zero_;
   y_ = Eigen::VectorXd::Zero(ns);
+  sample_.y = y_;
   packet_.values.reserve(ns);
   packet_.applied.reserve(na);
   command_.torque.reserve(na);
@@ -194,7 +195,7 @@ void NetworkRig::fault(const std::string& why) {
   throw RigFault(why);
 }
 
-Measurement NetworkRig::read() {
+const Measurement& NetworkRig::read() {
   if (estop_) fault("rig: e-stop");
   if (faulted_) {
     std::lock_guard lock(stats_mutex_);
@@ -228,7 +229,9 @@ Measurement NetworkRig::read() {
       }
     }
   }
-  return {time(), y_};
+  sample_.t = time();
+  sample_.y = y_;  // sized at the handshake: no allocation
+  return sample_;
 }
 
 void NetworkRig::write(const Eigen::VectorXd& torque, const std::vector<NodalLoad>&) {

@@ -83,9 +83,10 @@ class NetworkRig : public Rig {
   std::vector<std::string> measurement_labels() const override { return labels_; }
   int num_actuators() const override { return static_cast<int>(description_.actuators.size()); }
   double time() const override;
-  Measurement read() override;
+  /// No heap allocation once the first packet is in (a fault builds its message).
+  const Measurement& read() override;
   void write(const Eigen::VectorXd& actuator_torque, const std::vector<NodalLoad>& loads) override;
-  Eigen::VectorXd applied_torque() const override { return applied_; }
+  const Eigen::VectorXd& applied_torque() const override { return applied_; }
   void advance_to(double) override {}
 
   void arm();
@@ -120,6 +121,7 @@ class NetworkRig : public Rig {
   rigproto::Sensor packet_;
   rigproto::Command command_;
   Eigen::VectorXd y_;
+  Measurement sample_;  // read()'s: {time(), y_}
   Eigen::VectorXd applied_;
   Eigen::VectorXd zero_;
   std::uint32_t last_seq_ = 0;

@@ -220,10 +220,12 @@ int reference_size(const Scenario& s) {
   return s.reference.empty() ? 0 : static_cast<int>(s.reference.front().value.size());
 }
 
-Eigen::VectorXd reference_at(const Scenario& s, double tau) {
-  Eigen::VectorXd r = s.reference_initial.size() != 0
-                          ? s.reference_initial
-                          : Eigen::VectorXd::Zero(reference_size(s)).eval();
+void reference_at(const Scenario& s, double tau, Eigen::VectorXd& r) {
+  if (s.reference_initial.size() != 0) {
+    r = s.reference_initial;
+  } else {
+    r.setZero(reference_size(s));
+  }
   for (const ReferenceChange& c : s.reference) {
     if (!at_or_after(tau, c.t, s.Ts)) break;
     if (c.ramp > 0.0 && !at_or_after(tau, c.t + c.ramp, s.Ts)) {
@@ -233,11 +235,16 @@ Eigen::VectorXd reference_at(const Scenario& s, double tau) {
       r = c.value;
     }
   }
+}
+
+Eigen::VectorXd reference_at(const Scenario& s, double tau) {
+  Eigen::VectorXd r;
+  reference_at(s, tau, r);
   return r;
 }
 
-Eigen::VectorXd disturbance_torque_at(const Scenario& s, double tau, int num_actuators) {
-  Eigen::VectorXd d = Eigen::VectorXd::Zero(num_actuators);
+void disturbance_torque_at(const Scenario& s, double tau, int num_actuators, Eigen::VectorXd& d) {
+  d.setZero(num_actuators);
   for (std::size_t i = 0; i < s.torque_pulses.size(); ++i) {
     const TorquePulse& p = s.torque_pulses[i];
     if (p.torque.size() != num_actuators) {
@@ -247,11 +254,16 @@ Eigen::VectorXd disturbance_torque_at(const Scenario& s, double tau, int num_act
     }
     if (pulse_active(p.t_start, p.duration, tau, s.Ts)) d += p.torque;
   }
+}
+
+Eigen::VectorXd disturbance_torque_at(const Scenario& s, double tau, int num_actuators) {
+  Eigen::VectorXd d;
+  disturbance_torque_at(s, tau, num_actuators, d);
   return d;
 }
 
-std::vector<NodalLoad> loads_at(const Scenario& s, double tau) {
-  std::vector<NodalLoad> out;
+void loads_at(const Scenario& s, double tau, std::vector<NodalLoad>& out) {
+  out.clear();
   for (const LoadPulse& p : s.load_pulses) {
     if (!pulse_active(p.t_start, p.duration, tau, s.Ts)) continue;
     auto it = std::find_if(out.begin(), out.end(),
@@ -263,6 +275,11 @@ std::vector<NodalLoad> loads_at(const Scenario& s, double tau) {
       it->moment += p.load.moment;
     }
   }
+}
+
+std::vector<NodalLoad> loads_at(const Scenario& s, double tau) {
+  std::vector<NodalLoad> out;
+  loads_at(s, tau, out);
   return out;
 }
 

@@ -90,6 +90,13 @@ Eigen::VectorXd disturbance_torque_at(const Scenario& s, double tau, int num_act
 /// first appearance in load_pulses.
 std::vector<NodalLoad> loads_at(const Scenario& s, double tau);
 
+/// The same three into the caller's `out` (resized or cleared first): no heap
+/// allocation once out has the size (the loads: the capacity) it needs — the
+/// Loop's per-period forms.
+void reference_at(const Scenario& s, double tau, Eigen::VectorXd& out);
+void disturbance_torque_at(const Scenario& s, double tau, int num_actuators, Eigen::VectorXd& out);
+void loads_at(const Scenario& s, double tau, std::vector<NodalLoad>& out);
+
 /// Parses and validates
 ///   { "name": "...", "description": "...", "duration": 2.0, "Ts": 0.001,
 ///     "reference": { "initial": [0.0],

@@ -1,5 +1,6 @@
 #include "hardware/sim_rig.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <set>
@@ -86,7 +87,12 @@ SimRig::SimRig(std::shared_ptr<Plant> plant, SimRigConfig config)
 
 void SimRig::clear_sensor_state() {
   delay_lines_.assign(config_.sensors.size(), {});
-  command_line_.clear();
+  for (std::size_t s = 0; s < config_.sensors.size(); ++s) {
+    const auto keep = static_cast<std::size_t>(config_.sensors[s].model.delay_samples) + 1;
+    delay_lines_[s].samples.reserve(std::min<std::size_t>(keep, 1u << 16));
+  }
+  command_line_full_ = false;
+  command_head_ = 0;
   prev_x_.resize(0);
   applied_ = Eigen::VectorXd::Zero(plant_->num_actuators());
 }
@@ -97,11 +103,11 @@ void SimRig::reset(double t0, const Eigen::VectorXd& x0) {
   clear_sensor_state();
 }
 
-Measurement SimRig::read() {
+const Measurement& SimRig::read() {
   const Eigen::VectorXd& x = plant_->state();
-  Measurement m;
+  Measurement& m = sample_;
   m.t = plant_->time();
-  m.y.resize(static_cast<Eigen::Index>(config_.sensors.size()));
+  m.y.resize(static_cast<Eigen::Index>(config_.sensors.size()));  // a no-op once sized
   for (std::size_t s = 0; s < config_.sensors.size(); ++s) {
     const SensorSpec& spec = config_.sensors[s];
     double v = x[spec.state_index];
@@ -113,11 +119,16 @@ Measurement SimRig::read() {
       v += noise(rng_);
     }
     if (spec.model.quantum > 0.0) v = spec.model.quantum * std::round(v / spec.model.quantum);
-    std::deque<double>& line = delay_lines_[s];
-    line.push_back(v);
-    // Keep d+1 samples: the front is the one taken d reads ago (or the first one).
-    while (static_cast<int>(line.size()) > spec.model.delay_samples + 1) line.pop_front();
-    m.y[static_cast<Eigen::Index>(s)] = line.front();
+    // Keep d+1 samples: the oldest is the one taken d reads ago (or the first one).
+    DelayLine& line = delay_lines_[s];
+    const auto keep = static_cast<std::size_t>(spec.model.delay_samples) + 1;
+    if (line.samples.size() < keep) {
+      line.samples.push_back(v);
+    } else {
+      line.samples[line.oldest] = v;
+      line.oldest = (line.oldest + 1) % keep;
+    }
+    m.y[static_cast<Eigen::Index>(s)] = line.samples[line.oldest];
   }
   prev_x_ = x;
   prev_t_ = m.t;
@@ -125,24 +136,32 @@ Measurement SimRig::read() {
 }
 
 void SimRig::write(const Eigen::VectorXd& actuator_torque, const std::vector<NodalLoad>& loads) {
-  Eigen::VectorXd tau = actuator_torque;
-  if (config_.torque_limit.size() != 0 && tau.size() == config_.torque_limit.size()) {
+  tau_ = actuator_torque;  // no allocation once sized
+  if (config_.torque_limit.size() != 0 && tau_.size() == config_.torque_limit.size()) {
     // NaN stays NaN, so the plant rejects it rather than a clamp hiding it.
-    for (Eigen::Index i = 0; i < tau.size(); ++i) {
+    for (Eigen::Index i = 0; i < tau_.size(); ++i) {
       const double l = config_.torque_limit[i];
-      if (tau[i] > l) tau[i] = l;
-      if (tau[i] < -l) tau[i] = -l;
+      if (tau_[i] > l) tau_[i] = l;
+      if (tau_[i] < -l) tau_[i] = -l;
     }
   }
-  if (config_.actuator_delay_samples > 0) {
-    // The line holds the d commands written before this one; the oldest acts now.
-    if (command_line_.empty()) command_line_.assign(config_.actuator_delay_samples, tau);
-    command_line_.push_back(std::move(tau));
-    tau = std::move(command_line_.front());
-    command_line_.pop_front();
+  const int d = config_.actuator_delay_samples;
+  if (d > 0 && tau_.size() == plant_->num_actuators()) {
+    // The line holds the d commands written before this one; the oldest acts now and
+    // its slot takes this one (the first write fills the line).
+    if (!command_line_full_) {
+      command_line_.resize(tau_.size(), d);
+      command_line_.colwise() = tau_;
+      command_head_ = 0;
+      command_line_full_ = true;
+    }
+    acting_ = command_line_.col(command_head_);
+    command_line_.col(command_head_) = tau_;
+    command_head_ = (command_head_ + 1) % d;
+    tau_ = acting_;
   }
-  plant_->set_input(tau, loads);
-  applied_ = std::move(tau);
+  plant_->set_input(tau_, loads);
+  applied_ = tau_;
 }
 
 void SimRig::replace_plant(std::shared_ptr<Plant> plant) {

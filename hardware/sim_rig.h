@@ -14,10 +14,12 @@
 // of period k reaches the drive in period k + 1 (the first write fills the line).
 // read()/write()/advance_to() forward to the plant; its errors propagate
 // (std::invalid_argument from set_input, DivergenceError from advance_to).
+// read() and write() allocate nothing once their buffers are sized (the first
+// reads and writes; a sensor delay line grows over its first d reads); what the
+// plant's set_input() and advance_to() do is the plant's.
 #pragma once
 
 #include <cstdint>
-#include <deque>
 #include <memory>
 #include <random>
 #include <string>
@@ -69,13 +71,13 @@ class SimRig : public Rig {
   std::vector<std::string> measurement_labels() const override { return labels_; }
   int num_actuators() const override { return plant_->num_actuators(); }
   double time() const override { return plant_->time(); }
-  Measurement read() override;
+  const Measurement& read() override;
   /// Saturates, delays (actuator_delay_samples), then holds the torque and loads on the plant.
   void write(const Eigen::VectorXd& actuator_torque,
              const std::vector<NodalLoad>& loads) override;
   void advance_to(double t) override { plant_->advance_to(t); }
-  Eigen::VectorXd applied_torque() const override { return applied_; }
-  Eigen::VectorXd true_state() const override { return plant_->state(); }
+  const Eigen::VectorXd& applied_torque() const override { return applied_; }
+  const Eigen::VectorXd& true_state() const override { return plant_->state(); }
   std::vector<std::string> true_state_labels() const override {
     return plant_->state_labels();
   }
@@ -97,9 +99,21 @@ class SimRig : public Rig {
   std::shared_ptr<Plant> plant_;
   SimRigConfig config_;
   std::vector<std::string> labels_;
+  /// One sensor's last d + 1 samples: filled in order, then a ring (oldest at `oldest`).
+  struct DelayLine {
+    std::vector<double> samples;
+    std::size_t oldest = 0;
+  };
+
   std::mt19937_64 rng_;
-  std::vector<std::deque<double>> delay_lines_;  // per sensor, newest at the back
-  std::deque<Eigen::VectorXd> command_line_;     // written, not yet acting (oldest at the front)
+  std::vector<DelayLine> delay_lines_;  // per sensor
+  Measurement sample_;                  // read()'s
+  // Written, not yet acting: m × d, column (command_head_ + j) % d the j-th oldest;
+  // filled with the first command written (command_line_full_).
+  Eigen::MatrixXd command_line_;
+  int command_head_ = 0;
+  bool command_line_full_ = false;
+  Eigen::VectorXd tau_, acting_;  // write()'s work space
   Eigen::VectorXd applied_;
   Eigen::VectorXd prev_x_;       // the state at the last read (for rate sensors); empty before it
   double prev_t_ = 0;

@@ -39,6 +39,17 @@ if(rig_tests)
   gtest_discover_tests(test_rig DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
 endif()
 
+# Allocation on the control path: the Loop with each controller on a SimRig, and over a
+# NetworkRig against the emulator in real time, so it runs alone (RUN_SERIAL). Its one
+# source includes tests/malloc_counter.h (it defines malloc).
+file(GLOB alloc_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/alloc/*.cpp)
+if(alloc_tests)
+  add_executable(test_alloc ${alloc_tests})
+  target_link_libraries(test_alloc PRIVATE flexlab_hardware GTest::gtest_main)
+  target_compile_definitions(test_alloc PRIVATE FLEXLAB_CONFIG_DIR="${FLEXLAB_SOURCE_DIR}/config")
+  gtest_discover_tests(test_alloc DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
+endif()
+
 if(FLEXLAB_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)

@@ -71,7 +71,7 @@ void BM_MpcStep1kHz(benchmark::State& state) {
       y << x[iq], x[iu];
       r[0] = k < 20 ? 0.0 : std::numbers::pi / 6;
       const auto t0 = std::chrono::steady_clock::now();
-      const Eigen::VectorXd u = mpc->update(k * 1e-3, y, r);
+      const Eigen::VectorXd& u = mpc->update(k * 1e-3, y, r);
       us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
       if (std::abs(u[0] - te) > 8 - 1e-9) ++active;
       x = L.lm.equilibrium.x + dt.A * (x - L.lm.equilibrium.x) + dt.B * (u[0] - te);

@@ -25,11 +25,13 @@ class Pd : public Controller {
   std::string name() const override { return "pd"; }
   int num_actuators() const override { return 1; }
   void reset(double) override {}
-  Eigen::VectorXd update(double, const Eigen::VectorXd& y, const Eigen::VectorXd& r) override {
+  const Eigen::VectorXd& update(double, const Eigen::VectorXd& y, const Eigen::VectorXd& r) override {
     last_reference = r[0];
-    return Eigen::VectorXd::Constant(1, 60 * (r[0] - y[0]) - 6 * y[1] + kMgr * std::cos(y[0]));
+    u_[0] = 60 * (r[0] - y[0]) - 6 * y[1] + kMgr * std::cos(y[0]);
+    return u_;
   }
   double last_reference = 0;
+  Eigen::VectorXd u_ = Eigen::VectorXd::Zero(1);
 };
 
 struct Result {

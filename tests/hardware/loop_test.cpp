@@ -119,9 +119,11 @@ TEST(Loop, DivergenceStopsTheRunAndKeepsTheGoodSamples) {
 TEST(Loop, NonFiniteCommandStopsTheRun) {
   struct NanController : OpenLoopController {
     NanController() : OpenLoopController(1) {}
-    Eigen::VectorXd update(double t, const Eigen::VectorXd&, const Eigen::VectorXd&) override {
-      return Eigen::VectorXd::Constant(1, t >= 0.05 ? std::nan("") : 0.0);
+    const Eigen::VectorXd& update(double t, const Eigen::VectorXd&, const Eigen::VectorXd&) override {
+      u[0] = t >= 0.05 ? std::nan("") : 0.0;
+      return u;
     }
+    Eigen::VectorXd u = Eigen::VectorXd::Zero(1);
   };
   auto rig = std::make_shared<SimRig>(free_mass(1.0));
   Loop loop({.rig = rig, .controller = std::make_shared<NanController>(),
@@ -220,12 +222,12 @@ TEST(Loop, StepRunsOnePeriodAtATime) {
 TEST(Loop, ReferenceReachesTheController) {
   struct Echo : OpenLoopController {
     Echo() : OpenLoopController(1) {}
-    Eigen::VectorXd update(double, const Eigen::VectorXd&, const Eigen::VectorXd& r) override {
+    const Eigen::VectorXd& update(double, const Eigen::VectorXd&, const Eigen::VectorXd& r) override {
       last = r;
-      return Eigen::VectorXd::Zero(1);
+      return torque();
     }
     std::vector<std::string> signal_labels() const override { return {"r_seen"}; }
-    Eigen::VectorXd signals() const override { return last; }
+    const Eigen::VectorXd& signals() const override { return last; }
     Eigen::VectorXd last;
   };
   Scenario s{.duration = 0.1, .Ts = 0.01};
