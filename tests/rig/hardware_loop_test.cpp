@@ -45,6 +45,16 @@ HardwareRunOptions options(const Emulator& e) {
   return o;
 }
 
+// The tracking tests measure tracking, not the watchdogs (which have their own tests):
+// both watchdogs allow 50 silent periods, so one scheduling hiccup of a busy CI machine
+// (a 21 ms stall was seen once) does not end them.
+HardwareRunOptions tracking_options(const Emulator& e) {
+  HardwareRunOptions o = options(e);
+  o.stale_periods = 50;
+  o.rig_watchdog_periods = 50;
+  return o;
+}
+
 // q [rad] of a run, sample by sample: the true angle on the SimRig, the encoder's on the rig.
 Eigen::VectorXd q_of(const ExperimentRun& r) {
   const Recorder& rec = r.loop->recorder();
@@ -56,7 +66,7 @@ TEST(HardwareLoop, LqrThroughTheEmulatorTracksLikeTheSimRig) {
   const ExperimentResult sim = run_experiment(c, FLEXLAB_CONFIG_DIR);
   ASSERT_TRUE(sim.ok());
   Emulator emu(c);
-  const ExperimentResult hw = run_experiment_on_rig(c, FLEXLAB_CONFIG_DIR, options(emu));
+  const ExperimentResult hw = run_experiment_on_rig(c, FLEXLAB_CONFIG_DIR, tracking_options(emu));
   ASSERT_TRUE(hw.ok()) << hw.runs[0].result.error;
   ASSERT_EQ(hw.runs[0].result.samples, 10000);
 
@@ -96,7 +106,7 @@ TEST(HardwareLoop, FivePercentSensorLossKeepsControl) {
   f.loss = 0.05;
   f.seed = 7;
   Emulator emu(c, f);
-  const ExperimentResult hw = run_experiment_on_rig(c, FLEXLAB_CONFIG_DIR, options(emu));
+  const ExperimentResult hw = run_experiment_on_rig(c, FLEXLAB_CONFIG_DIR, tracking_options(emu));
   ASSERT_TRUE(hw.ok()) << hw.runs[0].result.error;
   const json& r = hw.summary["hardware"]["rig"];
   const json& sh = hw.summary["step"]["nonlinear"];
