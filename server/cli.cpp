@@ -132,6 +132,17 @@ long int_option(const Args& a, const std::string& key, long lo, long hi) {
   return n;
 }
 
+// The options of every rig user (run --rig, serve --rig): the watchdogs and the
+// real-time requests; fields not given keep their defaults.
+void rig_options(const Args& a, int& stale_periods, int& rig_watchdog_periods, RealTimeOptions& realtime) {
+  if (a.options.count("stale-periods")) stale_periods = static_cast<int>(int_option(a, "stale-periods", 1, 10000));
+  if (a.options.count("rig-watchdog-periods")) {
+    rig_watchdog_periods = static_cast<int>(int_option(a, "rig-watchdog-periods", 1, 10000));
+  }
+  realtime.sched_fifo = a.options.count("fifo") > 0;
+  realtime.lock_memory = a.options.count("mlock") > 0;
+}
+
 int cmd_run(const Args& a) {
   if (a.positional.size() != 1) throw UsageError("run: expected one experiment");
   const std::string dir = config_dir(a);
@@ -146,12 +157,7 @@ int cmd_run(const Args& a) {
     h.url = a.options.at("rig");
     h.arm = a.options.count("arm") > 0;
     if (a.options.count("run")) h.run = a.options.at("run");
-    if (a.options.count("stale-periods")) h.stale_periods = static_cast<int>(int_option(a, "stale-periods", 1, 10000));
-    if (a.options.count("rig-watchdog-periods")) {
-      h.rig_watchdog_periods = static_cast<int>(int_option(a, "rig-watchdog-periods", 1, 10000));
-    }
-    h.realtime.sched_fifo = a.options.count("fifo") > 0;
-    h.realtime.lock_memory = a.options.count("mlock") > 0;
+    rig_options(a, h.stale_periods, h.rig_watchdog_periods, h.realtime);
     r = run_experiment_on_rig(cfg, dir, h);
     std::cerr << "flexlab: " << r.summary["hardware"]["realtime"]["note"].get<std::string>() << "\n";
   } else {
@@ -245,12 +251,7 @@ int cmd_serve(const Args& a) {
   o.results_dir = a.options.count("results") ? a.options.at("results") : "results";
   if (a.options.count("token")) o.token = a.options.at("token");
   if (a.options.count("rig")) o.rig_url = a.options.at("rig");
-  if (a.options.count("stale-periods")) o.stale_periods = static_cast<int>(int_option(a, "stale-periods", 1, 10000));
-  if (a.options.count("rig-watchdog-periods")) {
-    o.rig_watchdog_periods = static_cast<int>(int_option(a, "rig-watchdog-periods", 1, 10000));
-  }
-  o.realtime.sched_fifo = a.options.count("fifo") > 0;
-  o.realtime.lock_memory = a.options.count("mlock") > 0;
+  rig_options(a, o.stale_periods, o.rig_watchdog_periods, o.realtime);
   if ((o.realtime.sched_fifo || o.realtime.lock_memory) && o.rig_url.empty()) {
     throw UsageError("--fifo/--mlock: only with --rig (they apply to the hardware session's thread)");
   }
