@@ -151,6 +151,12 @@ void validate(const Scenario& s) {
   }
 
   // Reference.
+  if (s.trajectory) {
+    if (s.reference_initial.size() != 0 || !s.reference.empty()) {
+      field_error(root + ".reference", "a scenario with a trajectory has no reference changes");
+    }
+    validate(*s.trajectory, root + ".trajectory");
+  }
   check_vector(s.reference_initial, root + ".reference.initial");
   const Eigen::Index nr = s.reference_initial.size() != 0 || s.reference.empty()
                               ? s.reference_initial.size()
@@ -216,11 +222,16 @@ bool pulse_active(double t_start, double duration, double tau, double Ts) {
 }
 
 int reference_size(const Scenario& s) {
+  if (s.trajectory) return kPlanarReferenceSize;
   if (s.reference_initial.size() != 0) return static_cast<int>(s.reference_initial.size());
   return s.reference.empty() ? 0 : static_cast<int>(s.reference.front().value.size());
 }
 
 void reference_at(const Scenario& s, double tau, Eigen::VectorXd& r) {
+  if (s.trajectory) {
+    planar_reference_at(*s.trajectory, tau, r);
+    return;
+  }
   if (s.reference_initial.size() != 0) {
     r = s.reference_initial;
   } else {
@@ -288,7 +299,7 @@ std::vector<NodalLoad> loads_at(const Scenario& s, double tau) {
 Scenario scenario_from_json(const json& j) {
   const std::string root = "scenario";
   check_object(j, root,
-               {"name", "description", "duration", "Ts", "reference", "torque_pulses",
+               {"name", "description", "duration", "Ts", "reference", "trajectory", "torque_pulses",
                 "load_pulses"});
   Scenario s;
   if (const json* n = member(j, "name")) {
@@ -318,6 +329,10 @@ Scenario scenario_from_json(const json& j) {
         s.reference.push_back(std::move(c));
       }
     }
+  }
+
+  if (const json* tr = member(j, "trajectory")) {
+    s.trajectory = planar_trajectory_from_json(*tr, root + ".trajectory");
   }
 
   if (member(j, "torque_pulses")) {
@@ -380,6 +395,7 @@ json scenario_to_json(const Scenario& s) {
     ref["changes"] = std::move(changes);
     j["reference"] = std::move(ref);
   }
+  if (s.trajectory) j["trajectory"] = planar_trajectory_to_json(*s.trajectory);
   json tps = json::array();
   for (const TorquePulse& p : s.torque_pulses) {
     tps.push_back({{"t_start", p.t_start}, {"duration", p.duration},

@@ -18,13 +18,19 @@
 // Reference: `reference_initial` until the first change; a change {t, value, ramp}
 // moves the reference linearly from its value at t to `value` over `ramp` seconds
 // (ramp = 0: a step at t). Overlapping pulses add; loads on the same node add.
+// A planar end-effector (the cable robot) follows a `trajectory` instead
+// (hardware/planar_trajectory.h): the reference is then its 9-entry
+// [x, y, θ, vx, vy, ω, ax, ay, α] at τ, evaluated exactly (not sampled and held),
+// and "reference" must be absent.
 #pragma once
 
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "hardware/planar_trajectory.h"
 #include "model/plant.h"
 
 namespace flexlab {
@@ -59,6 +65,7 @@ struct Scenario {
   /// (and an empty reference if there are no changes either).
   Eigen::VectorXd reference_initial{};
   std::vector<ReferenceChange> reference{};  // strictly increasing t, ramps do not overlap
+  std::optional<PlanarTrajectory> trajectory{};  // instead of the reference: a planar path
   std::vector<TorquePulse> torque_pulses{};
   std::vector<LoadPulse> load_pulses{};
 };
@@ -99,7 +106,7 @@ void loads_at(const Scenario& s, double tau, std::vector<NodalLoad>& out);
 
 /// Parses and validates
 ///   { "name": "...", "description": "...", "duration": 2.0, "Ts": 0.001,
-///     "reference": { "initial": [0.0],
+///     "reference": { "initial": [0.0],   (or "trajectory": { … planar_trajectory_from_json … })
 ///                    "changes": [ {"t": 0.5, "value": [0.1]},
 ///                                 {"t": 1.0, "value": [0.2], "ramp": 0.5} ] },
 ///     "torque_pulses": [ {"t_start": 0.1, "duration": 0.01, "torque": [1.0]} ],
