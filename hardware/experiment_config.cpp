@@ -1,0 +1,39 @@
+// The shared parts of an experiment config: sensors, a variant's controller.
+#include "hardware/experiment_config.h"
+
+#include <algorithm>
+
+#include "model/json_fields.h"
+
+namespace flexlab {
+
+std::vector<SensorSpec> sensors_from_json(const nlohmann::json& s, const std::vector<std::string>& labels,
+                                          const std::string& path, const std::string& hint) {
+  if (!s.is_array()) json_error(path, "expected an array");
+  std::vector<SensorSpec> out;
+  for (size_t i = 0; i < s.size(); ++i) {
+    const std::string p = path + "[" + std::to_string(i) + "]";
+    const std::string label = json_string(s[i], "state", p);
+    const auto it = std::find(labels.begin(), labels.end(), label);
+    if (it == labels.end()) json_error(p + ".state", "unknown state \"" + label + "\" (" + hint + ")");
+    SensorSpec spec;
+    spec.state_index = static_cast<int>(it - labels.begin());
+    spec.model.noise_std = json_number(s[i], "noise_std", p, 0.0, 0.0);
+    spec.model.quantum = json_number(s[i], "quantum", p, 0.0, 0.0);
+    spec.model.delay_samples = static_cast<int>(json_integer(s[i], "delay_samples", p, 0, 0, 10000));
+    spec.derivative = json_bool(s[i], "derivative", p, false);
+    out.push_back(spec);
+  }
+  return out;
+}
+
+nlohmann::json variant_controller(const nlohmann::json& base, const nlohmann::json& variant) {
+  nlohmann::json c = base;
+  if (!variant.contains("controller")) return c;
+  const nlohmann::json& vc = variant["controller"];
+  if (vc.is_object() && vc.contains("type") && vc["type"] != base.value("type", nlohmann::json())) return vc;
+  c.merge_patch(vc);
+  return c;
+}
+
+}  // namespace flexlab

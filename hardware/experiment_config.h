@@ -1,0 +1,27 @@
+// The parts of an experiment config both kinds of experiment share
+// (hardware/experiment.h for the L-shape, hardware/cable_experiment.h for the cable
+// robot): the sensors, read against the plant's state labels (the L-shape's "q",
+// "u19" …, the cable robot's "phi1" …), and a variant's controller.
+//   "sensors": [ { "state": "q", "noise_std": 0, "quantum": 0, "delay_samples": 0,
+//                  "derivative": false } ]
+// Errors name the field ("experiment.sensors[1].state: unknown state \"qq\" (use …)").
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "hardware/sim_rig.h"
+
+namespace flexlab {
+
+/// The sensors listed in `sensors` (an array at `path`); `hint` ends the unknown-state
+/// error ("use u7 … u30, q, du7 …, dq").
+std::vector<SensorSpec> sensors_from_json(const nlohmann::json& sensors, const std::vector<std::string>& state_labels,
+                                          const std::string& path, const std::string& hint);
+
+/// A variant's controller: its "controller" patches the base one (JSON merge patch),
+/// or replaces it when it names another "type".
+nlohmann::json variant_controller(const nlohmann::json& base, const nlohmann::json& variant);
+
+}  // namespace flexlab
