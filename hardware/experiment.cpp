@@ -9,7 +9,9 @@
 #include <optional>
 
 #include "control/kalman.h"
+#include "hardware/cable_experiment.h"
 #include "hardware/controller_design.h"
+#include "hardware/experiment_config.h"
 #include "hardware/sim_rig.h"
 #include "model/node_poses.h"
 #include "hardware/step_metrics.h"
@@ -58,21 +60,11 @@ int state_of(const Mechanism& m, const std::string& label, const std::string& pa
 }
 
 std::vector<SensorSpec> sensors_from_json(const json& c, const Mechanism& m) {
-  std::vector<SensorSpec> out;
   if (c.contains("sensors")) {
-    const json& s = c["sensors"];
-    if (!s.is_array()) json_error(P + ".sensors", "expected an array");
-    for (size_t i = 0; i < s.size(); ++i) {
-      const std::string p = P + ".sensors[" + std::to_string(i) + "]";
-      SensorSpec spec;
-      spec.state_index = state_of(m, json_string(s[i], "state", p), p + ".state");
-      spec.model.noise_std = json_number(s[i], "noise_std", p, 0.0, 0.0);
-      spec.model.quantum = json_number(s[i], "quantum", p, 0.0, 0.0);
-      spec.model.delay_samples = static_cast<int>(json_integer(s[i], "delay_samples", p, 0, 0, 10000));
-      spec.derivative = json_bool(s[i], "derivative", p, false);
-      out.push_back(spec);
-    }
-  } else if (c.contains("observer")) {
+    return flexlab::sensors_from_json(c["sensors"], m.state_labels(), P + ".sensors", "use u7 … u30, q, du7 …, dq");
+  }
+  std::vector<SensorSpec> out;
+  if (c.contains("observer")) {
     for (const char* l : {"q", "u19"}) {
       SensorSpec spec;
       spec.state_index = state_of(m, l, P + ".sensors");
@@ -214,16 +206,7 @@ Built parse(const json& c, const std::string& config_dir) {
       const std::string vp = P + ".variants[" + std::to_string(i) + "]";
       Variant v;
       v.label = json_string(vs[i], "label", vp);
-      v.controller = base;
-      // A variant's controller patches the base one, or replaces it when it names another type.
-      if (vs[i].contains("controller")) {
-        const json& vc = vs[i]["controller"];
-        if (vc.is_object() && vc.contains("type") && vc["type"] != base.value("type", json())) {
-          v.controller = vc;
-        } else {
-          v.controller.merge_patch(vc);
-        }
-      }
+      v.controller = variant_controller(base, vs[i]);
       v.plant = mechanism_overrides_from_json(vs[i], "plant_overrides", vp, plant0);
       v.Ts = json_number(vs[i], "Ts", vp, b.scenario.Ts, 1e-6, 1.0);
       b.variants.push_back(std::move(v));
@@ -383,6 +366,7 @@ struct PreparedExperiment {
   std::vector<json> run_info;           // per run: label, plant, variant, controller, Ts
   std::vector<PreparedRun> parts;       // per run: what a live session changes
   json summary;
+  std::shared_ptr<const CableRobot> cable_robot;  // a cable-robot experiment (hardware/cable_experiment.h)
 };
 
 namespace {
@@ -423,6 +407,14 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
                                                        const RunOptions& opts) {
   auto pe = std::make_shared<PreparedExperiment>();
   pe->config = c;
+  if (is_cable_experiment(c)) {
+    PreparedCableRuns cr = prepare_cable_runs(c, config_dir, opts);
+    pe->cable_robot = cr.robot;
+    pe->runs = std::move(cr.runs);
+    pe->run_info = std::move(cr.run_info);
+    pe->summary = std::move(cr.summary);
+    return pe;
+  }
   pe->b = parse(c, config_dir);
   Built& b = pe->b;
   const Mechanism& m = b.mech;
@@ -542,7 +534,10 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
 
 std::size_t prepared_run_count(const PreparedExperiment& pe) { return pe.parts.size(); }
 
-PreparedRun prepared_run(const PreparedExperiment& pe, std::size_t i) { return pe.parts.at(i); }
+PreparedRun prepared_run(const PreparedExperiment& pe, std::size_t i) {
+  if (pe.cable_robot) json_error(P + ".robot", "the cable robot runs in batch only (no live session or rig yet)");
+  return pe.parts.at(i);
+}
 
 std::shared_ptr<Plant> make_run_plant(const PreparedExperiment& pe, std::size_t i, const MechanismOverrides& o,
                                       std::shared_ptr<const Mechanism>* geometry) {
@@ -580,6 +575,12 @@ ExperimentResult run_prepared(PreparedExperiment& pe) {
     res.runs.push_back(run);
   }
 
+  if (pe.cable_robot) {
+    if (c.contains("report") && c["report"].contains("tracking")) {
+      for (const auto& r : res.runs) res.summary["tracking"][r.plant] = cable_tracking_report(r);
+    }
+    return res;
+  }
   if (c.contains("report")) {
     const json& rep = c["report"];
     if (rep.contains("compare") && res.runs.size() >= 2) {
