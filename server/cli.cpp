@@ -15,8 +15,10 @@
 #include <string>
 #include <vector>
 
+#include "hardware/cable_workspace.h"
 #include "hardware/experiment.h"
 #include "hardware/hardware_run.h"
+#include "model/cable_robot.h"
 #include "model/json_fields.h"
 #include "model/linearize.h"
 #include "model/mechanism.h"
@@ -58,6 +60,11 @@ const char* kUsage = R"(usage:
       state-changing requests need the access token (printed at start unless --token).
       With --rig, a session created with {"hardware": true} drives that rig (one at a
       time; nothing moves before "arm"), and the token is required even on loopback.
+  flexlab workspace --robot <name | file> [--theta DEG] [--wrench FX,FY,M] [--grid N]
+      The cable robot's wrench-feasible workspace (config/robots/<name>.json): on an
+      N × N grid over the frame at orientation θ, the smallest tension margin [N] over
+      the corners of the wrench box |Fx| ≤ FX, |Fy| ≤ FY [N], |M| ≤ M [N·m] (default
+      1,1,0.01), null where the disc does not fit; JSON.
 common options:
   --config-dir DIR   where mechanisms/ and experiments/ live (default: the source tree's config/)
 exit codes: 0 ok, 1 the run failed (divergence, solver failure), 2 bad arguments or config.
@@ -237,6 +244,27 @@ int cmd_bode(const Args& a) {
   return 0;
 }
 
+int cmd_workspace(const Args& a) {
+  if (!a.options.count("robot")) throw UsageError("--robot: missing");
+  const CableRobot robot = load_cable_robot(resolve(config_dir(a), "robots", a.options.at("robot")));
+  WorkspaceGrid g;
+  g.lo = robot.frame_min;
+  g.hi = robot.frame_max;
+  if (a.options.count("grid")) g.nx = g.ny = static_cast<int>(int_option(a, "grid", 2, 401));
+  if (a.options.count("theta")) {
+    g.theta = option([&] { return number_list(a.options.at("theta"), 1, "--theta"); })[0] * std::numbers::pi / 180.0;
+  }
+  Eigen::Vector3d w(1.0, 1.0, 0.01);
+  if (a.options.count("wrench")) {
+    const std::vector<double> v = option([&] { return number_list(a.options.at("wrench"), 3, "--wrench"); });
+    w = Eigen::Vector3d(v[0], v[1], v[2]);
+  }
+  const TensionLimits limits{robot.tension_min, robot.tension_max};
+  const WorkspaceMap map = option([&] { return wrench_feasible_workspace(robot, g, w, limits); });
+  std::cout << workspace_to_json(map, limits).dump() << "\n";
+  return 0;
+}
+
 int cmd_serve(const Args& a) {
   ServerOptions o;
   if (a.options.count("host")) o.host = a.options.at("host");
@@ -280,12 +308,14 @@ int run_cli(int argc, char** argv) {
     const Args a = parse_args(argc, argv, {"out", "mechanism", "q", "outputs", "format", "count", "config-dir",
                                            "host", "port", "web", "results", "token", "allow-host",
                                            "allow-origin", "max-sessions", "session-idle", "input", "w-min", "w-max",
-                                           "points", "rig", "run", "stale-periods", "rig-watchdog-periods"});
+                                           "points", "rig", "run", "stale-periods", "rig-watchdog-periods",
+                                           "robot", "theta", "wrench", "grid"});
     if (a.command == "run") return cmd_run(a);
     if (a.command == "linearize") return cmd_linearize(a);
     if (a.command == "modes") return cmd_modes(a);
     if (a.command == "bode") return cmd_bode(a);
     if (a.command == "serve") return cmd_serve(a);
+    if (a.command == "workspace") return cmd_workspace(a);
     throw UsageError("unknown command \"" + a.command + "\"");
   } catch (const UsageError& e) {
     std::cerr << "flexlab: " << e.what() << "\n" << kUsage;

@@ -1,6 +1,5 @@
 #include "server/model_export.h"
 
-#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <numbers>
@@ -60,7 +59,7 @@ std::vector<std::string> comma_list(const std::string& s) {
   return out;
 }
 
-Eigen::VectorXd angles_from_degrees(const std::string& s, int n, const std::string& field) {
+std::vector<double> number_list(const std::string& s, int n, const std::string& field) {
   std::vector<double> v;
   std::stringstream ss(s);
   std::string item;
@@ -68,10 +67,19 @@ Eigen::VectorXd angles_from_degrees(const std::string& s, int n, const std::stri
     char* end = nullptr;
     const double d = std::strtod(item.c_str(), &end);
     if (item.empty() || end == item.c_str() || *end != '\0' || !std::isfinite(d)) {
-      throw std::invalid_argument(field + ": \"" + item + "\" is not a finite number of degrees");
+      throw std::invalid_argument(field + ": \"" + item + "\" is not a finite number");
     }
     v.push_back(d);
   }
+  if (n >= 0 && static_cast<int>(v.size()) != n) {
+    throw std::invalid_argument(field + ": expected " + std::to_string(n) + " number(s), got " +
+                                std::to_string(v.size()));
+  }
+  return v;
+}
+
+Eigen::VectorXd angles_from_degrees(const std::string& s, int n, const std::string& field) {
+  std::vector<double> v = number_list(s, -1, field);
   if (static_cast<int>(v.size()) != n) {
     throw std::invalid_argument(field + ": the mechanism has " + std::to_string(n) + " joint(s), got " +
                                 std::to_string(v.size()) + " angle(s)");

@@ -21,6 +21,10 @@ ExportFormat export_format(const std::string& s, const std::string& field);
 /// "q,u19" → {"q", "u19"} (empty items dropped).
 std::vector<std::string> comma_list(const std::string& s);
 
+/// Finite numbers from "1,2.5,0.01", n of them (n < 0: any count); throws
+/// std::invalid_argument naming `field` for a non-number, a non-finite value or the wrong count.
+std::vector<double> number_list(const std::string& s, int n, const std::string& field);
+
 /// Joint angles from "90" or "90,-30" [deg] → rad; throws std::invalid_argument naming
 /// `field` for a non-number, a non-finite value or the wrong count.
 Eigen::VectorXd angles_from_degrees(const std::string& s, int num_joints, const std::string& field);
