@@ -119,6 +119,7 @@ CableTrackingController::CableTrackingController(CableTrackingParams p) : p_(std
     kp.state_labels = {"x", "y", "theta", "vx", "vy", "omega"};
     kf_ = std::make_unique<DiscreteKalmanFilter>(kp);
   }
+  home_lengths_ = cable_lengths(p_.robot, p_.robot.home);
   phi_.setZero(m);
   x_hat_.setZero(6);
   err_.setZero(6);
@@ -159,7 +160,28 @@ const Eigen::VectorXd& CableTrackingController::update(double t, const Eigen::Ve
       phi_[i] -= ct_.T[i] * g.free_length[i] / (p_.robot.cable_EA * p_.robot.pulley_radius);
     }
   }
-  const ForwardKinematics fk = forward_kinematics(p_.robot, phi_, pose_, p_.max_fk_residual);
+  ForwardKinematics fk;
+  slack_cable_ = 0;
+  try {
+    fk = forward_kinematics(p_.robot, phi_, pose_, p_.max_fk_residual);
+  } catch (const CableKinematicsError&) {
+    // A slack cable is longer than the pose makes it: the pose from the other cables,
+    // leaving out the one whose omission fits best among those that are longer.
+    double best = INFINITY;
+    for (int i = 0; i < m; ++i) {
+      try {
+        const ForwardKinematics f = forward_kinematics(p_.robot, phi_, pose_, p_.max_fk_residual, i);
+        const double spooled = home_lengths_[i] - p_.robot.pulley_radius * phi_[i];
+        if (spooled > cable_lengths(p_.robot, f.pose)[i] && f.residual < best) {
+          best = f.residual;
+          fk = f;
+          slack_cable_ = i + 1;
+        }
+      } catch (const CableKinematicsError&) {
+      }
+    }
+    if (slack_cable_ == 0) throw;
+  }
   fk_residual_ = fk.residual;
   pose_ = fk.pose;
   if (!have_prev_) {
@@ -201,7 +223,7 @@ std::vector<std::string> CableTrackingController::signal_labels() const {
   std::vector<std::string> l = {"p_hat.x", "p_hat.y", "p_hat.theta", "v_hat.x", "v_hat.y", "v_hat.omega",
                                 "F.x",     "F.y",     "F.M"};
   for (int i = 0; i < p_.robot.num_cables(); ++i) l.push_back("T" + std::to_string(i + 1));
-  for (const char* s : {"lambda", "margin", "feasible", "fk_residual"}) l.push_back(s);
+  for (const char* s : {"lambda", "margin", "feasible", "fk_residual", "slack_cable"}) l.push_back(s);
   return l;
 }
 
@@ -219,6 +241,7 @@ const Eigen::VectorXd& CableTrackingController::signals() const {
   s[10 + m] = ct_.margin;
   s[11 + m] = ct_.feasible ? 1.0 : 0.0;
   s[12 + m] = fk_residual_;
+  s[13 + m] = slack_cable_;
   return sig_;
 }
 

@@ -17,10 +17,12 @@
 // feed-forward alone, the thesis's comparison.
 // An infeasible wrench is not hidden: the tensions of least violation are sent (the
 // rig's torque limit may still clip them) and the period is flagged (ctrl.feasible = 0,
-// ctrl.margin < 0). Forward kinematics that fails (lengths no pose has) throws
-// CableKinematicsError, which ends the run with its message.
+// ctrl.margin < 0). When the lengths fit no pose (a slack cable, spooled longer than
+// the pose makes it: a pull stronger than the tensions), the pose comes from the other
+// cables, leaving out the one that fits best (ctrl.slack_cable, 1-based); when none
+// does, CableKinematicsError ends the run with its message.
 // Recorded signals (ctrl.*): p_hat x/y/theta, v_hat vx/vy/omega, F Fx/Fy/M, T1…Tm,
-// lambda, margin, feasible, fk_residual.
+// lambda, margin, feasible, fk_residual, slack_cable.
 #pragma once
 
 #include <Eigen/Dense>
@@ -85,7 +87,9 @@ class CableTrackingController final : public Controller {
   mutable Eigen::VectorXd sig_;  // signals(): refreshed by the call
   Eigen::MatrixXd S_;
   CableTensions ct_;
+  Eigen::VectorXd home_lengths_;  // ℓ(home): φ = 0 there
   double fk_residual_ = 0;
+  int slack_cable_ = 0;           // the cable left out of this period's FK (1-based), 0: none
 };
 
 }  // namespace flexlab

@@ -211,8 +211,15 @@ bool inside_frame(const CableRobot& robot, const Eigen::Vector3d& pose) {
 }
 
 ForwardKinematics forward_kinematics(const CableRobot& robot, const Eigen::VectorXd& phi,
-                                     const Eigen::Vector3d& guess, double max_residual) {
+                                     const Eigen::Vector3d& guess, double max_residual, int skip_cable) {
   const int m = robot.num_cables();
+  if (skip_cable < -1 || skip_cable >= m || (skip_cable >= 0 && m - 1 < 3)) {
+    throw std::invalid_argument("skip_cable: expected -1 or a cable index 0 … " + std::to_string(m - 1) +
+                                " leaving at least 3 cables");
+  }
+  // The cables used: weight 1, the skipped one 0.
+  Eigen::VectorXd w = Eigen::VectorXd::Ones(m);
+  if (skip_cable >= 0) w[skip_cable] = 0.0;
   if (phi.size() != m) {
     throw std::invalid_argument("phi: expected " + std::to_string(m) + " motor angles, got " +
                                 std::to_string(phi.size()));
@@ -228,12 +235,12 @@ ForwardKinematics forward_kinematics(const CableRobot& robot, const Eigen::Vecto
   ForwardKinematics fk;
   fk.pose = guess;
   CableGeometry g = cable_geometry(robot, fk.pose);
-  Eigen::VectorXd res = g.length - target;
+  Eigen::VectorXd res = (g.length - target).cwiseProduct(w);
   double f = res.norm();
   bool converged = false;
   for (int it = 1; it <= kMaxIterations && !converged; ++it) {
     fk.iterations = it;
-    const Eigen::Matrix3d A = g.S * g.S.transpose();
+    const Eigen::Matrix3d A = g.S * w.asDiagonal() * g.S.transpose();
     const Eigen::Vector3d step = A.ldlt().solve(g.S * res);
     if (!step.allFinite()) break;
     const double size = std::hypot(step.x(), step.y(), robot.radius * step.z());
@@ -243,7 +250,7 @@ ForwardKinematics forward_kinematics(const CableRobot& robot, const Eigen::Vecto
     if (size < kTolerance || (f > 1e-9 && size < 1e-10)) {
       fk.pose += step;
       g = cable_geometry(robot, fk.pose);
-      res = g.length - target;
+      res = (g.length - target).cwiseProduct(w);
       f = res.norm();
       converged = true;
       break;
@@ -254,7 +261,7 @@ ForwardKinematics forward_kinematics(const CableRobot& robot, const Eigen::Vecto
       const Eigen::Vector3d trial = fk.pose + a * step;
       try {
         CableGeometry gt = cable_geometry(robot, trial);
-        const Eigen::VectorXd rt = gt.length - target;
+        const Eigen::VectorXd rt = (gt.length - target).cwiseProduct(w);
         if (rt.norm() <= f) {
           fk.pose = trial;
           g = std::move(gt);

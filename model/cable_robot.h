@@ -95,8 +95,10 @@ struct ForwardKinematics {
 /// pose has them exactly); throws CableKinematicsError when it does not within
 /// 50 iterations, when the residual stays above `max_residual` [m] (lengths no pose
 /// has), or when the pose leaves the frame.
+/// skip_cable ≥ 0 leaves that cable out (a slack cable's length says nothing of the pose).
 ForwardKinematics forward_kinematics(const CableRobot& robot, const Eigen::VectorXd& phi,
-                                     const Eigen::Vector3d& guess, double max_residual = 1e-6);
+                                     const Eigen::Vector3d& guess, double max_residual = 1e-6,
+                                     int skip_cable = -1);
 
 /// True when the disc lies inside the frame at this pose.
 bool inside_frame(const CableRobot& robot, const Eigen::Vector3d& pose);

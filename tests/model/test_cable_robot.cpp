@@ -333,3 +333,19 @@ TEST(CableKinematics, ForwardKinematicsRejectsImpossibleLengths) {
   EXPECT_THROW(forward_kinematics(robot, motor_angles(robot, outside), robot.home), CableKinematicsError);
   EXPECT_THROW(forward_kinematics(robot, Eigen::VectorXd::Zero(3), robot.home), std::invalid_argument);
 }
+
+TEST(CableKinematics, ASlackCableLeftOutGivesThePoseFromTheOtherThree) {
+  // A slack cable is spooled longer than the pose makes it: its encoder says nothing
+  // of the pose. Lengthen cable i by 5 mm: all four fit no pose, the other three give it.
+  const CableRobot r = feriba();
+  const Eigen::Vector3d p(0.07, -0.04, 0.15);
+  for (int i = 0; i < r.num_cables(); ++i) {
+    Eigen::VectorXd phi = motor_angles(r, p);
+    phi[i] -= 0.005 / r.pulley_radius;  // 5 mm more cable paid out
+    EXPECT_THROW(forward_kinematics(r, phi, r.home, 1e-3), CableKinematicsError) << "cable " << i;
+    const ForwardKinematics fk = forward_kinematics(r, phi, r.home, 1e-6, i);
+    EXPECT_LT((fk.pose - p).head<2>().norm(), 1e-9) << "cable " << i;
+    EXPECT_NEAR(fk.pose.z(), p.z(), 1e-9) << "cable " << i;
+  }
+  EXPECT_THROW(forward_kinematics(r, motor_angles(r, p), r.home, 1e-6, 4), std::invalid_argument);
+}
