@@ -238,6 +238,13 @@ void validate(const PlanarTrajectory& t, const std::string& path) {
     }
     p = segment_end(s, p);
   }
+  if (t.repeat) {
+    if (t.segments.empty()) json_error(path + ".repeat", "a path without segments has nothing to repeat");
+    if ((p - t.start).norm() > 1e-9) {
+      json_error(path + ".repeat", "the path ends at (" + num(p.x()) + ", " + num(p.y()) +
+                                       "), not at its start: it cannot repeat");
+    }
+  }
   check_finite(t.theta0, path + ".theta.offset");
   check_finite(t.theta_amplitude, path + ".theta.amplitude");
   check_positive(t.theta_period, path + ".theta.period");
@@ -254,13 +261,14 @@ void planar_reference_at(const PlanarTrajectory& t, double tau, Eigen::VectorXd&
   if (std::isnan(tau)) throw std::invalid_argument("tau: must be a number, got nan");
   if (tau < 0.0) tau = 0.0;  // before the run: the reference at its start
   out.resize(kPlanarReferenceSize);
+  const double tau_path = t.repeat ? std::fmod(tau, path_duration(t)) : tau;  // θ runs on
 
   // Walk to the segment holding τ: segment i covers [t_i, t_i + D_i).
   PathPoint point{t.start, Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
   double t0 = 0.0;
   for (const PathSegment& s : t.segments) {
-    if (tau < t0 + s.duration) {
-      point = segment_point(s, point.p, tau - t0);
+    if (tau_path < t0 + s.duration) {
+      point = segment_point(s, point.p, tau_path - t0);
       break;
     }
     point.p = segment_end(s, point.p);
@@ -281,13 +289,17 @@ Eigen::VectorXd planar_reference_at(const PlanarTrajectory& t, double tau) {
 }
 
 PlanarTrajectory planar_trajectory_from_json(const json& j, const std::string& path) {
-  check_object(j, path, {"start", "segments", "theta"});
+  check_object(j, path, {"start", "segments", "theta", "repeat"});
   PlanarTrajectory t;
   if (const json* s = member(j, "start")) t.start = to_point(*s, path + ".start");
   const json& segs = required(j, "segments", path);
   if (!segs.is_array()) json_error(path + ".segments", std::string("must be an array, got ") + segs.type_name());
   for (std::size_t i = 0; i < segs.size(); ++i) {
     t.segments.push_back(segment_from_json(segs[i], idx(path + ".segments", i)));
+  }
+  if (const json* r = member(j, "repeat")) {
+    if (!r->is_boolean()) json_error(path + ".repeat", std::string("must be true or false, got ") + r->type_name());
+    t.repeat = r->get<bool>();
   }
   if (const json* th = member(j, "theta")) {
     const std::string tp = path + ".theta";
@@ -325,6 +337,7 @@ json planar_trajectory_to_json(const PlanarTrajectory& t) {
   }
   return {{"start", point_json(t.start)},
           {"segments", std::move(segs)},
+          {"repeat", t.repeat},
           {"theta",
            {{"offset", t.theta0}, {"amplitude", t.theta_amplitude}, {"period", t.theta_period},
             {"phase", t.theta_phase}}}};

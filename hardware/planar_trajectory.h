@@ -14,6 +14,8 @@
 //                starting from the present point, the angle following the cubic s(u)
 //                (so speed is zero at both ends);
 //   "hold"       stays for `duration`.
+// With `repeat` the path starts over each time it ends (it must end at its start),
+// so a live run follows it for ever.
 // θ(t) = theta0 + theta_amplitude · sin(2π t / theta_period + theta_phase) over the
 // whole run (theta_amplitude = 0: constant theta0).
 // The reference vector (9 entries, SI): [x, y, θ, vx, vy, ω, ax, ay, α].
@@ -43,6 +45,7 @@ struct PlanarTrajectory {
   double theta_amplitude = 0;   // [rad]
   double theta_period = 1;      // [s], > 0
   double theta_phase = 0;       // [rad]
+  bool repeat = false;          // the path starts over at its end (which must be its start)
 };
 
 /// Entries of the reference vector.
@@ -64,7 +67,8 @@ Eigen::VectorXd planar_reference_at(const PlanarTrajectory& t, double tau);
 ///                       {"kind": "circle", "center": [0, 0], "turns": 1, "duration": 8},
 ///                       {"kind": "trapezoid", "to": [0, 0], "duration": 2, "accel_fraction": 0.25},
 ///                       {"kind": "hold", "duration": 1} ],
-///         "theta": {"offset": 0, "amplitude": 0.2, "period": 4, "phase": 0} }
+///         "theta": {"offset": 0, "amplitude": 0.2, "period": 4, "phase": 0},
+///         "repeat": false }
 /// Unknown fields are errors; validated. Angles in radians.
 PlanarTrajectory planar_trajectory_from_json(const nlohmann::json& j, const std::string& path = "trajectory");
 nlohmann::json planar_trajectory_to_json(const PlanarTrajectory& t);

@@ -444,5 +444,40 @@ TEST(PlanarTrajectory, JsonRoundTripGivesTheSameReference) {
   }
 }
 
+TEST(PlanarTrajectory, ARepeatingPathStartsOverAndMustEndAtItsStart) {
+  PlanarTrajectory t;
+  t.start = Eigen::Vector2d(0.0, 0.0);
+  PathSegment out;
+  out.kind = PathSegment::Kind::cubic;
+  out.to = Eigen::Vector2d(0.1, 0.0);
+  out.duration = 2.0;
+  PathSegment circle;
+  circle.kind = PathSegment::Kind::circle;
+  circle.center = Eigen::Vector2d(0.0, 0.0);
+  circle.duration = 4.0;
+  PathSegment back = out;
+  back.to = Eigen::Vector2d(0.0, 0.0);
+  t.segments = {out, circle, back};
+  t.theta_amplitude = 0.2;
+  t.theta_period = 3.0;
+  t.repeat = true;
+  validate(t);
+  const double D = path_duration(t);
+  for (double tau : {0.3, 1.7, 2.5, 5.9, 7.2}) {
+    const Eigen::VectorXd a = planar_reference_at(t, tau), b = planar_reference_at(t, tau + 3 * D);
+    for (int k : {0, 1, 3, 4, 6, 7}) EXPECT_NEAR(a[k], b[k], 1e-12) << "tau " << tau << " entry " << k;
+    // θ runs on its own clock: at τ + 3D (24 s, 8 periods of 3 s) it is the same, at τ + D not.
+    EXPECT_NEAR(a[2], b[2], 1e-12);
+    EXPECT_GT(std::abs(a[2] - planar_reference_at(t, tau + D)[2]), 1e-3);
+  }
+  t.segments.pop_back();  // now it ends on the circle, not at its start
+  try {
+    validate(t);
+    FAIL() << "a path that does not close was allowed to repeat";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("trajectory.repeat:", 0), 0u) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace flexlab
