@@ -154,7 +154,6 @@ PreparedCableRuns prepare_cable_runs(const json& c, const std::string& config_di
              {"name", "title", "description", "notes", "robot", "plants", "plant_overrides", "sensors",
               "actuator_delay_samples", "controller", "variants", "scenario", "report"});
   if (opts.make_rig) json_error(P + ".robot", "the cable robot has no hardware rig yet (flexlab-rig emulates the L-shape)");
-  if (opts.live_inputs) json_error(P + ".robot", "the cable robot does not run in a live session yet");
   PreparedCableRuns out;
   const std::string robot_file = json_string(c, "robot", P);
   std::shared_ptr<CableRobot> robot;
@@ -249,9 +248,26 @@ PreparedCableRuns prepare_cable_runs(const json& c, const std::string& config_di
       setup.unbounded = opts.unbounded;
       setup.keep_samples = opts.keep_samples;
       setup.sink = opts.sink;
+      if (opts.live_inputs) {
+        // Node 1, the disc centre, in the robot's plane (z = 0).
+        setup.live = std::make_shared<LiveInputs>([](int, const Eigen::VectorXd& x) {
+          return NodeMotion{Eigen::Vector3d(x[0], x[1], 0.0), Eigen::Vector3d(x[3], x[4], 0.0)};
+        });
+      }
       ExperimentRun run;
       run.plant = label;
       run.loop = std::make_shared<Loop>(setup);
+      PreparedRun part;
+      part.label = label;
+      part.loop = run.loop;
+      part.rig = rig;
+      part.design.Ts = scenario.Ts;
+      part.controller_spec = v.controller;
+      part.plant_kind = kind;
+      part.cable_robot = robot;
+      part.cable_plant_overrides = {{"mass_scale", v.plant.mass_scale}, {"inertia_scale", v.plant.inertia_scale},
+                                    {"max_step", v.plant.max_step}};
+      out.parts.push_back(std::move(part));
       out.run_info.push_back({{"run", label}, {"plant", kind}, {"variant", v.label},
                               {"controller", v.controller}, {"Ts", scenario.Ts},
                               {"plant_mass_scale", v.plant.mass_scale},

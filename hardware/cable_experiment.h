@@ -24,6 +24,7 @@
 //     "scenario": { "duration", "Ts", "trajectory": { … hardware/planar_trajectory.h … } },
 //     "report": { "tracking": {} } }     per run: RMS / max error in x, y, θ; tensions
 //
+// Live (RunOptions::live_inputs): node 1 is the disc centre, pulled in the plane.
 // Every run starts at rest at the trajectory's start pose, its cables at the
 // tensions the tension calculation gives for zero wrench there. Paths are relative
 // to the config directory; errors name the field ("experiment.controller.Q[2]: …").
@@ -54,6 +55,7 @@ struct PreparedCableRuns {
   std::shared_ptr<const CableRobot> robot;  // the design robot
   std::vector<ExperimentRun> runs;
   std::vector<nlohmann::json> run_info;    // per run: label, plant, variant, controller, Ts
+  std::vector<PreparedRun> parts;          // per run: what a live session changes
   nlohmann::json summary;                  // name, title, robot
 };
 PreparedCableRuns prepare_cable_runs(const nlohmann::json& config, const std::string& config_dir,

@@ -412,6 +412,7 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
     pe->cable_robot = cr.robot;
     pe->runs = std::move(cr.runs);
     pe->run_info = std::move(cr.run_info);
+    pe->parts = std::move(cr.parts);
     pe->summary = std::move(cr.summary);
     return pe;
   }
@@ -534,13 +535,11 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
 
 std::size_t prepared_run_count(const PreparedExperiment& pe) { return pe.parts.size(); }
 
-PreparedRun prepared_run(const PreparedExperiment& pe, std::size_t i) {
-  if (pe.cable_robot) json_error(P + ".robot", "the cable robot runs in batch only (no live session or rig yet)");
-  return pe.parts.at(i);
-}
+PreparedRun prepared_run(const PreparedExperiment& pe, std::size_t i) { return pe.parts.at(i); }
 
 std::shared_ptr<Plant> make_run_plant(const PreparedExperiment& pe, std::size_t i, const MechanismOverrides& o,
                                       std::shared_ptr<const Mechanism>* geometry) {
+  if (pe.cable_robot) json_error(P + ".robot", "the cable robot's plant cannot be changed while it runs yet");
   Eigen::VectorXd x0;
   std::shared_ptr<const Mechanism> g;
   auto plant = build_plant(pe.b, pe.lm, pe.parts.at(i).plant_kind, o, x0, g);

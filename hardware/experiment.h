@@ -52,6 +52,8 @@
 
 namespace flexlab {
 
+struct CableRobot;
+
 struct ExperimentRun {
   std::string plant;            // run label: "nonlinear", "linear" or "<variant>_<plant>"
   std::shared_ptr<Loop> loop;   // holds the recorder
@@ -99,6 +101,10 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const nlohmann::json& con
 /// and how its plant was made. Pointers stay valid while `prepared` lives.
 struct PreparedRun {
   std::string label;
+  // A cable-robot run (hardware/cable_experiment.h) has no mechanism, geometry, linear
+  // model or q0: its robot and its plant's overrides (JSON) stand in for them.
+  std::shared_ptr<const CableRobot> cable_robot{};
+  nlohmann::json cable_plant_overrides{};
   std::shared_ptr<Loop> loop;
   std::shared_ptr<SimRig> rig;
   const Mechanism* mechanism = nullptr;  // the design model's mechanism

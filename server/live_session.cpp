@@ -5,11 +5,13 @@
 #include <filesystem>
 #include <regex>
 
+#include "hardware/cable_experiment.h"
 #include "hardware/clock.h"
 #include "hardware/realtime_clock.h"
 #include "hardware/hardware_run.h"
 #include "hardware/recorder.h"
 #include "hardware/retune.h"
+#include "model/cable_robot_plant.h"
 #include "model/json_fields.h"
 #include "server/access.h"
 #include "server/protocol.h"
@@ -113,7 +115,7 @@ json single_run_config(const json& experiment, const PreparedRun& r, const json&
   c.erase("report");
   c["controller"] = controller;
   c["plants"] = json::array({r.plant_kind});
-  c["plant_overrides"] = mechanism_overrides_to_json(plant);
+  c["plant_overrides"] = r.cable_robot ? r.cable_plant_overrides : mechanism_overrides_to_json(plant);
   c["scenario"]["Ts"] = r.design.Ts;
   return c;
 }
@@ -184,7 +186,10 @@ std::shared_ptr<SessionRun> LiveSession::build(const SessionSource& source, std:
   r->ring = std::make_shared<TelemetryRing>(loop.recorder().column_names().size(), capacity, first_seq);
   relay->ring = r->ring;
   const std::vector<std::string>& columns = loop.recorder().column_names();
-  for (const std::string& l : r->run.mechanism->state_labels()) {
+  const CableRobot* cable = r->run.cable_robot.get();
+  const std::vector<std::string> state_labels =
+      cable ? cable_state_labels(*cable) : r->run.mechanism->state_labels();
+  for (const std::string& l : state_labels) {
     const auto c = std::find(columns.begin(), columns.end(), "y." + l);
     if (c == columns.end()) {
       relay->state_columns.clear();
@@ -195,25 +200,30 @@ std::shared_ptr<SessionRun> LiveSession::build(const SessionSource& source, std:
   relay->measured.resize(static_cast<Eigen::Index>(relay->state_columns.size()));
   r->ring->set_state(r->run.rig->true_state(), r->run.rig->time());  // the 3D view before the first period
   r->epoch = epoch;
-  const Mechanism& m = *r->run.mechanism;
   r->layout = {{"type", "layout"},
                {"epoch", epoch},
+               {"system", cable ? "cable_robot" : "mechanism"},
                {"columns", loop.recorder().column_names()},
-               {"state_labels", m.state_labels()},
+               {"state_labels", state_labels},
                {"Ts", Ts},
                {"reference_size", reference_size(loop.scenario())},
                {"telemetry_capacity", capacity},
                {"preset", source.preset},
                {"run", r->run.label},
                {"plant", r->run.plant_kind},
-               {"mechanism", m.name},
+               {"mechanism", cable ? cable->name : r->run.mechanism->name},
                {"torque_limit", torque_limits(r->run.rig->config().torque_limit, r->run.rig->num_actuators())},
                {"rig", r->hardware ? json(options_.rig_url) : json(nullptr)},
                {"state_source", !r->hardware                                       ? "true"
                                 : r->run.loop->controller().state_estimate().size() ? "estimate"
                                 : !relay->state_columns.empty()                     ? "measured"
-                                                                                    : "none"},
-               {"scene", scene_json(m)}};
+                                                                                    : "none"}};
+  if (cable) {
+    const auto& traj = loop.scenario().trajectory;
+    r->layout["cable"] = cable_scene_json(*cable, traj ? &*traj : nullptr);
+  } else {
+    r->layout["scene"] = scene_json(*r->run.mechanism);
+  }
   return r;
 }
 
@@ -224,7 +234,8 @@ std::shared_ptr<const SessionRun> LiveSession::current() const {
 
 CommandLimits LiveSession::limits() const {
   auto r = current();
-  return CommandLimits{r->run.mechanism->num_nodes(), reference_size(r->run.loop->scenario())};
+  const int nodes = r->run.cable_robot ? 1 : r->run.mechanism->num_nodes();  // the cable robot: its disc
+  return CommandLimits{nodes, reference_size(r->run.loop->scenario())};
 }
 
 bool LiveSession::allow_command() {
@@ -326,7 +337,19 @@ json LiveSession::execute(const SessionCommand& c) {
       std::lock_guard<std::mutex> lock(mu_);
       spec = controller_spec_;
     }
-    if (sc->is_patch) {
+    if (const CableRobot* cable = run->run.cable_robot.get()) {
+      // The cable controller is designed here (a 6-state Riccati equation: microseconds).
+      const char* field = sc->is_patch ? "patch" : "spec";
+      json next = sc->is_patch ? spec : sc->spec;
+      if (sc->is_patch) next.merge_patch(sc->spec);
+      try {
+        loop.replace_controller(design_cable_controller(next, *cable, run->run.design.Ts,
+                                                        loop.rig().measurement_labels(), field));
+      } catch (const std::invalid_argument& e) {
+        throw command_error(e.what(), field);
+      }
+      spec = next;
+    } else if (sc->is_patch) {
       const RetuneResult rr = retune(loop, spec, sc->spec, run->run.design, "patch");
       if (!rr.ok) throw command_error(rr.error, "patch");
     } else {
@@ -364,6 +387,9 @@ json LiveSession::execute(const SessionCommand& c) {
   } else if (std::holds_alternative<ReleaseCommand>(c.action)) {
     live.release();
   } else if (const auto* pl = std::get_if<SetPlantCommand>(&c.action)) {
+    if (run->run.cable_robot) {
+      throw CommandError{"overrides", "the cable robot's plant cannot be changed while it runs yet", std::nullopt};
+    }
     MechanismOverrides o;
     {
       std::lock_guard<std::mutex> lock(mu_);
@@ -412,7 +438,8 @@ json LiveSession::execute(const SessionCommand& c) {
       std::lock_guard<std::mutex> lock(mu_);
       src = source_;
       src.experiment["controller"] = controller_spec_;
-      src.experiment["plant_overrides"] = mechanism_overrides_to_json(plant_overrides_);
+      // (a cable run keeps the overrides single_run_config wrote: they cannot change live)
+      if (!run->run.cable_robot) src.experiment["plant_overrides"] = mechanism_overrides_to_json(plant_overrides_);
     }
     auto next = rebuild(src);
     {
@@ -582,7 +609,7 @@ json LiveSession::status() const {
     std::uint32_t epoch;
     std::string preset, run, plant;
     json controller;
-    MechanismOverrides plant_overrides;
+    json plant_overrides;
     int clients;
     long slips, overruns;
     std::shared_ptr<NetworkRig> hardware;
@@ -601,7 +628,8 @@ json LiveSession::status() const {
                     run_->run.label,
                     run_->run.plant_kind,
                     controller_spec_,
-                    plant_overrides_,
+                    run_->run.cable_robot ? run_->run.cable_plant_overrides
+                                          : mechanism_overrides_to_json(plant_overrides_),
                     clients_.load(),
                     slips_,
                     overruns_.load(),
@@ -626,7 +654,7 @@ json LiveSession::status() const {
           {"run", s.run},
           {"plant", s.plant},
           {"controller", s.controller},
-          {"plant_overrides", mechanism_overrides_to_json(s.plant_overrides)},
+          {"plant_overrides", s.plant_overrides},
           {"clients", s.clients},
           {"slips", s.slips},
           {"overruns", s.overruns},

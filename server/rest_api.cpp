@@ -136,13 +136,17 @@ HttpReply get_experiments(const ApiContext& ctx) {
     try {
       const json c = json_load_file(p.string());
       json runs = json::array();
-      const json plants = c.value("plants", json::array({"nonlinear"}));
+      const bool cable = c.contains("robot");  // a cable-robot experiment: its plants default to "rigid"
+      const json plants = c.value("plants", json::array({cable ? "rigid" : "nonlinear"}));
       const json variants = c.value("variants", json::array({json::object()}));
       for (const auto& v : variants) {
         const std::string label = v.value("label", "");
         for (const auto& k : plants) runs.push_back(label.empty() ? k.get<std::string>() : label + "_" + k.get<std::string>());
       }
-      list.push_back({{"name", p.stem().string()}, {"title", c.value("title", "")}, {"runs", runs}});
+      list.push_back({{"name", p.stem().string()},
+                      {"title", c.value("title", "")},
+                      {"system", cable ? "cable_robot" : "mechanism"},
+                      {"runs", runs}});
     } catch (const std::exception& e) {
       list.push_back({{"name", p.stem().string()}, {"error", e.what()}});
     }

@@ -70,13 +70,18 @@ RunStore::~RunStore() {
 }
 
 std::string RunStore::submit(const json& experiment) {
-  // Names become file names and mechanism paths are read: plain names only.
+  // Names become file names and mechanism (robot) paths are read: plain names only.
   static const std::regex name_re("[A-Za-z0-9_-]{1,64}"), mech_re("mechanisms/[A-Za-z0-9_-]{1,64}\\.json");
   if (!experiment.is_object()) throw std::invalid_argument("experiment: expected an object");
   if (!std::regex_match(json_string(experiment, "name", "experiment"), name_re)) {
     throw std::invalid_argument("experiment.name: letters, digits, '_' and '-' only (it names files)");
   }
-  if (!std::regex_match(json_string(experiment, "mechanism", "experiment"), mech_re)) {
+  static const std::regex robot_re("robots/[A-Za-z0-9_-]{1,64}\\.json");
+  if (experiment.contains("robot")) {  // a cable-robot experiment (hardware/cable_experiment.h)
+    if (!std::regex_match(json_string(experiment, "robot", "experiment"), robot_re)) {
+      throw std::invalid_argument("experiment.robot: expected \"robots/<name>.json\"");
+    }
+  } else if (!std::regex_match(json_string(experiment, "mechanism", "experiment"), mech_re)) {
     throw std::invalid_argument("experiment.mechanism: expected \"mechanisms/<name>.json\"");
   }
   // Preparing designs the controllers: done here, outside the lock.

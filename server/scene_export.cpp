@@ -57,4 +57,28 @@ nlohmann::json scene_json(const Mechanism& m) {
           {"point_nodes", std::move(points)}};
 }
 
+nlohmann::json cable_scene_json(const CableRobot& robot, const PlanarTrajectory* trajectory, int path_points) {
+  nlohmann::json pulleys = nlohmann::json::array();
+  for (const Eigen::Vector2d& c : robot.pulleys) pulleys.push_back({c.x(), c.y()});
+  nlohmann::json path = nlohmann::json::array();
+  if (trajectory && path_points >= 2) {
+    const double d = path_duration(*trajectory);
+    for (int i = 0; i < path_points; ++i) {
+      const Eigen::VectorXd r = planar_reference_at(*trajectory, d * i / (path_points - 1));
+      path.push_back({r[0], r[1]});
+    }
+  }
+  return {{"name", robot.name},
+          {"radius", robot.radius},
+          {"pulley_radius", robot.pulley_radius},
+          {"pulleys", std::move(pulleys)},
+          {"rim_side", robot.rim_side},
+          {"frame_min", {robot.frame_min.x(), robot.frame_min.y()}},
+          {"frame_max", {robot.frame_max.x(), robot.frame_max.y()}},
+          {"tension_min", robot.tension_min},
+          {"tension_max", robot.tension_max},
+          {"home", {robot.home.x(), robot.home.y(), robot.home.z()}},
+          {"path", std::move(path)}};
+}
+
 }  // namespace flexlab

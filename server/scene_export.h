@@ -19,6 +19,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "hardware/planar_trajectory.h"
+#include "model/cable_robot.h"
 #include "model/mechanism.h"
 
 namespace flexlab {
@@ -26,5 +28,13 @@ namespace flexlab {
 /// The scene of mechanism m as above. "fixed" is true when all six DOFs of the
 /// node are removed.
 nlohmann::json scene_json(const Mechanism& m);
+
+/// The static description of a cable robot for the dashboard (a cable session's
+/// layout.cable), SI units, positions in the robot's plane:
+///   { "name", "radius", "pulley_radius", "pulleys": [[x, y] …], "rim_side": [±1 …],
+///     "frame_min": [x, y], "frame_max": [x, y], "tension_min", "tension_max", "home": [x, y, θ],
+///     "path": [[x, y] …] }   path: the trajectory's x–y path sampled at `path_points`
+///                            times over its duration (empty without a trajectory)
+nlohmann::json cable_scene_json(const CableRobot& robot, const PlanarTrajectory* trajectory, int path_points = 400);
 
 }  // namespace flexlab

@@ -198,11 +198,13 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       texts_.push_back(json{{"type", "lag"}, {"lost", r.lost}, {"from", cursor_}, {"resumed_at", r.first_seq}}.dump());
     }
     cursor_ = r.first_seq + r.rows;
-    const std::shared_ptr<const Mechanism> geometry = run_->run.geometry->get();  // the plant's, as drawn
-    const Mechanism& m = *geometry;
+    // A cable robot's frame carries its state and no node poses (the page draws it from the state).
+    const std::shared_ptr<const Mechanism> geometry =
+        run_->run.geometry ? run_->run.geometry->get() : nullptr;  // the plant's, as drawn
     // A hardware run's state is the controller's estimate, possibly augmented: its head is the state.
-    if (state_.size() > 2 * m.num_coords()) state_.conservativeResize(2 * m.num_coords());
-    if (state_.size() == 2 * m.num_coords()) {
+    if (geometry && state_.size() > 2 * geometry->num_coords()) state_.conservativeResize(2 * geometry->num_coords());
+    if (geometry && state_.size() == 2 * geometry->num_coords()) {
+      const Mechanism& m = *geometry;
       node_poses(m, state_, pose_ws_, poses_);
       // The rigid (ERLS) pose: the same q and q̇ with every elastic DOF zero.
       rigid_state_ = state_;
