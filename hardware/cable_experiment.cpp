@@ -36,25 +36,12 @@ Eigen::VectorXd number_list(const json& j, const std::string& key, const std::st
   return v;
 }
 
-void check_keys(const json& j, const std::string& path, std::initializer_list<const char*> allowed) {
-  if (!j.is_object()) json_error(path, "expected an object");
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    bool ok = false;
-    std::string list;
-    for (const char* a : allowed) {
-      ok = ok || it.key() == a;
-      list += std::string(list.empty() ? "" : ", ") + a;
-    }
-    if (!ok) json_error(path + "." + it.key(), "unknown field (expected one of: " + list + ")");
-  }
-}
-
 CablePlantOptions plant_options_from_json(const json& c, const std::string& key, const std::string& path,
                                           CablePlantOptions o) {
   if (!c.contains(key)) return o;
   const json& j = c[key];
   const std::string p = path + "." + key;
-  check_keys(j, p, {"mass_scale", "inertia_scale", "max_step"});
+  json_check_keys(j, p, {"mass_scale", "inertia_scale", "max_step"});
   o.mass_scale = json_number(j, "mass_scale", p, o.mass_scale, 1e-3, 1e3);
   o.inertia_scale = json_number(j, "inertia_scale", p, o.inertia_scale, 1e-3, 1e3);
   o.max_step = json_number(j, "max_step", p, o.max_step, 1e-7, 1e-2);
@@ -80,7 +67,7 @@ bool is_cable_experiment(const json& c) { return c.is_object() && c.contains("ro
 std::shared_ptr<Controller> design_cable_controller(const json& spec, const CableRobot& robot, double Ts,
                                                     const std::vector<std::string>& labels,
                                                     const std::string& path) {
-  check_keys(spec, path, {"type", "Q", "L", "discrete", "tension", "estimator", "stretch_compensation"});
+  json_check_keys(spec, path, {"type", "Q", "L", "discrete", "tension", "estimator", "stretch_compensation"});
   const std::string type = json_string(spec, "type", path);
   if (type != "cable_lqr" && type != "cable_feedforward") {
     json_error(path + ".type", "expected \"cable_lqr\" or \"cable_feedforward\", got \"" + type + "\"");
@@ -111,7 +98,7 @@ std::shared_ptr<Controller> design_cable_controller(const json& spec, const Cabl
   if (spec.contains("tension")) {
     const json& t = spec["tension"];
     const std::string tp = path + ".tension";
-    check_keys(t, tp, {"method", "t_min", "t_max"});
+    json_check_keys(t, tp, {"method", "t_min", "t_max"});
     p.method = tension_method_from_string(json_string(t, "method", tp, "closed_form"), tp + ".method");
     p.limits.t_min = json_number(t, "t_min", tp, p.limits.t_min, 0.0, 1e4);
     p.limits.t_max = json_number(t, "t_max", tp, p.limits.t_max, 0.0, 1e4);
@@ -120,7 +107,7 @@ std::shared_ptr<Controller> design_cable_controller(const json& spec, const Cabl
   if (spec.contains("estimator")) {
     const json& e = spec["estimator"];
     const std::string ep = path + ".estimator";
-    check_keys(e, ep, {"type", "accel_std", "pose_std"});
+    json_check_keys(e, ep, {"type", "accel_std", "pose_std"});
     const std::string et = json_string(e, "type", ep, "kalman");
     if (et != "kalman" && et != "difference") {
       json_error(ep + ".type", "expected \"kalman\" or \"difference\", got \"" + et + "\"");
@@ -150,7 +137,7 @@ std::shared_ptr<Controller> design_cable_controller(const json& spec, const Cabl
 }
 
 PreparedCableRuns prepare_cable_runs(const json& c, const std::string& config_dir, const RunOptions& opts) {
-  check_keys(c, P,
+  json_check_keys(c, P,
              {"name", "title", "description", "notes", "robot", "plants", "plant_overrides", "sensors",
               "actuator_delay_samples", "controller", "variants", "scenario", "report"});
   if (opts.make_rig) json_error(P + ".robot", "the cable robot has no hardware rig yet (flexlab-rig emulates the L-shape)");
@@ -210,7 +197,7 @@ PreparedCableRuns prepare_cable_runs(const json& c, const std::string& config_di
     if (!vs.is_array() || vs.empty()) json_error(P + ".variants", "expected a non-empty array");
     for (std::size_t i = 0; i < vs.size(); ++i) {
       const std::string vp = P + ".variants[" + std::to_string(i) + "]";
-      check_keys(vs[i], vp, {"label", "controller", "plant_overrides"});
+      json_check_keys(vs[i], vp, {"label", "controller", "plant_overrides"});
       variants.push_back({json_string(vs[i], "label", vp), variant_controller(base, vs[i]),
                           plant_options_from_json(vs[i], "plant_overrides", vp, plant0)});
     }

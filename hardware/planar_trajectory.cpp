@@ -121,76 +121,39 @@ void check_point(const Eigen::Vector2d& p, const std::string& path) {
 
 // ---- JSON reading -----------------------------------------------------------
 
-void check_object(const json& j, const std::string& path, std::initializer_list<const char*> allowed,
-                  const std::string& what = "") {
-  if (!j.is_object()) json_error(path, std::string("must be an object, got ") + j.type_name());
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    bool ok = false;
-    for (const char* a : allowed) ok = ok || it.key() == a;
-    if (!ok) {
-      std::string list;
-      for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
-      json_error(path + "." + it.key(), "unknown field" + what + " (expected one of: " + list + ")");
-    }
-  }
-}
-
-const json* member(const json& j, const char* key) {
-  auto it = j.find(key);
-  return it == j.end() ? nullptr : &*it;
-}
-
-const json& required(const json& j, const char* key, const std::string& path) {
-  const json* m = member(j, key);
-  if (!m) json_error(path + "." + key, "missing (required)");
-  return *m;
-}
-
-double to_number(const json& j, const std::string& path) {
-  if (!j.is_number()) json_error(path, std::string("must be a number, got ") + j.type_name());
-  const double v = j.get<double>();
-  check_finite(v, path);
-  return v;
-}
-
-double number_or(const json& j, const char* key, const std::string& path, double fallback) {
-  const json* m = member(j, key);
-  return m ? to_number(*m, path + "." + key) : fallback;
-}
-
 Eigen::Vector2d to_point(const json& j, const std::string& path) {
   if (!j.is_array()) json_error(path, std::string("must be an array [x, y], got ") + j.type_name());
   if (j.size() != 2) json_error(path, "must have 2 entries (x, y), got " + std::to_string(j.size()));
-  return {to_number(j[0], idx(path, 0)), to_number(j[1], idx(path, 1))};
+  return {json_to_number(j[0], idx(path, 0)), json_to_number(j[1], idx(path, 1))};
 }
 
 PathSegment segment_from_json(const json& j, const std::string& p) {
   if (!j.is_object()) json_error(p, std::string("must be an object, got ") + j.type_name());
-  const json& kind = required(j, "kind", p);
+  const json& kind = json_require(j, "kind", p);
   if (!kind.is_string()) json_error(p + ".kind", std::string("must be a string, got ") + kind.type_name());
   const std::string k = kind.get<std::string>();
   PathSegment s;
   if (k == "cubic") {
     s.kind = PathSegment::Kind::cubic;
-    check_object(j, p, {"kind", "to", "duration"}, " for a cubic segment");
-    s.to = to_point(required(j, "to", p), p + ".to");
+    json_check_keys(j, p, {"kind", "to", "duration"}, " for a cubic segment");
+    s.to = to_point(json_require(j, "to", p), p + ".to");
   } else if (k == "trapezoid") {
     s.kind = PathSegment::Kind::trapezoid;
-    check_object(j, p, {"kind", "to", "duration", "accel_fraction"}, " for a trapezoid segment");
-    s.to = to_point(required(j, "to", p), p + ".to");
-    s.accel_fraction = number_or(j, "accel_fraction", p, s.accel_fraction);
+    json_check_keys(j, p, {"kind", "to", "duration", "accel_fraction"}, " for a trapezoid segment");
+    s.to = to_point(json_require(j, "to", p), p + ".to");
+    s.accel_fraction = json_number_or(j, "accel_fraction", p, s.accel_fraction);
   } else if (k == "circle") {
     s.kind = PathSegment::Kind::circle;
-    check_object(j, p, {"kind", "center", "turns", "duration"}, " for a circle segment");
-    s.center = to_point(required(j, "center", p), p + ".center");
-    s.turns = number_or(j, "turns", p, s.turns);
+    json_check_keys(j, p, {"kind", "center", "turns", "duration"}, " for a circle segment");
+    s.center = to_point(json_require(j, "center", p), p + ".center");
+    s.turns = json_number_or(j, "turns", p, s.turns);
   } else if (k == "hold") {
     s.kind = PathSegment::Kind::hold;
-    check_object(j, p, {"kind", "duration"}, " for a hold segment");
+    json_check_keys(j, p, {"kind", "duration"}, " for a hold segment");
   } else {
     json_error(p + ".kind", "unknown kind \"" + k + "\" (expected one of: cubic, trapezoid, circle, hold)");
   }
-  s.duration = to_number(required(j, "duration", p), p + ".duration");
+  s.duration = json_to_number(json_require(j, "duration", p), p + ".duration");
   return s;
 }
 
@@ -289,25 +252,25 @@ Eigen::VectorXd planar_reference_at(const PlanarTrajectory& t, double tau) {
 }
 
 PlanarTrajectory planar_trajectory_from_json(const json& j, const std::string& path) {
-  check_object(j, path, {"start", "segments", "theta", "repeat"});
+  json_check_keys(j, path, {"start", "segments", "theta", "repeat"});
   PlanarTrajectory t;
-  if (const json* s = member(j, "start")) t.start = to_point(*s, path + ".start");
-  const json& segs = required(j, "segments", path);
+  if (const json* s = json_member(j, "start")) t.start = to_point(*s, path + ".start");
+  const json& segs = json_require(j, "segments", path);
   if (!segs.is_array()) json_error(path + ".segments", std::string("must be an array, got ") + segs.type_name());
   for (std::size_t i = 0; i < segs.size(); ++i) {
     t.segments.push_back(segment_from_json(segs[i], idx(path + ".segments", i)));
   }
-  if (const json* r = member(j, "repeat")) {
+  if (const json* r = json_member(j, "repeat")) {
     if (!r->is_boolean()) json_error(path + ".repeat", std::string("must be true or false, got ") + r->type_name());
     t.repeat = r->get<bool>();
   }
-  if (const json* th = member(j, "theta")) {
+  if (const json* th = json_member(j, "theta")) {
     const std::string tp = path + ".theta";
-    check_object(*th, tp, {"offset", "amplitude", "period", "phase"});
-    t.theta0 = number_or(*th, "offset", tp, t.theta0);
-    t.theta_amplitude = number_or(*th, "amplitude", tp, t.theta_amplitude);
-    t.theta_period = number_or(*th, "period", tp, t.theta_period);
-    t.theta_phase = number_or(*th, "phase", tp, t.theta_phase);
+    json_check_keys(*th, tp, {"offset", "amplitude", "period", "phase"});
+    t.theta0 = json_number_or(*th, "offset", tp, t.theta0);
+    t.theta_amplitude = json_number_or(*th, "amplitude", tp, t.theta_amplitude);
+    t.theta_period = json_number_or(*th, "period", tp, t.theta_period);
+    t.theta_phase = json_number_or(*th, "phase", tp, t.theta_phase);
   }
   validate(t, path);
   return t;

@@ -7,6 +7,8 @@
 #include <initializer_list>
 #include <stdexcept>
 
+#include "model/json_fields.h"
+
 namespace flexlab {
 
 using nlohmann::json;
@@ -69,50 +71,13 @@ void check_size(const Eigen::VectorXd& v, Eigen::Index n, const std::string& pat
 
 // ---- JSON reading ---------------------------------------------------------
 
-void check_object(const json& j, const std::string& path,
-                  std::initializer_list<const char*> allowed) {
-  if (!j.is_object()) field_error(path, std::string("must be an object, got ") + j.type_name());
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    bool ok = false;
-    for (const char* a : allowed) ok = ok || it.key() == a;
-    if (!ok) {
-      std::string list;
-      for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
-      field_error(path + "." + it.key(), "unknown field (expected one of: " + list + ")");
-    }
-  }
-}
-
-const json* member(const json& j, const char* key) {
-  auto it = j.find(key);
-  return it == j.end() ? nullptr : &*it;
-}
-
-const json& required(const json& j, const char* key, const std::string& path) {
-  const json* m = member(j, key);
-  if (!m) field_error(path + "." + key, "missing (required)");
-  return *m;
-}
-
-double to_number(const json& j, const std::string& path) {
-  if (!j.is_number()) field_error(path, std::string("must be a number, got ") + j.type_name());
-  const double v = j.get<double>();
-  check_finite(v, path);
-  return v;
-}
-
-double number_or(const json& j, const char* key, const std::string& path, double fallback) {
-  const json* m = member(j, key);
-  return m ? to_number(*m, path + "." + key) : fallback;
-}
-
 Eigen::VectorXd to_vector(const json& j, const std::string& path) {
-  if (j.is_number()) return Eigen::VectorXd::Constant(1, to_number(j, path));
+  if (j.is_number()) return Eigen::VectorXd::Constant(1, json_to_number(j, path));
   if (!j.is_array()) {
     field_error(path, std::string("must be an array of numbers, got ") + j.type_name());
   }
   Eigen::VectorXd v(static_cast<Eigen::Index>(j.size()));
-  for (std::size_t i = 0; i < j.size(); ++i) v[static_cast<Eigen::Index>(i)] = to_number(j[i], idx(path, i));
+  for (std::size_t i = 0; i < j.size(); ++i) v[static_cast<Eigen::Index>(i)] = json_to_number(j[i], idx(path, i));
   return v;
 }
 
@@ -125,7 +90,7 @@ Eigen::Vector3d to_vector3(const json& j, const std::string& path) {
 }
 
 const json& array_member(const json& j, const char* key, const std::string& path) {
-  const json& a = *member(j, key);
+  const json& a = *json_member(j, key);
   if (!a.is_array()) field_error(path + "." + key, std::string("must be an array, got ") + a.type_name());
   return a;
 }
@@ -298,65 +263,65 @@ std::vector<NodalLoad> loads_at(const Scenario& s, double tau) {
 
 Scenario scenario_from_json(const json& j) {
   const std::string root = "scenario";
-  check_object(j, root,
+  json_check_keys(j, root,
                {"name", "description", "duration", "Ts", "reference", "trajectory", "torque_pulses",
                 "load_pulses"});
   Scenario s;
-  if (const json* n = member(j, "name")) {
+  if (const json* n = json_member(j, "name")) {
     if (!n->is_string()) field_error(root + ".name", std::string("must be a string, got ") + n->type_name());
     s.name = n->get<std::string>();
   }
-  if (const json* d = member(j, "description")) {
+  if (const json* d = json_member(j, "description")) {
     if (!d->is_string()) field_error(root + ".description", std::string("must be a string, got ") + d->type_name());
     s.description = d->get<std::string>();
   }
-  s.duration = to_number(required(j, "duration", root), root + ".duration");
-  s.Ts = to_number(required(j, "Ts", root), root + ".Ts");
+  s.duration = json_to_number(json_require(j, "duration", root), root + ".duration");
+  s.Ts = json_to_number(json_require(j, "Ts", root), root + ".Ts");
 
-  if (const json* ref = member(j, "reference")) {
+  if (const json* ref = json_member(j, "reference")) {
     const std::string rp = root + ".reference";
-    check_object(*ref, rp, {"initial", "changes"});
-    if (const json* init = member(*ref, "initial")) s.reference_initial = to_vector(*init, rp + ".initial");
-    if (member(*ref, "changes")) {
+    json_check_keys(*ref, rp, {"initial", "changes"});
+    if (const json* init = json_member(*ref, "initial")) s.reference_initial = to_vector(*init, rp + ".initial");
+    if (json_member(*ref, "changes")) {
       const json& a = array_member(*ref, "changes", rp);
       for (std::size_t i = 0; i < a.size(); ++i) {
         const std::string p = idx(rp + ".changes", i);
-        check_object(a[i], p, {"t", "value", "ramp"});
+        json_check_keys(a[i], p, {"t", "value", "ramp"});
         ReferenceChange c;
-        c.t = to_number(required(a[i], "t", p), p + ".t");
-        c.value = to_vector(required(a[i], "value", p), p + ".value");
-        c.ramp = number_or(a[i], "ramp", p, 0.0);
+        c.t = json_to_number(json_require(a[i], "t", p), p + ".t");
+        c.value = to_vector(json_require(a[i], "value", p), p + ".value");
+        c.ramp = json_number_or(a[i], "ramp", p, 0.0);
         s.reference.push_back(std::move(c));
       }
     }
   }
 
-  if (const json* tr = member(j, "trajectory")) {
+  if (const json* tr = json_member(j, "trajectory")) {
     s.trajectory = planar_trajectory_from_json(*tr, root + ".trajectory");
   }
 
-  if (member(j, "torque_pulses")) {
+  if (json_member(j, "torque_pulses")) {
     const json& a = array_member(j, "torque_pulses", root);
     for (std::size_t i = 0; i < a.size(); ++i) {
       const std::string p = idx(root + ".torque_pulses", i);
-      check_object(a[i], p, {"t_start", "duration", "torque"});
+      json_check_keys(a[i], p, {"t_start", "duration", "torque"});
       TorquePulse tp;
-      tp.t_start = to_number(required(a[i], "t_start", p), p + ".t_start");
-      tp.duration = to_number(required(a[i], "duration", p), p + ".duration");
-      tp.torque = to_vector(required(a[i], "torque", p), p + ".torque");
+      tp.t_start = json_to_number(json_require(a[i], "t_start", p), p + ".t_start");
+      tp.duration = json_to_number(json_require(a[i], "duration", p), p + ".duration");
+      tp.torque = to_vector(json_require(a[i], "torque", p), p + ".torque");
       s.torque_pulses.push_back(std::move(tp));
     }
   }
 
-  if (member(j, "load_pulses")) {
+  if (json_member(j, "load_pulses")) {
     const json& a = array_member(j, "load_pulses", root);
     for (std::size_t i = 0; i < a.size(); ++i) {
       const std::string p = idx(root + ".load_pulses", i);
-      check_object(a[i], p, {"t_start", "duration", "node", "force", "moment"});
+      json_check_keys(a[i], p, {"t_start", "duration", "node", "force", "moment"});
       LoadPulse lp;
-      lp.t_start = to_number(required(a[i], "t_start", p), p + ".t_start");
-      lp.duration = to_number(required(a[i], "duration", p), p + ".duration");
-      const json& node = required(a[i], "node", p);
+      lp.t_start = json_to_number(json_require(a[i], "t_start", p), p + ".t_start");
+      lp.duration = json_to_number(json_require(a[i], "duration", p), p + ".duration");
+      const json& node = json_require(a[i], "node", p);
       if (!node.is_number_integer()) {
         field_error(p + ".node", std::string("must be an integer node number, got ") +
                                      (node.is_number() ? "a fractional number" : node.type_name()));
@@ -364,9 +329,9 @@ Scenario scenario_from_json(const json& j) {
       const long long n = node.get<long long>();
       if (n < 1 || n > 1000000) field_error(p + ".node", "must be in [1, 1000000], got " + std::to_string(n));
       lp.load.node = static_cast<int>(n);
-      if (const json* f = member(a[i], "force")) lp.load.force = to_vector3(*f, p + ".force");
-      if (const json* m = member(a[i], "moment")) lp.load.moment = to_vector3(*m, p + ".moment");
-      if (!member(a[i], "force") && !member(a[i], "moment")) {
+      if (const json* f = json_member(a[i], "force")) lp.load.force = to_vector3(*f, p + ".force");
+      if (const json* m = json_member(a[i], "moment")) lp.load.moment = to_vector3(*m, p + ".moment");
+      if (!json_member(a[i], "force") && !json_member(a[i], "moment")) {
         field_error(p, "needs a \"force\" or a \"moment\"");
       }
       s.load_pulses.push_back(std::move(lp));

@@ -18,6 +18,37 @@ const nlohmann::json& json_require(const nlohmann::json& j, const std::string& k
   return *it;
 }
 
+void json_check_keys(const nlohmann::json& j, const std::string& path, std::initializer_list<const char*> allowed,
+                     const std::string& what) {
+  if (!j.is_object()) json_error(path, std::string("must be an object, got ") + j.type_name());
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    bool ok = false;
+    for (const char* a : allowed) ok = ok || it.key() == a;
+    if (!ok) {
+      std::string list;
+      for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
+      json_error(path + "." + it.key(), "unknown field" + what + " (expected one of: " + list + ")");
+    }
+  }
+}
+
+const nlohmann::json* json_member(const nlohmann::json& j, const char* key) {
+  auto it = j.find(key);
+  return it == j.end() ? nullptr : &*it;
+}
+
+double json_to_number(const nlohmann::json& v, const std::string& path) {
+  if (!v.is_number()) json_error(path, std::string("must be a number, got ") + v.type_name());
+  const double d = v.get<double>();
+  if (!std::isfinite(d)) json_error(path, "must be finite, got " + std::to_string(d));
+  return d;
+}
+
+double json_number_or(const nlohmann::json& j, const char* key, const std::string& path, double fallback) {
+  const nlohmann::json* m = json_member(j, key);
+  return m ? json_to_number(*m, path + "." + key) : fallback;
+}
+
 double json_number(const nlohmann::json& j, const std::string& key, const std::string& path,
                    double fallback, double min, double max) {
   const std::string p = path + "." + key;

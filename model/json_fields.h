@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -35,6 +36,21 @@ bool json_bool(const nlohmann::json& j, const std::string& key, const std::strin
 /// Three finite numbers.
 Eigen::Vector3d json_vector3(const nlohmann::json& j, const std::string& key,
                              const std::string& path);
+
+/// Throws unless `j` is an object whose keys are all in `allowed`:
+/// "<path>: must be an object, got array", "<path>.<key>: unknown field<what> (expected one of: a, b)".
+void json_check_keys(const nlohmann::json& j, const std::string& path, std::initializer_list<const char*> allowed,
+                     const std::string& what = "");
+
+/// The member `key` of object `j`, or nullptr when absent.
+const nlohmann::json* json_member(const nlohmann::json& j, const char* key);
+
+/// A value that must be a finite number ("<path>: must be a number, got string",
+/// "<path>: must be finite, got inf").
+double json_to_number(const nlohmann::json& v, const std::string& path);
+
+/// Member `key` as json_to_number, or `fallback` when absent.
+double json_number_or(const nlohmann::json& j, const char* key, const std::string& path, double fallback);
 
 /// Parses a file; throws std::invalid_argument naming the file on I/O or syntax errors.
 nlohmann::json json_load_file(const std::string& file);
