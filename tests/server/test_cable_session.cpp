@@ -12,10 +12,13 @@
 
 #include "model/json_fields.h"
 #include "server/live_session.h"
+#include "tests/server/live_session_helpers.h"
 #include "server/session_command.h"
 
 using namespace flexlab;
 using nlohmann::json;
+using flexlab::testing::column;
+using flexlab::testing::run;
 using namespace std::chrono_literals;
 
 namespace {
@@ -29,19 +32,6 @@ LiveSessionOptions options(double speed) {
 
 SessionSource cable_preset() {
   return {json_load_file(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/live_feriba3.json"), "live_feriba3", ""};
-}
-
-json run(LiveSession& s, const std::string& text) {
-  return s.execute(parse_session_command(std::string_view(text), s.limits()));
-}
-
-std::size_t column(const LiveSession& s, const std::string& name) {
-  const json& cols = s.current()->layout["columns"];
-  for (std::size_t i = 0; i < cols.size(); ++i) {
-    if (cols[i] == name) return i;
-  }
-  ADD_FAILURE() << "no column " << name;
-  return 0;
 }
 
 // The newest row of the ring.

@@ -13,11 +13,14 @@
 #include "model/json_fields.h"
 #include "model/node_poses.h"
 #include "server/live_session.h"
+#include "tests/server/live_session_helpers.h"
 #include "server/protocol.h"
 #include "server/session_manager.h"
 
 using namespace flexlab;
 using nlohmann::json;
+using flexlab::testing::column;
+using flexlab::testing::run;
 using namespace std::chrono_literals;
 
 namespace {
@@ -31,20 +34,6 @@ LiveSessionOptions options(double speed = 1.0) {
   o.config_dir = FLEXLAB_CONFIG_DIR;
   o.speed = speed;
   return o;
-}
-
-json run(LiveSession& s, const std::string& text) {
-  return s.execute(parse_session_command(std::string_view(text), s.limits()));
-}
-
-// Column index by name in the current run's layout.
-std::size_t column(const LiveSession& s, const std::string& name) {
-  const json& cols = s.current()->layout["columns"];
-  for (std::size_t i = 0; i < cols.size(); ++i) {
-    if (cols[i] == name) return i;
-  }
-  ADD_FAILURE() << "no column " << name;
-  return 0;
 }
 
 // Every row from seq `from` on, waiting until at least `rows` are there.

@@ -1,0 +1,31 @@
+// Helpers of the live-session tests: run a command text on a session, find a
+// telemetry column of its current run.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
+
+#include "server/live_session.h"
+#include "server/session_command.h"
+
+namespace flexlab::testing {
+
+/// Parses `text` with the session's limits and executes it; returns the ack's result.
+inline nlohmann::json run(LiveSession& s, const std::string& text) {
+  return s.execute(parse_session_command(std::string_view(text), s.limits()));
+}
+
+/// The index of column `name` in the current run's layout (a test failure if absent).
+inline std::size_t column(const LiveSession& s, const std::string& name) {
+  const nlohmann::json& cols = s.current()->layout["columns"];
+  for (std::size_t i = 0; i < cols.size(); ++i) {
+    if (cols[i] == name) return i;
+  }
+  ADD_FAILURE() << "no column " << name;
+  return 0;
+}
+
+}  // namespace flexlab::testing
