@@ -5,10 +5,13 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <numbers>
 #include <regex>
 #include <sstream>
 
 #include "model/json_fields.h"
+#include "hardware/cable_workspace.h"
+#include "model/cable_robot.h"
 #include "model/mechanism.h"
 #include "server/model_export.h"
 #include "server/access.h"
@@ -126,6 +129,35 @@ HttpReply get_mechanisms(const ApiContext& ctx) {
     }
   }
   return json_reply(200, list);
+}
+
+// The wrench-feasible workspace of config/robots/<name>.json (hardware/cable_workspace.h):
+// theta [deg] (default 0), wrench "FX,FY,M" (default 1,1,0.01), grid cells per axis 2 … 201 (41).
+json workspace_reply(const ApiContext& ctx, const std::string& raw_name, const Query& q) {
+  static const std::regex ok("[A-Za-z0-9_-]{1,64}");
+  std::string name;
+  if (!url_decode(raw_name, name) || !std::regex_match(name, ok)) {
+    throw BadRequest{"robot", "expected a robot name such as feriba3"};
+  }
+  const std::string file = ctx.config_dir + "/robots/" + name + ".json";
+  if (!std::filesystem::exists(file)) throw BadRequest{"robot", "no robot named " + name};
+  const CableRobot robot = load_cable_robot(file);
+  WorkspaceGrid g;
+  g.lo = robot.frame_min;
+  g.hi = robot.frame_max;
+  if (q.count("grid")) {
+    const double n = number_param(q, "grid", 41);
+    if (n != std::floor(n) || n < 2 || n > 201) throw BadRequest{"grid", "expected an integer 2 … 201"};
+    g.nx = g.ny = static_cast<int>(n);
+  }
+  g.theta = number_param(q, "theta", 0.0) * std::numbers::pi / 180.0;
+  Eigen::Vector3d w(1.0, 1.0, 0.01);
+  if (q.count("wrench")) {
+    const std::vector<double> v = number_list(q.at("wrench"), 3, "wrench");
+    w = Eigen::Vector3d(v[0], v[1], v[2]);
+  }
+  const TensionLimits limits{robot.tension_min, robot.tension_max};
+  return workspace_to_json(wrench_feasible_workspace(robot, g, w, limits), limits);
 }
 
 // The presets: every config/experiments/*.json with its title and run labels
@@ -303,6 +335,7 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
   const std::string query = qpos == std::string::npos ? "" : target.substr(qpos + 1);
   const bool get = method == "GET" || method == "HEAD";
   static const std::regex mech_route("/api/mechanisms/([^/]+)");
+  static const std::regex workspace_route("/api/robots/([^/]+)/workspace");
   std::smatch mm;
 
   if (path == "/api/sessions" || path.rfind("/api/sessions/", 0) == 0) {
@@ -314,7 +347,7 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
   if (path == "/api/health" || path == "/api/version" || path == "/api/openapi.json" ||
       path == "/api/mechanisms" || path == "/api/experiments" || path == "/api/linearize" || path == "/api/modes" ||
       path == "/api/bode" || path == "/api/rig" ||
-      std::regex_match(path, mm, mech_route)) {
+      std::regex_match(path, mm, mech_route) || std::regex_match(path, mm, workspace_route)) {
     if (!get) return error_reply(405, "method not allowed", "method", method + " " + path + ": use GET");
   } else {
     return error_reply(404, "not found", "path", path);
@@ -350,6 +383,10 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
       const Mechanism m = mechanism_named(ctx, name, &file);
       return json_reply(200, {{"name", name}, {"config", json_load_file(file)}, {"state_labels", m.state_labels()},
                               {"joints", m.num_joints()}, {"tip_node", m.tip_node + 1}});
+    }
+    if (std::regex_match(path, mm, workspace_route)) {
+      allow_only(q, {"theta", "wrench", "grid"});
+      return json_reply(200, workspace_reply(ctx, mm[1].str(), q));
     }
     const std::string mech = require(q, "mechanism");
     if (path == "/api/linearize") {

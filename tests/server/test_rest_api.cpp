@@ -15,6 +15,8 @@
 #include "model/modes.h"
 #include "hardware/experiment.h"
 #include "model/json_fields.h"
+#include "hardware/cable_workspace.h"
+#include "model/cable_robot.h"
 #include "server/rest_api.h"
 #include "server/static_files.h"
 
@@ -209,4 +211,44 @@ TEST(RestApi, ExperimentPresetsListRunsThatBuild) {
     }
   }
   EXPECT_EQ(get("/api/experiments?x=1").status, 400u);
+}
+
+TEST(RestApi, CableWorkspaceIsTheHardwareLayersMap) {
+  // The REST map is wrench_feasible_workspace's, read back cell by cell; bad
+  // parameters name themselves.
+  const HttpReply r = get("/api/robots/feriba3/workspace?theta=10&wrench=0.5,0.5,0.005&grid=9");
+  ASSERT_EQ(r.status, 200u) << r.body;
+  const json j = body(r);
+  const CableRobot robot = load_cable_robot(std::string(FLEXLAB_CONFIG_DIR) + "/robots/feriba3.json");
+  WorkspaceGrid g;
+  g.lo = robot.frame_min;
+  g.hi = robot.frame_max;
+  g.nx = g.ny = 9;
+  g.theta = 10 * std::numbers::pi / 180;
+  const WorkspaceMap m =
+      wrench_feasible_workspace(robot, g, Eigen::Vector3d(0.5, 0.5, 0.005), {robot.tension_min, robot.tension_max});
+  ASSERT_EQ(j["margin"].size(), 9u);
+  for (int y = 0; y < 9; ++y) {
+    for (int x = 0; x < 9; ++x) {
+      const json& v = j["margin"][y][x];
+      if (std::isnan(m.margin(y, x))) {
+        EXPECT_TRUE(v.is_null());
+      } else {
+        EXPECT_NEAR(v.get<double>(), m.margin(y, x), 1e-12);
+      }
+    }
+  }
+  EXPECT_EQ(j["feasible_cells"].get<long>(), m.feasible_cells);
+  EXPECT_GT(m.feasible_cells, 0);
+  for (const auto& [target, param] : std::vector<std::pair<std::string, std::string>>{
+           {"/api/robots/feriba3/workspace?grid=1000", "grid"},
+           {"/api/robots/feriba3/workspace?wrench=1,2", "wrench"},
+           {"/api/robots/feriba3/workspace?theta=abc", "theta"},
+           {"/api/robots/feriba3/workspace?colour=red", "colour"},
+           {"/api/robots/nope/workspace", "robot"},
+           {"/api/robots/..%2Fx/workspace", "robot"}}) {
+    const HttpReply bad = get(target);
+    EXPECT_EQ(bad.status, 400u) << target << " " << bad.body;
+    EXPECT_EQ(body(bad).value("field", ""), param) << target << " " << bad.body;
+  }
 }
