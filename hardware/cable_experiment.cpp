@@ -140,7 +140,6 @@ PreparedCableRuns prepare_cable_runs(const json& c, const std::string& config_di
   json_check_keys(c, P,
              {"name", "title", "description", "notes", "robot", "plants", "plant_overrides", "sensors",
               "actuator_delay_samples", "controller", "variants", "scenario", "report"});
-  if (opts.make_rig) json_error(P + ".robot", "the cable robot has no hardware rig yet (flexlab-rig emulates the L-shape)");
   PreparedCableRuns out;
   const std::string robot_file = json_string(c, "robot", P);
   std::shared_ptr<CableRobot> robot;
@@ -212,6 +211,11 @@ PreparedCableRuns prepare_cable_runs(const json& c, const std::string& config_di
   if (!t0.feasible) json_error(P + ".scenario.trajectory.start", "the cables cannot be kept taut there");
   const Eigen::VectorXd x0 = cable_rest_state(*robot, pose0, t0.T);
 
+  // Not yet on a rig: through flexlab-rig the θ loop diverged within seconds (docs/cable_robot.md).
+  if (opts.make_rig) {
+    json_error(P + ".robot", "the cable robot does not run on a rig yet: through the rig protocol its LQR diverged "
+                             "(docs/cable_robot.md, \"Not done yet\")");
+  }
   // Every controller is designed before anything runs.
   for (std::size_t vi = 0; vi < variants.size(); ++vi) {
     const CableVariant& v = variants[vi];
@@ -270,8 +274,11 @@ json cable_tracking_report(const ExperimentRun& run) {
   const Recorder& rec = run.loop->recorder();
   json out;
   const char* axes[3] = {"x", "y", "theta"};
+  // The true pose where the rig knows it (simulation); on a real rig the controller's estimate.
+  const bool truth = rec.has_column("true.x");
+  out["pose_source"] = truth ? "true" : "estimate";
   for (int a = 0; a < 3; ++a) {
-    const Eigen::VectorXd p = rec.column(std::string("true.") + axes[a]);
+    const Eigen::VectorXd p = rec.column((truth ? std::string("true.") : std::string("ctrl.p_hat.")) + axes[a]);
     const Eigen::VectorXd r = rec.column("ref." + std::to_string(a));
     if (p.size() == 0) continue;
     const Eigen::VectorXd e = p - r;

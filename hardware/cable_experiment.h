@@ -62,7 +62,8 @@ PreparedCableRuns prepare_cable_runs(const nlohmann::json& config, const std::st
                                      const RunOptions& options);
 
 /// Tracking figures of one finished run: per axis (x, y, θ) the RMS and max |error|
-/// of the true pose against the reference [m, rad]; the commanded tensions' min and
+/// of the true pose (on a real rig: the controller's estimate; "pose_source") against
+/// the reference [m, rad]; the commanded tensions' min and
 /// max [N]; infeasible periods; the peak applied motor torque [N·m].
 nlohmann::json cable_tracking_report(const ExperimentRun& run);
 

@@ -403,6 +403,18 @@ std::shared_ptr<Plant> build_plant(const Built& b, const LinearModel& lm, const 
 
 }  // namespace
 
+std::shared_ptr<Rig> checked_hardware_rig(std::shared_ptr<Rig> hw, const SimRig& twin) {
+  if (!hw || hw->measurement_labels() != twin.measurement_labels() || hw->num_actuators() != twin.num_actuators()) {
+    std::string have, want;
+    if (hw) for (const auto& l : hw->measurement_labels()) have += (have.empty() ? "" : ", ") + l;
+    for (const auto& l : twin.measurement_labels()) want += (want.empty() ? "" : ", ") + l;
+    throw std::invalid_argument("rig: measures [" + have + "] with " + std::to_string(hw ? hw->num_actuators() : 0) +
+                                " actuator(s), but " + P + ".sensors are [" + want + "] with " +
+                                std::to_string(twin.num_actuators()));
+  }
+  return hw;
+}
+
 std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std::string& config_dir,
                                                        const RunOptions& opts) {
   auto pe = std::make_shared<PreparedExperiment>();
@@ -482,19 +494,7 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
 
     LoopSetup setup;
     setup.rig = rig;
-    if (opts.make_rig) {
-      std::shared_ptr<Rig> hw = opts.make_rig(*rig, v.Ts);
-      if (!hw || hw->measurement_labels() != rig->measurement_labels() ||
-          hw->num_actuators() != rig->num_actuators()) {
-        std::string have, want;
-        if (hw) for (const auto& l : hw->measurement_labels()) have += (have.empty() ? "" : ", ") + l;
-        for (const auto& l : rig->measurement_labels()) want += (want.empty() ? "" : ", ") + l;
-        throw std::invalid_argument("rig: measures [" + have + "] with " +
-                                    std::to_string(hw ? hw->num_actuators() : 0) + " actuator(s), but " + P +
-                                    ".sensors are [" + want + "] with " + std::to_string(rig->num_actuators()));
-      }
-      setup.rig = hw;
-    }
+    if (opts.make_rig) setup.rig = checked_hardware_rig(opts.make_rig(*rig, v.Ts), *rig);
     setup.controller = pl.controller;
     setup.scenario = b.scenario;
     setup.scenario.Ts = v.Ts;

@@ -89,6 +89,10 @@ struct RunOptions {
   std::function<std::shared_ptr<Rig>(const SimRig& twin, double Ts)> make_rig{};
 };
 
+/// The rig make_rig returned, checked against its twin: the same measurement labels
+/// in order and as many actuators (std::invalid_argument "rig: measures […] …" otherwise).
+std::shared_ptr<Rig> checked_hardware_rig(std::shared_ptr<Rig> hw, const SimRig& twin);
+
 /// Validates the whole config (std::invalid_argument naming the field,
 /// "experiment.observer.measurement_noise: …"), designs every controller and builds
 /// every Loop: what can be refused is refused here, before any time is spent.

@@ -107,6 +107,17 @@ void validate(const RigFaults& f, int sensors) {
   }
 }
 
+// The cable robot's state labels (model/cable_robot_plant.h): x, y [m], θ, φ_i [rad],
+// their rates, "d" + a label for the rate of a motor angle.
+std::string cable_measurement_unit(const std::string& label) {
+  if (label == "x" || label == "y") return "m";
+  if (label == "vx" || label == "vy") return "m/s";
+  if (label == "theta" || label.rfind("phi", 0) == 0) return "rad";
+  if (label == "omega" || label.rfind("dphi", 0) == 0) return "rad/s";
+  if (label.rfind("ddphi", 0) == 0) return "rad/s2";
+  return "SI";
+}
+
 std::string measurement_unit(const std::string& label, const std::vector<std::string>& joints) {
   auto is_joint = [&](const std::string& b) {
     return std::find(joints.begin(), joints.end(), b) != joints.end();
@@ -141,15 +152,17 @@ RigEmulator::RigEmulator(RigEmulatorConfig config) : config_(std::move(config)) 
   }
 
   std::vector<std::string> joints;
-  for (const MechanismJoint& j : run.mechanism->joints) joints.push_back(j.name);
+  if (run.mechanism) {
+    for (const MechanismJoint& j : run.mechanism->joints) joints.push_back(j.name);
+  }
   const auto [q_min, q_max] = position_limits(config_.experiment);
-  description_.mechanism = rigproto::Mechanism::kLShape;
+  description_.mechanism = run.cable_robot ? rigproto::Mechanism::kFeriba3 : rigproto::Mechanism::kLShape;
   description_.period_ns = static_cast<std::uint32_t>(period_ns);
   description_.watchdog_periods = 20;
   for (const std::string& label : rig_->measurement_labels()) {
     const bool q = label == "q";
-    description_.sensors.push_back({label, measurement_unit(label, joints), q ? q_min : -kInf,
-                                    q ? q_max : kInf});
+    description_.sensors.push_back({label, run.cable_robot ? cable_measurement_unit(label) : measurement_unit(label, joints),
+                                    q ? q_min : -kInf, q ? q_max : kInf});
   }
   const int na = rig_->num_actuators();
   torque_limit_ = Eigen::VectorXd::Constant(na, kInf);
