@@ -137,8 +137,20 @@ void CableTrackingController::reset(double t0) {
   pose_prev_ = pose_;
   x_hat_.setZero(6);
   x_hat_.head(3) = pose_;
+  x_next_ = x_hat_;
   tau_.setZero();
   if (kf_) kf_->reset(t0, x_hat_);
+}
+
+void CableTrackingController::take_over(double t, const Eigen::VectorXd& u_prev, const Eigen::VectorXd& x_hat_prev) {
+  reset(t);
+  if (x_hat_prev.size() != 6 || !x_hat_prev.allFinite()) return;
+  x_hat_ = x_next_ = x_hat_prev;
+  pose_ = x_hat_prev.head<3>();
+  pose_prev_ = pose_ - p_.Ts * x_hat_prev.tail<3>();  // where the last period was
+  have_prev_ = true;
+  if (kf_) kf_->reset(t, x_hat_);
+  if (u_prev.size() == tau_.size()) tau_ = u_prev;
 }
 
 const Eigen::VectorXd& CableTrackingController::update(double t, const Eigen::VectorXd& y,
@@ -213,9 +225,16 @@ const Eigen::VectorXd& CableTrackingController::update(double t, const Eigen::Ve
   }
   S_ = structure_matrix(p_.robot, pose_for_S);
   cable_tensions(S_, F_, p_.limits, p_.method, ct_);
-  tau_ = p_.robot.pulley_radius * ct_.T;
-  F_made_.noalias() = S_ * ct_.T;
-  if (kf_) kf_->update(t, meas_, F_made_);
+  T_sent_ = ct_.T.cwiseMax(p_.limits.t_min).cwiseMin(p_.limits.t_max);  // differs only when infeasible
+  tau_ = p_.robot.pulley_radius * T_sent_;
+  F_made_.noalias() = S_ * T_sent_;
+  if (kf_) {
+    kf_->update(t, meas_, F_made_);
+    x_next_ = kf_->estimate();
+  } else {
+    x_next_ = x_hat_;
+    x_next_.head(3) += p_.Ts * x_hat_.tail(3);
+  }
   return tau_;
 }
 

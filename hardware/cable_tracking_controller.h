@@ -12,12 +12,13 @@
 //            tensions made; "difference": p and its backward difference)
 //   F      = M a_ref − K (x̂ − [p_ref; v_ref])              (M = diag(m, m, I), K 3 × 6)
 //   T      = CTC(S(p̂), F)                                  (control/cable_tension.h)
-//   τ_i    = r_p T_i                                       [N·m]
+//   τ_i    = r_p clamp(T_i, t_min, t_max)                  [N·m]
 // Open loop (feedback = false): F = M a_ref and S at the reference pose — the
 // feed-forward alone, the thesis's comparison.
-// An infeasible wrench is not hidden: the tensions of least violation are sent (the
-// rig's torque limit may still clip them) and the period is flagged (ctrl.feasible = 0,
-// ctrl.margin < 0). When the lengths fit no pose (a slack cable, spooled longer than
+// An infeasible wrench is not hidden: the period is flagged (ctrl.feasible = 0,
+// ctrl.margin < 0, ctrl.T* the tension calculation's least violation) and the tensions
+// sent are those clamped to [t_min, t_max] — a cable cannot push, nor be pulled beyond
+// its drive — so the estimator is driven by the wrench S T_sent they really make. When the lengths fit no pose (a slack cable, spooled longer than
 // the pose makes it: a pull stronger than the tensions), the pose comes from the other
 // cables, leaving out the one that fits best (ctrl.slack_cable, 1-based); when none
 // does, CableKinematicsError ends the run with its message.
@@ -72,8 +73,12 @@ class CableTrackingController final : public Controller {
   std::string name() const override { return p_.feedback ? "cable_lqr" : "cable_feedforward"; }
   int num_actuators() const override { return p_.robot.num_cables(); }
   void reset(double t0) override;
+  /// Continues the estimate of the controller it replaces (x_hat_prev = [p̂; v̂], 6
+  /// entries; otherwise as reset, the estimate then starting at the next measured pose).
+  void take_over(double t, const Eigen::VectorXd& u_prev, const Eigen::VectorXd& x_hat_prev) override;
   const Eigen::VectorXd& update(double t, const Eigen::VectorXd& y, const Eigen::VectorXd& r) override;
-  const Eigen::VectorXd& state_estimate() const override { return x_hat_; }
+  /// [p̂; v̂] predicted for the next period.
+  const Eigen::VectorXd& state_estimate() const override { return x_next_; }
   std::vector<std::string> signal_labels() const override;
   const Eigen::VectorXd& signals() const override;
   const CableTrackingParams& params() const { return p_; }
@@ -83,7 +88,7 @@ class CableTrackingController final : public Controller {
   std::unique_ptr<DiscreteKalmanFilter> kf_;
   Eigen::Vector3d pose_, pose_prev_;
   bool have_prev_ = false;
-  Eigen::VectorXd phi_, x_hat_, err_, F_, F_made_, tau_, meas_;
+  Eigen::VectorXd phi_, x_hat_, x_next_, err_, F_, F_made_, T_sent_, tau_, meas_;
   mutable Eigen::VectorXd sig_;  // signals(): refreshed by the call
   Eigen::MatrixXd S_;
   CableTensions ct_;

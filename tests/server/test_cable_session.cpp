@@ -112,3 +112,24 @@ TEST(CableSession, PullsPatchesAndRefusals) {
   run(s, R"({"cmd":"release"})");
   EXPECT_EQ(s.status()["state"], "running") << s.status()["error"];
 }
+
+TEST(CableSession, SwitchingControllersLiveKeepsTheDiscOnItsPath) {
+  // A new controller takes over the old one's estimate (pose and velocity): weights,
+  // the tension method and back, each followed by a second of tracking.
+  LiveSession s("c3", cable_preset(), options(4.0));
+  wait_until(s, "t", 3.0);
+  double t = 3.0;
+  for (const char* patch : {R"({"Q":[2.5e6,2.5e6,1800,1600,1600,3]})", R"({"L":[2,2,2]})",
+                            R"({"tension":{"method":"minimum_norm"}})", R"({"tension":{"method":"max_margin"}})",
+                            R"({"tension":{"method":"closed_form"}})"}) {
+    run(s, std::string(R"({"cmd":"set_controller","patch":)") + patch + "}");
+    t += 1.0;
+    wait_until(s, "t", t);
+    ASSERT_EQ(s.status()["state"], "running") << patch << ": " << s.status()["error"];
+    const auto row = latest_row(s);
+    const double e = std::hypot(row[column(s, "true.x")] - row[column(s, "ref.0")],
+                                row[column(s, "true.y")] - row[column(s, "ref.1")]);
+    EXPECT_LT(e, 1e-3) << patch;
+    EXPECT_LT(std::abs(row[column(s, "true.theta")] - row[column(s, "ref.2")]), 0.02) << patch;
+  }
+}
