@@ -57,6 +57,7 @@ const browser = await chromium.launch({
          "--disable-component-update", "--disable-sync", "--use-gl=swiftshader", "--enable-unsafe-swiftshader"],
 });
 const problems = [];
+const serverIssues = [];  // what the server did against its contract: reported, and the test fails at its end
 let failed = false;
 let pageRef = null;
 try {
@@ -73,6 +74,7 @@ try {
       await new Promise((r) => setTimeout(r, 100));
     }
   };
+  const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
   await until(() => window.__flexlab.frames > 30 && window.__flexlab.status?.state === "running");
   const d1 = await page.evaluate(() => ({ ...window.__flexlab, layout: null }));
@@ -309,7 +311,198 @@ try {
   await page.screenshot({ path: `${outDir}/dashboard.png` });
   console.log(`dashboard: ${d1.frames} frames, ${d1.rows} rows, screenshot ${outDir}/dashboard.png`);
   await watcher.close();
+
+  // The preset menu moves the session to the cable robot (layout.system "cable_robot"):
+  // the page swaps the mechanism's view, charts and controls for the cable robot's.
+  await page.click("#pause");  // paused before the watcher: a new run's frames carry a state only while running
+  await until(() => window.__flexlab.status?.state === "running");
+  const feriba = await page.evaluate(() => window.__flexlab.presets.find((p) => p.name === "live_feriba3"));
+  assert.ok(feriba && feriba.runs.length, `GET /api/experiments lists live_feriba3: ${JSON.stringify(feriba)}`);
+  await page.selectOption("#preset", JSON.stringify(["live_feriba3", feriba.runs[0]]));
+  await until(() => window.__flexlab.system === "cable_robot" && window.__flexlab.layout?.preset === "live_feriba3" &&
+    window.__flexlab.cable?.drawn > 5 && window.__flexlab.cableCharts.length === 3);
+  assert.deepEqual(await page.evaluate(() => ["chart-q", "chart-cable-tension", "plant", "cable-legend"].map((id) =>
+    document.getElementById(id).offsetParent !== null)), [false, true, false, true], "the preset switched the page to the cable robot");
   await page.close();  // its drawing would load the CPU the rig's loops need
+
+  // ---- The cable robot (thesis ch. 7): a page opened on the preset live_feriba3 ----
+  // Its cables coloured by the commanded tension, the disc where the newest row says,
+  // tensions that change along the path within their limits, a drag that pulls the disc
+  // off its path, a live LQR weight, a refused weight beside its field.
+  const cableStart = Date.now();
+  const cp = await browser.newPage({ viewport: { width: 1400, height: 900 } });
+  pageRef = cp;
+  cp.on("console", (m) => { if (m.type() === "error") problems.push(`cable page console: ${m.text()}`); });
+  cp.on("pageerror", (e) => problems.push(`cable page: ${e.message}`));
+  await cp.goto(`http://127.0.0.1:${port}/?preset=live_feriba3`);
+  const onC = (fn, arg, timeout = 15000) => until(fn, arg, timeout, cp);
+  // Past the 2 s move out: the disc on the circle.
+  await onC(() => window.__flexlab.system === "cable_robot" && window.__flexlab.status?.state === "running" &&
+    window.__flexlab.cable?.drawn > 20 && window.__flexlab.t > 3, null, 30000);
+  const cl = await cp.evaluate(() => window.__flexlab.layout);
+  assert.equal(cl.system, "cable_robot");
+  assert.equal(cl.mechanism, "feriba3");
+  assert.equal(cl.scene, undefined, "a cable layout has no scene");
+  assert.equal(cl.cable.pulleys.length, 4);
+  assert.ok(cl.cable.path.length > 100, `the reference path: ${cl.cable.path.length} points`);
+  assert.deepEqual(cl.state_labels.slice(0, 3), ["x", "y", "theta"]);
+  for (const c of ["true.x", "ref.0", "ctrl.T1", "ctrl.T4", "ctrl.feasible", "tau.3"]) assert.ok(cl.columns.includes(c), `column ${c}`);
+  const { tension_min: tmin, tension_max: tmax, radius: rr, pulley_radius: rp } = cl.cable;
+  // The mechanism's controls are hidden, the cable robot's note, legend and charts shown.
+  const visible = await cp.evaluate(() => Object.fromEntries(["plant", "load-modes", "exaggeration", "node", "ref", "u-pick", "chart-q",
+    "cable-note", "cable-legend", "chart-cable-error", "chart-cable-tension", "chart-cable-tau"].map((id) =>
+    [id, document.getElementById(id).offsetParent !== null])));
+  assert.deepEqual(visible, { plant: false, "load-modes": false, exaggeration: false, node: false, ref: false, "u-pick": false, "chart-q": false,
+    "cable-note": true, "cable-legend": true, "chart-cable-error": true, "chart-cable-tension": true, "chart-cable-tau": true });
+  assert.equal(await cp.evaluate(() => document.querySelector(".analysis").offsetParent), null, "no Bode analysis");
+  assert.deepEqual(await cp.evaluate(() => [...document.querySelectorAll("#controller > select option")].map((o) => o.value)),
+    ["cable_lqr", "cable_feedforward"]);
+
+  // Drawn: 4 cables; the disc at the newest row's true pose; each cable tangent to rim and pulley.
+  const k1 = await cp.evaluate(() => window.__flexlab.cable);
+  assert.equal(k1.cables, 4);
+  assert.ok(Math.hypot(k1.disc[0] - k1.row.pose[0], k1.disc[1] - k1.row.pose[1]) < 1e-3,
+    `the disc at the newest row's true.x, true.y: ${k1.disc} vs ${k1.row.pose}`);
+  for (let i = 0; i < 4; i++) {
+    const [ax, ay] = k1.rimPoints[i], [bx, by] = k1.pulleyPoints[i], [cx, cy] = cl.cable.pulleys[i], [px, py] = k1.disc;
+    const ux = bx - ax, uy = by - ay, L = Math.hypot(ux, uy);
+    assert.ok(Math.abs(Math.hypot(ax - px, ay - py) - rr) < 1e-9 && Math.abs(Math.hypot(bx - cx, by - cy) - rp) < 1e-9,
+      `cable ${i + 1} leaves the rim and the pulley on their circles`);
+    assert.ok(Math.abs((ux * (ax - px) + uy * (ay - py)) / L) < 1e-9 && Math.abs((ux * (bx - cx) + uy * (by - cy)) / L) < 1e-9,
+      `cable ${i + 1} is tangent to both`);
+    const moment = (ax - px) * uy - (ay - py) * ux;  // (a − p) × u: the sign of its moment arm
+    assert.ok(Math.sign(moment) === cl.cable.rim_side[i], `cable ${i + 1} on its rim side ${cl.cable.rim_side[i]}`);
+  }
+  assert.ok((await drawnFraction(cp)) > 0.05, "the cable view is drawn");
+
+  // The tensions change along the path, stay within [T_min, T_max], and the legend shows them.
+  const t1 = await cp.evaluate(() => window.__flexlab.t);
+  await onC((t) => window.__flexlab.t > t + 1, t1, 10000);
+  const k2 = await cp.evaluate(() => window.__flexlab.cable);
+  const change = Math.max(...k2.tensions.map((T, i) => Math.abs(T - k1.tensions[i])));
+  assert.ok(change > 1e-3, `tensions change along the path: ${k1.tensions} → ${k2.tensions}`);
+  const series = await cp.evaluate(() => window.__flexlab.cableSeries(1));
+  const all = series.slice(1).flat();
+  assert.ok(all.length > 4 * 2000 && all.every((T) => T >= tmin - 1e-9 && T <= tmax + 1e-9),
+    `${all.length} tensions within [${tmin}, ${tmax}] N: ${Math.min(...all)} … ${Math.max(...all)}`);
+  const legend = await cp.evaluate(() => [...document.querySelectorAll("#tension-values em")].map((e) => e.textContent));
+  assert.equal(legend.length, 4);
+  assert.match(await cp.textContent("#tension-min"), new RegExp(`${tmin} N`));
+  assert.match(await cp.textContent("#tension-max"), new RegExp(`${tmax} N`));
+
+  // Colours by tension: paused, every cable's pixels are its colour, and the most tensioned
+  // cable's hue lies further along the scale (blue 230° → red 0°) than the least tensioned's.
+  const hue = ([r, g, b]) => {
+    const mx = Math.max(r, g, b), mn = Math.min(r, g, b), d = mx - mn;
+    if (d === 0) return 0;
+    const h = mx === r ? ((g - b) / d) % 6 : mx === g ? (b - r) / d + 2 : (r - g) / d + 4;
+    return (60 * h + 360) % 360;
+  };
+  const hex = (s) => [1, 3, 5].map((k) => parseInt(s.slice(k, k + 2), 16));
+  await cp.click("#pause");
+  await onC(() => window.__flexlab.status?.state === "paused");
+  await sleep(400);  // the last frame drawn
+  const k3 = await cp.evaluate(() => window.__flexlab.cable);
+  const where = await cp.evaluate(() => window.__flexlab.cableOnScreen());
+  const seen = await cp.evaluate((pts) => {
+    const c = document.getElementById("view"), r = c.getBoundingClientRect(), tmp = document.createElement("canvas");
+    tmp.width = c.width; tmp.height = c.height;
+    const g = tmp.getContext("2d");
+    g.drawImage(c, 0, 0);
+    const sx = c.width / r.width, sy = c.height / r.height;
+    return pts.map(({ x, y }) => Array.from(g.getImageData(Math.round((x - r.left) * sx) - 1, Math.round((y - r.top) * sy) - 1, 3, 3).data));
+  }, where.cables);
+  const pixelOf = seen.map((d, i) => {  // of the 3 × 3 pixels about the cable's midpoint, the one nearest its colour
+    const want = hex(k3.colours[i]);
+    let best = null, bestD = Infinity;
+    for (let p = 0; p < d.length; p += 4) {
+      const px = [d[p], d[p + 1], d[p + 2]], dd = px.reduce((s, v, j) => s + Math.abs(v - want[j]), 0);
+      if (dd < bestD) { best = px; bestD = dd; }
+    }
+    assert.ok(bestD < 40, `cable ${i + 1} drawn in its colour ${k3.colours[i]} (T = ${k3.tensions[i]} N): pixels ${JSON.stringify(d)}`);
+    return best;
+  });
+  const order = k3.tensions.map((T, i) => [T, i]).sort((a, b) => a[0] - b[0]);
+  const [lo, hi] = [order[0][1], order[3][1]];
+  assert.ok(k3.tensions[hi] - k3.tensions[lo] > 0.02, `tensions differ: ${k3.tensions}`);
+  assert.ok(hue(pixelOf[hi]) < hue(pixelOf[lo]) - 2, `colour by tension: cable ${hi + 1} (${k3.tensions[hi].toFixed(3)} N) hue ` +
+    `${hue(pixelOf[hi]).toFixed(1)}°, cable ${lo + 1} (${k3.tensions[lo].toFixed(3)} N) hue ${hue(pixelOf[lo]).toFixed(1)}°`);
+  await cp.click("#pause");
+  await onC(() => window.__flexlab.status?.state === "running");
+
+  // A drag on the disc: a spring pull (node 1, target in the robot's plane) that moves it off its path.
+  const maxError = (n) => cp.evaluate((n) => {
+    const [, ex, ey] = window.__flexlab.cableSeries(0);
+    let m = 0;
+    for (let i = Math.max(0, ex.length - n); i < ex.length; i++) m = Math.max(m, Math.hypot(ex[i], ey[i]));
+    return m;  // [mm]
+  }, n);
+  await sleep(600);
+  const e0 = await maxError(500);
+  const [disc, grabbed] = await cp.evaluate(() => [window.__flexlab.cableOnScreen().disc, window.__flexlab.cable.disc]);
+  await cp.mouse.move(disc.x, disc.y);
+  await cp.mouse.down();
+  for (let i = 1; i <= 8; i++) {
+    await cp.mouse.move(disc.x + 8 * i, disc.y);
+    await sleep(60);
+  }
+  await onC(() => window.__flexlab.cable.liveForce > 0.5, null, 5000);
+  await sleep(500);
+  const pulled = await cp.evaluate(() => ({ force: window.__flexlab.cable.force, target: window.__flexlab.springTarget,
+    wanted: window.__flexlab.springWanted, disc: window.__flexlab.cable.disc, k: Number(document.getElementById("stiffness").value) }));
+  const e1 = await maxError(300);
+  await cp.screenshot({ path: `${outDir}/dashboard-cable.png` });
+  await cp.mouse.up();
+  await onC(() => window.__flexlab.cable.liveForce === 0, null, 5000);
+  // The mouse went 64 px right of the grab (+x in the robot's plane); the spring's target lies that
+  // way within 2 N / k of the disc (the page's limit), the force along target − disc (the disc goes
+  // on along its path meanwhile).
+  const [dx, dy] = [pulled.target[0] - pulled.disc[0], pulled.target[1] - pulled.disc[1]];
+  const cosine = (pulled.force[0] * dx + pulled.force[1] * dy) / (Math.hypot(...pulled.force) * Math.hypot(dx, dy));
+  const pull = Math.hypot(...pulled.force);
+  assert.ok(pulled.wanted[0] - grabbed[0] > 0.05 && Math.abs(pulled.wanted[1] - grabbed[1]) < 0.02 &&
+    Math.hypot(dx, dy) <= 2 / pulled.k + 1e-9 && cosine > 0.9 && pull > 0.5 && pull < 2.6,
+    `a spring towards the mouse, right of the grab (${grabbed.slice(0, 2)}): ${JSON.stringify(pulled)}, |F| ${pull} N, cos ${cosine}`);
+  assert.ok(e1 > 0.5 && e1 > 5 * e0, `the pull moves the disc off its path: error ${e0.toFixed(3)} mm → ${e1.toFixed(3)} mm`);
+  const st = await cp.evaluate(() => window.__flexlab.status.state);
+  assert.equal(st, "running", "the run goes on after the pull");
+
+  // The LQR's weights live: Q on x 10× smaller, acknowledged and in force; a negative θ weight
+  // refused beside its field; the tension method changed from its menu.
+  await cp.fill('#controller input[data-path="Q.0"]', "250000");
+  await cp.click("#controller button.apply");
+  await onC(() => document.querySelector("#controller .reply").textContent.includes("running") &&
+    window.__flexlab.status?.controller?.Q?.[0] === 250000);
+  await cp.fill('#controller input[data-path="Q.2"]', "-1");
+  await cp.click("#controller button.apply");
+  await onC(() => /must be/.test(document.querySelector('#controller input[data-path="Q.2"]').parentElement.querySelector(".reply").textContent));
+  const refusal = await cp.evaluate(() => document.querySelector('#controller input[data-path="Q.2"]').parentElement.querySelector(".reply").textContent);
+  await cp.fill('#controller input[data-path="Q.2"]', "1800");
+  await cp.selectOption('#controller select[data-path="tension.method"]', "max_margin");
+  await onC(() => window.__flexlab.status?.controller?.tension?.method === "max_margin" && window.__flexlab.status.controller.Q[0] === 250000);
+  // The run goes on under the new controller (2 s of session time); if it faults, that is the
+  // server's (reported at the end, after the rig part) and a reset starts it again with this spec.
+  const tSwitch = await cp.evaluate(() => window.__flexlab.t);
+  await onC((t) => window.__flexlab.status?.state === "faulted" || window.__flexlab.t > t + 2, tSwitch, 30000);
+  const afterSwitch = await cp.evaluate(() => window.__flexlab.status);
+  if (afterSwitch.state === "faulted") {
+    serverIssues.push(`cable robot: the run faulted within 2 s of a live set_controller (Q[0] 2.5e5, then tension max_margin): ${afterSwitch.error}`);
+    console.error(`dashboard: SERVER: ${serverIssues.at(-1)}; reset`);
+    const epoch = afterSwitch.epoch;
+    await cp.click("#reset");
+    await onC((e) => window.__flexlab.status?.epoch > e && window.__flexlab.status.state === "running" && window.__flexlab.layout?.epoch > e &&
+      window.__flexlab.t > 1, epoch, 30000);
+  }
+  const tMargin = await cp.evaluate(() => window.__flexlab.t);
+  await onC((t) => window.__flexlab.t > t + 0.5 || window.__flexlab.status?.state === "faulted", tMargin, 10000);
+  const k4 = await cp.evaluate(() => ({ ...window.__flexlab.cable, state: window.__flexlab.status.state, error: window.__flexlab.status.error }));
+  assert.equal(k4.state, "running", `under the max-margin tensions: ${k4.error}`);
+  assert.ok(k4.tensions.every((T) => T >= tmin + 0.1 && T <= tmax - 0.1), `max-margin tensions away from both limits: ${k4.tensions}`);
+  console.log(`dashboard: cable robot: ${k2.drawn} views drawn; tensions ${k1.tensions.map((T) => T.toFixed(3))} → ` +
+    `${k2.tensions.map((T) => T.toFixed(3))} N (max margin: ${k4.tensions.map((T) => T.toFixed(3))}); colours ${k3.colours.join(" ")}; ` +
+    `pull: error ${e0.toFixed(3)} → ${e1.toFixed(3)} mm at ${Math.hypot(...pulled.force).toFixed(2)} N; refused: "${refusal}"; ` +
+    `${((Date.now() - cableStart) / 1000).toFixed(1)} s; screenshot ${outDir}/dashboard-cable.png`);
+  await cp.close();
 
   // ---- A rig: flexlab-rig emulates one on a free UDP port, a second server drives it ----
   // Both real-time (SCHED_FIFO, as a rig's target and `flexlab serve --fifo` would run;
@@ -329,7 +522,6 @@ try {
     "--rig", rigUrl, "--token", token, "--stale-periods", "100", "--rig-watchdog-periods", "100"]), serving, "flexlab serve --rig");
   rigServer = rs.proc;
   const base = `http://127.0.0.1:${(await rs.match)[1]}`;
-  const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
   // Without the token (a rig's server needs it even on loopback) the page says so.
   const bare = await browser.newPage();
@@ -465,6 +657,7 @@ try {
     `${end.rig.lost} lost, ${end.rig.repeats} repeats; ${spurious} watchdog trips by themselves (${fifo ? "SCHED_FIFO" : "niced"}); ` +
     `jitter p99 ${(end.timing.jitter_p99_s * 1e6).toFixed(0)} µs; screenshot ${outDir}/dashboard-rig.png`);
   assert.deepEqual(problems, [], "no errors in the pages");
+  assert.deepEqual(serverIssues, [], "the server kept its contract");
 } catch (e) {
   failed = true;
   console.error("dashboard test failed:", e.message, problems);

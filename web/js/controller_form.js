@@ -4,6 +4,9 @@
 // server's answer next to the field it names ("spec.weights.q"). Each law starts
 // from a spec that designs for the live L-shape (full-state rig, 1 kHz); LQG is
 // the LQR on a Kalman filter of the session's sensors (an "estimator" in the spec).
+// A cable-robot session (layout.system "cable_robot") offers the cable laws instead:
+// the cable LQR (thesis ch. 7: weights Q on the pose and velocity errors, L on the
+// wrench, and the tension calculation's method) and the feed-forward alone.
 import { attachSlider } from "./slider.js";
 
 const DEFAULTS = {
@@ -18,12 +21,20 @@ const DEFAULTS = {
   hybrid: { type: "hybrid", theta_deg: 5, band: 0.05, rate_limit_deg: 60, estimator: { source: "encoder", cutoff: 20 },
             inner: { type: "lqr", discrete: true, weights: { u: 1e7, du: 1, q: 2e5, dq: 10 }, R: 1, torque_limit: 20 } },
   open_loop: { type: "open_loop", torque: "equilibrium" },
+  // The cable robot (thesis ch. 7, weights 7-16 as in config/experiments/fig7_3_circle.json).
+  cable_lqr: { type: "cable_lqr", Q: [2.5e6, 2.5e6, 1.8e3, 1.6e3, 1.6e3, 3], L: [1, 1, 1], discrete: true,
+               tension: { method: "closed_form" } },
+  cable_feedforward: { type: "cable_feedforward" },
 };
+// The laws each system offers (layout.system), and their names in the menu.
+const LAWS = { mechanism: ["lqr", "lqg", "pid", "mpc", "hybrid", "open_loop"], cable_robot: ["cable_lqr", "cable_feedforward"] };
+const NAMES = { hybrid: "compliant (hybrid force)", cable_lqr: "cable LQR (ch. 7)", cable_feedforward: "feed-forward only (open loop)" };
 
 // The fields shown per law: [path in the spec, label with unit, slider range]
 // (log: a weight, set by its decade).
 const log = (min, max) => ({ min, max, log: true });
 const lin = (min, max, step) => ({ min, max, step });
+const choice = (...choices) => ({ choices });
 const FIELDS = {
   lqr: [["weights.u", "Q on u (elastic) [1/m²]", log(1e3, 1e11)], ["weights.du", "Q on u̇", log(1e-3, 1e5)],
         ["weights.q", "Q on q [1/rad²]", log(10, 1e9)], ["weights.dq", "Q on q̇", log(1e-3, 1e5)],
@@ -46,6 +57,13 @@ const FIELDS = {
            ["inner.weights.q", "inner LQR: Q on q [1/rad²]", log(10, 1e9)], ["inner.R", "inner LQR: R", log(1e-4, 1e3)],
            ["inner.torque_limit", "torque limit [N·m]", lin(0.5, 40, 0.5)]],
   open_loop: [],
+  cable_lqr: [["Q.0", "Q on x [1/m²]", log(1e2, 1e9)], ["Q.1", "Q on y [1/m²]", log(1e2, 1e9)],
+              ["Q.2", "Q on θ [1/rad²]", log(1e-2, 1e7)], ["Q.3", "Q on ẋ [s²/m²]", log(1e-2, 1e7)],
+              ["Q.4", "Q on ẏ [s²/m²]", log(1e-2, 1e7)], ["Q.5", "Q on θ̇ [s²/rad²]", log(1e-3, 1e5)],
+              ["L.0", "L on Fx [1/N²]", log(1e-3, 1e3)], ["L.1", "L on Fy [1/N²]", log(1e-3, 1e3)],
+              ["L.2", "L on M [1/(N·m)²]", log(1e-3, 1e5)],
+              ["tension.method", "tension calculation", choice("closed_form", "minimum_norm", "max_margin")]],
+  cable_feedforward: [],
 };
 
 // Paths: "a.b.0"; a last key "*" means every entry of the array (shows the first).
@@ -74,13 +92,24 @@ export class ControllerForm {
     this.reply = root.querySelector(".reply");
     this.specs = structuredClone(DEFAULTS);
     this.sensors = [];
-    this.type.replaceChildren(...Object.keys(DEFAULTS).map((t) => new Option(t === "hybrid" ? "compliant (hybrid force)" : t, t)));
+    this.system = "";
+    this.setSystem("mechanism");
     this.type.addEventListener("change", () => { this.editing = true; this.render(); });
     // Being edited (typing, a slider, another law picked): the running controller's
     // status does not overwrite the form until it is applied.
     this.editing = false;
     this.fields.addEventListener("input", () => { this.editing = true; });
     root.querySelector("button.apply").addEventListener("click", () => this.apply());
+    this.render();
+  }
+
+  /** The session's system (layout.system): its laws in the menu, the first one shown. */
+  setSystem(system) {
+    const laws = LAWS[system] ?? LAWS.mechanism;
+    if (system === this.system) return;
+    this.system = system;
+    this.type.replaceChildren(...laws.map((t) => new Option(NAMES[t] ?? t, t)));
+    this.editing = false;
     this.render();
   }
 
@@ -97,6 +126,7 @@ export class ControllerForm {
   /** The running controller (from a status message): shown unless being edited. */
   show(spec) {
     if (!spec || !DEFAULTS[kind(spec)] || this.editing) return;
+    if (![...this.type.options].some((o) => o.value === kind(spec))) return;  // another system's law
     this.specs[kind(spec)] = structuredClone(spec);
     if (this.type.value !== kind(spec)) this.type.value = kind(spec);
     this.render();
@@ -116,11 +146,21 @@ export class ControllerForm {
     const t = this.type.value, spec = this.specs[t];
     this.fields.replaceChildren(...this.fieldsOf(t).map(([path, label, range]) => {
       const row = document.createElement("label");
+      const note = Object.assign(document.createElement("span"), { className: "reply" });
+      const text = (typeof label === "function" ? label(spec) : label) + " ";
+      if (range.choices) {  // a menu (the tension method): applied when changed
+        const select = document.createElement("select");
+        select.dataset.path = path;
+        select.append(...range.choices.map((c) => new Option(c.replace(/_/g, " "), c)));
+        select.value = String(get(spec, path) ?? range.choices[0]);
+        select.addEventListener("change", () => this.apply());
+        row.append(text, select, note);
+        return row;
+      }
       const input = Object.assign(document.createElement("input"), { type: "number", step: "any" });
       input.dataset.path = path;
       input.value = String(get(spec, path) ?? "");
-      const note = Object.assign(document.createElement("span"), { className: "reply" });
-      row.append((typeof label === "function" ? label(spec) : label) + " ", input, note);
+      row.append(text, input, note);
       attachSlider(input, { ...range, onRelease: () => this.apply() });
       return row;
     }));
@@ -136,6 +176,10 @@ export class ControllerForm {
       this.note(input).textContent = "";
       if (input.value !== "") set(spec, input.dataset.path, Number(input.value));
     }
+    for (const select of this.fields.querySelectorAll("select[data-path]")) {
+      this.note(select).textContent = "";
+      set(spec, select.dataset.path, select.value);
+    }
     this.reply.textContent = "…";
     this.reply.className = "reply";
     this.send({ cmd: "set_controller", spec }).then(() => {
@@ -146,9 +190,10 @@ export class ControllerForm {
     }).catch((e) => {
       // "spec.weights.q" → the field for "weights.q" (arrays: "spec.Q[1]" → "Q.1").
       const path = (e.field || "").replace(/^spec\.?/, "").replace(/\[(\d+)\]/g, ".$1");
-      const inputs = [...this.fields.querySelectorAll("input[type=number]")];
+      const inputs = [...this.fields.querySelectorAll("[data-path]")];
       const input = inputs.find((i) => i.dataset.path === path) ??
-        inputs.find((i) => i.dataset.path.endsWith(".*") && path.startsWith(i.dataset.path.slice(0, -2)));
+        inputs.find((i) => i.dataset.path.endsWith(".*") && path.startsWith(i.dataset.path.slice(0, -2))) ??
+        (path ? inputs.find((i) => i.dataset.path.startsWith(`${path}.`)) : undefined);  // "Q" (the whole array): its first field
       const target = input ? this.note(input) : this.reply;
       target.textContent = e.detail;
       target.className = "reply error";

@@ -4,8 +4,13 @@
 // (the URL `flexlab serve` prints) is the server's access token, passed on to
 // every REST call and WebSocket. On a server with a rig, the rig panel moves the
 // page to a hardware session; there the controls the server refuses are disabled.
+// The layout's "system" picks the view: the flexible mechanism (BeamView of
+// layout.scene) or the planar cable robot (CableView of layout.cable, thesis ch. 7),
+// each with its own charts and controls; ?preset=<name> starts the page's session
+// on that experiment (e.g. live_feriba3).
 import * as THREE from "/node_modules/three/build/three.module.js";
 import { BeamView } from "./beam_view.js";
+import { CABLE_COLOURS, CableView, PLANE_Y, tensionGradient, toRobot } from "./cable_view.js";
 import { LiveChart } from "./charts.js";
 import { ControllerForm } from "./controller_form.js";
 import { ModeAnimator } from "./modes.js";
@@ -49,9 +54,16 @@ debug.floor = floor;
 const grid = new THREE.GridHelper(1.6, 16, 0xbbbbbb, 0xdddddd);
 grid.position.y = FLOOR_Y + 1e-4;
 scene3.add(grid);
-let view = null;
+let view = null;        // the mechanism's BeamView (made with the first mechanism layout)
+let cableView = null;   // the cable robot's CableView (made with a cable layout)
+let cableKey = "";      // the layout.cable it was made of (JSON)
 
-// Orbit camera: drag on empty space turns, wheel zooms, about the mechanism's centre.
+// Orbit camera: drag on empty space turns, wheel zooms, about the mechanism's centre;
+// for the cable robot it looks down on the robot's (horizontal) plane.
+const ORBITS = {
+  mechanism: { az: 0.6, el: 0.35, r: 1.6, target: [0, 0.25, 0.25] },
+  cable_robot: { az: 0, el: 1.3, r: 1.05, target: [0, PLANE_Y, 0.03] },
+};
 const orbit = { az: 0.6, el: 0.35, r: 1.6, target: new THREE.Vector3(0, 0.25, 0.25) };
 let dirty3d = true;  // the 3D view needs a redraw
 function placeCamera() {
@@ -77,7 +89,11 @@ let hardware = false;     // the session drives the server's rig (layout.rig)
 let own = null;           // {id, key}: the session this page created (deleted when it moves to another)
 let poseSource = "";      // what the 3D view draws: "true", "estimate", "measured" or "none"
 const NOT_ON_RIG = "not on a real rig";
-const charts = (debug.charts = []);
+const charts = (debug.charts = []);            // the mechanism's charts
+const cableCharts = (debug.cableCharts = []);  // the cable robot's charts
+let system = "";  // what the page shows: "mechanism" or "cable_robot" (layout.system)
+const systemOf = (l) => l.system ?? "mechanism";
+const activeCharts = () => (system === "cable_robot" ? cableCharts : charts);
 const recording = (debug.recording = new Recording());
 const analysis = new Analysis($("bode-mag"), $("bode-phase"), $("poles"));
 
@@ -117,14 +133,57 @@ function setHardware(on) {
   }
   for (const el of $("force").querySelectorAll("input, button")) el.title = on ? NOT_ON_RIG : "";
   for (const el of $("plant").querySelectorAll("input, button")) el.title = on ? NOT_ON_RIG : "";
-  canvas.title = on ? `turn: drag; pulling a node: ${NOT_ON_RIG}` : "";
-  $("drag-hint").textContent = on ? `pulling a node: ${NOT_ON_RIG}` : "drag a node to pull it";
+  showDragHint();
+}
+function showDragHint() {
+  const what = system === "cable_robot" ? "the disc" : "a node";
+  canvas.title = hardware ? `turn: drag; pulling ${what}: ${NOT_ON_RIG}` : "";
+  $("drag-hint").textContent = hardware ? `pulling ${what}: ${NOT_ON_RIG}`
+    : system === "cable_robot" ? `drag the disc to pull it (at most ${CABLE_PULL_MAX} N)` : `drag ${what} to pull it`;
+}
+
+// The page shows one system: the other's controls, charts and view are hidden
+// (the cable robot has no scene, modes, Bode analysis or plant overrides: the
+// note #cable-note says why), and the camera moves to the system's default.
+let stiffnessEdited = false;
+$("stiffness").addEventListener("input", () => { stiffnessEdited = true; });
+function setSystem(sys) {
+  if (sys === system) return;
+  system = debug.system = sys;
+  const cable = sys === "cable_robot";
+  for (const el of document.querySelectorAll(".lshape-only")) el.hidden = cable;
+  for (const el of document.querySelectorAll(".cable-only")) el.hidden = !cable;
+  if (view) view.group.visible = !cable;
+  if (cableView) cableView.group.visible = cable;
+  const o = ORBITS[sys] ?? ORBITS.mechanism;
+  Object.assign(orbit, { az: o.az, el: o.el, r: o.r });
+  orbit.target.set(...o.target);
+  placeCamera();
+  // A spring on a 0.1 kg disc held by 0.5…3.5 N cables: softer than on the arm's tip.
+  if (!stiffnessEdited) $("stiffness").value = cable ? "20" : "200";
+  if ([...charts, ...cableCharts].some((c) => c.frozen)) {
+    [...charts, ...cableCharts].forEach((c) => c.freeze(false));
+    $("freeze").textContent = "freeze charts";
+  }
+  form?.setSystem(sys);
+  document.title = cable ? "FlexLab — live cable robot" : "FlexLab — live L-shape";
+  showDragHint();
+  dirty3d = true;
 }
 
 function onLayout(l) {
   layout = debug.layout = l;
   if (Boolean(l.rig) !== hardware) setHardware(Boolean(l.rig));
   rig.setSession(sessionId, hardware);
+  setSystem(systemOf(l));  // first: the system's chart containers must be shown before charts are made in them
+  if (system === "cable_robot") onCableLayout(l);
+  else onMechanismLayout(l);
+  form?.setSensors(l.columns.filter((c) => c.startsWith("y.")).map((c) => c.slice(2)));
+  showTorqueLimits();
+  if (recording.active) stopRecording("a new run began");
+}
+
+function onMechanismLayout(l) {
   if (!view) {
     view = new BeamView(scene3, l.scene);
     modes = new ModeAnimator(l.scene);
@@ -155,14 +214,142 @@ function onLayout(l) {
   charts[0].setSeries(0, `q${sourceOf(qc)} [deg]`, qc);
   charts[2].setSeries(0, `${$("u-pick").value}${sourceOf(uc)}`, uc);
   charts.forEach((c) => c.setLayout(l));
-  form?.setSensors(l.columns.filter((c) => c.startsWith("y.")).map((c) => c.slice(2)));
   charts[3].setTitle(charts[3].complete() ? "controller solve time (MPC QP)" : "solve time: none reported (LQR, PID)");
   charts[4].setTitle(charts[4].complete() ? "tip force: applied (tangential) and estimated"
     : "tip force applied (estimate: run the preset live_lshape_compliant)");
-  showTorqueLimits();
-  if (recording.active) stopRecording("a new run began");
   $("node").max = l.scene.nodes.length;
   if (l.scene.tip_node) $("node").value = l.scene.tip_node;
+}
+
+// ---- the cable robot (layout.system "cable_robot", layout.cable) ----
+let cc = null;  // the cable layout's column indices
+const CABLE_POSE = ["x", "y", "theta"];
+// A pose column: the true state (a simulated rig), else the controller's estimate.
+const poseColumn = (l, k) => [`true.${CABLE_POSE[k]}`, `ctrl.p_hat.${CABLE_POSE[k]}`].find((c) => l.columns.includes(c)) ?? `true.${CABLE_POSE[k]}`;
+// A tracking error e = pose − reference (ref.0 … ref.2 = x, y, θ), ×1000 on the chart: mm, mrad.
+const trackingError = (k) => (l) => {
+  const ip = l.columns.indexOf(poseColumn(l, k)), ir = l.columns.indexOf(`ref.${k}`);
+  return ip < 0 || ir < 0 ? null : (tel, o) => tel[o + ip] - tel[o + ir];
+};
+
+function onCableLayout(l) {
+  const c = l.cable, key = JSON.stringify(c);
+  if (!cableView || key !== cableKey) {
+    cableView?.dispose();
+    cableView = new CableView(scene3, c);
+    cableKey = key;
+    showTensionScale(c);
+  }
+  cableView.clearTrace();
+  traceT = -Infinity;
+  const m = c.pulleys.length, idx = (n) => l.columns.indexOf(n);
+  cc = {
+    pose: [0, 1, 2].map((k) => idx(poseColumn(l, k))), ref: [0, 1, 2].map((k) => idx(`ref.${k}`)),
+    T: Array.from({ length: m }, (_, i) => idx(`ctrl.T${i + 1}`)), feasible: idx("ctrl.feasible"), margin: idx("ctrl.margin"),
+    node: idx("live.node"), fx: idx("live.fx"), fy: idx("live.fy"), t: idx("t"),
+    poseSource: poseColumn(l, 0).startsWith("ctrl.") ? "estimate" : "true",
+  };
+  if (!cableCharts.length) {
+    const Ts = l.Ts;
+    cableCharts.push(new LiveChart($("chart-cable-error"), "tracking error (pose − reference)", [
+      { label: "x [mm]", derive: trackingError(0), scale: 1000, stroke: "#2060c0" },
+      { label: "y [mm]", derive: trackingError(1), scale: 1000, stroke: "#c04040" },
+      { label: "θ [mrad]", derive: trackingError(2), scale: 1000, stroke: "#208040" }], 10, Ts, "mm, mrad", 1e-3));
+    cableCharts.push(new LiveChart($("chart-cable-tension"), "cable tensions", Array.from({ length: m }, (_, i) => (
+      { label: `T${i + 1} [N]`, column: `ctrl.T${i + 1}`, stroke: CABLE_COLOURS[i % CABLE_COLOURS.length] })), 10, Ts, "N", 0.01));
+    cableCharts.push(new LiveChart($("chart-cable-tau"), "motor torques", Array.from({ length: m }, (_, i) => (
+      { label: `τ${i + 1} [N·m]`, column: `tau.${i}`, stroke: CABLE_COLOURS[i % CABLE_COLOURS.length] })), 10, Ts, "N·m", 1e-4));
+  }
+  cableCharts.forEach((ch) => ch.setLayout(l));
+  cableCharts[1].setLimits([c.tension_min, c.tension_max]);
+  cableCharts[1].setTitle(`commanded cable tensions (limits ${c.tension_min} and ${c.tension_max} N, dashed)`);
+  cableCharts[0].setTitle(cableCharts[0].complete() ? `tracking error (${poseColumn(l, 0).startsWith("true.") ? "true" : "estimated"} pose − reference)`
+    : "tracking error: no reference pose in this run");
+}
+
+// The tension scale's legend: the gradient and its ends, T_min and T_max [N].
+function showTensionScale(c) {
+  $("tension-bar").style.background = tensionGradient();
+  $("tension-min").textContent = `T_min ${c.tension_min} N`;
+  $("tension-max").textContent = `T_max ${c.tension_max} N`;
+  $("tension-values").replaceChildren(...c.pulleys.map((_, i) => {
+    const s = Object.assign(document.createElement("span"), { className: "tension" });
+    s.append(Object.assign(document.createElement("b"), { textContent: `${i + 1}` }), document.createElement("i"), document.createElement("em"));
+    s.firstChild.style.color = CABLE_COLOURS[i % CABLE_COLOURS.length];
+    return s;
+  }));
+}
+function showTensions(v) {
+  const spans = $("tension-values").children;
+  for (let i = 0; i < spans.length; i++) {
+    const T = v.tensions[i];
+    spans[i].children[1].style.background = v.colours[i];
+    spans[i].children[2].textContent = Number.isFinite(T) ? `${T.toFixed(2)} N` : "—";
+    spans[i].classList.toggle("at-limit", v.atLimit[i] === "max");
+    spans[i].classList.toggle("at-min", v.atLimit[i] === "min");
+  }
+  const which = (kind) => v.atLimit.map((a, i) => (a === kind ? i + 1 : 0)).filter(Boolean);
+  const high = which("max"), low = which("min");
+  const margin = Number.isFinite(v.margin) ? `margin ${(Math.abs(v.margin) < 5e-3 ? 0 : v.margin).toFixed(2)} N` : "";
+  $("tension-state").textContent = !v.feasible ? `INFEASIBLE wrench (margin ${v.margin.toFixed(2)} N): the tensions of least violation`
+    : [high.length ? `cable ${high.join(", ")} at T_max or beyond` : "", low.length ? `cable ${low.join(", ")} at T_min` : "", margin]
+      .filter(Boolean).join(" · ");
+  $("tension-state").className = !v.feasible || high.length ? "error" : "";
+}
+
+let traceT = -Infinity;  // t [s] of the trace's last point
+const TRACE_DT = 0.005;
+function onCableFrame(f, l, x) {
+  if (!cableView || !cc) return;
+  const tel = f.telemetry, C = f.cols;
+  // The trace: a point per 5 ms of the rows' pose.
+  if (cc.pose[0] >= 0) {
+    for (let r = 0; r < f.rows; r++) {
+      const o = r * C, t = tel[o + cc.t];
+      if (t < traceT) traceT = -Infinity;  // a new run's rows
+      if (t - traceT >= TRACE_DT - 1e-9) {
+        cableView.pushTrace(tel[o + cc.pose[0]], tel[o + cc.pose[1]]);
+        traceT = t;
+      }
+    }
+  }
+  const v = (debug.cable ??= { drawn: 0 });
+  if (f.rows) {
+    const o = (f.rows - 1) * C, at = (i) => (i >= 0 ? tel[o + i] : NaN);
+    v.tensions = cc.T.map(at);
+    v.feasible = cc.feasible < 0 || at(cc.feasible) !== 0;
+    v.margin = at(cc.margin);
+    v.ref = cc.ref.map(at);
+    v.row = { t: at(cc.t), pose: cc.pose.map(at), ref: v.ref };
+    const fx = at(cc.fx), fy = at(cc.fy);
+    v.liveForce = Number.isFinite(fx) ? Math.hypot(fx, fy) : 0;
+    v.force = [fx, fy];
+    debug.liveForce = v.liveForce;
+    cableView.showForce(fx, fy);
+    $("force-now").textContent = at(cc.node) ? `${v.liveForce.toFixed(2)} N on the disc` : "no force";
+  }
+  // The disc: the frame's state (x, y, θ first), else the newest row's pose (on a rig, the
+  // controller's estimate ctrl.p_hat.*).
+  const pose = x ? [x[0], x[1], x[2]] : v.row?.pose;
+  const source = x ? l.state_source : cc.poseSource;
+  if (source !== poseSource) {
+    poseSource = debug.poseSource = source;
+    $("pose-source").textContent = !hardware || source === "true" ? "" : source === "estimate" ? " · drawn from the controller's estimate"
+      : source === "measured" ? " · drawn from the measured state" : "";
+  }
+  if (!pose || !pose.every(Number.isFinite)) return;
+  const look = `${f.t}|${pose.join()}|${v.tensions?.join()}`;
+  if (look === lastLook) return;
+  lastLook = look;
+  cableView.update(pose[0], pose[1], pose[2], v.tensions ?? null, v.feasible ?? true, v.ref ?? null);
+  dirty3d = true;
+  if (drag?.cable && performance.now() - lastSent > 50) sendCablePull();  // the disc moved: the target with it
+  Object.assign(v, {
+    drawn: cableView.drawn, disc: [...cableView.pose], colours: [...cableView.colours], atLimit: [...cableView.atLimit],
+    cables: cableView.cables.filter((m) => m.visible).length, trace: cableView.traceCount,
+    rimPoints: cableView.rimPoints.map((p) => [...p]), pulleyPoints: cableView.pulleyPoints.map((p) => [...p]),
+  });
+  showTensions({ tensions: cableView.tensions, colours: cableView.colours, atLimit: cableView.atLimit, feasible: cableView.feasible, margin: v.margin ?? NaN });
 }
 
 // The live force's component along the direction of increasing q at the node it acts
@@ -193,8 +380,9 @@ function showTorqueLimits() {
   if (rig) lims.push(-rig, rig);
   const c = lastStatus?.controller?.torque_limit;
   if (typeof c === "number" && c > 0 && c !== rig) lims.push(-c, c);
-  charts[1]?.setLimits(lims);
-  charts[1]?.setTitle(lims.length ? `motor torque (limits ±${[...new Set(lims.filter((v) => v > 0))].join(", ±")} N·m, dashed)` : "motor torque");
+  const [chart, title] = system === "cable_robot" ? [cableCharts[2], "motor torques"] : [charts[1], "motor torque"];
+  chart?.setLimits(lims);
+  chart?.setTitle(lims.length ? `${title} (limits ±${[...new Set(lims.filter((v) => v > 0))].join(", ±")} N·m, dashed)` : title);
 }
 
 // The reference slider follows the session's reference (a preset or another tab may change it).
@@ -230,6 +418,11 @@ function onFrame(f, l) {
   // The frame's state: what layout.state_source says it is (true, the controller's
   // estimate, or the measured state of a rig that measures every state).
   const x = l && f.stateSize === l.state_labels.length ? f.state : null;
+  if (l && systemOf(l) !== system) return;  // the last frames of a run of the other system
+  if (l && system === "cable_robot") {
+    onCableFrame(f, l, x);
+    return frameTail(f, l);
+  }
   let source = l ? l.state_source : "none";
   if (x) debug.q = x[x.length - 1];  // q is the last state label
   if (x && l) debug.u25 = x[l.state_labels.indexOf("u25")];
@@ -258,13 +451,7 @@ function onFrame(f, l) {
   lastLook = look;
   debug.q_frame = x ? x[x.length - 1] : null;
   debug.refOffset = refOffset;
-  charts.forEach((c) => c.push(f));
-  if (recording.active) {
-    recording.push(f);
-    $("record-state").textContent = `${recording.seconds().toFixed(1)} s`;
-    if (!recording.active) stopRecording("window full");
-  }
-  $("clock").textContent = `t = ${f.t.toFixed(3)} s · ×${f.realTimeFactor.toFixed(2)} real time · ${frameState(f.flags)}`;
+  frameTail(f, l);
   if (f.rows) {
     const last = (f.rows - 1) * f.cols, cols = l.columns;
     const node = f.telemetry[last + cols.indexOf("live.node")];
@@ -273,6 +460,17 @@ function onFrame(f, l) {
     debug.liveForce = Math.hypot(fx, fy, fz);
     $("force-now").textContent = node ? `${Math.hypot(fx, fy, fz).toFixed(2)} N on node ${node}` : "no force";
   }
+}
+
+// What every frame does, whichever the system: charts, the recording, the clock.
+function frameTail(f) {
+  activeCharts().forEach((c) => c.push(f));
+  if (recording.active) {
+    recording.push(f);
+    $("record-state").textContent = `${recording.seconds().toFixed(1)} s`;
+    if (!recording.active) stopRecording("window full");
+  }
+  $("clock").textContent = `t = ${f.t.toFixed(3)} s · ×${f.realTimeFactor.toFixed(2)} real time · ${frameState(f.flags)}`;
 }
 
 // Connects the page to a session: a control connection with its key (created is the
@@ -397,13 +595,18 @@ function showPlant(o) {
   $("gravity").checked = !o.zero_gravity;
   for (const [id] of PLANT) $(id).dispatchEvent(new Event("sync"));
 }
-$("apply-force").addEventListener("click", () => command("force-reply", { cmd: "apply_force", node: Number($("node").value),
-  force: [Number($("fx").value), Number($("fy").value), Number($("fz").value)], duration: Number($("duration").value) }));
+// A force pulse: on a node of the mechanism, or on the cable robot's disc (node 1) in its plane.
+$("apply-force").addEventListener("click", () => {
+  const cable = system === "cable_robot";
+  command("force-reply", { cmd: "apply_force", node: cable ? 1 : Number($("node").value),
+    force: [Number($("fx").value), Number($("fy").value), cable ? 0 : Number($("fz").value)], duration: Number($("duration").value) });
+});
 $("exaggeration").addEventListener("input", () => {
   $("exaggeration-value").textContent = `×${$("exaggeration").value}`;
   if (view) view.exaggeration = Number($("exaggeration").value);  // drawn with the next frame
 });
 $("load-modes").addEventListener("click", async () => {
+  if (!modes) return;
   try {
     const list = await modes.load(layout.mechanism, debug.q ?? Math.PI / 2);
     $("mode").replaceChildren(new Option("none (live)", ""), ...list.map((m) =>
@@ -415,17 +618,18 @@ $("load-modes").addEventListener("click", async () => {
 });
 $("mode").addEventListener("change", () => {
   const v = $("mode").value;
+  if (!modes) return;
   modes.select(v === "" ? null : Number(v));
   $("mode-info").textContent = modes.mode ? `mode ${Number(v) + 1}: ${modes.mode.frequency.toFixed(3)} Hz (animated at 1 Hz)` : "";
   debug.mode = modes.mode ? modes.mode.frequency : null;
 });
 $("freeze").addEventListener("click", () => {
-  const on = !charts[0]?.frozen;
-  charts.forEach((c) => c.freeze(on));
+  const on = !activeCharts()[0]?.frozen;
+  activeCharts().forEach((c) => c.freeze(on));
   $("freeze").textContent = on ? "scroll charts" : "freeze charts";
 });
 $("u-pick").addEventListener("change", () => {
-  if (!layout) return;
+  if (!layout || system !== "mechanism" || !charts.length) return;
   const u = $("u-pick").value, c = pickColumn(layout, u);
   charts[2].setSeries(0, `${u}${sourceOf(c)}`, c, layout);
 });
@@ -438,8 +642,8 @@ function downloadCanvas(c, name) {
 $("png").addEventListener("click", () => downloadCanvas(canvas, "flexlab-view.png"));
 // The charts (live ones, then the Bode plots if loaded) stacked into one image, each under its title.
 $("png-charts").addEventListener("click", () => {
-  const parts = [...charts.map((c) => [c.plot.root.querySelector(".u-title")?.textContent ?? "", c.plot.ctx.canvas]),
-    ...analysis.canvases().map((cv, i) => [i ? "Bode phase" : "Bode magnitude", cv])];
+  const parts = [...activeCharts().map((c) => [c.plot.root.querySelector(".u-title")?.textContent ?? "", c.plot.ctx.canvas]),
+    ...(system === "cable_robot" ? [] : analysis.canvases()).map((cv, i) => [i ? "Bode phase" : "Bode magnitude", cv])];
   const out = document.createElement("canvas");
   out.width = Math.max(...parts.map(([, cv]) => cv.width));
   out.height = parts.reduce((h, [, cv]) => h + cv.height + 24, 0);
@@ -514,8 +718,39 @@ function toMouse(ev) {
   mouse.set(((ev.clientX - r.left) / r.width) * 2 - 1, -((ev.clientY - r.top) / r.height) * 2 + 1);
   ray.setFromCamera(mouse, camera);
 }
+// The cable robot: grab the disc; the spring's target moves on the robot's plane and is
+// sent in the robot's coordinates (x, y, 0) [m], node 1 = the disc centre. Its cables
+// pull 3.5 N at most, and a pull they cannot hold spins the disc until the run faults:
+// the target is kept within CABLE_PULL_MAX / k of the disc, sent again as the disc moves.
+const CABLE_PULL_MAX = 2;  // [N]
+function sendCablePull() {
+  if (!drag?.cable || !drag.wanted || !cableView) return;
+  const k = Number($("stiffness").value), [px, py] = cableView.pose;
+  let dx = drag.wanted[0] - px, dy = drag.wanted[1] - py;
+  const d = Math.hypot(dx, dy), reach = k > 0 ? CABLE_PULL_MAX / k : Infinity;
+  if (d > reach) { dx *= reach / d; dy *= reach / d; }
+  const target = (debug.springTarget = [px + dx, py + dy]);
+  lastSent = performance.now();
+  cableView.showSpring(target);
+  dirty3d = true;
+  client.send({ cmd: "spring_pull", node: 1, target: [target[0], target[1], 0], stiffness: k, damping: 2 })
+    .catch((e) => { $("force-reply").textContent = e.field ? `${e.field}: ${e.detail}` : e.detail; });
+}
+const robotPlane = new THREE.Plane(new THREE.Vector3(0, 1, 0), -PLANE_Y);
 canvas.addEventListener("pointerdown", (ev) => {
   toMouse(ev);
+  if (system === "cable_robot") {
+    const grabbed = cableView && control && !hardware && ray.intersectObjects(cableView.pickables()).length &&
+      ray.ray.intersectPlane(robotPlane, hit);
+    if (grabbed) {
+      const [hx, hy] = toRobot(hit), [dx, dy] = cableView.pose;
+      drag = { node: 1, cable: true, offset: [hx - dx, hy - dy] };
+    } else {
+      turning = { x: ev.clientX, y: ev.clientY, az: orbit.az, el: orbit.el };
+    }
+    canvas.setPointerCapture(ev.pointerId);
+    return;
+  }
   const hits = view ? ray.intersectObjects(view.bars.map((b) => b.mesh)) : [];
   if (hits.length && control && !hardware) {
     let best = 0, bestD = Infinity;
@@ -537,6 +772,13 @@ canvas.addEventListener("pointermove", (ev) => {
     orbit.az = turning.az - (ev.clientX - turning.x) * 0.01;
     orbit.el = Math.max(-1.4, Math.min(1.4, turning.el + (ev.clientY - turning.y) * 0.01));
     placeCamera();
+  } else if (drag?.cable) {
+    toMouse(ev);
+    if (ray.ray.intersectPlane(robotPlane, hit)) {
+      const [hx, hy] = toRobot(hit);
+      drag.wanted = debug.springWanted = [hx - drag.offset[0], hy - drag.offset[1]];
+      if (performance.now() - lastSent > 50) sendCablePull();
+    }
   } else if (drag && performance.now() - lastSent > 50) {
     toMouse(ev);
     if (ray.ray.intersectPlane(plane, hit)) {
@@ -549,6 +791,11 @@ canvas.addEventListener("pointermove", (ev) => {
 });
 canvas.addEventListener("pointerup", () => {
   if (drag) client.send({ cmd: "release" }).catch(() => {});
+  if (drag?.cable) {
+    cableView?.showSpring(null);
+    debug.springTarget = debug.springWanted = null;
+    dirty3d = true;
+  }
   drag = null;
   turning = null;
 });
@@ -570,7 +817,7 @@ function render(now) {
   }
   lastRender = now;
   const t0 = performance.now();
-  charts.forEach((c) => c.draw());
+  activeCharts().forEach((c) => c.draw());
   if (dirty3d) {
     renderer.render(scene3, camera);
     dirty3d = false;
@@ -579,7 +826,7 @@ function render(now) {
     lastDraw3d = now;
   }
   debug.renderMs = performance.now() - t0;
-  debug.chartPoints = charts.length ? charts[0].n : 0;
+  debug.chartPoints = activeCharts().length ? activeCharts()[0].n : 0;
   requestAnimationFrame(render);
 }
 /** Where node n (1-based) is on the canvas, in page pixels (for tests and tools). */
@@ -590,6 +837,18 @@ debug.nodeOnScreen = (n) => {
 /** Node n (1-based) of the rigid (ERLS) pose and of the reference ghost, [x, y, z] m. */
 debug.rigidNode = (n) => view.rpos[n - 1].toArray();
 debug.referenceNode = (n) => view.referencePosition(n - 1).toArray();
+/** Where the cable robot is drawn on the canvas, in page pixels: the disc centre, each cable's midpoint, the reference point. */
+debug.cableOnScreen = () => {
+  const r = canvas.getBoundingClientRect();
+  const screen = (v) => {
+    const p = v.project(camera);
+    return { x: r.left + ((p.x + 1) / 2) * r.width, y: r.top + ((1 - p.y) / 2) * r.height };
+  };
+  return { disc: screen(cableView.discWorld()), cables: cableView.cables.map((_, i) => screen(cableView.cableMidWorld(i))),
+    ref: screen(cableView.ref.position.clone()) };
+};
+/** The cable charts' buffers: t, then each series (errors [mm, mrad], tensions [N], torques [N·m]). */
+debug.cableSeries = (i) => cableCharts[i].views().map((a) => Array.from(a));
 /** Closes the session's WebSocket (it reconnects by itself): what the page does while it is down. */
 debug.dropConnection = () => client.ws.close();
 /** The chart buffers of the q chart: t, q [deg], reference [deg]. */
