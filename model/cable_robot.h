@@ -85,7 +85,7 @@ Eigen::MatrixXd structure_matrix(const CableRobot& robot, const Eigen::Vector3d&
 Eigen::VectorXd motor_angles(const CableRobot& robot, const Eigen::Vector3d& pose);
 
 struct ForwardKinematics {
-  Eigen::Vector3d pose;
+  Eigen::Vector3d pose = Eigen::Vector3d::Zero();
   double residual = 0;  // ‖ℓ(pose) − ℓ_measured‖₂ [m]
   int iterations = 0;
 };

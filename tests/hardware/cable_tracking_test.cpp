@@ -56,7 +56,9 @@ TEST(CableLqr, GainsEqualTheClosedFormDoubleIntegratorLqr) {
     EXPECT_NEAR(K(a, a), k[0], 1e-8 * k[0]) << "axis " << a;
     EXPECT_NEAR(K(a, a + 3), k[1], 1e-8 * k[1]) << "axis " << a;
     for (int j = 0; j < 6; ++j) {
-      if (j != a && j != a + 3) EXPECT_NEAR(K(a, j), 0.0, 1e-9) << "axis " << a << " entry " << j;
+      if (j != a && j != a + 3) {
+        EXPECT_NEAR(K(a, j), 0.0, 1e-9) << "axis " << a << " entry " << j;
+      }
     }
   }
 }

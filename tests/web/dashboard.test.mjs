@@ -57,7 +57,6 @@ const browser = await chromium.launch({
          "--disable-component-update", "--disable-sync", "--use-gl=swiftshader", "--enable-unsafe-swiftshader"],
 });
 const problems = [];
-const serverIssues = [];  // what the server did against its contract: reported, and the test fails at its end
 let failed = false;
 let pageRef = null;
 try {
@@ -480,24 +479,27 @@ try {
   await cp.fill('#controller input[data-path="Q.2"]', "1800");
   await cp.selectOption('#controller select[data-path="tension.method"]', "max_margin");
   await onC(() => window.__flexlab.status?.controller?.tension?.method === "max_margin" && window.__flexlab.status.controller.Q[0] === 250000);
-  // The run goes on under the new controller (2 s of session time); if it faults, that is the
-  // server's (reported at the end, after the rig part) and a reset starts it again with this spec.
+  // The run goes on under the new controller (it takes over the old one's estimate): 2 s of session time.
   const tSwitch = await cp.evaluate(() => window.__flexlab.t);
   await onC((t) => window.__flexlab.status?.state === "faulted" || window.__flexlab.t > t + 2, tSwitch, 30000);
   const afterSwitch = await cp.evaluate(() => window.__flexlab.status);
-  if (afterSwitch.state === "faulted") {
-    serverIssues.push(`cable robot: the run faulted within 2 s of a live set_controller (Q[0] 2.5e5, then tension max_margin): ${afterSwitch.error}`);
-    console.error(`dashboard: SERVER: ${serverIssues.at(-1)}; reset`);
-    const epoch = afterSwitch.epoch;
-    await cp.click("#reset");
-    await onC((e) => window.__flexlab.status?.epoch > e && window.__flexlab.status.state === "running" && window.__flexlab.layout?.epoch > e &&
-      window.__flexlab.t > 1, epoch, 30000);
-  }
+  assert.equal(afterSwitch.state, "running", `2 s after a live set_controller (Q[0] 2.5e5, then max_margin): ${afterSwitch.error}`);
   const tMargin = await cp.evaluate(() => window.__flexlab.t);
   await onC((t) => window.__flexlab.t > t + 0.5 || window.__flexlab.status?.state === "faulted", tMargin, 10000);
   const k4 = await cp.evaluate(() => ({ ...window.__flexlab.cable, state: window.__flexlab.status.state, error: window.__flexlab.status.error }));
   assert.equal(k4.state, "running", `under the max-margin tensions: ${k4.error}`);
   assert.ok(k4.tensions.every((T) => T >= tmin + 0.1 && T <= tmax - 0.1), `max-margin tensions away from both limits: ${k4.tensions}`);
+  // The wrench-feasible workspace at the disc's θ: the page draws the server's map
+  // (GET /api/robots/feriba3/workspace), the same cells feasible as the REST answer.
+  await cp.fill("#ws-force", "1");
+  await cp.fill("#ws-moment", "0.01");
+  await cp.click("#ws-show");
+  await onC(() => window.__flexlab.workspace?.cells >= 0 && /feasible in/.test(document.getElementById("ws-reply").textContent));
+  const ws = await cp.evaluate(() => window.__flexlab.workspace);
+  const rest = await (await fetch(`http://127.0.0.1:${port}/api/robots/feriba3/workspace?theta=${ws.theta.toFixed(3)}&wrench=1,1,0.01&grid=41`)).json();
+  assert.equal(ws.cells, rest.feasible_cells, "the drawn map is the server's");
+  assert.ok(ws.cells > 0 && ws.cells < ws.of, `a part of the frame is wrench-feasible: ${ws.cells} of ${ws.of}`);
+  await cp.click("#ws-hide");
   console.log(`dashboard: cable robot: ${k2.drawn} views drawn; tensions ${k1.tensions.map((T) => T.toFixed(3))} → ` +
     `${k2.tensions.map((T) => T.toFixed(3))} N (max margin: ${k4.tensions.map((T) => T.toFixed(3))}); colours ${k3.colours.join(" ")}; ` +
     `pull: error ${e0.toFixed(3)} → ${e1.toFixed(3)} mm at ${Math.hypot(...pulled.force).toFixed(2)} N; refused: "${refusal}"; ` +
@@ -657,7 +659,6 @@ try {
     `${end.rig.lost} lost, ${end.rig.repeats} repeats; ${spurious} watchdog trips by themselves (${fifo ? "SCHED_FIFO" : "niced"}); ` +
     `jitter p99 ${(end.timing.jitter_p99_s * 1e6).toFixed(0)} µs; screenshot ${outDir}/dashboard-rig.png`);
   assert.deepEqual(problems, [], "no errors in the pages");
-  assert.deepEqual(serverIssues, [], "the server kept its contract");
 } catch (e) {
   failed = true;
   console.error("dashboard test failed:", e.message, problems);

@@ -346,8 +346,48 @@ export class CableView {
     this.spring.geometry.attributes.position.needsUpdate = true;
   }
 
+  /**
+   * Shows a wrench-feasible workspace map (GET /api/robots/{name}/workspace,
+   * hardware/cable_workspace.h) on the table: cells where every wrench of the box is
+   * feasible green (darker with more margin), the others red, no pose clear; null hides it.
+   */
+  showWorkspace(map) {
+    if (this.workspace) {
+      this.workspace.removeFromParent();
+      for (const o of [this.workspace.geometry, this.workspace.material, this.workspace.material.map]) o.dispose();
+      this.workspace = null;
+    }
+    if (!map) return;
+    const nx = map.x.length, ny = map.y.length, span = map.t_max - map.t_min;
+    const data = new Uint8Array(4 * nx * ny);
+    for (let j = 0; j < ny; ++j) {
+      for (let i = 0; i < nx; ++i) {
+        const v = map.margin[j][i], o = 4 * (j * nx + i);
+        if (v === null) continue;  // alpha 0: the disc does not fit there
+        const a = Math.min(1, Math.abs(v) / (0.25 * span));
+        if (v >= 0) data.set([40, 160, 70, Math.round(60 + 120 * a)], o);
+        else data.set([200, 60, 50, Math.round(40 + 60 * a)], o);
+      }
+    }
+    const tex = new THREE.DataTexture(data, nx, ny, THREE.RGBAFormat);
+    tex.magFilter = THREE.NearestFilter;
+    tex.needsUpdate = true;
+    // Cell centres at the grid points: the plane reaches half a cell beyond them.
+    const dx = (map.x[nx - 1] - map.x[0]) / (nx - 1), dy = (map.y[ny - 1] - map.y[0]) / (ny - 1);
+    const w = map.x[nx - 1] - map.x[0] + dx, h = map.y[ny - 1] - map.y[0] + dy;
+    const plane = new THREE.Mesh(new THREE.PlaneGeometry(w, h),
+      new THREE.MeshBasicMaterial({ map: tex, transparent: true, depthWrite: false }));
+    plane.rotation.x = -Math.PI / 2;  // the texture's rows (robot y) run along world −z
+    toWorld((map.x[0] + map.x[nx - 1]) / 2, (map.y[0] + map.y[ny - 1]) / 2, plane.position);
+    plane.position.y = PLANE_Y - 0.0075;
+    this.workspace = plane;
+    this.workspaceCells = map.feasible_cells;
+    this.group.add(plane);
+  }
+
   /** Removes the view from the scene and frees its GPU resources. */
   dispose() {
+    this.showWorkspace(null);
     this.group.removeFromParent();
     for (const o of this.owned) o.dispose();
     this.forceArrow.dispose?.();

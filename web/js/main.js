@@ -14,7 +14,7 @@ import { CABLE_COLOURS, CableView, PLANE_Y, tensionGradient, toRobot } from "./c
 import { LiveChart } from "./charts.js";
 import { ControllerForm } from "./controller_form.js";
 import { ModeAnimator } from "./modes.js";
-import { SessionClient, createSession, deleteSession, frameState, sessionStatus, setAccessToken } from "./protocol.js";
+import { SessionClient, createSession, deleteSession, frameState, robotWorkspace, sessionStatus, setAccessToken } from "./protocol.js";
 import { RigPanel, timingText } from "./rig_panel.js";
 import { Analysis } from "./analysis.js";
 import { Recording, download } from "./recording.js";
@@ -601,6 +601,21 @@ $("apply-force").addEventListener("click", () => {
   command("force-reply", { cmd: "apply_force", node: cable ? 1 : Number($("node").value),
     force: [Number($("fx").value), Number($("fy").value), cable ? 0 : Number($("fz").value)], duration: Number($("duration").value) });
 });
+// The cable robot's wrench-feasible workspace for a wrench box, at the disc's θ now
+// (GET /api/robots/{name}/workspace), drawn on the table until hidden or the run changes.
+$("ws-show").addEventListener("click", () => {
+  if (!cableView || system !== "cable_robot") return;
+  const theta = cableView.pose[2] * 180 / Math.PI, f = Number($("ws-force").value), m = Number($("ws-moment").value);
+  let text = "";
+  const shown = robotWorkspace(layout.mechanism, theta.toFixed(3), [f, f, m]).then((map) => {
+    cableView.showWorkspace(map);
+    debug.workspace = { cells: map.feasible_cells, of: map.x.length * map.y.length, theta, wrench: map.wrench };
+    text = `✓ feasible in ${map.feasible_cells} of ${map.x.length * map.y.length} cells (green)`;
+    dirty3d = true;
+  });
+  reply($("ws-reply"), shown).then((ok) => { if (ok) $("ws-reply").textContent = text; });
+});
+$("ws-hide").addEventListener("click", () => { cableView?.showWorkspace(null); debug.workspace = null; dirty3d = true; });
 $("exaggeration").addEventListener("input", () => {
   $("exaggeration-value").textContent = `×${$("exaggeration").value}`;
   if (view) view.exaggeration = Number($("exaggeration").value);  // drawn with the next frame

@@ -79,6 +79,9 @@ export const createSession = (body = {}) => rest("POST", "/api/sessions", body);
 export const sessionStatus = (id) => rest("GET", `/api/sessions/${encodeURIComponent(id)}`);
 /** DELETE /api/sessions/{id} (the control key needed): {deleted: id}. */
 export const deleteSession = (id, key) => rest("DELETE", `/api/sessions/${encodeURIComponent(id)}`, undefined, key);
+/** GET /api/robots/{name}/workspace: the wrench-feasible workspace map (theta [deg], wrench [Fx, Fy, M], grid). */
+export const robotWorkspace = (name, theta, wrench, grid = 41) =>
+  rest("GET", `/api/robots/${encodeURIComponent(name)}/workspace?theta=${theta}&wrench=${wrench.join(",")}&grid=${grid}`);
 /** GET /api/rig: {url: "udp://…" or null, session: id or null}. */
 export const rigInfo = () => rest("GET", "/api/rig");
 /** POST /api/sessions/{id}/estop: a hardware session's e-stop, no control key (the token if the server has one). */
