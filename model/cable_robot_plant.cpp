@@ -108,10 +108,9 @@ Eigen::VectorXd cable_rest_state(const CableRobot& robot, const Eigen::Vector3d&
   return x;
 }
 
-// ---------------------------------------------------------------- RigidCablePlant
+// ---------------------------------------------------------------- CablePlant
 
-RigidCablePlant::RigidCablePlant(CableRobot robot, CablePlantOptions options)
-    : robot_(std::move(robot)), opt_(options) {
+CablePlant::CablePlant(CableRobot robot, CablePlantOptions options) : robot_(std::move(robot)), opt_(options) {
   validate_robot(robot_);
   validate_options(opt_);
   const int m = robot_.num_cables();
@@ -125,9 +124,10 @@ RigidCablePlant::RigidCablePlant(CableRobot robot, CablePlantOptions options)
   T_ = Eigen::VectorXd::Zero(m);
 }
 
-int RigidCablePlant::num_states() const { return 6 + 2 * robot_.num_cables(); }
-int RigidCablePlant::num_actuators() const { return robot_.num_cables(); }
-std::vector<std::string> RigidCablePlant::state_labels() const { return cable_state_labels(robot_); }
+// ---------------------------------------------------------------- RigidCablePlant
+
+RigidCablePlant::RigidCablePlant(CableRobot robot, CablePlantOptions options)
+    : CablePlant(std::move(robot), options) {}
 
 void RigidCablePlant::update_motor_angles() {
   const int m = robot_.num_cables();
@@ -216,31 +216,17 @@ void RigidCablePlant::advance_to(double t) {
 // -------------------------------------------------------------- ElasticCablePlant
 
 ElasticCablePlant::ElasticCablePlant(CableRobot robot, CablePlantOptions options)
-    : robot_(std::move(robot)), opt_(options) {
-  validate_robot(robot_);
-  validate_options(opt_);
+    : CablePlant(std::move(robot), options) {
   if (!(robot_.cable_EA > 0) || !(robot_.motor_inertia > 0) || !(robot_.cable_damping >= 0) ||
       !(robot_.motor_damping >= 0) || !(robot_.torque_limit > 0)) {
     throw std::invalid_argument(
         "robot: cable_EA, motor_inertia, torque_limit must be > 0; cable_damping, motor_damping >= 0");
   }
   const int m = robot_.num_cables(), n = 6 + 2 * m;
-  mass_ = robot_.mass * opt_.mass_scale;
-  inertia_ = robot_.inertia * opt_.inertia_scale;
-  length_home_ = cable_lengths(robot_, robot_.home);
-  cable_geometry(robot_, robot_.home, geom_);
-  x_ = Eigen::VectorXd::Zero(n);
-  x_.head<3>() = robot_.home;
-  tau_ = Eigen::VectorXd::Zero(m);
   tau_sat_ = Eigen::VectorXd::Zero(m);
-  T_ = Eigen::VectorXd::Zero(m);
   T_stage_ = Eigen::VectorXd::Zero(m);
   for (Eigen::VectorXd* v : {&k1_, &k2_, &k3_, &k4_, &y_}) *v = Eigen::VectorXd::Zero(n);
 }
-
-int ElasticCablePlant::num_states() const { return 6 + 2 * robot_.num_cables(); }
-int ElasticCablePlant::num_actuators() const { return robot_.num_cables(); }
-std::vector<std::string> ElasticCablePlant::state_labels() const { return cable_state_labels(robot_); }
 
 void ElasticCablePlant::derivative(const Eigen::VectorXd& x, Eigen::VectorXd& xdot, Eigen::VectorXd& T) {
   const int m = robot_.num_cables();

@@ -55,33 +55,43 @@ std::vector<std::string> cable_state_labels(const CableRobot& robot);
 Eigen::VectorXd cable_rest_state(const CableRobot& robot, const Eigen::Vector3d& pose,
                                  const Eigen::VectorXd& tensions);
 
-class RigidCablePlant final : public Plant {
+/// What both plants share: the robot, the state of the common layout, the held inputs.
+class CablePlant : public Plant {
  public:
-  RigidCablePlant(CableRobot robot, CablePlantOptions options = {});
-  int num_states() const override;
-  int num_actuators() const override;
-  std::vector<std::string> state_labels() const override;
-  void reset(double t0, const Eigen::VectorXd& x0) override;
-  void set_input(const Eigen::VectorXd& actuator_torque, const std::vector<NodalLoad>& loads) override;
-  void advance_to(double t) override;
+  int num_states() const override { return 6 + 2 * robot_.num_cables(); }
+  int num_actuators() const override { return robot_.num_cables(); }
+  std::vector<std::string> state_labels() const override { return cable_state_labels(robot_); }
   double time() const override { return t_; }
   const Eigen::VectorXd& state() const override { return x_; }
-  /// The cable tensions now [N].
+  /// The cable tensions at the present state [N].
   const Eigen::VectorXd& tensions() const { return T_; }
   const CableRobot& robot() const { return robot_; }
 
- private:
+ protected:
+  /// Validates the robot and the options (std::invalid_argument naming the field),
+  /// starts at rest at home.
+  CablePlant(CableRobot robot, CablePlantOptions options);
   CableRobot robot_;
   CablePlantOptions opt_;
   double t_ = 0;
   Eigen::VectorXd x_, tau_, T_;
   Eigen::Vector3d w_ext_ = Eigen::Vector3d::Zero();
   // Workspace (sized once: advance_to does not allocate).
-  using Vector6d = Eigen::Matrix<double, 6, 1>;
-  double mass_ = 0, inertia_ = 0;
-  Eigen::VectorXd length_home_;  // ℓ(home) [m]
+  double mass_ = 0, inertia_ = 0;  // the plant's m, I
+  Eigen::VectorXd length_home_;    // ℓ(home) [m]
   CableGeometry geom_;
-  // d/dt [p; v] at [p; v] (the tensions T_ held).
+};
+
+class RigidCablePlant final : public CablePlant {
+ public:
+  RigidCablePlant(CableRobot robot, CablePlantOptions options = {});
+  void reset(double t0, const Eigen::VectorXd& x0) override;
+  void set_input(const Eigen::VectorXd& actuator_torque, const std::vector<NodalLoad>& loads) override;
+  void advance_to(double t) override;
+
+ private:
+  using Vector6d = Eigen::Matrix<double, 6, 1>;
+  // d/dt [p; v] at [p; v] (the tensions T held).
   Vector6d derivative(const Vector6d& y);
   // φ, φ̇ of x_ from its pose and velocity.
   void update_motor_angles();
@@ -89,32 +99,15 @@ class RigidCablePlant final : public Plant {
   void keep_last_step(const Vector6d& y);
 };
 
-class ElasticCablePlant final : public Plant {
+class ElasticCablePlant final : public CablePlant {
  public:
   ElasticCablePlant(CableRobot robot, CablePlantOptions options = {});
-  int num_states() const override;
-  int num_actuators() const override;
-  std::vector<std::string> state_labels() const override;
   void reset(double t0, const Eigen::VectorXd& x0) override;
   void set_input(const Eigen::VectorXd& actuator_torque, const std::vector<NodalLoad>& loads) override;
   void advance_to(double t) override;
-  double time() const override { return t_; }
-  const Eigen::VectorXd& state() const override { return x_; }
-  /// The cable tensions at the present state [N].
-  const Eigen::VectorXd& tensions() const { return T_; }
-  const CableRobot& robot() const { return robot_; }
 
  private:
-  CableRobot robot_;
-  CablePlantOptions opt_;
-  double t_ = 0;
-  Eigen::VectorXd x_, tau_, T_;
-  Eigen::Vector3d w_ext_ = Eigen::Vector3d::Zero();
-  // Workspace (sized once: advance_to does not allocate).
-  double mass_ = 0, inertia_ = 0;
-  Eigen::VectorXd length_home_;  // ℓ(home) [m]
-  Eigen::VectorXd tau_sat_;      // sat(τ) [N·m]
-  CableGeometry geom_;
+  Eigen::VectorXd tau_sat_;  // sat(τ) [N·m]
   Eigen::VectorXd k1_, k2_, k3_, k4_, y_, T_stage_;
   // ẋ at x into xdot, the tensions there into T.
   void derivative(const Eigen::VectorXd& x, Eigen::VectorXd& xdot, Eigen::VectorXd& T);
