@@ -4,7 +4,6 @@
 #include "hardware/planar_trajectory.h"
 
 #include <cmath>
-#include <cstdio>
 #include <initializer_list>
 #include <numbers>
 #include <stdexcept>
@@ -18,12 +17,6 @@ using nlohmann::json;
 namespace {
 
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
-
-std::string num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
-}
 
 std::string idx(const std::string& path, std::size_t i) { return path + "[" + std::to_string(i) + "]"; }
 
@@ -106,17 +99,8 @@ Eigen::Vector2d segment_end(const PathSegment& seg, const Eigen::Vector2d& p0) {
 
 // ---- value checks -----------------------------------------------------------
 
-void check_finite(double v, const std::string& path) {
-  if (!std::isfinite(v)) json_error(path, "must be finite, got " + num(v));
-}
-
-void check_positive(double v, const std::string& path) {
-  check_finite(v, path);
-  if (!(v > 0.0)) json_error(path, "must be > 0, got " + num(v));
-}
-
 void check_point(const Eigen::Vector2d& p, const std::string& path) {
-  for (int i = 0; i < 2; ++i) check_finite(p[i], idx(path, static_cast<std::size_t>(i)));
+  for (int i = 0; i < 2; ++i) json_check_finite(p[i], idx(path, static_cast<std::size_t>(i)));
 }
 
 // ---- JSON reading -----------------------------------------------------------
@@ -173,26 +157,26 @@ void validate(const PlanarTrajectory& t, const std::string& path) {
   for (std::size_t i = 0; i < t.segments.size(); ++i) {
     const PathSegment& s = t.segments[i];
     const std::string sp = idx(path + ".segments", i);
-    check_positive(s.duration, sp + ".duration");
+    json_check_positive(s.duration, sp + ".duration");
     switch (s.kind) {
       case PathSegment::Kind::cubic:
         check_point(s.to, sp + ".to");
         break;
       case PathSegment::Kind::trapezoid:
         check_point(s.to, sp + ".to");
-        check_finite(s.accel_fraction, sp + ".accel_fraction");
+        json_check_finite(s.accel_fraction, sp + ".accel_fraction");
         if (!(s.accel_fraction > 0.0 && s.accel_fraction <= 0.5)) {
-          json_error(sp + ".accel_fraction", "must be in (0, 0.5], got " + num(s.accel_fraction));
+          json_error(sp + ".accel_fraction", "must be in (0, 0.5], got " + json_number_text(s.accel_fraction));
         }
         break;
       case PathSegment::Kind::circle: {
         check_point(s.center, sp + ".center");
-        check_finite(s.turns, sp + ".turns");
+        json_check_finite(s.turns, sp + ".turns");
         if (s.turns == 0.0) json_error(sp + ".turns", "must be != 0 (> 0 counter-clockwise), got 0");
         const double radius = (p - s.center).norm();
         if (!(radius > 0.0)) {
-          json_error(sp + ".center", "is the point where the circle starts (" + num(p.x()) + ", " +
-                                         num(p.y()) + "): the radius would be 0");
+          json_error(sp + ".center", "is the point where the circle starts (" + json_number_text(p.x()) + ", " +
+                                         json_number_text(p.y()) + "): the radius would be 0");
         }
         break;
       }
@@ -204,14 +188,14 @@ void validate(const PlanarTrajectory& t, const std::string& path) {
   if (t.repeat) {
     if (t.segments.empty()) json_error(path + ".repeat", "a path without segments has nothing to repeat");
     if ((p - t.start).norm() > 1e-9) {
-      json_error(path + ".repeat", "the path ends at (" + num(p.x()) + ", " + num(p.y()) +
+      json_error(path + ".repeat", "the path ends at (" + json_number_text(p.x()) + ", " + json_number_text(p.y()) +
                                        "), not at its start: it cannot repeat");
     }
   }
-  check_finite(t.theta0, path + ".theta.offset");
-  check_finite(t.theta_amplitude, path + ".theta.amplitude");
-  check_positive(t.theta_period, path + ".theta.period");
-  check_finite(t.theta_phase, path + ".theta.phase");
+  json_check_finite(t.theta0, path + ".theta.offset");
+  json_check_finite(t.theta_amplitude, path + ".theta.amplitude");
+  json_check_positive(t.theta_period, path + ".theta.period");
+  json_check_finite(t.theta_phase, path + ".theta.phase");
 }
 
 double path_duration(const PlanarTrajectory& t) {

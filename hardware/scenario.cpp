@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cfloat>
 #include <cmath>
-#include <cstdio>
 #include <initializer_list>
 #include <stdexcept>
 
@@ -17,12 +16,6 @@ namespace {
 
 [[noreturn]] void field_error(const std::string& path, const std::string& what) {
   throw std::invalid_argument(path + ": " + what);
-}
-
-std::string num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
 }
 
 std::string idx(const std::string& path, std::size_t i) {
@@ -41,23 +34,9 @@ bool at_or_after(double tau, double edge, double Ts) {
 
 // ---- value checks ---------------------------------------------------------
 
-void check_finite(double v, const std::string& path) {
-  if (!std::isfinite(v)) field_error(path, "must be finite, got " + num(v));
-}
-
-void check_positive(double v, const std::string& path) {
-  check_finite(v, path);
-  if (v <= 0.0) field_error(path, "must be > 0, got " + num(v));
-}
-
-void check_non_negative(double v, const std::string& path) {
-  check_finite(v, path);
-  if (v < 0.0) field_error(path, "must be >= 0, got " + num(v));
-}
-
 void check_vector(const Eigen::VectorXd& v, const std::string& path) {
   for (Eigen::Index i = 0; i < v.size(); ++i) {
-    check_finite(v[i], idx(path, static_cast<std::size_t>(i)));
+    json_check_finite(v[i], idx(path, static_cast<std::size_t>(i)));
   }
 }
 
@@ -107,12 +86,12 @@ json to_json_vector(const Eigen::VectorXd& v) {
 
 void validate(const Scenario& s) {
   const std::string root = "scenario";
-  check_positive(s.duration, root + ".duration");
-  check_positive(s.Ts, root + ".Ts");
+  json_check_positive(s.duration, root + ".duration");
+  json_check_positive(s.Ts, root + ".Ts");
   if (s.duration / s.Ts > kMaxScenarioSamples) {
-    field_error(root + ".duration", "duration / Ts = " + num(s.duration / s.Ts) +
+    field_error(root + ".duration", "duration / Ts = " + json_number_text(s.duration / s.Ts) +
                                         " samples exceeds the limit of " +
-                                        num(kMaxScenarioSamples));
+                                        json_number_text(kMaxScenarioSamples));
   }
 
   // Reference.
@@ -129,8 +108,8 @@ void validate(const Scenario& s) {
   for (std::size_t i = 0; i < s.reference.size(); ++i) {
     const ReferenceChange& c = s.reference[i];
     const std::string p = idx(root + ".reference.changes", i);
-    check_non_negative(c.t, p + ".t");
-    check_non_negative(c.ramp, p + ".ramp");
+    json_check_non_negative(c.t, p + ".t");
+    json_check_non_negative(c.ramp, p + ".ramp");
     check_vector(c.value, p + ".value");
     if (c.value.size() == 0) field_error(p + ".value", "must not be empty");
     check_size(c.value, nr, p + ".value",
@@ -140,11 +119,11 @@ void validate(const Scenario& s) {
       const ReferenceChange& prev = s.reference[i - 1];
       if (c.t <= prev.t) {
         field_error(p + ".t", "must be > reference.changes[" + std::to_string(i - 1) +
-                                  "].t = " + num(prev.t) + ", got " + num(c.t));
+                                  "].t = " + json_number_text(prev.t) + ", got " + json_number_text(c.t));
       }
       if (c.t < prev.t + prev.ramp) {
         field_error(p + ".t", "must be >= the end of the previous ramp (" +
-                                  num(prev.t + prev.ramp) + "), got " + num(c.t));
+                                  json_number_text(prev.t + prev.ramp) + "), got " + json_number_text(c.t));
       }
     }
   }
@@ -153,8 +132,8 @@ void validate(const Scenario& s) {
   for (std::size_t i = 0; i < s.torque_pulses.size(); ++i) {
     const TorquePulse& p = s.torque_pulses[i];
     const std::string path = idx(root + ".torque_pulses", i);
-    check_non_negative(p.t_start, path + ".t_start");
-    check_positive(p.duration, path + ".duration");
+    json_check_non_negative(p.t_start, path + ".t_start");
+    json_check_positive(p.duration, path + ".duration");
     if (p.torque.size() == 0) field_error(path + ".torque", "must not be empty");
     check_vector(p.torque, path + ".torque");
     check_size(p.torque, s.torque_pulses.front().torque.size(), path + ".torque",
@@ -164,8 +143,8 @@ void validate(const Scenario& s) {
   for (std::size_t i = 0; i < s.load_pulses.size(); ++i) {
     const LoadPulse& p = s.load_pulses[i];
     const std::string path = idx(root + ".load_pulses", i);
-    check_non_negative(p.t_start, path + ".t_start");
-    check_positive(p.duration, path + ".duration");
+    json_check_non_negative(p.t_start, path + ".t_start");
+    json_check_positive(p.duration, path + ".duration");
     if (p.load.node < 1) {
       field_error(path + ".node", "must be a node number >= 1, got " + std::to_string(p.load.node));
     }

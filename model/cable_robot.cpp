@@ -22,7 +22,6 @@
 
 #include <cmath>
 #include <numbers>
-#include <set>
 
 #include "model/json_fields.h"
 
@@ -66,29 +65,26 @@ Eigen::Vector2d json_vector2(const json& a, const std::string& p) {
   return v;
 }
 
+// A member read by json_number and checked.
 double json_positive(const json& j, const std::string& key, const std::string& path, double fallback) {
   const double v = json_number(j, key, path, fallback);
-  if (!(v > 0)) json_error(path + "." + key, "must be > 0, got " + std::to_string(v));
+  json_check_positive(v, path + "." + key);
   return v;
 }
 
 double json_non_negative(const json& j, const std::string& key, const std::string& path, double fallback) {
   const double v = json_number(j, key, path, fallback);
-  if (!(v >= 0)) json_error(path + "." + key, "must be >= 0, got " + std::to_string(v));
+  json_check_non_negative(v, path + "." + key);
   return v;
 }
 
 }  // namespace
 
 CableRobot cable_robot_from_json(const json& c, const std::string& P) {
-  if (!c.is_object()) json_error(P, "expected an object");
-  static const std::set<std::string> known = {
-      "name", "description", "mass", "inertia", "radius", "pulley_radius", "pulleys", "rim_side",
-      "frame_min", "frame_max", "home", "cable_EA", "cable_damping", "motor_inertia", "motor_damping",
-      "torque_limit", "tension_min", "tension_max"};
-  for (auto it = c.begin(); it != c.end(); ++it) {
-    if (!known.count(it.key())) json_error(P + "." + it.key(), "unknown field");
-  }
+  json_check_keys(c, P,
+                  {"name", "description", "mass", "inertia", "radius", "pulley_radius", "pulleys", "rim_side",
+                   "frame_min", "frame_max", "home", "cable_EA", "cable_damping", "motor_inertia", "motor_damping",
+                   "torque_limit", "tension_min", "tension_max"});
   CableRobot r;
   r.name = json_string(c, "name", P, "cable robot");
   r.description = json_string(c, "description", P, "");

@@ -1,6 +1,7 @@
 #include "model/json_fields.h"
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <stdexcept>
 
@@ -37,10 +38,30 @@ const nlohmann::json* json_member(const nlohmann::json& j, const char* key) {
   return it == j.end() ? nullptr : &*it;
 }
 
+std::string json_number_text(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+void json_check_finite(double v, const std::string& path) {
+  if (!std::isfinite(v)) json_error(path, "must be finite, got " + json_number_text(v));
+}
+
+void json_check_positive(double v, const std::string& path) {
+  json_check_finite(v, path);
+  if (!(v > 0.0)) json_error(path, "must be > 0, got " + json_number_text(v));
+}
+
+void json_check_non_negative(double v, const std::string& path) {
+  json_check_finite(v, path);
+  if (v < 0.0) json_error(path, "must be >= 0, got " + json_number_text(v));
+}
+
 double json_to_number(const nlohmann::json& v, const std::string& path) {
   if (!v.is_number()) json_error(path, std::string("must be a number, got ") + v.type_name());
   const double d = v.get<double>();
-  if (!std::isfinite(d)) json_error(path, "must be finite, got " + std::to_string(d));
+  json_check_finite(d, path);
   return d;
 }
 

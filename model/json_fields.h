@@ -49,6 +49,15 @@ const nlohmann::json* json_member(const nlohmann::json& j, const char* key);
 /// "<path>: must be finite, got inf").
 double json_to_number(const nlohmann::json& v, const std::string& path);
 
+/// A number as error messages print it ("%.10g").
+std::string json_number_text(double v);
+
+/// Checks of a value read before: "<path>: must be finite, got inf", "… must be > 0, got 0",
+/// "… must be >= 0, got -1".
+void json_check_finite(double v, const std::string& path);
+void json_check_positive(double v, const std::string& path);
+void json_check_non_negative(double v, const std::string& path);
+
 /// Member `key` as json_to_number, or `fallback` when absent.
 double json_number_or(const nlohmann::json& j, const char* key, const std::string& path, double fallback);
 
