@@ -93,14 +93,9 @@ CableTrackingController::CableTrackingController(CableTrackingParams p) : p_(std
     const double h = p_.Ts;
     DiscreteKalmanParams kp;
     kp.Ts = h;
-    kp.A = Eigen::MatrixXd::Identity(6, 6);
-    kp.A.topRightCorner(3, 3) = h * Eigen::Matrix3d::Identity();
-    Eigen::MatrixXd Ac, Bc;
-    cable_rigid_model(p_.robot, Ac, Bc);
-    const Eigen::Matrix3d Minv = Bc.bottomRows(3);
-    kp.B = Eigen::MatrixXd(6, 3);
-    kp.B.topRows(3) = 0.5 * h * h * Minv;
-    kp.B.bottomRows(3) = h * Minv;
+    const StateSpace d = sampled_model(p_.robot, h);  // the model 7-6 under ZOH, as the LQR's
+    kp.A = d.A;
+    kp.B = d.B;
     kp.C = Eigen::MatrixXd::Zero(3, 6);
     kp.C.leftCols(3).setIdentity();
     // Piecewise-constant white acceleration over each period, independent per axis.
