@@ -140,6 +140,11 @@ PreparedCableRuns prepare_cable_runs(const json& c, const std::string& config_di
   json_check_keys(c, P,
              {"name", "title", "description", "notes", "robot", "plants", "plant_overrides", "sensors",
               "actuator_delay_samples", "controller", "variants", "scenario", "report"});
+  // Not yet on a rig: through flexlab-rig the θ loop diverged within seconds (docs/cable_robot.md).
+  if (opts.make_rig) {
+    json_error(P + ".robot", "the cable robot does not run on a rig yet: through the rig protocol its LQR diverged "
+                             "(docs/cable_robot.md, \"Not done yet\")");
+  }
   PreparedCableRuns out;
   const std::string robot_file = json_string(c, "robot", P);
   std::shared_ptr<CableRobot> robot;
@@ -153,18 +158,7 @@ PreparedCableRuns prepare_cable_runs(const json& c, const std::string& config_di
   out.summary["title"] = c.value("title", "");
   out.summary["robot"] = robot->name;
 
-  std::vector<std::string> plants = {"rigid"};
-  if (c.contains("plants")) {
-    const json& pl = c["plants"];
-    if (!pl.is_array() || pl.empty()) json_error(P + ".plants", "expected [\"rigid\", \"elastic\"] or a subset");
-    plants.clear();
-    for (std::size_t i = 0; i < pl.size(); ++i) {
-      if (!pl[i].is_string() || (pl[i] != "rigid" && pl[i] != "elastic")) {
-        json_error(P + ".plants[" + std::to_string(i) + "]", "expected \"rigid\" or \"elastic\"");
-      }
-      plants.push_back(pl[i].get<std::string>());
-    }
-  }
+  const std::vector<std::string> plants = plants_from_json(c, P + ".plants", {"rigid", "elastic"});
   Scenario scenario;
   try {
     scenario = scenario_from_json(json_require(c, "scenario", P));
@@ -211,11 +205,6 @@ PreparedCableRuns prepare_cable_runs(const json& c, const std::string& config_di
   if (!t0.feasible) json_error(P + ".scenario.trajectory.start", "the cables cannot be kept taut there");
   const Eigen::VectorXd x0 = cable_rest_state(*robot, pose0, t0.T);
 
-  // Not yet on a rig: through flexlab-rig the θ loop diverged within seconds (docs/cable_robot.md).
-  if (opts.make_rig) {
-    json_error(P + ".robot", "the cable robot does not run on a rig yet: through the rig protocol its LQR diverged "
-                             "(docs/cable_robot.md, \"Not done yet\")");
-  }
   // Every controller is designed before anything runs.
   for (std::size_t vi = 0; vi < variants.size(); ++vi) {
     const CableVariant& v = variants[vi];

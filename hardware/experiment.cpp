@@ -166,18 +166,7 @@ Built parse(const json& c, const std::string& config_dir) {
     throw std::invalid_argument(P + ".mechanism (" + mech_file + "): " + e.what());
   }
   b.q0 = q0_from_json(c, b.mech.num_joints());
-  b.plants = {"nonlinear"};
-  if (c.contains("plants")) {
-    const json& pl = c["plants"];
-    if (!pl.is_array() || pl.empty()) json_error(P + ".plants", "expected [\"nonlinear\", \"linear\"] or a subset");
-    b.plants.clear();
-    for (size_t i = 0; i < pl.size(); ++i) {
-      if (!pl[i].is_string() || (pl[i] != "nonlinear" && pl[i] != "linear")) {
-        json_error(P + ".plants[" + std::to_string(i) + "]", "expected \"nonlinear\" or \"linear\"");
-      }
-      b.plants.push_back(pl[i].get<std::string>());
-    }
-  }
+  b.plants = plants_from_json(c, P + ".plants", {"nonlinear", "linear"});
   if (c.contains("solver")) {
     const json& s = c["solver"];
     const std::string p = P + ".solver";

@@ -27,6 +27,26 @@ std::vector<SensorSpec> sensors_from_json(const nlohmann::json& s, const std::ve
   return out;
 }
 
+std::vector<std::string> plants_from_json(const nlohmann::json& c, const std::string& path,
+                                          const std::vector<std::string>& kinds) {
+  if (!c.contains("plants")) return {kinds.front()};
+  std::string list, either;
+  for (std::size_t i = 0; i < kinds.size(); ++i) {
+    list += (i ? ", \"" : "\"") + kinds[i] + "\"";
+    either += (i == 0 ? "\"" : i + 1 == kinds.size() ? " or \"" : ", \"") + kinds[i] + "\"";
+  }
+  const nlohmann::json& pl = c["plants"];
+  if (!pl.is_array() || pl.empty()) json_error(path, "expected [" + list + "] or a subset");
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < pl.size(); ++i) {
+    if (!pl[i].is_string() || std::find(kinds.begin(), kinds.end(), pl[i].get<std::string>()) == kinds.end()) {
+      json_error(path + "[" + std::to_string(i) + "]", "expected " + either);
+    }
+    out.push_back(pl[i].get<std::string>());
+  }
+  return out;
+}
+
 nlohmann::json variant_controller(const nlohmann::json& base, const nlohmann::json& variant) {
   nlohmann::json c = base;
   if (!variant.contains("controller")) return c;

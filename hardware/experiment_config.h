@@ -20,6 +20,11 @@ namespace flexlab {
 std::vector<SensorSpec> sensors_from_json(const nlohmann::json& sensors, const std::vector<std::string>& state_labels,
                                           const std::string& path, const std::string& hint);
 
+/// The "plants" of a config (an array of names among `kinds`, default `kinds[0]` alone):
+/// "<path>: expected [\"a\", \"b\"] or a subset", "<path>[1]: expected \"a\" or \"b\"".
+std::vector<std::string> plants_from_json(const nlohmann::json& config, const std::string& path,
+                                          const std::vector<std::string>& kinds);
+
 /// A variant's controller: its "controller" patches the base one (JSON merge patch),
 /// or replaces it when it names another "type".
 nlohmann::json variant_controller(const nlohmann::json& base, const nlohmann::json& variant);
