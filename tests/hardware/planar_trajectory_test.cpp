@@ -446,18 +446,8 @@ TEST(PlanarTrajectory, JsonRoundTripGivesTheSameReference) {
 
 TEST(PlanarTrajectory, ARepeatingPathStartsOverAndMustEndAtItsStart) {
   PlanarTrajectory t;
-  t.start = Eigen::Vector2d(0.0, 0.0);
-  PathSegment out;
-  out.kind = PathSegment::Kind::cubic;
-  out.to = Eigen::Vector2d(0.1, 0.0);
-  out.duration = 2.0;
-  PathSegment circle;
-  circle.kind = PathSegment::Kind::circle;
-  circle.center = Eigen::Vector2d(0.0, 0.0);
-  circle.duration = 4.0;
-  PathSegment back = out;
-  back.to = Eigen::Vector2d(0.0, 0.0);
-  t.segments = {out, circle, back};
+  t.start = Vector2d(0.0, 0.0);
+  t.segments = {cubic(Vector2d(0.1, 0.0), 2.0), circle(Vector2d(0.0, 0.0), 1.0, 4.0), cubic(Vector2d(0.0, 0.0), 2.0)};
   t.theta_amplitude = 0.2;
   t.theta_period = 3.0;
   t.repeat = true;

@@ -1,5 +1,5 @@
-// Helpers of the live-session tests: run a command text on a session, find a
-// telemetry column of its current run.
+// Helpers of the live-session tests: session options, run a command text on a
+// session, find a telemetry column of its current run.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -12,6 +12,14 @@
 #include "server/session_command.h"
 
 namespace flexlab::testing {
+
+/// Options of a simulated session on the source tree's config/, at `speed`.
+inline LiveSessionOptions options(double speed = 1.0) {
+  LiveSessionOptions o;
+  o.config_dir = FLEXLAB_CONFIG_DIR;
+  o.speed = speed;
+  return o;
+}
 
 /// Parses `text` with the session's limits and executes it; returns the ack's result.
 inline nlohmann::json run(LiveSession& s, const std::string& text) {

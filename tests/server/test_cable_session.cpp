@@ -18,17 +18,11 @@
 using namespace flexlab;
 using nlohmann::json;
 using flexlab::testing::column;
+using flexlab::testing::options;
 using flexlab::testing::run;
 using namespace std::chrono_literals;
 
 namespace {
-
-LiveSessionOptions options(double speed) {
-  LiveSessionOptions o;
-  o.config_dir = FLEXLAB_CONFIG_DIR;
-  o.speed = speed;
-  return o;
-}
 
 SessionSource cable_preset() {
   return {json_load_file(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/live_feriba3.json"), "live_feriba3", ""};

@@ -20,6 +20,7 @@
 using namespace flexlab;
 using nlohmann::json;
 using flexlab::testing::column;
+using flexlab::testing::options;
 using flexlab::testing::run;
 using namespace std::chrono_literals;
 
@@ -27,13 +28,6 @@ namespace {
 
 SessionSource live_preset() {
   return {json_load_file(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/live_lshape.json"), "live_lshape", ""};
-}
-
-LiveSessionOptions options(double speed = 1.0) {
-  LiveSessionOptions o;
-  o.config_dir = FLEXLAB_CONFIG_DIR;
-  o.speed = speed;
-  return o;
 }
 
 // Every row from seq `from` on, waiting until at least `rows` are there.
