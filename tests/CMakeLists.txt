@@ -19,36 +19,27 @@ foreach(layer model control hardware server)
     gtest_discover_tests(test_${layer} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RUN_SERIAL ${serial})
   endif()
 endforeach()
-# The live server's load test: timing-sensitive, so it runs alone (RUN_SERIAL).
-file(GLOB load_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/load/*.cpp)
-if(load_tests)
-  add_executable(test_load ${load_tests})
-  target_link_libraries(test_load PRIVATE flexlab_app GTest::gtest_main)
-  target_compile_definitions(test_load PRIVATE FLEXLAB_CONFIG_DIR="${FLEXLAB_SOURCE_DIR}/config"
-    FLEXLAB_WEB_DIR="${FLEXLAB_SOURCE_DIR}/web")
-  gtest_discover_tests(test_load DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
-endif()
-
+# A suite that paces to the wall clock (or counts the process's mallocs): test_<dir> from
+# tests/<dir>/*.cpp, linked to `lib`; it runs alone (RUN_SERIAL), 300 s at most.
+function(add_serial_suite dir lib)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
+  if(sources)
+    add_executable(test_${dir} ${sources})
+    target_link_libraries(test_${dir} PRIVATE ${lib} GTest::gtest_main)
+    target_compile_definitions(test_${dir} PRIVATE FLEXLAB_CONFIG_DIR="${FLEXLAB_SOURCE_DIR}/config"
+      FLEXLAB_WEB_DIR="${FLEXLAB_SOURCE_DIR}/web")
+    gtest_discover_tests(test_${dir} DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
+  endif()
+endfunction()
+# The live server's load test: timing-sensitive.
+add_serial_suite(load flexlab_app)
 # The hardware loop end to end (NetworkRig ↔ flexlab-rig's emulator over loopback, in
-# real time, with faults): paced to the wall clock, so it runs alone (RUN_SERIAL).
-file(GLOB rig_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/rig/*.cpp)
-if(rig_tests)
-  add_executable(test_rig ${rig_tests})
-  target_link_libraries(test_rig PRIVATE flexlab_hardware GTest::gtest_main)
-  target_compile_definitions(test_rig PRIVATE FLEXLAB_CONFIG_DIR="${FLEXLAB_SOURCE_DIR}/config")
-  gtest_discover_tests(test_rig DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
-endif()
-
+# real time, with faults): paced to the wall clock.
+add_serial_suite(rig flexlab_hardware)
 # Allocation on the control path: the Loop with each controller on a SimRig, and over a
-# NetworkRig against the emulator in real time, so it runs alone (RUN_SERIAL). Its one
-# source includes tests/malloc_counter.h (it defines malloc).
-file(GLOB alloc_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/alloc/*.cpp)
-if(alloc_tests)
-  add_executable(test_alloc ${alloc_tests})
-  target_link_libraries(test_alloc PRIVATE flexlab_hardware GTest::gtest_main)
-  target_compile_definitions(test_alloc PRIVATE FLEXLAB_CONFIG_DIR="${FLEXLAB_SOURCE_DIR}/config")
-  gtest_discover_tests(test_alloc DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
-endif()
+# NetworkRig against the emulator in real time. Its one source includes
+# tests/malloc_counter.h (it defines malloc).
+add_serial_suite(alloc flexlab_hardware)
 
 if(FLEXLAB_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
