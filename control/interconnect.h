@@ -13,6 +13,11 @@
 //                       I − σ D1 D2 singular (reciprocal condition < p·ε) is an
 //                       algebraic loop without a solution: ill-posed, an error.
 //   append(G1, G2)      [y1; y2] = diag(G1, G2) [u1; u2]   (block diagonal)
+//   lower_lft(P, K, nm, nc)   F_l(P, K): P's last nc inputs u are driven by K, whose
+//                       inputs are P's last nm outputs y (u = K y, no sign change):
+//                       from P's other inputs w to its other outputs z,
+//                       F_l = P11 + P12 K (I − P22 K)⁻¹ P21; state [x_P; x_K].
+//                       I − D22 D_K singular is ill-posed, an error.
 // Both systems must have the same Ts (continuous with continuous, or equal sample
 // periods to 1e-12 relative); the result has that Ts. Dimension mismatches, Ts
 // mismatches, σ ∉ {−1, +1} and ill-posed loops throw std::invalid_argument naming the
@@ -36,5 +41,8 @@ StateSpace feedback(const StateSpace& plant, const StateSpace& controller, int s
 
 /// Block-diagonal stacking: inputs [u1; u2], outputs [y1; y2].
 StateSpace append(const StateSpace& sys1, const StateSpace& sys2);
+
+/// Lower linear fractional transformation (see above): K has nm inputs, nc outputs.
+StateSpace lower_lft(const StateSpace& P, const StateSpace& K, int measurements, int controls);
 
 }  // namespace flexlab

@@ -1,0 +1,54 @@
+// H∞ (sub)optimal output-feedback synthesis for a generalized plant, over SLICOT SB10AD
+// (γ-iteration, Glover–Doyle 1988 formulas) — the K-step of mixed sensitivity (thesis
+// § 5.4.1, eqs. 5-15 … 5-19) and of D-K iteration.
+//
+// The generalized plant P (continuous) maps [w; u] → [z; y]:
+//       ẋ = A x + B1 w + B2 u
+//   P:  z = C1 x + D11 w + D12 u        w: exogenous inputs (first inputs of P)
+//       y = C2 x + D21 w + D22 u        u: controls (the last `controls` inputs)
+//                                       y: measurements (the last `measurements` outputs)
+// The controller K (measurements → controls, u = K y, no sign change) closes the lower
+// LFT F_l(P, K) (control/interconnect.h lower_lft) from w to z; the synthesis finds a
+// stabilizing K with ‖F_l(P, K)‖∞ < γ for γ as small as the iteration reaches.
+// Assumptions (SB10AD's): (A, B2) stabilizable, (C2, A) detectable; D12 full column
+// rank and D21 full row rank; no invariant zeros of (A, B2, C1, D12) or (A, B1, C2, D21)
+// on the imaginary axis. Units: those of P; γ dimensionless (P's weights normalise).
+#pragma once
+
+#include "control/state_space.h"
+
+namespace flexlab {
+
+struct HinfOptions {
+  /// Starting γ: must be admissible (a controller exists); when it is not, it is
+  /// multiplied by 10 until one is found, up to gamma_max (finite, ≥ gamma_start).
+  double gamma_start = 10;
+  double gamma_max = 1e8;
+  /// The iteration stops when the bracket [γ_infeasible, γ_feasible] is narrower than
+  /// gamma_tol·γ (SB10AD's GTOL = gamma_tol·gamma_start, so relative to the start).
+  double gamma_tol = 1e-4;
+  /// Closed-loop poles must have Re λ < −actol [rad/s] for a γ to count (SB10AD's
+  /// ACTOL, ≥ 0).
+  double actol = 0;
+  /// false: bisection then scanning (SB10AD JOB = 3); true: the suboptimal controller
+  /// at gamma_start only (JOB = 4), no iteration.
+  bool fixed_gamma = false;
+};
+
+struct HinfSynthesis {
+  StateSpace controller;   // K: n states, measurements inputs → controls outputs, u = K y
+  StateSpace closed_loop;  // F_l(P, K) from w to z (2n states; SB10AD's AC, BC, CC, DC)
+  double gamma = 0;        // the smallest γ reached; ‖closed_loop‖∞ < gamma
+};
+
+/// Synthesizes K for P with `measurements` measured outputs and `controls` control
+/// inputs (both ≥ 1, P having more outputs and inputs than that, the performance channel
+/// at least as wide as the controls: outputs − measurements ≥ controls, inputs − controls
+/// ≥ measurements). Throws std::invalid_argument for bad dimensions, a discrete P or bad
+/// options (naming the field); std::runtime_error when no γ ≤ gamma_max admits a
+/// stabilizing controller or SLICOT fails (the message names SB10AD, its INFO meaning and
+/// the last γ tried).
+HinfSynthesis hinf_synthesis(const StateSpace& P, int measurements, int controls,
+                             const HinfOptions& options = {});
+
+}  // namespace flexlab

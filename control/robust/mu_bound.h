@@ -1,0 +1,56 @@
+// Upper bound of the structured singular value μ (thesis § 5.4.2, eqs. 5-21 … 5-30),
+// over SLICOT AB13MD (Fan, Tits & Doyle 1991: D-G scaling for mixed real/complex
+// uncertainty).
+//
+// For a square complex M (n×n) and a block structure Δ = diag(Δ_1, …, Δ_K) — each
+// block a real scalar δ_i·I_1 (size 1 only, AB13MD's restriction) or a full complex
+// block of its size — μ_Δ(M) = 1 / min{σ̄(Δ) : det(I − MΔ) = 0}. The bound returned
+// satisfies μ_Δ(M) ≤ bound, with diagonal scalings D > 0 and G (G = 0 on complex blocks)
+// such that Mᴴ D² M + j(G M − Mᴴ G) − bound² D² ≤ 0. For one full complex block the bound
+// is σ̄(M) (exact); for complex scalar blocks it is min_D σ̄(D M D⁻¹).
+// Over frequency, for a stable M(s): robust stability ⇔ sup_ω μ(M(jω)) < 1 for all
+// ‖Δ‖∞ ≤ 1 (the bound is sufficient). Each frequency is warm-started from the last
+// (AB13MD's FACT = 'F'). Units: M dimensionless (weights normalise it); ω in rad/s.
+#pragma once
+
+#include <Eigen/Dense>
+#include <vector>
+
+#include "control/state_space.h"
+
+namespace flexlab {
+
+struct UncertaintyBlock {
+  int size = 1;       // ≥ 1; a real block has size 1
+  bool real = false;  // real scalar (parametric) or full complex (dynamic) block
+};
+
+struct MuBound {
+  double bound = 0;   // μ upper bound
+  Eigen::VectorXd D;  // the n diagonal D scalings (positive)
+  Eigen::VectorXd G;  // the n diagonal G scalings (zero on complex blocks)
+  Eigen::VectorXd warm;  // AB13MD's X: pass to the next call for a nearby M
+};
+
+/// μ upper bound of M for `blocks` (sizes summing to M's size; at most 200 blocks).
+/// warm: the previous call's result.warm for the same blocks (empty: cold start).
+/// Throws std::invalid_argument for a non-square or non-finite M, bad blocks (naming
+/// blocks[i]) or a warm vector of the wrong length; std::runtime_error when AB13MD fails.
+MuBound mu_upper_bound(const Eigen::MatrixXcd& M, const std::vector<UncertaintyBlock>& blocks,
+                       const Eigen::VectorXd& warm = {});
+
+struct MuSweep {
+  Eigen::VectorXd omega;  // [rad/s]
+  Eigen::VectorXd mu;     // the bound at each omega
+  std::vector<Eigen::VectorXd> D;  // D scalings at each omega (for D-K's D-step)
+  double peak = 0;        // max of mu
+  double peak_omega = 0;  // where it is reached [rad/s]
+};
+
+/// The bound of sys(jω) (square: outputs = inputs = the blocks' total size) over omegas
+/// (> 0, increasing), warm-started along the grid. Throws as mu_upper_bound and as
+/// frequency_response (a grid frequency on a pole).
+MuSweep mu_frequency_sweep(const StateSpace& sys, const std::vector<UncertaintyBlock>& blocks,
+                           const Eigen::VectorXd& omegas);
+
+}  // namespace flexlab
