@@ -49,6 +49,8 @@ Loop::Loop(LoopSetup setup)
     }
   }
 
+  measurement_pulse_index_ = measurement_pulse_indices(scenario_, rig_->measurement_labels());
+
   if (estimator_) {
     // An estimator may only know its size after reset(); check what it can tell now.
     const auto n = static_cast<Eigen::Index>(estimator_->labels().size());
@@ -157,6 +159,13 @@ bool Loop::step() {
     phase = "rig.read";
     const Measurement& m = rig_->read();  // valid until the next read()
     const Eigen::VectorXd& x = has_true_state_ ? rig_->true_state() : no_state_;
+    const Eigen::VectorXd* y_seen = &m.y;  // what the controller sees: m.y + sensor pulses
+    if (!measurement_pulse_index_.empty()) {
+      y_pulsed_ = m.y;
+      add_measurement_pulses(scenario_, tau, measurement_pulse_index_, y_pulsed_);
+      y_seen = &y_pulsed_;
+    }
+    const Eigen::VectorXd& y = *y_seen;
 
     phase = "reference";
     reference_at(scenario_, tau, r_scenario_);
@@ -164,7 +173,7 @@ bool Loop::step() {
     const Eigen::VectorXd& r = live_ ? r_live_ : r_scenario_;
 
     phase = "controller.update";
-    u_ = controller_->update(t, m.y, r);
+    u_ = controller_->update(t, y, r);
     if (u_.size() != num_actuators_) {
       throw std::runtime_error("controller '" + controller_->name() + "' returned " +
                                std::to_string(u_.size()) + " values for " +
@@ -194,7 +203,7 @@ bool Loop::step() {
     // The estimator is predictive: estimate() is x̂(t_k) until update() makes it x̂(t_{k+1}).
     if (estimator_) x_hat_ = estimator_->estimate();
     phase = "estimator.update";
-    if (estimator_) estimator_->update(t, m.y, u_applied);
+    if (estimator_) estimator_->update(t, y, u_applied);
 
     phase = "record";
     const Eigen::VectorXd& own = controller_->signals();
@@ -209,7 +218,7 @@ bool Loop::step() {
     RecordedSample s;
     s.t = t;
     s.true_state = has_true_state_ ? &x : nullptr;
-    s.measurements = &m.y;
+    s.measurements = &y;
     s.reference = &r;
     s.command = &u_;
     s.disturbance = &d_;

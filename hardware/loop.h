@@ -4,7 +4,8 @@
 //
 // Period k (k = 0 … N−1, N = sample_count(scenario)), τ_k = k·Ts, t_k = t0 + τ_k
 // (computed, never accumulated; t0 = the rig's time at the first step):
-//   y        = rig.read()
+//   y        = rig.read()  (+ the scenario's measurement pulses active at τ_k: sensor
+//              error the controller, the estimator and the meas.* columns see)
 //   r        = reference_at(scenario, τ_k)
 //   u        = controller.update(t_k, y, r)            (checked: size, finite)
 //   d        = disturbance_torque_at(scenario, τ_k)
@@ -145,6 +146,8 @@ class Loop {
   std::vector<NodalLoad> loads_;
   Eigen::VectorXd live_record_;
   Eigen::VectorXd no_state_;              // empty: the true state of a rig that has none
+  std::vector<int> measurement_pulse_index_;  // per scenario measurement pulse: its index in y
+  Eigen::VectorXd y_pulsed_;              // y plus the active measurement pulses
   Eigen::VectorXd r_scenario_, r_live_;   // the scenario's reference, the live one
   Eigen::VectorXd u_, d_, u_cmd_;         // the command (blended), the disturbance, their sum
   Eigen::VectorXd x_hat_;                 // the estimator's x̂(t_k), taken before its update

@@ -140,6 +140,15 @@ void validate(const Scenario& s) {
                "the size of torque_pulses[0].torque");
   }
 
+  for (std::size_t i = 0; i < s.measurement_pulses.size(); ++i) {
+    const MeasurementPulse& p = s.measurement_pulses[i];
+    const std::string path = idx(root + ".measurement_pulses", i);
+    json_check_non_negative(p.t_start, path + ".t_start");
+    json_check_positive(p.duration, path + ".duration");
+    json_check_finite(p.value, path + ".value");
+    if (p.measurement.empty()) field_error(path + ".measurement", "must name a measurement (\"q\", \"u19\" …)");
+  }
+
   for (std::size_t i = 0; i < s.load_pulses.size(); ++i) {
     const LoadPulse& p = s.load_pulses[i];
     const std::string path = idx(root + ".load_pulses", i);
@@ -244,7 +253,7 @@ Scenario scenario_from_json(const json& j) {
   const std::string root = "scenario";
   json_check_keys(j, root,
                {"name", "description", "duration", "Ts", "reference", "trajectory", "torque_pulses",
-                "load_pulses"});
+                "load_pulses", "measurement_pulses"});
   Scenario s;
   if (const json* n = json_member(j, "name")) {
     if (!n->is_string()) field_error(root + ".name", std::string("must be a string, got ") + n->type_name());
@@ -317,6 +326,22 @@ Scenario scenario_from_json(const json& j) {
     }
   }
 
+  if (json_member(j, "measurement_pulses")) {
+    const json& a = array_member(j, "measurement_pulses", root);
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const std::string p = idx(root + ".measurement_pulses", i);
+      json_check_keys(a[i], p, {"t_start", "duration", "measurement", "value"});
+      MeasurementPulse mp;
+      mp.t_start = json_to_number(json_require(a[i], "t_start", p), p + ".t_start");
+      mp.duration = json_to_number(json_require(a[i], "duration", p), p + ".duration");
+      const json& label = json_require(a[i], "measurement", p);
+      if (!label.is_string()) field_error(p + ".measurement", std::string("must be a string, got ") + label.type_name());
+      mp.measurement = label.get<std::string>();
+      mp.value = json_to_number(json_require(a[i], "value", p), p + ".value");
+      s.measurement_pulses.push_back(std::move(mp));
+    }
+  }
+
   validate(s);
   return s;
 }
@@ -355,7 +380,38 @@ json scenario_to_json(const Scenario& s) {
                    {"moment", to_json_vector(p.load.moment)}});
   }
   j["load_pulses"] = std::move(lps);
+  if (!s.measurement_pulses.empty()) {
+    json mps = json::array();
+    for (const MeasurementPulse& p : s.measurement_pulses) {
+      mps.push_back({{"t_start", p.t_start}, {"duration", p.duration}, {"measurement", p.measurement},
+                     {"value", p.value}});
+    }
+    j["measurement_pulses"] = std::move(mps);
+  }
   return j;
+}
+
+std::vector<int> measurement_pulse_indices(const Scenario& s, const std::vector<std::string>& labels) {
+  std::vector<int> index;
+  for (std::size_t i = 0; i < s.measurement_pulses.size(); ++i) {
+    const auto it = std::find(labels.begin(), labels.end(), s.measurement_pulses[i].measurement);
+    if (it == labels.end()) {
+      std::string known;
+      for (const std::string& l : labels) known += (known.empty() ? "" : ", ") + l;
+      field_error(idx("scenario.measurement_pulses", i) + ".measurement",
+                  "\"" + s.measurement_pulses[i].measurement + "\" is not measured by the rig (it measures " +
+                      known + ")");
+    }
+    index.push_back(static_cast<int>(it - labels.begin()));
+  }
+  return index;
+}
+
+void add_measurement_pulses(const Scenario& s, double tau, const std::vector<int>& index, Eigen::VectorXd& y) {
+  for (std::size_t i = 0; i < s.measurement_pulses.size() && i < index.size(); ++i) {
+    const MeasurementPulse& p = s.measurement_pulses[i];
+    if (pulse_active(p.t_start, p.duration, tau, s.Ts)) y(index[i]) += p.value;
+  }
 }
 
 }  // namespace flexlab

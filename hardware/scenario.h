@@ -49,6 +49,16 @@ struct TorquePulse {
   Eigen::VectorXd torque{};  // one entry per actuator
 };
 
+/// An offset added to one measurement (a rig sensor, by label: "q", "u19" …) during
+/// [t_start, t_start + duration): sensor error the controller sees, the plant does not
+/// (thesis § 5.5.1.2: 30 mrad on q for 5 s at 15 s). In the measurement's units.
+struct MeasurementPulse {
+  double t_start = 0.0;
+  double duration = 0.0;
+  std::string measurement{};
+  double value = 0.0;
+};
+
 /// An external nodal load held during [t_start, t_start + duration).
 struct LoadPulse {
   double t_start = 0.0;
@@ -68,6 +78,7 @@ struct Scenario {
   std::optional<PlanarTrajectory> trajectory{};  // instead of the reference: a planar path
   std::vector<TorquePulse> torque_pulses{};
   std::vector<LoadPulse> load_pulses{};
+  std::vector<MeasurementPulse> measurement_pulses{};
 };
 
 /// Most samples a scenario may ask for (duration / Ts).
@@ -97,6 +108,15 @@ Eigen::VectorXd disturbance_torque_at(const Scenario& s, double tau, int num_act
 /// first appearance in load_pulses.
 std::vector<NodalLoad> loads_at(const Scenario& s, double tau);
 
+/// Adds the measurement pulses active at τ to y in place; index[i] is the position in
+/// y of measurement_pulses[i].measurement (measurement_pulse_indices). No allocation.
+void add_measurement_pulses(const Scenario& s, double tau, const std::vector<int>& index, Eigen::VectorXd& y);
+
+/// Where each measurement pulse's label sits among `labels` (a rig's measurement
+/// labels); throws std::invalid_argument("scenario.measurement_pulses[i].measurement:
+/// …") for a label the rig does not measure.
+std::vector<int> measurement_pulse_indices(const Scenario& s, const std::vector<std::string>& labels);
+
 /// The same three into the caller's `out` (resized or cleared first): no heap
 /// allocation once out has the size (the loads: the capacity) it needs — the
 /// Loop's per-period forms.
@@ -111,7 +131,8 @@ void loads_at(const Scenario& s, double tau, std::vector<NodalLoad>& out);
 ///                                 {"t": 1.0, "value": [0.2], "ramp": 0.5} ] },
 ///     "torque_pulses": [ {"t_start": 0.1, "duration": 0.01, "torque": [1.0]} ],
 ///     "load_pulses":   [ {"t_start": 0.2, "duration": 0.05, "node": 5,
-///                         "force": [0, 0, 1], "moment": [0, 0, 0]} ] }
+///                         "force": [0, 0, 1], "moment": [0, 0, 0]} ],
+///     "measurement_pulses": [ {"t_start": 15, "duration": 5, "measurement": "q", "value": 0.03} ] }
 /// "duration" and "Ts" are required, everything else optional; a vector may be
 /// given as a bare number when it has one entry; "moment"/"force" default to zero.
 /// Unknown fields are errors (they are usually typos). Throws std::invalid_argument

@@ -78,6 +78,61 @@ TEST(Loop, LoadPulseReachesThePlant) {
   EXPECT_NEAR(plant->state()[0], 0.05 * 2.0, 1e-12);
 }
 
+/// Commands u = gain · y[index]: shows what the controller saw.
+struct EchoController : Controller {
+  double gain = 1.0;
+  int index = 1;  // the free mass measures [v, x]
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(1);
+  std::string name() const override { return "echo"; }
+  int num_actuators() const override { return 1; }
+  void reset(double) override {}
+  const Eigen::VectorXd& update(double, const Eigen::VectorXd& y, const Eigen::VectorXd&) override {
+    u(0) = gain * y(index);
+    return u;
+  }
+};
+
+TEST(Loop, MeasurementPulseIsSeenByTheControllerNotThePlant) {
+  // A free mass at rest under an echo controller: y.x − true.x is the pulse for exactly
+  // its periods, and the controller commanded what it saw (y.x).
+  auto plant = free_mass(1.0);
+  auto rig = std::make_shared<SimRig>(plant);
+  Scenario s{.duration = 0.5, .Ts = 0.01};
+  s.measurement_pulses.push_back({0.1, 0.05, "x", 0.03});
+  auto echo = std::make_shared<EchoController>();
+  Loop loop({.rig = rig, .controller = echo, .scenario = s});
+  ASSERT_TRUE(loop.run_batch().ok);
+  const Eigen::VectorXd y = loop.recorder().column("y.x"), cmd = loop.recorder().column("cmd.0");
+  const Eigen::VectorXd x = loop.recorder().column("true.x");
+  for (int k = 0; k < y.size(); ++k) {
+    const bool on = k >= 10 && k < 15;
+    EXPECT_NEAR(y[k] - x[k], on ? 0.03 : 0.0, 1e-15) << k;
+    EXPECT_EQ(cmd[k], y[k]) << k;  // the echo commands what it saw
+  }
+  // The echo's own command pushed the mass (1 N·0.03 for 5 periods): the plant moved by
+  // the command, not by the sensor pulse itself — with gain 0 it would not move at all.
+  auto plant0 = free_mass(1.0);
+  auto rig0 = std::make_shared<SimRig>(plant0);
+  auto silent = std::make_shared<EchoController>();
+  silent->gain = 0;
+  Loop quiet({.rig = rig0, .controller = silent, .scenario = s});
+  ASSERT_TRUE(quiet.run_batch().ok);
+  EXPECT_EQ(plant0->state().cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_GT(x[x.size() - 1], 0.0);
+}
+
+TEST(Loop, MeasurementPulseOnAnUnknownSensorIsRefused) {
+  auto rig = std::make_shared<SimRig>(free_mass(1.0));
+  Scenario s{.duration = 0.5, .Ts = 0.01};
+  s.measurement_pulses.push_back({0.1, 0.05, "q", 0.03});
+  try {
+    Loop loop({.rig = rig, .controller = zero_torque(), .scenario = s});
+    ADD_FAILURE() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("scenario.measurement_pulses[0].measurement:", 0), 0u) << e.what();
+  }
+}
+
 TEST(Loop, SaturationCapsTheAppliedTorque) {
   auto plant = free_mass(1.0);
   SimRigConfig c;

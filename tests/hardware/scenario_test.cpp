@@ -139,7 +139,8 @@ TEST(ScenarioJson, ParsesEverythingAndRoundTrips) {
     "reference": {"initial": [1.5], "changes": [{"t": 0.5, "value": [1.6]},
                                                  {"t": 1.0, "value": 1.7, "ramp": 0.5}]},
     "torque_pulses": [{"t_start": 0.1, "duration": 0.01, "torque": [1.0]}],
-    "load_pulses": [{"t_start": 0.2, "duration": 0.05, "node": 5, "force": [0, 0, 1]}]
+    "load_pulses": [{"t_start": 0.2, "duration": 0.05, "node": 5, "force": [0, 0, 1]}],
+    "measurement_pulses": [{"t_start": 1.5, "duration": 0.25, "measurement": "q", "value": 0.03}]
   })");
   const Scenario s = scenario_from_json(j);
   EXPECT_EQ(s.name, "tip tap");
@@ -155,6 +156,16 @@ TEST(ScenarioJson, ParsesEverythingAndRoundTrips) {
   EXPECT_EQ(s.load_pulses[0].load.node, 5);
   EXPECT_EQ(s.load_pulses[0].load.force, Eigen::Vector3d(0, 0, 1));
   EXPECT_EQ(s.load_pulses[0].load.moment, Eigen::Vector3d::Zero());
+  ASSERT_EQ(s.measurement_pulses.size(), 1u);
+  EXPECT_EQ(s.measurement_pulses[0].measurement, "q");
+  EXPECT_EQ(s.measurement_pulses[0].value, 0.03);
+  const std::vector<int> at = measurement_pulse_indices(s, {"u19", "q"});
+  ASSERT_EQ(at, std::vector<int>{1});
+  Eigen::VectorXd y = Eigen::Vector2d(1, 2);
+  add_measurement_pulses(s, 1.6, at, y);
+  EXPECT_EQ(y, Eigen::Vector2d(1, 2.03));
+  add_measurement_pulses(s, 1.75, at, y);  // half-open: ended
+  EXPECT_EQ(y, Eigen::Vector2d(1, 2.03));
 
   const Scenario back = scenario_from_json(scenario_to_json(s));
   EXPECT_EQ(scenario_to_json(back), scenario_to_json(s));
@@ -196,6 +207,23 @@ TEST(ScenarioJson, ErrorsNameTheField) {
   expect_field_error(j, "scenario.torque_pulses[1].torque");
   j["torque_pulses"] = "none";
   expect_field_error(j, "scenario.torque_pulses");
+
+  j = base();
+  j["measurement_pulses"] = json::array({{{"t_start", 15}, {"duration", 5}, {"measurement", "q"}, {"value", 0.03}}});
+  EXPECT_NO_THROW(scenario_from_json(j));
+  j["measurement_pulses"][0]["value"] = "big";
+  expect_field_error(j, "scenario.measurement_pulses[0].value");
+  j["measurement_pulses"][0]["value"] = 0.03;
+  j["measurement_pulses"][0]["measurement"] = 3;
+  expect_field_error(j, "scenario.measurement_pulses[0].measurement");
+  j["measurement_pulses"][0]["measurement"] = "";
+  expect_field_error(j, "scenario.measurement_pulses[0].measurement");
+  j["measurement_pulses"][0]["measurement"] = "q";
+  j["measurement_pulses"][0]["duration"] = 0;
+  expect_field_error(j, "scenario.measurement_pulses[0].duration");
+  j["measurement_pulses"][0]["duration"] = 5;
+  j["measurement_pulses"][0]["sensor"] = "q";
+  expect_field_error(j, "scenario.measurement_pulses[0].sensor");
 
   j = base();
   j["load_pulses"] = json::array({{{"t_start", 0.1}, {"duration", 0.1}, {"node", 2.5},
