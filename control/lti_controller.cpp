@@ -1,0 +1,94 @@
+#include "control/lti_controller.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "control/matrix_checks.h"
+
+namespace flexlab {
+
+namespace {
+
+void check_vector(const char* where, const char* name, const Eigen::VectorXd& v, Eigen::Index n, bool finite) {
+  if (v.size() != n)
+    fail_argument(where, std::string(name) + " has " + std::to_string(v.size()) + " entries, expected " +
+                             std::to_string(n));
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (std::isnan(v(i)) || (finite && !std::isfinite(v(i))))
+      fail_argument(where, std::string(name) + "[" + std::to_string(i) + "] is not " + (finite ? "finite" : "a number"));
+}
+
+}  // namespace
+
+LtiController::LtiController(LtiControllerConfig config) : c_(std::move(config)) {
+  const char* where = "LtiController";
+  validate(c_.K, where, "K");
+  if (!is_discrete(c_.K)) fail_argument(where, "K: must be discrete (Ts > 0); discretize it at the loop's period");
+  const Eigen::Index ne = num_inputs(c_.K), m = num_outputs(c_.K);
+  if (static_cast<Eigen::Index>(c_.measurement.size()) != ne)
+    fail_argument(where, "measurement has " + std::to_string(c_.measurement.size()) + " entries, K has " +
+                             std::to_string(ne) + " inputs");
+  if (static_cast<Eigen::Index>(c_.reference.size()) != ne)
+    fail_argument(where, "reference has " + std::to_string(c_.reference.size()) + " entries, K has " +
+                             std::to_string(ne) + " inputs");
+  for (Eigen::Index i = 0; i < ne; ++i) {
+    if (c_.measurement[i] < 0) fail_argument(where, "measurement[" + std::to_string(i) + "]: must be ≥ 0");
+    if (c_.reference[i] < -1) fail_argument(where, "reference[" + std::to_string(i) + "]: must be ≥ −1");
+  }
+  if (c_.setpoint.size() == 0) c_.setpoint = Eigen::VectorXd::Zero(ne);
+  check_vector(where, "setpoint", c_.setpoint, ne, true);
+  if (c_.input_labels.empty())
+    for (Eigen::Index i = 0; i < ne; ++i) c_.input_labels.push_back(std::to_string(i));
+  if (static_cast<Eigen::Index>(c_.input_labels.size()) != ne)
+    fail_argument(where, "input_labels has " + std::to_string(c_.input_labels.size()) + " entries, expected " +
+                             std::to_string(ne));
+  check_vector(where, "u0", c_.u0, m, true);
+  if (c_.u_min.size() == 0) c_.u_min = Eigen::VectorXd::Constant(m, -INFINITY);
+  if (c_.u_max.size() == 0) c_.u_max = Eigen::VectorXd::Constant(m, INFINITY);
+  check_vector(where, "u_min", c_.u_min, m, false);
+  check_vector(where, "u_max", c_.u_max, m, false);
+  if (!(c_.u_min.array() < c_.u_max.array()).all()) fail_argument(where, "u_min: must be < u_max");
+  x_ = Eigen::VectorXd::Zero(num_states(c_.K));
+  x_next_ = x_;
+  e_ = Eigen::VectorXd::Zero(ne);
+  u_ = c_.u0;
+}
+
+void LtiController::reset(double) {
+  x_.setZero();
+  e_.setZero();
+  u_ = c_.u0;
+}
+
+const Eigen::VectorXd& LtiController::update(double, const Eigen::VectorXd& y, const Eigen::VectorXd& reference) {
+  for (std::size_t i = 0; i < c_.measurement.size(); ++i) {
+    if (c_.measurement[i] >= y.size())
+      throw std::invalid_argument(c_.name + ": measurement " + std::to_string(c_.measurement[i]) +
+                                  " is beyond the rig's " + std::to_string(y.size()) + " measurements");
+    if (c_.reference[i] >= reference.size())
+      throw std::invalid_argument(c_.name + ": reference entry " + std::to_string(c_.reference[i]) +
+                                  " is beyond the reference's " + std::to_string(reference.size()));
+  }
+  for (std::size_t i = 0; i < c_.measurement.size(); ++i) {
+    const auto k = static_cast<Eigen::Index>(i);
+    const double r = c_.reference[i] >= 0 ? reference(c_.reference[i]) : c_.setpoint(k);
+    e_(k) = r - y(c_.measurement[i]);
+  }
+  u_.noalias() = c_.K.C * x_;
+  u_.noalias() += c_.K.D * e_;
+  u_ += c_.u0;
+  u_ = u_.cwiseMax(c_.u_min).cwiseMin(c_.u_max);
+  x_next_.noalias() = c_.K.A * x_;
+  x_next_.noalias() += c_.K.B * e_;
+  x_.swap(x_next_);
+  return u_;
+}
+
+std::vector<std::string> LtiController::signal_labels() const {
+  std::vector<std::string> l;
+  for (const std::string& s : c_.input_labels) l.push_back("e." + s);
+  return l;
+}
+
+}  // namespace flexlab
