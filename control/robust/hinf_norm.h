@@ -6,6 +6,11 @@
 // infinite norm, reported as such. Stability is not required (the L∞ norm of an
 // unstable system is finite without axis poles); callers that mean H∞ check
 // is_stable first. Units: [output]/[input]; omega in rad/s.
+// Accuracy: norm is σ̄(G) evaluated at omega (a lower bound of the supremum), within
+// relative tol of it for a well-defined peak. For a nearly all-pass G (σ̄ flat to ~1e-5
+// over wide bands, e.g. the error of an optimal Hankel-norm approximation) the
+// Hamiltonian's axis eigenvalues are ill-conditioned and AB13DD may stop short of the
+// supremum by more than tol (4.8e-6 relative seen for such a discrete error system).
 #pragma once
 
 #include "control/state_space.h"
