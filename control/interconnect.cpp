@@ -134,4 +134,59 @@ StateSpace append(const StateSpace& sys1, const StateSpace& sys2) {
                     blkdiag(sys1.D, sys2.D), sys1.Ts};
 }
 
+StateSpace lower_lft(const StateSpace& P, const StateSpace& K, int measurements, int controls) {
+  const char* where = "lower_lft";
+  check_pair(where, P, "P", K, "K");
+  const Index m = num_inputs(P), p = num_outputs(P);
+  if (measurements < 1 || measurements >= p)
+    fail_argument(where, "measurements must be >= 1 and < P's " + cnt(p, "outputs") +
+                    " (the last measurements outputs feed K; at least one output z remains), is " +
+                    std::to_string(measurements));
+  if (controls < 1 || controls >= m)
+    fail_argument(where, "controls must be >= 1 and < P's " + cnt(m, "inputs") +
+                    " (K drives the last controls inputs; at least one input w remains), is " +
+                    std::to_string(controls));
+  const Index p2 = measurements, m2 = controls, p1 = p - p2, m1 = m - m2;
+  if (num_inputs(K) != p2)
+    fail_argument(where, "K has " + cnt(num_inputs(K), "inputs") + ", expected measurements = " +
+                    std::to_string(p2) + " (K reads P's last measurements outputs)");
+  if (num_outputs(K) != m2)
+    fail_argument(where, "K has " + cnt(num_outputs(K), "outputs") + ", expected controls = " +
+                    std::to_string(m2) + " (K drives P's last controls inputs)");
+  const Index n1 = num_states(P), n2 = num_states(K);
+  const MatrixXd B1 = P.B.leftCols(m1), B2 = P.B.rightCols(m2);
+  const MatrixXd C1 = P.C.topRows(p1), C2 = P.C.bottomRows(p2);
+  const MatrixXd D11 = P.D.topLeftCorner(p1, m1), D12 = P.D.topRightCorner(p1, m2);
+  const MatrixXd D21 = P.D.bottomLeftCorner(p2, m1), D22 = P.D.bottomRightCorner(p2, m2);
+  MatrixXd W = -D22 * K.D;  // I − D22 D_K
+  W.diagonal().array() += 1.0;
+  const Eigen::PartialPivLU<MatrixXd> lu(W);
+  const double rc = lu.rcond();
+  if (!(rc >= static_cast<double>(p2) * std::numeric_limits<double>::epsilon()))
+    fail_argument(where, "I - D22*K.D is singular (reciprocal condition " + num(rc) +
+                    "; D22 is P.D's lower right measurements x controls block): the algebraic "
+                    "loop through the feedthrough terms has no unique solution (ill-posed LFT)");
+  // y = Cy x + Dy w,  u = Cu x + Du w, with x = [x_P; x_K].
+  MatrixXd Cx(p2, n1 + n2);
+  Cx.leftCols(n1) = C2;
+  Cx.rightCols(n2) = D22 * K.C;
+  const MatrixXd Cy = lu.solve(Cx);
+  const MatrixXd Dy = lu.solve(D21);
+  MatrixXd Cu = K.D * Cy;
+  Cu.rightCols(n2) += K.C;
+  const MatrixXd Du = K.D * Dy;
+  StateSpace s;
+  s.Ts = P.Ts;
+  s.A = blkdiag(P.A, K.A);
+  s.A.topRows(n1) += B2 * Cu;
+  s.A.bottomRows(n2) += K.B * Cy;
+  s.B.resize(n1 + n2, m1);
+  s.B.topRows(n1) = B1 + B2 * Du;
+  s.B.bottomRows(n2) = K.B * Dy;
+  s.C = D12 * Cu;
+  s.C.leftCols(n1) += C1;
+  s.D = D11 + D12 * Du;
+  return s;
+}
+
 }  // namespace flexlab

@@ -21,14 +21,21 @@ namespace flexlab {
 
 struct HinfOptions {
   /// Starting γ: must be admissible (a controller exists); when it is not, it is
-  /// multiplied by 10 until one is found, up to gamma_max (finite, ≥ gamma_start).
+  /// multiplied by 10 until one is found, up to gamma_max (finite, ≥ gamma_start; the
+  /// last try is gamma_max itself). Admissibility is SB10AD's own test at that γ
+  /// (JOB = 4: both Riccati equations solve and the closed loop is stable).
   double gamma_start = 10;
   double gamma_max = 1e8;
   /// The iteration stops when the bracket [γ_infeasible, γ_feasible] is narrower than
-  /// gamma_tol·γ (SB10AD's GTOL = gamma_tol·gamma_start, so relative to the start).
+  /// gamma_tol·γ: SB10AD's GTOL (absolute) is gamma_tol·γ₀ from the admissible start γ₀;
+  /// while the γ reached is below half the pass's start, another JOB = 3 pass restarts
+  /// from it with GTOL = gamma_tol·γ, so the bracket is relative to the result
+  /// (0 < gamma_tol < 1). Cost: SB10AD's scan after the bisection steps by
+  /// max(0.1, GTOL) from γ down to 0 (one Riccati pair each), ~1e4 steps per pass for
+  /// γ ≳ 1e3 at the default gamma_tol (about 1 s for 6 states): normalise P so γ ~ 1.
   double gamma_tol = 1e-4;
   /// Closed-loop poles must have Re λ < −actol [rad/s] for a γ to count (SB10AD's
-  /// ACTOL, ≥ 0).
+  /// ACTOL = −actol; 0 ≤ actol < 1000, SB10AD clips the largest real part at −1000).
   double actol = 0;
   /// false: bisection then scanning (SB10AD JOB = 3); true: the suboptimal controller
   /// at gamma_start only (JOB = 4), no iteration.
@@ -38,16 +45,20 @@ struct HinfOptions {
 struct HinfSynthesis {
   StateSpace controller;   // K: n states, measurements inputs → controls outputs, u = K y
   StateSpace closed_loop;  // F_l(P, K) from w to z (2n states; SB10AD's AC, BC, CC, DC)
-  double gamma = 0;        // the smallest γ reached; ‖closed_loop‖∞ < gamma
+  double gamma = 0;        // the smallest γ reached; ‖closed_loop‖∞ < gamma (SB10AD tests
+                           // closed-loop stability only: within ~1e-8 relative of γ_opt
+                           // the central controller's norm can exceed γ slightly)
 };
 
 /// Synthesizes K for P with `measurements` measured outputs and `controls` control
 /// inputs (both ≥ 1, P having more outputs and inputs than that, the performance channel
 /// at least as wide as the controls: outputs − measurements ≥ controls, inputs − controls
-/// ≥ measurements). Throws std::invalid_argument for bad dimensions, a discrete P or bad
-/// options (naming the field); std::runtime_error when no γ ≤ gamma_max admits a
-/// stabilizing controller or SLICOT fails (the message names SB10AD, its INFO meaning and
-/// the last γ tried).
+/// ≥ measurements). Throws std::invalid_argument for bad dimensions, a discrete or static
+/// (no states) P, D12 without full column rank or D21 without full row rank (SB10AD's
+/// test σ_min/σ_max ≤ √ε, done here: SB10AD misses an all-zero block) or bad options
+/// (naming the field); std::runtime_error when no γ ≤ gamma_max admits a stabilizing
+/// controller or SLICOT fails, e.g. an imaginary-axis zero (the message names SB10AD,
+/// its INFO meaning and the last γ tried).
 HinfSynthesis hinf_synthesis(const StateSpace& P, int measurements, int controls,
                              const HinfOptions& options = {});
 

@@ -28,8 +28,13 @@ struct LoopShaping {
 
 /// Loop-shaping design for G with weights W1 (m×m) and W2 (p×p) (static_gain for a
 /// constant weight). Throws std::invalid_argument for bad systems, a discrete one,
-/// mismatched weights or factor < 1 (naming it); std::runtime_error when SLICOT fails
-/// (the message names SB10ID and its INFO meaning) or the closed loop is not stable.
+/// mismatched weights, a shaped plant without states or factor < 1 (naming it);
+/// std::runtime_error when SLICOT fails (the message names SB10ID and its INFO meaning),
+/// the closed loop is not stable, or γ exceeds factor·γ_min (γ_min = √(1 + ρ(XZ)) from
+/// the normalized coprime factor Riccati equations, solved again by solve_care): at
+/// factor = 1 SB10ID's order reduction of the optimal (descriptor) controller can fail
+/// numerically — always for a one-state shaped plant, whose optimal controller is
+/// static — and return K_s ≈ 0; a factor slightly above 1 (1 + 1e-6) avoids it.
 LoopShaping loop_shaping(const StateSpace& G, const StateSpace& W1, const StateSpace& W2,
                          double factor = 1.1);
 

@@ -2,11 +2,14 @@
 // hand: k/(s+a) under gain K is k/(s+a+kK) (pole, DC gain, both signs, discrete
 // too); P/(1+PC) for a dynamic controller with feedthrough in both, at several
 // frequencies; G2·G1, G1+G2 and the block diagonal; ill-posed algebraic loops, Ts
-// and dimension mismatches.
+// and dimension mismatches. lower_lft against P11 + P12 K (I − P22 K)⁻¹ P21 evaluated
+// from the blocks' own transfer matrices (random P with D22 ≠ 0, dynamic and static K),
+// and feedback() as the LFT of the standard arrangement [G G; G G].
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <complex>
+#include <random>
 #include <stdexcept>
 #include <string>
 
@@ -160,6 +163,109 @@ TEST(LtiInterconnect, MismatchesThrowNamingTheArgument) {
   bad.A(0, 0) = NAN;
   expect_invalid([&] { (void)series(c, bad); }, "series: sys2.A has a non-finite entry");
   expect_invalid([&] { (void)feedback(bad, c); }, "feedback: plant.A");
+}
+
+// F_l(P, K) at s from the blocks of P(s) and K(s): P11 + P12 K (I − P22 K)⁻¹ P21.
+MatrixXcd lft_formula(const StateSpace& P, const StateSpace& K, int nm, int nc, cd s) {
+  const MatrixXcd Ps = tf_at(P, s), Ks = tf_at(K, s);
+  const Eigen::Index p1 = Ps.rows() - nm, m1 = Ps.cols() - nc;
+  const MatrixXcd P11 = Ps.topLeftCorner(p1, m1), P12 = Ps.topRightCorner(p1, nc);
+  const MatrixXcd P21 = Ps.bottomLeftCorner(nm, m1), P22 = Ps.bottomRightCorner(nm, nc);
+  const MatrixXcd I = MatrixXcd::Identity(nm, nm);
+  return P11 + P12 * Ks * (I - P22 * Ks).partialPivLu().solve(P21);
+}
+
+const cd kLftPoints[] = {cd(0, 0.1), cd(0, 1.7), cd(0, 25), cd(0.8, 3), cd(-0.3, -6)};
+
+TEST(LtiInterconnect, LowerLftMatchesTheTransferFunctionFormula) {
+  std::mt19937 rng(4711);
+  // P: 5 states, inputs [w (3); u (2)], outputs [z (2); y (3)], every D block nonzero.
+  const int nm = 3, nc = 2;
+  const StateSpace P{test::randn(5, 5, rng) - 3 * MatrixXd::Identity(5, 5), test::randn(5, 5, rng),
+                     test::randn(5, 5, rng), 0.4 * test::randn(5, 5, rng), 0};
+  ASSERT_GT(P.D.bottomRightCorner(nm, nc).norm(), 0.1);
+  const StateSpace K{test::randn(4, 4, rng) - 2 * MatrixXd::Identity(4, 4), test::randn(4, nm, rng),
+                     test::randn(nc, 4, rng), 0.5 * test::randn(nc, nm, rng), 0};
+  const StateSpace cl = lower_lft(P, K, nm, nc);
+  ASSERT_EQ(num_states(cl), 9);
+  ASSERT_EQ(num_inputs(cl), 3);
+  ASSERT_EQ(num_outputs(cl), 2);
+  for (cd s : kLftPoints) {
+    const MatrixXcd ref = lft_formula(P, K, nm, nc, s);
+    EXPECT_LT((tf_at(cl, s) - ref).norm(), 1e-12 * ref.norm()) << s;
+  }
+  // a static K: the state stays P's
+  const StateSpace Ks = static_gain(0.3 * test::randn(nc, nm, rng));
+  const StateSpace cls = lower_lft(P, Ks, nm, nc);
+  ASSERT_EQ(num_states(cls), 5);
+  for (cd s : kLftPoints) {
+    const MatrixXcd ref = lft_formula(P, Ks, nm, nc, s);
+    EXPECT_LT((tf_at(cls, s) - ref).norm(), 1e-12 * ref.norm()) << s;
+  }
+  // SISO loop of a scalar plant: z = x, y = x + 0.5 u, K = k: F_l = 1/(s + 1 − k/(1 − 0.5k)).
+  const StateSpace p1{M1(-1), (MatrixXd(1, 2) << 1, 1).finished(), (MatrixXd(2, 1) << 1, 1).finished(),
+                      (MatrixXd(2, 2) << 0, 0, 0, 0.5).finished(), 0};
+  const double k = 0.8;
+  const StateSpace c1 = lower_lft(p1, static_gain(M1(k)), 1, 1);
+  ASSERT_EQ(num_states(c1), 1);
+  EXPECT_NEAR(c1.A(0, 0), -1 + k / (1 - 0.5 * k), 1e-15);
+  for (cd s : kLftPoints) {
+    const cd e = 1.0 / (s + 1.0 - k / (1 - 0.5 * k));
+    EXPECT_LT(std::abs(tf_at(c1, s)(0, 0) - e), 1e-14 * std::abs(e)) << s;
+  }
+}
+
+TEST(LtiInterconnect, FeedbackIsTheLowerLftOfTheStandardArrangement) {
+  // u = r + σ K(y), y = G(u) is F_l(P, σK) with P = [G G; G G]: w = r, z = y, the
+  // measurement y, the control K's output.
+  const StateSpace G{(MatrixXd(3, 3) << -1, 0.5, 0, 0, -2, 1, 0.3, 0, -4).finished(),
+                     (MatrixXd(3, 2) << 1, 0, 0, 1, 1, 1).finished(),
+                     (MatrixXd(2, 3) << 1, 0, 1, 0, 1, 0).finished(),
+                     (MatrixXd(2, 2) << 0.1, 0, 0.2, 0.3).finished(), 0};
+  const StateSpace K{(MatrixXd(2, 2) << -3, 1, 0, -5).finished(), (MatrixXd(2, 2) << 1, 0, 2, 1).finished(),
+                     (MatrixXd(2, 2) << 1, -1, 0.5, 2).finished(),
+                     (MatrixXd(2, 2) << 0.7, 0.1, -0.2, 0.4).finished(), 0};
+  StateSpace P;
+  P.A = G.A;
+  P.B = (MatrixXd(3, 4) << G.B, G.B).finished();
+  P.C = (MatrixXd(4, 3) << G.C, G.C).finished();
+  P.D = (MatrixXd(4, 4) << G.D, G.D, G.D, G.D).finished();
+  for (int sign : {-1, +1}) {
+    StateSpace sK = K;
+    sK.C *= sign;
+    sK.D *= sign;
+    const StateSpace fb = feedback(G, K, sign), lft = lower_lft(P, sK, 2, 2);
+    ASSERT_EQ(num_states(lft), num_states(fb));
+    // same state [x_G; x_K]: the same realization, not only the same transfer function
+    EXPECT_LT((fb.A - lft.A).norm(), 1e-13 * fb.A.norm()) << sign;
+    EXPECT_LT((fb.B - lft.B).norm(), 1e-13 * fb.B.norm()) << sign;
+    EXPECT_LT((fb.C - lft.C).norm(), 1e-13 * fb.C.norm()) << sign;
+    EXPECT_LT((fb.D - lft.D).norm(), 1e-13 * fb.D.norm()) << sign;
+    for (cd s : kLftPoints) {
+      const MatrixXcd ref = tf_at(fb, s);
+      EXPECT_LT((tf_at(lft, s) - ref).norm(), 1e-12 * ref.norm()) << s;
+    }
+  }
+}
+
+TEST(LtiInterconnect, LowerLftIllPosedAndMismatchesThrow) {
+  // D22·D_K = 1: (1 − D22 D_K) y = … has no solution.
+  const StateSpace P{M1(-1), (MatrixXd(1, 2) << 1, 1).finished(), (MatrixXd(2, 1) << 1, 1).finished(),
+                     (MatrixXd(2, 2) << 0, 0, 0, 0.5).finished(), 0};
+  expect_invalid([&] { (void)lower_lft(P, static_gain(M1(2)), 1, 1); }, "lower_lft: I - D22*K.D is singular");
+  expect_invalid([&] { (void)lower_lft(P, lag(1, 1, 2), 1, 1); }, "ill-posed");
+  EXPECT_NO_THROW((void)lower_lft(P, static_gain(M1(-2)), 1, 1));
+  expect_invalid([&] { (void)lower_lft(P, static_gain(M1(1)), 0, 1); }, "lower_lft: measurements must be >= 1");
+  expect_invalid([&] { (void)lower_lft(P, static_gain(M1(1)), 2, 1); }, "measurements must be >= 1 and < P's 2 outputs");
+  expect_invalid([&] { (void)lower_lft(P, static_gain(M1(1)), 1, 2); }, "lower_lft: controls must be >= 1 and < P's 2 inputs");
+  expect_invalid([&] { (void)lower_lft(P, static_gain(MatrixXd::Ones(1, 2)), 1, 1); },
+                 "lower_lft: K has 2 inputs, expected measurements = 1");
+  expect_invalid([&] { (void)lower_lft(P, static_gain(MatrixXd::Ones(2, 1)), 1, 1); },
+                 "lower_lft: K has 2 outputs, expected controls = 1");
+  expect_invalid([&] { (void)lower_lft(P, static_gain(M1(1), 0.01), 1, 1); }, "lower_lft: P.Ts = 0 s and K.Ts = 0.01 s");
+  StateSpace bad = P;
+  bad.B(0, 1) = NAN;
+  expect_invalid([&] { (void)lower_lft(bad, static_gain(M1(1)), 1, 1); }, "lower_lft: P.B has a non-finite entry");
 }
 
 }  // namespace
