@@ -29,13 +29,12 @@ LtiController::LtiController(LtiControllerConfig config) : c_(std::move(config))
   if (static_cast<Eigen::Index>(c_.measurement.size()) != ne)
     fail_argument(where, "measurement has " + std::to_string(c_.measurement.size()) + " entries, K has " +
                              std::to_string(ne) + " inputs");
-  if (static_cast<Eigen::Index>(c_.reference.size()) != ne)
-    fail_argument(where, "reference has " + std::to_string(c_.reference.size()) + " entries, K has " +
+  if (c_.reference_map.rows() != ne)
+    fail_argument(where, "reference_map has " + std::to_string(c_.reference_map.rows()) + " rows, K has " +
                              std::to_string(ne) + " inputs");
-  for (Eigen::Index i = 0; i < ne; ++i) {
+  require_finite(where, "reference_map", c_.reference_map);
+  for (Eigen::Index i = 0; i < ne; ++i)
     if (c_.measurement[i] < 0) fail_argument(where, "measurement[" + std::to_string(i) + "]: must be ≥ 0");
-    if (c_.reference[i] < -1) fail_argument(where, "reference[" + std::to_string(i) + "]: must be ≥ −1");
-  }
   if (c_.setpoint.size() == 0) c_.setpoint = Eigen::VectorXd::Zero(ne);
   check_vector(where, "setpoint", c_.setpoint, ne, true);
   if (c_.input_labels.empty())
@@ -52,6 +51,7 @@ LtiController::LtiController(LtiControllerConfig config) : c_(std::move(config))
   x_ = Eigen::VectorXd::Zero(num_states(c_.K));
   x_next_ = x_;
   e_ = Eigen::VectorXd::Zero(ne);
+  r_ = Eigen::VectorXd::Zero(ne);
   u_ = c_.u0;
 }
 
@@ -66,14 +66,15 @@ const Eigen::VectorXd& LtiController::update(double, const Eigen::VectorXd& y, c
     if (c_.measurement[i] >= y.size())
       throw std::invalid_argument(c_.name + ": measurement " + std::to_string(c_.measurement[i]) +
                                   " is beyond the rig's " + std::to_string(y.size()) + " measurements");
-    if (c_.reference[i] >= reference.size())
-      throw std::invalid_argument(c_.name + ": reference entry " + std::to_string(c_.reference[i]) +
-                                  " is beyond the reference's " + std::to_string(reference.size()));
   }
+  if (reference.size() != c_.reference_map.cols())
+    throw std::invalid_argument(c_.name + ": the reference has " + std::to_string(reference.size()) +
+                                " entries, reference_map " + std::to_string(c_.reference_map.cols()) + " columns");
+  r_ = c_.setpoint;
+  r_.noalias() += c_.reference_map * reference;
   for (std::size_t i = 0; i < c_.measurement.size(); ++i) {
     const auto k = static_cast<Eigen::Index>(i);
-    const double r = c_.reference[i] >= 0 ? reference(c_.reference[i]) : c_.setpoint(k);
-    e_(k) = r - y(c_.measurement[i]);
+    e_(k) = r_(k) - y(c_.measurement[i]);
   }
   u_.noalias() = c_.K.C * x_;
   u_.noalias() += c_.K.D * e_;

@@ -2,9 +2,10 @@
 // controller after Tustin discretization) in the Loop.
 //
 // Each period, for K's inputs i = 0 … n_e−1:
-//   e_i = r_i − y[measurement_i],   r_i = reference[reference_i]  (reference_i ≥ 0)
-//                                      or setpoint_i               (reference_i = −1)
+//   e_i = r_i − y[measurement_i],   r = setpoint + reference_map · reference
 //   x_K ← A_K x_K + B_K e  (after)     u = clamp(u0 + C_K x_K + D_K e, u_min, u_max)
+// (reference_map n_e × n_r: e.g. q's row picks the joint-angle reference, and an elastic
+// output's row holds its static deflection per radian, so both settle consistently.)
 // i.e. u = u0 + K(z) e with K = (A_K, B_K, C_K, D_K) discrete at the Loop's period
 // (K.Ts must equal the Loop's Ts; that is the caller's contract). This is negative
 // feedback on y: e = r − y. The state is not clamped (no anti-windup): a design that
@@ -26,8 +27,8 @@ struct LtiControllerConfig {
   std::string name = "lti";
   StateSpace K;                          // discrete; n_e inputs (errors) → m outputs (Δu)
   std::vector<int> measurement;          // per K input: index in y
-  std::vector<int> reference;            // per K input: index in the reference, or −1
-  Eigen::VectorXd setpoint;              // per K input: r_i where reference_i = −1
+  Eigen::MatrixXd reference_map;         // n_e × n_r (n_r: the Loop's reference size)
+  Eigen::VectorXd setpoint;              // n_e (empty: zeros)
   std::vector<std::string> input_labels;  // per K input, for the "e.*" signals
   Eigen::VectorXd u0;                    // operating-point command (m) [N·m]
   Eigen::VectorXd u_min, u_max;          // saturation (m each; ±inf for none)
@@ -41,8 +42,8 @@ class LtiController : public Controller {
   std::string name() const override { return c_.name; }
   int num_actuators() const override { return static_cast<int>(c_.u0.size()); }
   void reset(double t0) override;
-  /// Indices out of y's or the reference's range throw std::invalid_argument (before any
-  /// state changes).
+  /// A measurement index beyond y or a reference of another size than reference_map's
+  /// columns throws std::invalid_argument (before any state changes).
   const Eigen::VectorXd& update(double t, const Eigen::VectorXd& y, const Eigen::VectorXd& reference) override;
   std::vector<std::string> signal_labels() const override;
   const Eigen::VectorXd& signals() const override { return e_; }
@@ -51,7 +52,7 @@ class LtiController : public Controller {
 
  private:
   LtiControllerConfig c_;
-  Eigen::VectorXd x_, x_next_, e_, u_;
+  Eigen::VectorXd x_, x_next_, e_, u_, r_;
 };
 
 }  // namespace flexlab

@@ -26,8 +26,8 @@ StateSpace random_discrete(int n, int ni, int no, unsigned seed) {
 TEST(LtiController, CommandsAreTheSimulatedSystemOnTheErrors) {
   LtiControllerConfig c;
   c.K = random_discrete(4, 2, 1, 3);
-  c.measurement = {2, 0};  // e0 = r[0] − y[2], e1 = 0.5 − y[0]
-  c.reference = {0, -1};
+  c.measurement = {2, 0};  // e0 = r[0] − y[2], e1 = 0.5 + 0.25 r[0] − y[0]
+  c.reference_map = Eigen::Vector2d(1, 0.25);
   c.setpoint = Eigen::Vector2d(0, 0.5);
   c.input_labels = {"q", "u25"};
   c.u0 = Eigen::VectorXd::Constant(1, 7.0);
@@ -41,7 +41,7 @@ TEST(LtiController, CommandsAreTheSimulatedSystemOnTheErrors) {
   for (int i = 0; i < N; ++i) {
     const Eigen::Vector3d y(d(gen), d(gen), d(gen));
     const Eigen::VectorXd r = Eigen::VectorXd::Constant(1, d(gen));
-    e.col(i) << r(0) - y(2), 0.5 - y(0);
+    e.col(i) << r(0) - y(2), 0.5 + 0.25 * r(0) - y(0);
     got(i) = k.update(i * 0.001, y, r)(0);
     EXPECT_EQ(k.signals(), e.col(i));
   }
@@ -54,7 +54,7 @@ TEST(LtiController, SaturatesTheOutputOnly) {
   LtiControllerConfig c;
   c.K = state_space(test::M1(1.0), test::M1(1.0), test::M1(1.0), test::M1(0.0), 0.01);  // a summer
   c.measurement = {0};
-  c.reference = {0};
+  c.reference_map = test::M1(1.0);
   c.u0 = Eigen::VectorXd::Constant(1, 0.0);
   c.u_min = Eigen::VectorXd::Constant(1, -2.0);
   c.u_max = Eigen::VectorXd::Constant(1, 2.0);
@@ -69,7 +69,7 @@ TEST(LtiController, BadConfigNamesTheField) {
   LtiControllerConfig c;
   c.K = state_space(test::M1(0.5), test::M1(1.0), test::M1(1.0), test::M1(0.0));
   c.measurement = {0};
-  c.reference = {0};
+  c.reference_map = test::M1(1.0);
   c.u0 = Eigen::VectorXd::Zero(1);
   test::expect_invalid([&] { LtiController{c}; }, "K: must be discrete");
   c.K.Ts = 0.001;
@@ -81,6 +81,7 @@ TEST(LtiController, BadConfigNamesTheField) {
   c.u0 = Eigen::VectorXd::Zero(1);
   LtiController k(c);
   test::expect_invalid([&] { k.update(0, Eigen::VectorXd(), Eigen::VectorXd::Zero(1)); }, "beyond the rig's 0");
+  test::expect_invalid([&] { k.update(0, Eigen::VectorXd::Zero(1), Eigen::VectorXd::Zero(2)); }, "the reference has 2");
 }
 
 }  // namespace
