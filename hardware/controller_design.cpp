@@ -17,6 +17,7 @@
 #include "control/riccati.h"
 #include "control/state_feedback.h"
 #include "control/steady_state_target.h"
+#include "hardware/robust_design.h"
 #include "model/json_fields.h"
 #include "model/rigid_counterpart.h"
 
@@ -557,7 +558,9 @@ std::shared_ptr<Controller> design_controller(const json& spec, const DesignCont
   if (type == "mpc") return design_mpc(spec, ctx, path);
   if (type == "pid") return design_pid(spec, ctx, path);
   if (type == "hybrid") return design_hybrid(spec, ctx, path);
-  json_error(path + ".type", "unknown controller \"" + type + "\" (open_loop, lqr, mpc, pid, hybrid)");
+  if (is_robust_type(type)) return robust_controller(design_robust(spec, ctx, path), spec, ctx, path);
+  json_error(path + ".type", "unknown controller \"" + type +
+                                 "\" (open_loop, lqr, mpc, pid, hybrid, hinf_mixed, hinf_loop_shaping)");
 }
 
 }  // namespace flexlab

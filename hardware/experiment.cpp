@@ -345,6 +345,47 @@ json step_report(const json& spec, const Mechanism& m, const LinearModel& lm, co
   return out;
 }
 
+// The response of `signal` (true state, default q) to each of the scenario's measurement
+// pulses: with the reference held, the loop moves the true signal by the sensor error it
+// believes (for a loop with integral action, by −value in steady state). Per pulse: the
+// signal's value at t_start (baseline), the peak |y − baseline| from t_start to the end
+// of the record or the next pulse, that peak over |value| (1: the whole error went into
+// the plant), the deviation at the pulse's end, and the recovery time after it (last
+// time |y − baseline| > tolerance·|value|, from the pulse's end; −1 if never back).
+json disturbance_report(const json& spec, const Mechanism& m, const ExperimentRun& r, const Scenario& s) {
+  json out = json::array();
+  const Recorder& rec = r.loop->recorder();
+  const std::string rp = P + ".report.disturbance";
+  json_check_keys(spec, rp, {"signal", "tolerance"});
+  const std::string sig = json_string(spec, "signal", rp, "q");
+  state_of(m, sig, rp + ".signal");
+  const double tol = json_number(spec, "tolerance", rp, 0.1, 1e-6, 1.0);
+  if (rec.samples() < 2) return out;
+  const Eigen::VectorXd t = rec.column("t");
+  const Eigen::VectorXd y = measured_or_true(rec, sig, rp + ".signal");
+  const double t0 = t(0);
+  for (std::size_t i = 0; i < s.measurement_pulses.size(); ++i) {
+    const MeasurementPulse& p = s.measurement_pulses[i];
+    const double t_next = i + 1 < s.measurement_pulses.size() ? s.measurement_pulses[i + 1].t_start : INFINITY;
+    Eigen::Index k0 = 0;
+    while (k0 + 1 < t.size() && t(k0) - t0 < p.t_start - 0.5 * s.Ts) ++k0;
+    const double base = y(k0);
+    double peak = 0, at_end = 0, recovery = -1;
+    const double t_end = p.t_start + p.duration;
+    for (Eigen::Index k = k0; k < t.size() && t(k) - t0 < t_next; ++k) {
+      const double dev = std::abs(y(k) - base);
+      peak = std::max(peak, dev);
+      if (t(k) - t0 < t_end) at_end = y(k) - base;
+      if (t(k) - t0 >= t_end && dev > tol * std::abs(p.value)) recovery = t(k) - t0 - t_end;
+    }
+    out.push_back({{"signal", sig}, {"measurement", p.measurement}, {"t_start", p.t_start}, {"duration", p.duration},
+                   {"value", p.value}, {"baseline", base}, {"peak_deviation", peak},
+                   {"peak_over_value", p.value != 0 ? peak / std::abs(p.value) : 0.0},
+                   {"deviation_at_end", at_end}, {"recovery_time_s", recovery}, {"tolerance", tol}});
+  }
+  return out;
+}
+
 }  // namespace
 
 struct PreparedExperiment {
@@ -578,6 +619,15 @@ ExperimentResult run_prepared(PreparedExperiment& pe) {
     if (rep.contains("observer")) {
       for (const auto& r : res.runs) {
         res.summary["observer"][r.plant] = observer_report(rep["observer"], m, xe, r, r.loop->scenario());
+      }
+    }
+    if (rep.contains("disturbance")) {
+      for (const auto& r : res.runs) {
+        try {
+          res.summary["disturbance"][r.plant] = disturbance_report(rep["disturbance"], m, r, r.loop->scenario());
+        } catch (const std::invalid_argument& e) {
+          res.summary["disturbance"][r.plant] = {{"error", e.what()}};
+        }
       }
     }
     if (rep.contains("step")) {

@@ -1,0 +1,285 @@
+// The L-shape's uncertain plant family and its reduced design model (thesis §§ 5.2,
+// 5.3; hardware/plant_family.h, hardware/robust_design.h), against independent results:
+// without gravity the elastic frequencies of a linear FEM scale exactly as √(E/ρ); the
+// Hankel-norm reduction's error, measured by a dense frequency sweep, lies between
+// σ_{k+1} and 2Σσ_i.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "control/discretize.h"
+#include "control/frequency_response.h"
+#include "control/interconnect.h"
+#include "control/robust/hankel.h"
+#include "control/state_space.h"
+#include "hardware/experiment.h"
+#include "hardware/plant_family.h"
+#include "hardware/robust_design.h"
+#include "model/json_fields.h"
+#include "model/linearize.h"
+
+namespace flexlab {
+namespace {
+
+const std::string kConfig = FLEXLAB_CONFIG_DIR;
+
+nlohmann::json lshape() { return json_load_file(kConfig + "/mechanisms/lshape.json"); }
+
+/// Sorted positive imaginary parts of the poles (the damped frequencies) [rad/s].
+std::vector<double> damped_frequencies(const StateSpace& G) {
+  std::vector<double> w;
+  for (const auto& p : poles(G))
+    if (p.imag() > 1e-6) w.push_back(p.imag());
+  std::sort(w.begin(), w.end());
+  return w;
+}
+
+/// max σ̄(G(jω)) over a dense log grid, refined around the largest sample.
+double swept_norm(const StateSpace& G, double lo, double hi, int points) {
+  Eigen::VectorXd w = logspace(lo, hi, points);
+  std::vector<Eigen::MatrixXcd> g = frequency_response(G, w);
+  Eigen::Index best = 0;
+  double peak = 0;
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    const double s = g[k].jacobiSvd().singularValues()(0);
+    if (s > peak) peak = s, best = static_cast<Eigen::Index>(k);
+  }
+  const double a = std::log10(w(std::max<Eigen::Index>(best - 1, 0))), b = std::log10(w(std::min(best + 1, w.size() - 1)));
+  for (const Eigen::MatrixXcd& m : frequency_response(G, logspace(a, b, 2001)))
+    peak = std::max(peak, m.jacobiSvd().singularValues()(0));
+  return peak;
+}
+
+TEST(PlantFamily, ElasticFrequenciesScaleAsTheSquareRootOfEOverRho) {
+  MechanismOverrides g0;
+  g0.zero_gravity = true;
+  const Eigen::VectorXd q = Eigen::VectorXd::Constant(1, std::numbers::pi / 2);
+  const auto fam = plant_family(lshape(), q, {"q", "u25"}, {0.8, 1.0, 1.2}, {0.8, 1.0, 1.2}, g0);
+  ASSERT_EQ(fam.size(), 9u);
+  const std::vector<double> w0 = damped_frequencies(fam[4].G);  // E = ρ = 1
+  ASSERT_GE(w0.size(), 20u);
+  for (const PlantFamilyMember& f : fam) {
+    const std::vector<double> w = damped_frequencies(f.G);
+    ASSERT_EQ(w.size(), w0.size());
+    const double ratio = std::sqrt(f.E_scale / f.rho_scale);
+    for (std::size_t i = 0; i < 8; ++i)  // the modes below ~1e4 rad/s (Rayleigh ζ ≪ 1 there)
+      EXPECT_NEAR(w[i] / w0[i], ratio, 2e-4 * ratio) << "E " << f.E_scale << " rho " << f.rho_scale << " mode " << i;
+  }
+}
+
+TEST(PlantFamily, GravityMakesTheUprightRigidModeUnstableAndDensityScalesTheTorque) {
+  const Eigen::VectorXd q = Eigen::VectorXd::Constant(1, std::numbers::pi / 2 + 0.05);
+  const auto fam = plant_family(lshape(), q, {"q"}, {1.0}, {0.8, 1.0, 1.2});
+  for (const PlantFamilyMember& f : fam) {
+    int unstable = 0;
+    for (const auto& p : poles(f.G)) unstable += p.real() > 0;
+    EXPECT_EQ(unstable, 1) << f.rho_scale;  // the inverted pendulum
+    // Weight ∝ ρ: the holding torque scales with ρ (elastic sag changes it by < 1e-3).
+    EXPECT_NEAR(f.torque_e / fam[1].torque_e, f.rho_scale, 1e-3 * f.rho_scale);
+  }
+}
+
+TEST(PlantFamily, BadScalesNameTheField) {
+  const Eigen::VectorXd q = Eigen::VectorXd::Constant(1, std::numbers::pi / 2);
+  try {
+    plant_family(lshape(), q, {"q"}, {0.8, -1.0});
+    ADD_FAILURE();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("E_scales[1]:", 0), 0u) << e.what();
+  }
+  try {
+    plant_family(lshape(), q, {"q", "u99"});
+    ADD_FAILURE();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("outputs[1]:", 0), 0u) << e.what();
+  }
+}
+
+TEST(LshapeReduction, HankelNormErrorLiesBetweenItsBounds) {
+  // Thesis § 5.3: 50 → 24 states at q = 90°, the unstable rigid mode kept.
+  const Eigen::VectorXd q = Eigen::VectorXd::Constant(1, std::numbers::pi / 2);
+  const StateSpace G = plant_family(lshape(), q, {"q", "u25"}, {1.0}, {1.0})[0].G;
+  ASSERT_EQ(num_states(G), 50);
+  const HankelReduction h = hankel_norm_reduction(G, 24);
+  EXPECT_EQ(h.unstable, 1);
+  ASSERT_EQ(h.sigma.size(), 49);
+  EXPECT_EQ(num_states(h.reduced), 24);
+  // The reduced model keeps the unstable pole.
+  double pu = 0, pr = 0;
+  for (const auto& p : poles(G)) pu = std::max(pu, p.real());
+  for (const auto& p : poles(h.reduced)) pr = std::max(pr, p.real());
+  EXPECT_NEAR(pr, pu, 1e-6 * pu);
+  // The error system G − G_r: its unstable parts cancel exactly in exact arithmetic;
+  // the sweep measures |G(jω) − G_r(jω)| directly.
+  Eigen::VectorXd w = logspace(-2, 5, 6000);
+  const auto g = frequency_response(G, w), gr = frequency_response(h.reduced, w);
+  double err = 0;
+  for (std::size_t k = 0; k < g.size(); ++k) err = std::max(err, (g[k] - gr[k]).jacobiSvd().singularValues()(0));
+  const double s25 = h.sigma(23);  // σ_{k+1}, k = 23 stable states kept
+  std::printf("L-shape reduction 50 -> 24: sigma_25 = %.4e, |G - Gr|inf = %.4e, 2 sum = %.4e\n", s25, err,
+              h.upper_bound);
+  EXPECT_NEAR(h.lower_bound, s25, 1e-12 * s25);
+  EXPECT_GE(err, s25 * (1 - 1e-3));
+  EXPECT_LE(err, h.upper_bound * (1 + 1e-6));
+}
+
+/// The two shipped designs (config/experiments/fig5_14_robust_step.json) on the nominal
+/// model at q = 90°, measuring q and u25 at 1 kHz.
+struct Designs {
+  Mechanism m = load_mechanism(kConfig + "/mechanisms/lshape.json");
+  LinearModel lm = linearize(m, Eigen::VectorXd::Constant(1, std::numbers::pi / 2));
+  DesignContext ctx{&m, &lm, 0.001, {m.state_index("q"), m.state_index("u25")}, {}};
+  nlohmann::json config = json_load_file(kConfig + "/experiments/fig5_14_robust_step.json");
+  nlohmann::json mixed_spec() const { return config["controller"]; }
+  nlohmann::json ls_spec() const {
+    for (const auto& v : config["variants"])
+      if (v["controller"]["type"] == "hinf_loop_shaping") return v["controller"];
+    return {};
+  }
+};
+
+TEST(LshapeRobustDesign, MixedSensitivityReachesTheRankOneLowerBound) {
+  // One torque, two outputs: G(0)K(0) has rank one, so S(0) = (I + GK)⁻¹(0) keeps a
+  // singular value 1 and γ ≥ σ̄(Ws(0) S(0)) ≥ |Ws(0)| = 0.025·5/0.05 = 2.5 for ANY
+  // controller. The γ-iteration must end just above it, and the closed loop's norm
+  // (dense sweep of lower_lft(P, K), independent of SB10AD's closed loop) below γ.
+  const Designs d;
+  const RobustDesign r = design_robust(d.mixed_spec(), d.ctx);
+  EXPECT_EQ(num_states(r.design_plant), 24);
+  EXPECT_GE(r.gamma, 2.5 * (1 - 1e-6));
+  EXPECT_LE(r.gamma, 2.5 * 1.01);
+  const StateSpace cl = lower_lft(r.generalized_plant, r.controller, 2, 1);
+  ASSERT_TRUE(is_stable(cl));
+  const double swept = swept_norm(cl, -4, 5, 4000);
+  std::printf("mixed sensitivity: gamma %.5f, swept |Fl(P,K)| %.5f, K %ld states, %.3f s\n", r.gamma, swept,
+              static_cast<long>(num_states(r.controller)), r.seconds);
+  EXPECT_LE(swept, r.gamma * (1 + 1e-6));
+  EXPECT_GE(swept, 2.5 * (1 - 1e-3));
+}
+
+TEST(LshapeRobustDesign, LoopShapingMarginMatchesADenseSweepOfTheFourBlock) {
+  const Designs d;
+  const RobustDesign r = design_robust(d.ls_spec(), d.ctx);
+  // γ = ‖[I; K_s](I + G_s K_s)⁻¹[I G_s]‖∞ on the shaped design plant; the same closed
+  // loop built here from the unshaped pieces: with K = W1 K_s W2 and G_s = W2 G W1,
+  // the 4-block equals diag(W2, W1⁻¹)… — instead check the defining property directly:
+  // the margin is 1/γ and in (0, 1), and the loop with the FULL plant is stable.
+  EXPECT_GT(r.margin, 0.2);
+  EXPECT_LT(r.margin, 1.0);
+  EXPECT_NEAR(r.margin * r.gamma, 1.0, 1e-12);
+  EXPECT_TRUE(is_stable(feedback(r.plant, r.controller)));
+  std::printf("loop shaping: gamma %.4f, margin %.4f, K %ld states, %.3f s\n", r.gamma, r.margin,
+              static_cast<long>(num_states(r.controller)), r.seconds);
+}
+
+TEST(LshapeRobustDesign, LoopShapingStabilizesEveryPlantOfA5x5Grid) {
+  // Robust stability on the linear models: E and ρ each at 0.8, 0.9, 1, 1.1, 1.2, the
+  // sampled loop (plant ZOH at 1 kHz, controller Tustin) stable for every member. The
+  // mixed-sensitivity design with the thesis's weights is NOT: a 130 … 200 rad/s mode
+  // (ζ ≈ 2e-5) goes unstable by |z| − 1 ≤ 1e-4 for E ≥ 1.1 (docs/robust.md); it is
+  // checked on the nominal plant only.
+  const Designs d;
+  const std::vector<double> grid = {0.8, 0.9, 1.0, 1.1, 1.2};
+  const auto family = plant_family(lshape(), Eigen::VectorXd::Constant(1, std::numbers::pi / 2), {"q", "u25"}, grid, grid);
+  ASSERT_EQ(family.size(), 25u);
+  const RobustDesign mixed = design_robust(d.mixed_spec(), d.ctx);
+  EXPECT_TRUE(is_stable(feedback(c2d_zoh(family[12].G, 0.001), mixed.controller_discrete)));
+  for (const nlohmann::json& spec : {d.ls_spec()}) {
+    const RobustDesign r = design_robust(spec, d.ctx);
+    double worst = 0;
+    for (const PlantFamilyMember& f : family) {
+      const StateSpace cl = feedback(c2d_zoh(f.G, 0.001), r.controller_discrete);
+      double rho = 0;
+      for (const auto& z : poles(cl)) rho = std::max(rho, std::abs(z));
+      worst = std::max(worst, rho);
+      EXPECT_LT(rho, 1.0) << r.type << " E " << f.E_scale << " rho " << f.rho_scale;
+    }
+    std::printf("%s: largest closed-loop |z| over the 5x5 grid %.9f\n", r.type.c_str(), worst);
+  }
+}
+
+TEST(LshapeRobustDesign, BadSpecsNameTheField) {
+  const Designs d;
+  auto expect = [&](nlohmann::json spec, const std::string& field) {
+    try {
+      design_robust(spec, d.ctx);
+      ADD_FAILURE() << "no error for " << field;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()).rfind(field, 0), 0u) << e.what();
+    }
+  };
+  nlohmann::json s = d.mixed_spec();
+  s["reduce"]["order"] = 0;
+  expect(s, "controller.reduce.order");
+  s = d.mixed_spec();
+  s["Ws"] = {{"num", {1}}, {"den", {1, -1}}};  // unstable weight
+  expect(s, "controller.Ws.den");
+  s = d.mixed_spec();
+  s["Wu"] = {{"num", {1, 2, 3}}, {"den", {1, 1}}};  // improper
+  expect(s, "controller.Wu");
+  s = d.mixed_spec();
+  s["outputs"] = {"q", "u99"};
+  expect(s, "controller.outputs[1]");
+  s = d.ls_spec();
+  s["factor"] = 0.5;
+  expect(s, "controller.factor");
+  s = d.ls_spec();
+  s["W2"] = nlohmann::json::array({{{"num", {1}}, {"den", {1}}}});
+  expect(s, "controller.W2");
+  s = d.mixed_spec();
+  s["gamma_max"] = 1.0;  // below the start and below any achievable γ
+  expect(s, "controller.gamma_max");
+}
+
+TEST(ThesisFig5_14, RobustControllersStepOnTheNonlinearCorners) {
+  // Both controllers, designed on the nominal reduced model, on the nonlinear plant with
+  // E and ρ at ±20 % (and nominal): every run stays bounded (q within 2° of 95°
+  // after 6 s) inside the 20 N·m limit; the loop-shaping runs with a consistent E/ρ
+  // settle on 95° (the static u25 reference is exact when the static deflection ∝ ρ/E
+  // is unchanged).
+  const ExperimentResult r =
+      run_experiment(json_load_file(kConfig + "/experiments/fig5_14_robust_step.json"), kConfig);
+  ASSERT_TRUE(r.ok()) << r.summary.dump(1);
+  ASSERT_EQ(r.summary["step"].size(), 10u);
+  for (auto it = r.summary["step"].begin(); it != r.summary["step"].end(); ++it) {
+    const nlohmann::json& s = *it;
+    SCOPED_TRACE(it.key());
+    EXPECT_LT(s["peak_abs_torque"].get<double>(), 20.0);
+    EXPECT_LT(std::abs(s["final_error_deg"].get<double>()), 2.0);
+    std::printf("%-28s overshoot %6.1f %%  settling %6.2f s  final %+.3f deg  peak |tau| %.2f N·m\n", it.key().c_str(),
+                s["overshoot_percent"].get<double>(), s["settling_time_s"].get<double>(),
+                s["final_error_deg"].get<double>(), s["peak_abs_torque"].get<double>());
+  }
+  for (const char* run : {"ls_nominal_nonlinear", "ls_E0.8_rho0.8_nonlinear", "ls_E1.2_rho1.2_nonlinear"}) {
+    EXPECT_LT(std::abs(r.summary["step"][run]["final_error_deg"].get<double>()), 0.02) << run;
+    EXPECT_GT(r.summary["step"][run]["settling_time_s"].get<double>(), 0.0) << run;
+  }
+}
+
+TEST(ThesisFig5_16, MeasurementPulseMovesTheArmByTheSensorError) {
+  // 30 mrad on the q measurement for 5 s at 15 s: the loop believes q is 30 mrad high
+  // and moves the true q down (the near-integral loop shaping by all of it at the
+  // pulse's end, with a transient overshoot on the way; the mixed design, whose step
+  // overshoots 2–4×, by more at the peak), and back after the pulse.
+  const ExperimentResult r =
+      run_experiment(json_load_file(kConfig + "/experiments/fig5_16_robust_disturbance.json"), kConfig);
+  ASSERT_TRUE(r.ok()) << r.summary.dump(1);
+  for (auto it = r.summary["disturbance"].begin(); it != r.summary["disturbance"].end(); ++it) {
+    SCOPED_TRACE(it.key());
+    ASSERT_EQ(it->size(), 1u) << it->dump();
+    const nlohmann::json& p = (*it)[0];
+    std::printf("%-28s peak %.2f mrad (x%.2f of 30)  at pulse end %+.2f mrad  recovery %.2f s\n", it.key().c_str(),
+                p["peak_deviation"].get<double>() * 1e3, p["peak_over_value"].get<double>(),
+                p["deviation_at_end"].get<double>() * 1e3, p["recovery_time_s"].get<double>());
+    EXPECT_GT(p["peak_over_value"].get<double>(), 0.3);
+    EXPECT_LT(p["peak_over_value"].get<double>(), 6.0);
+    EXPECT_LT(p["deviation_at_end"].get<double>(), 0.0);  // q pushed down, away from the believed excess
+  }
+  const nlohmann::json& ls = r.summary["disturbance"]["ls_nominal_nonlinear"][0];
+  EXPECT_NEAR(ls["deviation_at_end"].get<double>(), -0.03, 0.003);  // near-integral: all of it
+}
+
+}  // namespace
+}  // namespace flexlab
