@@ -132,10 +132,10 @@ MuSweep mu_frequency_sweep(const StateSpace& sys, const std::vector<UncertaintyB
   s.omega = omegas;
   s.mu.resize(omegas.size());
   s.D.reserve(G.size());
-  Eigen::VectorXd warm;
+  // Cold starts: AB13MD warm-started (FACT = 'F') from the previous frequency's X never
+  // returned (inside LAPACK ZGEES) on a 3×3 mixed-block sweep (see mu_bound.h).
   for (std::size_t k = 0; k < G.size(); ++k) {
-    MuBound b = mu_upper_bound(G[k], blocks, warm);
-    warm = b.warm;
+    MuBound b = mu_upper_bound(G[k], blocks);
     s.mu(static_cast<Index>(k)) = b.bound;
     s.D.push_back(std::move(b.D));
   }

@@ -9,8 +9,13 @@
 // such that Mᴴ D² M + j(G M − Mᴴ G) − bound² D² ≤ 0. For one full complex block the bound
 // is σ̄(M) (exact); for complex scalar blocks it is min_D σ̄(D M D⁻¹).
 // Over frequency, for a stable M(s): robust stability ⇔ sup_ω μ(M(jω)) < 1 for all
-// ‖Δ‖∞ ≤ 1 (the bound is sufficient). Each frequency is warm-started from the last
-// (AB13MD's FACT = 'F'). Units: M dimensionless (weights normalise it); ω in rad/s.
+// ‖Δ‖∞ ≤ 1 (the bound is sufficient). Units: M dimensionless (weights normalise it);
+// ω in rad/s.
+// Warm starts: AB13MD can start from a previous call's X (FACT = 'F', `warm` below), but
+// in SLICOT 5.0 that start hung — never returned, inside LAPACK ZGEES — at one frequency
+// of a 3×3 mixed real/complex sweep whose cold start takes 0.1 ms (tests/bench/
+// bench_robust.cpp has the system). mu_frequency_sweep therefore starts each frequency
+// cold; pass `warm` only for matrices you have tried.
 #pragma once
 
 #include <Eigen/Dense>
@@ -48,7 +53,7 @@ struct MuSweep {
 };
 
 /// The bound of sys(jω) (square: outputs = inputs = the blocks' total size) over omegas
-/// (> 0, increasing), warm-started along the grid. Throws as mu_upper_bound and as
+/// (> 0, increasing), each frequency from a cold start. Throws as mu_upper_bound and as
 /// frequency_response (a grid frequency on a pole).
 MuSweep mu_frequency_sweep(const StateSpace& sys, const std::vector<UncertaintyBlock>& blocks,
                            const Eigen::VectorXd& omegas);

@@ -163,8 +163,11 @@ TEST(MuBound, FrequencySweepOfAOneByOneBlockIsTheMagnitude) {
   EXPECT_EQ(s.D.size(), static_cast<std::size_t>(w.size()));
 }
 
-TEST(MuBound, WarmStartedSweepMatchesColdStarts) {
-  // A 3×3 system with mixed blocks: the warm-started sweep equals cold starts.
+TEST(MuBound, SweepMatchesSingleCallsAndSurvivesTheWarmStartHang) {
+  // A 3×3 system with mixed blocks: the sweep equals single calls. Then the system on
+  // which AB13MD, warm-started from the previous frequency, hung at ω = 2.25 rad/s: the
+  // (cold) sweep returns, and with real scalars it is at most the bound for the same
+  // blocks complex (a real δ is a complex δ too).
   std::mt19937 gen(7);
   std::normal_distribution<double> d;
   Eigen::MatrixXd A = Eigen::MatrixXd::NullaryExpr(4, 4, [&] { return d(gen); });
@@ -177,7 +180,17 @@ TEST(MuBound, WarmStartedSweepMatchesColdStarts) {
   const MuSweep s = mu_frequency_sweep(sys, blocks, w);
   const std::vector<Eigen::MatrixXcd> G = frequency_response(sys, w);
   for (Eigen::Index k = 0; k < w.size(); ++k)
-    EXPECT_NEAR(s.mu(k), mu_upper_bound(G[k], blocks).bound, 1e-4 * s.mu(k)) << w(k);
+    EXPECT_NEAR(s.mu(k), mu_upper_bound(G[k], blocks).bound, 1e-12 * s.mu(k)) << w(k);
+
+  Eigen::MatrixXd A3(3, 3);
+  A3 << -1, 2, 0, -2, -1, 1, 0, -1, -3;
+  const StateSpace hang = state_space(A3, Eigen::MatrixXd::Identity(3, 3), Eigen::MatrixXd::Ones(3, 3),
+                                      0.1 * Eigen::MatrixXd::Identity(3, 3));
+  const Eigen::VectorXd wh = logspace(-2, 2, 200);
+  const MuSweep sh = mu_frequency_sweep(hang, blocks, wh);
+  const MuSweep complex3 = mu_frequency_sweep(hang, complex_scalars(3), wh);
+  for (Eigen::Index k = 0; k < wh.size(); ++k)  // real blocks are a subset of complex ones
+    EXPECT_LE(sh.mu(k), complex3.mu(k) * (1 + 1e-6)) << wh(k);
 }
 
 TEST(MuBound, BadInputNamesTheField) {
