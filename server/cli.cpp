@@ -1,6 +1,7 @@
 #include "server/cli.h"
 #include "server/http_server.h"
 #include "server/model_export.h"
+#include "server/robust_export.h"
 
 #include <algorithm>
 #include <cmath>
@@ -49,6 +50,15 @@ const char* kUsage = R"(usage:
                [--w-min 0.1] [--w-max 1e4] [--points 400] [--format json|csv]
       Bode data of the linear model (magnitude dB, phase deg over ω rad/s) from one
       input to each output; JSON adds the poles of F.
+  flexlab family --mechanism <name | file> --q DEG[,DEG…] [--outputs q,u25] [--E 0.8,1,1.2]
+                 [--rho 0.8,1,1.2] [--w-min 0.1] [--w-max 1e4] [--points 400] [--format json|csv]
+      The uncertain plant family (thesis Figs. 5.1-5.6): Bode data from the torque to each
+      output for every combination of E and rho scaled by the factors given.
+  flexlab hankel --mechanism <name | file> --q DEG[,DEG…] [--outputs q,u25] [--order 24]
+                 [--w-min …] [--w-max …] [--points …] [--format json|csv]
+      Hankel singular values of the stable part (the unstable part kept), the Hankel-norm
+      reduction to --order states with its error bounds, and full vs reduced Bode data
+      (thesis Figs. 5.7-5.9).
   flexlab serve [--host 127.0.0.1] [--port 8080] [--web DIR] [--results DIR]
                 [--token T] [--allow-host NAME,…] [--allow-origin URL,…]
                 [--max-sessions 32] [--session-idle SECONDS] [--rig udp://HOST:PORT [--fifo] [--mlock]
@@ -214,11 +224,8 @@ int cmd_modes(const Args& a) {
   return 0;
 }
 
-int cmd_bode(const Args& a) {
-  const Mechanism m = mechanism_arg(a);
-  if (!a.options.count("q")) throw UsageError("--q: missing");
-  const Eigen::VectorXd q = option([&] { return angles_from_degrees(a.options.at("q"), m.num_joints(), "--q"); });
-  const std::vector<std::string> outputs = comma_list(a.options.count("outputs") ? a.options.at("outputs") : "q");
+// --w-min, --w-max, --points into a validated BodeGrid ("--w-min: …" on error).
+BodeGrid grid_arg(const Args& a) {
   BodeGrid grid;
   const auto number = [&](const char* key, double fallback) {
     if (!a.options.count(key)) return fallback;
@@ -239,8 +246,47 @@ int cmd_bode(const Args& a) {
     std::replace(msg.begin(), msg.begin() + static_cast<long>(msg.find(':')), '_', '-');
     throw UsageError("--" + msg);
   }
+  return grid;
+}
+
+int cmd_bode(const Args& a) {
+  const Mechanism m = mechanism_arg(a);
+  if (!a.options.count("q")) throw UsageError("--q: missing");
+  const Eigen::VectorXd q = option([&] { return angles_from_degrees(a.options.at("q"), m.num_joints(), "--q"); });
+  const std::vector<std::string> outputs = comma_list(a.options.count("outputs") ? a.options.at("outputs") : "q");
+  const BodeGrid grid = grid_arg(a);
   const ExportFormat f = option([&] { return export_format(format_of(a), "--format"); });
   std::cout << option([&] { return bode_text(m, q, outputs, a.options.count("input") ? a.options.at("input") : "", grid, f); });
+  return 0;
+}
+
+int cmd_family(const Args& a) {
+  if (!a.options.count("mechanism")) throw UsageError("--mechanism: missing");
+  const nlohmann::json config = json_load_file(resolve(config_dir(a), "mechanisms", a.options.at("mechanism")));
+  const Mechanism m = option([&] { return mechanism_from_json(config); });
+  if (!a.options.count("q")) throw UsageError("--q: missing");
+  const Eigen::VectorXd q = option([&] { return angles_from_degrees(a.options.at("q"), m.num_joints(), "--q"); });
+  const std::vector<std::string> outputs = comma_list(a.options.count("outputs") ? a.options.at("outputs") : "q,u25");
+  const auto scales = [&](const char* key) {
+    return a.options.count(key) ? option([&] { return number_list(a.options.at(key), -1, std::string("--") + key); })
+                                : std::vector<double>{0.8, 1.0, 1.2};
+  };
+  const std::vector<double> E = scales("E"), rho = scales("rho");
+  const BodeGrid grid = grid_arg(a);
+  const ExportFormat f = option([&] { return export_format(format_of(a), "--format"); });
+  std::cout << option([&] { return family_bode_text(config, q, outputs, E, rho, grid, f); });
+  return 0;
+}
+
+int cmd_hankel(const Args& a) {
+  const Mechanism m = mechanism_arg(a);
+  if (!a.options.count("q")) throw UsageError("--q: missing");
+  const Eigen::VectorXd q = option([&] { return angles_from_degrees(a.options.at("q"), m.num_joints(), "--q"); });
+  const std::vector<std::string> outputs = comma_list(a.options.count("outputs") ? a.options.at("outputs") : "q,u25");
+  const long order = a.options.count("order") ? int_option(a, "order", 1, 10000) : 24;
+  const BodeGrid grid = grid_arg(a);
+  const ExportFormat f = option([&] { return export_format(format_of(a), "--format"); });
+  std::cout << option([&] { return hankel_text(m, q, outputs, static_cast<int>(order), grid, f); });
   return 0;
 }
 
@@ -309,11 +355,13 @@ int run_cli(int argc, char** argv) {
                                            "host", "port", "web", "results", "token", "allow-host",
                                            "allow-origin", "max-sessions", "session-idle", "input", "w-min", "w-max",
                                            "points", "rig", "run", "stale-periods", "rig-watchdog-periods",
-                                           "robot", "theta", "wrench", "grid"});
+                                           "robot", "theta", "wrench", "grid", "E", "rho", "order"});
     if (a.command == "run") return cmd_run(a);
     if (a.command == "linearize") return cmd_linearize(a);
     if (a.command == "modes") return cmd_modes(a);
     if (a.command == "bode") return cmd_bode(a);
+    if (a.command == "family") return cmd_family(a);
+    if (a.command == "hankel") return cmd_hankel(a);
     if (a.command == "serve") return cmd_serve(a);
     if (a.command == "workspace") return cmd_workspace(a);
     throw UsageError("unknown command \"" + a.command + "\"");

@@ -1,0 +1,81 @@
+// robust_export (server/robust_export.h): the family's Bode data against the members'
+// own frequency responses, the Hankel export's figures against hankel_norm_reduction,
+// CSV headers, and field-naming errors.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <sstream>
+
+#include "control/frequency_response.h"
+#include "hardware/plant_family.h"
+#include "model/json_fields.h"
+#include "server/robust_export.h"
+
+namespace flexlab {
+namespace {
+
+const std::string kConfig = FLEXLAB_CONFIG_DIR;
+
+TEST(RobustExport, FamilyBodeIsEachMembersResponse) {
+  const nlohmann::json cfg = json_load_file(kConfig + "/mechanisms/lshape.json");
+  const Eigen::VectorXd q = Eigen::VectorXd::Constant(1, std::numbers::pi / 2);
+  BodeGrid g;
+  g.w_min = 1;
+  g.w_max = 1000;
+  g.points = 7;
+  const nlohmann::json j = nlohmann::json::parse(family_bode_text(cfg, q, {"q", "u25"}, {0.8, 1.2}, {1.0}, g, ExportFormat::json));
+  ASSERT_EQ(j["members"].size(), 2u);
+  const auto fam = plant_family(cfg, q, {"q", "u25"}, {0.8, 1.2}, {1.0});
+  for (int m = 0; m < 2; ++m) {
+    EXPECT_EQ(j["members"][m]["E_scale"].get<double>(), fam[m].E_scale);
+    for (int k = 0; k < 7; ++k) {
+      const double w = j["omega_rad_s"][k].get<double>();
+      const double want = 20 * std::log10(std::abs(frequency_response(fam[m].G, w)(1, 0)));
+      EXPECT_NEAR(j["members"][m]["outputs"][1]["magnitude_db"][k].get<double>(), want, 1e-9) << w;
+    }
+  }
+  const std::string csv = family_bode_text(cfg, q, {"q"}, {1.0}, {0.8}, g, ExportFormat::csv);
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "omega_rad_s,q_E1_rho0.8_mag_db,q_E1_rho0.8_phase_deg");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 8);
+}
+
+TEST(RobustExport, HankelReportsTheReductionAndItsBounds) {
+  const Mechanism m = load_mechanism(kConfig + "/mechanisms/lshape.json");
+  const Eigen::VectorXd q = Eigen::VectorXd::Constant(1, std::numbers::pi / 2);
+  BodeGrid g;
+  g.points = 300;
+  const nlohmann::json j = nlohmann::json::parse(hankel_text(m, q, {"q", "u25"}, 24, g, ExportFormat::json));
+  EXPECT_EQ(j["states"], 50);
+  EXPECT_EQ(j["order"], 24);
+  EXPECT_EQ(j["unstable_states"], 1);
+  EXPECT_EQ(j["hankel_singular_values"].size(), 49u);
+  const double lo = j["error_lower_bound"], hi = j["error_upper_bound"], grid = j["error_on_grid"];
+  EXPECT_EQ(lo, j["hankel_singular_values"][23].get<double>());
+  EXPECT_LE(grid, hi);  // a grid sample of ‖G − G_r‖∞ (the grid may miss the peak: no lower check)
+  EXPECT_GT(grid, 0.1 * lo);
+}
+
+TEST(RobustExport, BadInputNamesTheField) {
+  const nlohmann::json cfg = json_load_file(kConfig + "/mechanisms/lshape.json");
+  const Eigen::VectorXd q = Eigen::VectorXd::Constant(1, std::numbers::pi / 2);
+  BodeGrid g;
+  auto starts = [](auto f, const std::string& field) {
+    try {
+      f();
+      ADD_FAILURE() << field;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()).rfind(field, 0), 0u) << e.what();
+    }
+  };
+  starts([&] { family_bode_text(cfg, q, {"q"}, {1.0}, {20.0}, g, ExportFormat::json); }, "rho_scales[0]");
+  starts([&] { family_bode_text(cfg, q, {"q", "x"}, {1.0}, {1.0}, g, ExportFormat::json); }, "outputs[1]");
+  g.points = 1;
+  starts([&] { family_bode_text(cfg, q, {"q"}, {1.0}, {1.0}, g, ExportFormat::json); }, "points");
+  const Mechanism m = mechanism_from_json(cfg);
+  g.points = 10;
+  starts([&] { hankel_text(m, q, {"q"}, 0, g, ExportFormat::json); }, "hankel_norm_reduction");
+}
+
+}  // namespace
+}  // namespace flexlab
