@@ -247,3 +247,35 @@ TEST(LiveSession, AFaultedRunReportsItsErrorAndTheOthersGoOn) {
   EXPECT_EQ(faulty.status()["state"], "running");
   EXPECT_EQ(faulty.status()["error"], "");
 }
+
+TEST(LiveSession, RobustControllersAreSelectableAndAFailedSynthesisChangesNothing) {
+  // The loop-shaping design of fig5_14_robust_step (Hankel reduction + SB10ID + Tustin)
+  // is synthesized by the command, off the control path; the run goes on under it. A
+  // synthesis that cannot succeed (no γ ≤ gamma_max) is refused naming the field, and
+  // the running controller stays.
+  LiveSession s("t_robust", live_preset(), options(2.0));
+  const json cfg = json_load_file(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/fig5_14_robust_step.json");
+  json ls;
+  for (const auto& v : cfg["variants"])
+    if (v["controller"]["type"] == "hinf_loop_shaping") ls = v["controller"];
+  const json ack = run(s, json{{"cmd", "set_controller"}, {"spec", ls}}.dump());
+  EXPECT_EQ(ack["controller"]["type"], "hinf_loop_shaping");
+  const std::uint64_t n0 = s.current()->ring->next_seq();
+  const std::vector<double> rows = rows_from(s, n0, 1500);
+  const std::size_t width = s.current()->layout["columns"].size(), iq = column(s, "true.q");
+  double worst = 0;
+  for (std::size_t k = 0; k < 1500; ++k) worst = std::max(worst, std::abs(rows[k * width + iq] - std::numbers::pi / 2));
+  EXPECT_LT(worst, 0.01);  // held upright (the switch is bumpless)
+  json bad = cfg["controller"];  // hinf_mixed: γ_opt ≈ 2.5
+  bad["gamma_start"] = 0.5;
+  bad["gamma_max"] = 1.0;
+  try {
+    run(s, json{{"cmd", "set_controller"}, {"spec", bad}}.dump());
+    ADD_FAILURE() << "an impossible synthesis was accepted";
+  } catch (const CommandError& e) {
+    EXPECT_EQ(e.field, "spec");
+    EXPECT_NE(e.detail.find("design failed"), std::string::npos) << e.detail;
+  }
+  EXPECT_EQ(s.status()["controller"]["type"], "hinf_loop_shaping");
+  EXPECT_EQ(s.status()["state"], "running");
+}
