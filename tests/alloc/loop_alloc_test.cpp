@@ -196,6 +196,8 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"hybrid (lqr, load pulse)", "fig6_5_hybrid", ""},
                       Case{"hybrid (lqg, noisy sensors)", "fig6_hybrid_noise", ""},
                       Case{"hybrid (live compliant)", "live_lshape_compliant", ""},
+                      Case{"H-inf mixed sensitivity (sensor pulse)", "fig5_16_robust_disturbance", "mixed_nominal_nonlinear"},
+                      Case{"H-inf loop shaping", "fig5_14_robust_step", "ls_nominal_nonlinear"},
                       Case{"open loop, torque pulse", "fig2_4_impulse", ""},
                       Case{"open loop, loop observer", "fig2_6_observer", ""}),
     [](const ::testing::TestParamInfo<Case>& i) {
