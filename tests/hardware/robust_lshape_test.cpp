@@ -13,6 +13,8 @@
 #include "control/frequency_response.h"
 #include "control/interconnect.h"
 #include "control/robust/hankel.h"
+#include "control/robust/robust_performance.h"
+#include "control/transfer_function.h"
 #include "control/state_space.h"
 #include "hardware/experiment.h"
 #include "hardware/plant_family.h"
@@ -197,6 +199,44 @@ TEST(LshapeRobustDesign, LoopShapingStabilizesEveryPlantOfA5x5Grid) {
       EXPECT_LT(rho, 1.0) << r.type << " E " << f.E_scale << " rho " << f.rho_scale;
     }
     std::printf("%s: largest closed-loop |z| over the 5x5 grid %.9f\n", r.type.c_str(), worst);
+  }
+}
+
+TEST(LshapeRobustDesign, MuOfBothDesignsOverTheThesisWeights) {
+  // μ-analysis (thesis § 5.6.1, Fig. 5.23) with the E, ρ ± 20 % family (3 × 3 members)
+  // covered by output-multiplicative uncertainty ℓ(ω) on the full 50-state plant, the
+  // performance weights 5-38 (W_p on S, each output) and 5-37 (W_u on the torque).
+  const Designs d;
+  const auto family = plant_family(lshape(), Eigen::VectorXd::Constant(1, std::numbers::pi / 2), {"q", "u25"});
+  std::vector<StateSpace> members;
+  for (const PlantFamilyMember& f : family) members.push_back(f.G);
+  const StateSpace& G = family[4].G;  // nominal
+  const UncertaintyEnvelope env = relative_uncertainty(G, members, logspace(-2, 3, 500));
+  std::vector<double> den = poly_from_roots({-0.001, -120, -1});
+  for (double& c : den) c *= 0.01;  // (s + 0.001)(0.01 s + 1.2)(s + 1)
+  const StateSpace Wp = diagonal_repeat(transfer_function({0.15, 0.27, 0.75}, den), 2);
+  const StateSpace Wu = transfer_function({0.04, 2e-5}, {1, 10});  // 0.4e-3 (100 s + 0.05)/(s + 10)
+  for (const nlohmann::json& spec : {d.mixed_spec(), d.ls_spec()}) {
+    const RobustDesign r = design_robust(spec, d.ctx);
+    const RobustPerformance rp = robust_performance(G, r.controller, env, Wp, Wu);
+    Eigen::Index i = 0;
+    const double np = rp.nominal_performance.maxCoeff(&i);
+    std::printf("%s: peak mu_RS %.3g at %.3g rad/s, peak NP %.3g at %.3g rad/s, peak mu_RP %.3g at %.3g rad/s\n",
+                r.type.c_str(), rp.peak_rs, rp.peak_rs_omega, np, rp.omega(i), rp.peak_rp, rp.peak_rp_omega);
+    // One torque, two outputs: GK has rank one, so S = (I + GK)⁻¹ keeps the eigenvalue 1
+    // (any v with Kv = 0) and σ̄(W_p S) ≥ |w_p(jω)| for ANY controller; with eq. 5-38's
+    // DC gain 625 no controller reaches μ_RP < 1 at low frequency.
+    const std::vector<Eigen::MatrixXcd> wp = frequency_response(Wp, rp.omega);
+    for (Eigen::Index k = 0; k < rp.omega.size(); ++k) {
+      EXPECT_GE(rp.mu_rp(k), std::max(rp.mu_rs(k), rp.nominal_performance(k)) * (1 - 1e-6)) << rp.omega(k);
+      EXPECT_GE(rp.nominal_performance(k), std::abs(wp[static_cast<std::size_t>(k)](0, 0)) * (1 - 1e-6)) << rp.omega(k);
+    }
+    // The envelope is the family's own: at ω = 1 rad/s (below every resonance) the
+    // relative spread is the static-gain change of ±20 % density, about 20 … 25 %.
+    Eigen::Index k1 = 0;
+    (env.omega.array() - 1.0).abs().minCoeff(&k1);
+    EXPECT_GT(env.ell(k1), 0.15);
+    EXPECT_LT(env.ell(k1), 0.3);
   }
 }
 

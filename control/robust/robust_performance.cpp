@@ -1,0 +1,120 @@
+#include "control/robust/robust_performance.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "control/frequency_response.h"
+#include "control/matrix_checks.h"
+#include "control/robust/mu_bound.h"
+
+namespace flexlab {
+
+namespace {
+
+using Eigen::Index;
+using Eigen::MatrixXcd;
+
+/// Frequencies of the lightly damped poles of sys inside [lo, hi].
+void add_resonances(const StateSpace& sys, double lo, double hi, std::vector<double>& w) {
+  for (const auto& p : poles(sys)) {
+    const double wn = std::abs(p);
+    if (p.imag() > 0 && wn > 0 && -p.real() / wn < 0.2 && p.imag() >= lo && p.imag() <= hi) w.push_back(p.imag());
+  }
+}
+
+double norm2(const MatrixXcd& v) { return v.norm(); }  // a p×1 column: its 2-norm
+
+}  // namespace
+
+UncertaintyEnvelope relative_uncertainty(const StateSpace& G, const std::vector<StateSpace>& family,
+                                         const Eigen::VectorXd& omegas) {
+  const char* where = "relative_uncertainty";
+  validate(G, where, "G");
+  if (num_inputs(G) != 1) fail_argument(where, "G: one input only (the cover |G_p − G|/|G| needs G p×1)");
+  if (family.empty()) fail_argument(where, "family: no members");
+  for (std::size_t i = 0; i < family.size(); ++i) {
+    const std::string name = "family[" + std::to_string(i) + "]";
+    validate(family[i], where, name.c_str());
+    if (num_inputs(family[i]) != 1 || num_outputs(family[i]) != num_outputs(G))
+      fail_argument(where, name + ": must have G's size");
+  }
+  if (omegas.size() < 2) fail_argument(where, "omegas: at least 2 frequencies");
+  for (Index k = 0; k < omegas.size(); ++k)
+    if (!(omegas(k) > 0) || !std::isfinite(omegas(k)) || (k > 0 && !(omegas(k) > omegas(k - 1))))
+      fail_argument(where, "omegas[" + std::to_string(k) + "]: must be finite, > 0 and increasing");
+  std::vector<double> w(omegas.data(), omegas.data() + omegas.size());
+  const double lo = omegas(0), hi = omegas(omegas.size() - 1);
+  add_resonances(G, lo, hi, w);
+  for (const StateSpace& f : family) add_resonances(f, lo, hi, w);
+  std::sort(w.begin(), w.end());
+  w.erase(std::unique(w.begin(), w.end(), [](double a, double b) { return std::abs(a - b) <= 1e-12 * b; }), w.end());
+  UncertaintyEnvelope env;
+  env.omega = Eigen::Map<Eigen::VectorXd>(w.data(), static_cast<Index>(w.size()));
+  env.ell = Eigen::VectorXd::Zero(env.omega.size());
+  const std::vector<MatrixXcd> g = frequency_response(G, env.omega);
+  for (const StateSpace& f : family) {
+    const std::vector<MatrixXcd> gp = frequency_response(f, env.omega);
+    for (std::size_t k = 0; k < g.size(); ++k) {
+      const double ng = norm2(g[k]);
+      if (ng > 0) env.ell(static_cast<Index>(k)) = std::max(env.ell(static_cast<Index>(k)), norm2(gp[k] - g[k]) / ng);
+    }
+  }
+  return env;
+}
+
+RobustPerformance robust_performance(const StateSpace& G, const StateSpace& K, const UncertaintyEnvelope& env,
+                                     const StateSpace& Wp, const StateSpace& Wu) {
+  const char* where = "robust_performance";
+  validate(G, where, "G");
+  validate(K, where, "K");
+  validate(Wp, where, "Wp");
+  const Index p = num_outputs(G), m = num_inputs(G);
+  if (num_inputs(K) != p || num_outputs(K) != m) fail_argument(where, "K: must map G's outputs to its inputs");
+  if (num_inputs(Wp) != p || num_outputs(Wp) != p) fail_argument(where, "Wp: must be p×p with p = G's outputs");
+  const bool has_wu = num_inputs(Wu) + num_outputs(Wu) > 0;
+  if (has_wu) {
+    validate(Wu, where, "Wu");
+    if (num_inputs(Wu) != m || num_outputs(Wu) != m) fail_argument(where, "Wu: must be m×m with m = G's inputs");
+  }
+  if (env.omega.size() == 0 || env.omega.size() != env.ell.size()) fail_argument(where, "env: omega and ell sizes differ");
+  const Index nperf = p + (has_wu ? m : 0);  // rows of e'
+  const Index side = p + std::max(nperf, p);  // padded square size of N
+  const std::vector<UncertaintyBlock> blocks = {{static_cast<int>(p), false},
+                                                {static_cast<int>(std::max(nperf, p)), false}};
+  const auto g = frequency_response(G, env.omega), k = frequency_response(K, env.omega),
+             wp = frequency_response(Wp, env.omega);
+  std::vector<MatrixXcd> wu;
+  if (has_wu) wu = frequency_response(Wu, env.omega);
+  RobustPerformance r;
+  r.omega = env.omega;
+  const Index n = env.omega.size();
+  r.mu_rs.resize(n);
+  r.nominal_performance.resize(n);
+  r.mu_rp.resize(n);
+  for (Index i = 0; i < n; ++i) {
+    const auto ui = static_cast<std::size_t>(i);
+    const MatrixXcd S = (MatrixXcd::Identity(p, p) + g[ui] * k[ui]).inverse();
+    const MatrixXcd T = g[ui] * k[ui] * S;
+    const double ell = env.ell(i);
+    MatrixXcd N22(nperf, p);
+    N22.topRows(p) = wp[ui] * S;
+    if (has_wu) N22.bottomRows(m) = wu[ui] * k[ui] * S;
+    MatrixXcd N = MatrixXcd::Zero(side, side);
+    N.block(0, 0, p, p) = -ell * T;
+    N.block(0, p, p, p) = T;
+    N.block(p, 0, nperf, p) = -ell * N22;
+    N.block(p, p, nperf, p) = N22;
+    r.mu_rs(i) = ell * T.jacobiSvd().singularValues()(0);
+    r.nominal_performance(i) = N22.jacobiSvd().singularValues()(0);
+    r.mu_rp(i) = mu_upper_bound(N, blocks).bound;
+  }
+  Index a = 0, b = 0;
+  r.peak_rs = r.mu_rs.maxCoeff(&a);
+  r.peak_rs_omega = r.omega(a);
+  r.peak_rp = r.mu_rp.maxCoeff(&b);
+  r.peak_rp_omega = r.omega(b);
+  return r;
+}
+
+}  // namespace flexlab
