@@ -79,6 +79,14 @@ std::vector<std::string> output_labels(const json& spec, const std::string& path
 
 bool is_robust_type(const std::string& type) { return type == "hinf_mixed" || type == "hinf_loop_shaping"; }
 
+StateSpace thesis_performance_weight(int outputs) {
+  std::vector<double> den = poly_from_roots({-0.001, -120, -1});  // (s + 0.001)(0.01 s + 1.2)(s + 1)
+  for (double& c : den) c *= 0.01;
+  return diagonal_repeat(transfer_function({0.15, 0.27, 0.75}, den), outputs);
+}
+
+StateSpace thesis_control_weight() { return transfer_function({0.04, 2e-5}, {1, 10}); }
+
 StateSpace torque_to_outputs(const LinearModel& lm, const Mechanism& m, const std::vector<std::string>& outputs,
                              int joint, const std::string& path) {
   const Eigen::Index n = lm.F.rows();

@@ -72,4 +72,10 @@ std::shared_ptr<Controller> robust_controller(const RobustDesign& d, const nlohm
 /// True for the spec types this file designs.
 bool is_robust_type(const std::string& type);
 
+/// The thesis's μ performance weights: eq. 5-38 W_p = 0.15 (s² + 1.8 s + 5) /
+/// ((s + 0.001)(0.01 s + 1.2)(s + 1)) on each of `outputs` channels, and eq. 5-37 read as
+/// one weight on the one torque, W_u = 0.4e-3 (100 s + 0.05)/(s + 10).
+StateSpace thesis_performance_weight(int outputs);
+StateSpace thesis_control_weight();
+
 }  // namespace flexlab

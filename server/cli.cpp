@@ -59,6 +59,11 @@ const char* kUsage = R"(usage:
       Hankel singular values of the stable part (the unstable part kept), the Hankel-norm
       reduction to --order states with its error bounds, and full vs reduced Bode data
       (thesis Figs. 5.7-5.9).
+  flexlab robust <experiment.json | name> [--variant LABEL] [--w-min …] [--w-max …] [--points …]
+      The experiment's robust controller (hinf_mixed | hinf_loop_shaping, patched by the
+      variant): gamma, margin, orders, synthesis time, its Bode data from each error to
+      the torque (Fig. 5.24) and mu of robust stability and performance against the
+      E, rho +-20 % family with the weights of eqs. 5-37, 5-38 (Fig. 5.23); JSON.
   flexlab serve [--host 127.0.0.1] [--port 8080] [--web DIR] [--results DIR]
                 [--token T] [--allow-host NAME,…] [--allow-origin URL,…]
                 [--max-sessions 32] [--session-idle SECONDS] [--rig udp://HOST:PORT [--fifo] [--mlock]
@@ -278,6 +283,16 @@ int cmd_family(const Args& a) {
   return 0;
 }
 
+int cmd_robust(const Args& a) {
+  if (a.positional.empty()) throw UsageError("robust: name an experiment (e.g. fig5_14_robust_step)");
+  const std::string dir = config_dir(a);
+  const nlohmann::json c = json_load_file(resolve(dir, "experiments", a.positional[0]));
+  const BodeGrid grid = grid_arg(a);
+  const std::string variant = a.options.count("variant") ? a.options.at("variant") : "";
+  std::cout << option([&] { return robust_design_text(c, dir, variant, grid); });
+  return 0;
+}
+
 int cmd_hankel(const Args& a) {
   const Mechanism m = mechanism_arg(a);
   if (!a.options.count("q")) throw UsageError("--q: missing");
@@ -355,13 +370,14 @@ int run_cli(int argc, char** argv) {
                                            "host", "port", "web", "results", "token", "allow-host",
                                            "allow-origin", "max-sessions", "session-idle", "input", "w-min", "w-max",
                                            "points", "rig", "run", "stale-periods", "rig-watchdog-periods",
-                                           "robot", "theta", "wrench", "grid", "E", "rho", "order"});
+                                           "robot", "theta", "wrench", "grid", "E", "rho", "order", "variant"});
     if (a.command == "run") return cmd_run(a);
     if (a.command == "linearize") return cmd_linearize(a);
     if (a.command == "modes") return cmd_modes(a);
     if (a.command == "bode") return cmd_bode(a);
     if (a.command == "family") return cmd_family(a);
     if (a.command == "hankel") return cmd_hankel(a);
+    if (a.command == "robust") return cmd_robust(a);
     if (a.command == "serve") return cmd_serve(a);
     if (a.command == "workspace") return cmd_workspace(a);
     throw UsageError("unknown command \"" + a.command + "\"");

@@ -1,11 +1,15 @@
 #include "server/robust_export.h"
 
 #include <cmath>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 
 #include "control/frequency_response.h"
 #include "control/robust/hankel.h"
+#include "control/robust/robust_performance.h"
+#include "hardware/experiment_config.h"
+#include "model/json_fields.h"
 #include "hardware/plant_family.h"
 #include "hardware/robust_design.h"
 #include "model/linearize.h"
@@ -118,6 +122,63 @@ std::string hankel_text(const Mechanism& m, const Eigen::VectorXd& q, const std:
                             {"phase_deg", vec(br[i].phase_deg)}});
   }
   return j.dump(1) + "\n";
+}
+
+std::string robust_design_text(const json& experiment, const std::string& config_dir, const std::string& variant,
+                               const BodeGrid& grid) {
+  const Eigen::VectorXd w = grid_omegas(grid);
+  const std::string P = "experiment";
+  const json mech_config = json_load_file(config_dir + "/" + json_string(experiment, "mechanism", P));
+  const Mechanism m = mechanism_from_json(mech_config);
+  const json& q0j = json_require(experiment, "q0_deg", P);
+  const double q0_deg = q0j.is_array() && !q0j.empty() ? json_to_number(q0j[0], P + ".q0_deg[0]")
+                                                       : json_to_number(q0j, P + ".q0_deg");
+  const Eigen::VectorXd q = Eigen::VectorXd::Constant(1, q0_deg * std::numbers::pi / 180);
+  const LinearModel lm = linearize(m, q);
+  json spec = json_require(experiment, "controller", P);
+  if (!variant.empty()) {
+    const json* found = nullptr;
+    if (const json* vs = json_member(experiment, "variants"); vs && vs->is_array())
+      for (const json& v : *vs)
+        if (v.is_object() && v.value("label", "") == variant) found = &v;
+    if (!found) json_error("variant", "no variant labelled \"" + variant + "\" in the experiment");
+    spec = variant_controller(spec, *found);
+  }
+  std::vector<int> measured;
+  if (const json* s = json_member(experiment, "sensors")) {
+    for (const SensorSpec& sp : sensors_from_json(*s, m.state_labels(), P + ".sensors", "use u7 … u30, q, du7 …, dq"))
+      measured.push_back(sp.derivative ? -1 : sp.state_index);
+  } else {
+    for (int i = 0; i < static_cast<int>(lm.F.rows()); ++i) measured.push_back(i);
+  }
+  const double Ts = json_number(json_require(experiment, "scenario", P), "Ts", P + ".scenario", NAN, 1e-6, 1.0);
+  const DesignContext ctx{&m, &lm, Ts, measured, {}};
+  const RobustDesign d = design_robust(spec, ctx, P + ".controller");
+
+  json out = {{"type", d.type}, {"outputs", d.outputs}, {"gamma", d.gamma}, {"gamma_optimal", d.gamma_optimal},
+              {"margin", d.margin}, {"plant_states", num_states(d.plant)},
+              {"design_states", num_states(d.design_plant)}, {"controller_states", num_states(d.controller)},
+              {"synthesis_seconds", d.seconds}, {"Ts", Ts}, {"omega_rad_s", vec(w)}, {"controller_bode", json::array()}};
+  for (int i = 0; i < static_cast<int>(d.outputs.size()); ++i) {
+    const Bode b = bode(d.controller, 0, i, w);
+    out["controller_bode"].push_back({{"input", "e." + d.outputs[static_cast<std::size_t>(i)]}, {"output", "tau"},
+                                      {"magnitude_db", vec(b.magnitude_db)}, {"phase_deg", vec(b.phase_deg)}});
+  }
+  const std::vector<PlantFamilyMember> fam = plant_family(mech_config, q, d.outputs);
+  std::vector<StateSpace> members;
+  for (const PlantFamilyMember& f : fam) members.push_back(f.G);
+  const UncertaintyEnvelope env = relative_uncertainty(d.plant, members, w);
+  const RobustPerformance rp = robust_performance(d.plant, d.controller, env,
+                                                  thesis_performance_weight(static_cast<int>(d.outputs.size())),
+                                                  thesis_control_weight());
+  out["mu"] = {{"omega_rad_s", vec(rp.omega)}, {"uncertainty", vec(env.ell)}, {"robust_stability", vec(rp.mu_rs)},
+               {"nominal_performance", vec(rp.nominal_performance)}, {"robust_performance", vec(rp.mu_rp)},
+               {"peak_robust_stability", rp.peak_rs}, {"peak_robust_stability_omega", rp.peak_rs_omega},
+               {"peak_robust_performance", rp.peak_rp}, {"peak_robust_performance_omega", rp.peak_rp_omega},
+               {"family", "E and rho at 0.8, 1, 1.2 (3 x 3), output-multiplicative cover"},
+               {"weights", "W_p eq. 5-38 on each output, W_u eq. 5-37 on the torque"}};
+  out["units"] = "omega rad/s; controller magnitude dB of [N m]/[error unit]; phase deg; mu dimensionless";
+  return out.dump(1) + "\n";
 }
 
 }  // namespace flexlab

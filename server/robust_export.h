@@ -28,4 +28,14 @@ std::string family_bode_text(const nlohmann::json& mechanism_config, const Eigen
 std::string hankel_text(const Mechanism& m, const Eigen::VectorXd& q, const std::vector<std::string>& outputs,
                         int order, const BodeGrid& grid, ExportFormat f);
 
+/// A robust design of an experiment (config/experiments/<name>.json: its mechanism, q0,
+/// sensors, Ts and controller, patched by the variant labelled `variant` if given): γ,
+/// margin, orders and time; the controller's Bode data from each error to the torque
+/// (Fig. 5.24); and μ of robust stability / nominal / robust performance against the
+/// E, ρ ± 20 % family with the thesis's weights 5-37, 5-38 (Fig. 5.23,
+/// control/robust/robust_performance.h). JSON only. Throws std::invalid_argument naming
+/// the field ("variant", "experiment.controller.type" …).
+std::string robust_design_text(const nlohmann::json& experiment, const std::string& config_dir,
+                               const std::string& variant, const BodeGrid& grid);
+
 }  // namespace flexlab

@@ -161,13 +161,12 @@ TEST(LshapeRobustDesign, MixedSensitivityReachesTheRankOneLowerBound) {
   EXPECT_GE(swept, 2.5 * (1 - 1e-3));
 }
 
-TEST(LshapeRobustDesign, LoopShapingMarginMatchesADenseSweepOfTheFourBlock) {
+TEST(LshapeRobustDesign, LoopShapingHasAUsefulMarginAndStabilizesTheFullPlant) {
+  // γ (the four-block norm, checked against dense sweeps in test_loop_shaping.cpp) gives
+  // ε = 1/γ in (0.2, 1): a usual loop-shaping margin; the controller designed on 24
+  // states stabilizes the 50-state plant in continuous time too.
   const Designs d;
   const RobustDesign r = design_robust(d.ls_spec(), d.ctx);
-  // γ = ‖[I; K_s](I + G_s K_s)⁻¹[I G_s]‖∞ on the shaped design plant; the same closed
-  // loop built here from the unshaped pieces: with K = W1 K_s W2 and G_s = W2 G W1,
-  // the 4-block equals diag(W2, W1⁻¹)… — instead check the defining property directly:
-  // the margin is 1/γ and in (0, 1), and the loop with the FULL plant is stable.
   EXPECT_GT(r.margin, 0.2);
   EXPECT_LT(r.margin, 1.0);
   EXPECT_NEAR(r.margin * r.gamma, 1.0, 1e-12);
@@ -212,10 +211,7 @@ TEST(LshapeRobustDesign, MuOfBothDesignsOverTheThesisWeights) {
   for (const PlantFamilyMember& f : family) members.push_back(f.G);
   const StateSpace& G = family[4].G;  // nominal
   const UncertaintyEnvelope env = relative_uncertainty(G, members, logspace(-2, 3, 500));
-  std::vector<double> den = poly_from_roots({-0.001, -120, -1});
-  for (double& c : den) c *= 0.01;  // (s + 0.001)(0.01 s + 1.2)(s + 1)
-  const StateSpace Wp = diagonal_repeat(transfer_function({0.15, 0.27, 0.75}, den), 2);
-  const StateSpace Wu = transfer_function({0.04, 2e-5}, {1, 10});  // 0.4e-3 (100 s + 0.05)/(s + 10)
+  const StateSpace Wp = thesis_performance_weight(2), Wu = thesis_control_weight();
   for (const nlohmann::json& spec : {d.mixed_spec(), d.ls_spec()}) {
     const RobustDesign r = design_robust(spec, d.ctx);
     const RobustPerformance rp = robust_performance(G, r.controller, env, Wp, Wu);

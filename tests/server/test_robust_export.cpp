@@ -56,6 +56,31 @@ TEST(RobustExport, HankelReportsTheReductionAndItsBounds) {
   EXPECT_GT(grid, 0.1 * lo);
 }
 
+TEST(RobustExport, RobustDesignOfAnExperimentVariant) {
+  const nlohmann::json c = json_load_file(kConfig + "/experiments/fig5_14_robust_step.json");
+  BodeGrid g;
+  g.points = 40;
+  const nlohmann::json ls = nlohmann::json::parse(robust_design_text(c, kConfig, "ls_nominal", g));
+  EXPECT_EQ(ls["type"], "hinf_loop_shaping");
+  EXPECT_NEAR(ls["margin"].get<double>() * ls["gamma"].get<double>(), 1.0, 1e-12);
+  EXPECT_EQ(ls["controller_bode"].size(), 2u);
+  EXPECT_EQ(ls["controller_bode"][0]["input"], "e.q");
+  const nlohmann::json mixed = nlohmann::json::parse(robust_design_text(c, kConfig, "", g));
+  EXPECT_EQ(mixed["type"], "hinf_mixed");
+  EXPECT_GE(mixed["gamma"].get<double>(), 2.5 * (1 - 1e-6));  // the rank-one floor |Ws(0)|
+  // μ_RP ≥ μ_RS at every frequency (a block-diagonal structure's μ ≥ each block's).
+  const auto& rs = mixed["mu"]["robust_stability"];
+  const auto& rp = mixed["mu"]["robust_performance"];
+  ASSERT_EQ(rs.size(), rp.size());
+  for (std::size_t k = 0; k < rs.size(); ++k) EXPECT_GE(rp[k].get<double>(), rs[k].get<double>() * (1 - 1e-6));
+  try {
+    robust_design_text(c, kConfig, "no_such", g);
+    ADD_FAILURE();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("variant:", 0), 0u) << e.what();
+  }
+}
+
 TEST(RobustExport, BadInputNamesTheField) {
   const nlohmann::json cfg = json_load_file(kConfig + "/mechanisms/lshape.json");
   const Eigen::VectorXd q = Eigen::VectorXd::Constant(1, std::numbers::pi / 2);
