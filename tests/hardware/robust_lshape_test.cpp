@@ -21,6 +21,7 @@
 #include "hardware/robust_design.h"
 #include "model/json_fields.h"
 #include "model/linearize.h"
+#include "tests/control/robust/dense_sweep.h"
 
 namespace flexlab {
 namespace {
@@ -36,22 +37,6 @@ std::vector<double> damped_frequencies(const StateSpace& G) {
     if (p.imag() > 1e-6) w.push_back(p.imag());
   std::sort(w.begin(), w.end());
   return w;
-}
-
-/// max σ̄(G(jω)) over a dense log grid, refined around the largest sample.
-double swept_norm(const StateSpace& G, double lo, double hi, int points) {
-  Eigen::VectorXd w = logspace(lo, hi, points);
-  std::vector<Eigen::MatrixXcd> g = frequency_response(G, w);
-  Eigen::Index best = 0;
-  double peak = 0;
-  for (std::size_t k = 0; k < g.size(); ++k) {
-    const double s = g[k].jacobiSvd().singularValues()(0);
-    if (s > peak) peak = s, best = static_cast<Eigen::Index>(k);
-  }
-  const double a = std::log10(w(std::max<Eigen::Index>(best - 1, 0))), b = std::log10(w(std::min(best + 1, w.size() - 1)));
-  for (const Eigen::MatrixXcd& m : frequency_response(G, logspace(a, b, 2001)))
-    peak = std::max(peak, m.jacobiSvd().singularValues()(0));
-  return peak;
 }
 
 TEST(PlantFamily, ElasticFrequenciesScaleAsTheSquareRootOfEOverRho) {
@@ -154,7 +139,7 @@ TEST(LshapeRobustDesign, MixedSensitivityReachesTheRankOneLowerBound) {
   EXPECT_LE(r.gamma, 2.5 * 1.01);
   const StateSpace cl = lower_lft(r.generalized_plant, r.controller, 2, 1);
   ASSERT_TRUE(is_stable(cl));
-  const double swept = swept_norm(cl, -4, 5, 4000);
+  const double swept = test::dense_sweep(cl, -4, 5, 4000).gain;
   std::printf("mixed sensitivity: gamma %.5f, swept |Fl(P,K)| %.5f, K %ld states, %.3f s\n", r.gamma, swept,
               static_cast<long>(num_states(r.controller)), r.seconds);
   EXPECT_LE(swept, r.gamma * (1 + 1e-6));

@@ -29,6 +29,7 @@
 #include "control/robust/hankel.h"
 #include "control/robust/hinf_norm.h"
 #include "tests/control/lti_fixtures.h"
+#include "tests/control/robust/dense_sweep.h"
 
 namespace flexlab {
 namespace {
@@ -68,54 +69,6 @@ VectorXd gramian_hsv(const StateSpace& s) {
   VectorXd s_(l.size());
   for (Eigen::Index i = 0; i < l.size(); ++i) s_(i) = std::sqrt(std::max(0.0, l(l.size() - 1 - i)));
   return s_;
-}
-
-double gain_at(const StateSpace& s, double w) {
-  const cd z = s.Ts > 0 ? std::polar(1.0, w * s.Ts) : cd(0.0, w);
-  return Eigen::JacobiSVD<MatrixXcd>(tf_at(s, z)).singularValues()(0);
-}
-
-/// max σ̄ over a dense grid (continuous: 0 and `points` log-spaced in [10^lo, 10^hi];
-/// discrete: θ = ωTs equally spaced in [0, π]), then golden-section refinement around
-/// the 10 highest grid maxima. A lower bound of ‖G‖∞ (every value is an evaluation).
-double sweep_norm(const StateSpace& s, double lo, double hi, int points) {
-  std::vector<double> w;
-  if (s.Ts > 0) {
-    for (int i = 0; i < points; ++i) w.push_back(kPi / s.Ts * double(i) / double(points - 1));
-  } else {
-    w.push_back(0.0);
-    for (int i = 0; i < points; ++i)
-      w.push_back(std::pow(10.0, lo + (hi - lo) * double(i) / double(points - 1)));
-  }
-  std::vector<double> g(w.size());
-  double best = 0;
-  for (std::size_t i = 0; i < w.size(); ++i) best = std::max(best, g[i] = gain_at(s, w[i]));
-  std::vector<std::size_t> maxima;
-  for (std::size_t i = 0; i < w.size(); ++i)
-    if ((i == 0 || g[i] >= g[i - 1]) && (i + 1 == w.size() || g[i] >= g[i + 1])) maxima.push_back(i);
-  std::sort(maxima.begin(), maxima.end(), [&](std::size_t a, std::size_t b) { return g[a] > g[b]; });
-  if (maxima.size() > 10) maxima.resize(10);
-  const bool logscale = !(s.Ts > 0);
-  for (std::size_t i : maxima) {
-    double a = w[i > 0 ? i - 1 : i], b = w[i + 1 < w.size() ? i + 1 : i];
-    if (logscale && a == 0) a = w[i] / 2;
-    if (logscale) a = std::log(a), b = std::log(b);
-    auto f = [&](double x) {
-      const double v = gain_at(s, logscale ? std::exp(x) : x);
-      best = std::max(best, v);
-      return v;
-    };
-    const double r = (std::sqrt(5.0) - 1) / 2;
-    double x1 = b - r * (b - a), x2 = a + r * (b - a), f1 = f(x1), f2 = f(x2);
-    for (int it = 0; it < 80; ++it) {
-      if (f1 < f2) {
-        a = x1, x1 = x2, f1 = f2, x2 = a + r * (b - a), f2 = f(x2);
-      } else {
-        b = x2, x2 = x1, f2 = f1, x1 = b - r * (b - a), f1 = f(x1);
-      }
-    }
-  }
-  return best;
 }
 
 StateSpace negated(StateSpace s) {
@@ -190,7 +143,7 @@ BoundCheck check_bounds(const StateSpace& g, const HankelReduction& r, double lo
                         int points, const std::string& what) {
   const StateSpace e = difference(g, r.reduced);
   const HinfNorm h = hinf_norm(e);
-  const double sw = sweep_norm(e, lo, hi, points);
+  const double sw = test::dense_sweep(e, lo, hi, points).gain;
   EXPECT_TRUE(std::isfinite(h.norm)) << what;
   // The sweep is a lower bound of the norm and finds its peak. The two agree to 1e-5
   // only: an optimal Hankel-norm error is nearly all-pass (σ̄ flat to ~1e-5 over wide

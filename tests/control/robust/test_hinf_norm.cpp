@@ -21,11 +21,15 @@
 
 #include "control/robust/hinf_norm.h"
 #include "tests/control/lti_fixtures.h"
+#include "tests/control/robust/dense_sweep.h"
 
 namespace flexlab {
 namespace {
 
+using test::dense_sweep;
 using test::expect_invalid;
+using test::gain_at;
+using test::Sweep;
 using test::M1;
 using test::tf_at;
 
@@ -35,64 +39,6 @@ using Eigen::VectorXd;
 using cd = std::complex<double>;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kPi = std::numbers::pi;
-
-/// σ̄(G) at ω [rad/s]: s = jω, or z = e^{jωTs}, by the fixture's dense LU.
-double gain_at(const StateSpace& s, double w) {
-  const cd z = s.Ts > 0 ? std::polar(1.0, w * s.Ts) : cd(0.0, w);
-  return Eigen::JacobiSVD<MatrixXcd>(tf_at(s, z)).singularValues()(0);
-}
-
-struct Sweep {
-  double gain = 0, omega = 0;
-};
-
-/// The largest σ̄ over a dense grid (continuous: 0 and `points` log-spaced frequencies
-/// in [10^lo, 10^hi]; discrete: `points` equally spaced θ = ωTs in [0, π]), then golden-
-/// section refinement in the bracket of each of the 10 highest grid maxima. Every value
-/// is a genuine evaluation, so the result is a lower bound of ‖G‖∞.
-Sweep dense_sweep(const StateSpace& s, double lo, double hi, int points) {
-  std::vector<double> w;
-  if (s.Ts > 0) {
-    for (int i = 0; i < points; ++i) w.push_back(kPi / s.Ts * double(i) / double(points - 1));
-  } else {
-    w.push_back(0.0);
-    for (int i = 0; i < points; ++i)
-      w.push_back(std::pow(10.0, lo + (hi - lo) * double(i) / double(points - 1)));
-  }
-  std::vector<double> g(w.size());
-  for (std::size_t i = 0; i < w.size(); ++i) g[i] = gain_at(s, w[i]);
-  Sweep best;
-  std::vector<std::size_t> maxima;
-  for (std::size_t i = 0; i < w.size(); ++i) {
-    if (g[i] > best.gain) best = {g[i], w[i]};
-    const bool left = i == 0 || g[i] >= g[i - 1], right = i + 1 == w.size() || g[i] >= g[i + 1];
-    if (left && right) maxima.push_back(i);
-  }
-  std::sort(maxima.begin(), maxima.end(), [&](std::size_t a, std::size_t b) { return g[a] > g[b]; });
-  if (maxima.size() > 10) maxima.resize(10);
-  const bool logscale = !(s.Ts > 0);
-  for (std::size_t i : maxima) {
-    double a = w[i > 0 ? i - 1 : i], b = w[i + 1 < w.size() ? i + 1 : i];
-    if (logscale && a == 0) a = w[i] / 2;  // the bracket of ω = 0 (or the first point)
-    if (logscale) a = std::log(a), b = std::log(b);
-    auto f = [&](double x) {
-      const double om = logscale ? std::exp(x) : x;
-      const double v = gain_at(s, om);
-      if (v > best.gain) best = {v, om};
-      return v;
-    };
-    const double r = (std::sqrt(5.0) - 1) / 2;
-    double x1 = b - r * (b - a), x2 = a + r * (b - a), f1 = f(x1), f2 = f(x2);
-    for (int it = 0; it < 80; ++it) {
-      if (f1 < f2) {
-        a = x1, x1 = x2, f1 = f2, x2 = a + r * (b - a), f2 = f(x2);
-      } else {
-        b = x2, x2 = x1, f2 = f1, x1 = b - r * (b - a), f1 = f(x1);
-      }
-    }
-  }
-  return best;
-}
 
 StateSpace random_system(int n, int m, int p, double Ts, bool with_d, unsigned seed) {
   std::mt19937 rng(seed);

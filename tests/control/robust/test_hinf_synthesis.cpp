@@ -27,6 +27,7 @@
 #include "control/robust/hinf_synthesis.h"
 
 #include "../lti_fixtures.h"
+#include "tests/control/robust/dense_sweep.h"
 
 namespace flexlab {
 namespace {
@@ -43,33 +44,12 @@ double sigma_max(const MatrixXcd& G) {
   return Eigen::JacobiSVD<MatrixXcd>(G).singularValues()(0);
 }
 
-/// max σ̄(sys(jω)) over ω = 0, a log grid of 4000 points on [1e-4, 1e5] rad/s refined
-/// three times by 200-point grids around the best point, and ω → ∞ (σ̄(D)).
+/// ‖sys‖∞ by the brute-force sweep (tests/control/robust/dense_sweep.h) over ω = 0,
+/// 4000 log-spaced points on [1e-4, 1e5] rad/s (refined) and ω → ∞.
 double sweep_norm(const StateSpace& sys, double* peak_omega = nullptr) {
-  double best = sigma_max(tf_at(sys, cd(0, 0))), wbest = 0;
-  const int N = 4000;
-  const double lg0 = -4, lg1 = 5;
-  for (int i = 0; i <= N; ++i) {
-    const double w = std::pow(10.0, lg0 + (lg1 - lg0) * i / N);
-    const double v = sigma_max(tf_at(sys, cd(0, w)));
-    if (v > best) best = v, wbest = w;
-  }
-  if (wbest > 0) {
-    double f = std::pow(10.0, (lg1 - lg0) / N);
-    for (int pass = 0; pass < 3; ++pass) {
-      const double lo = wbest / f, hi = wbest * f;
-      for (int i = 0; i <= 200; ++i) {
-        const double w = lo * std::pow(hi / lo, i / 200.0);
-        const double v = sigma_max(tf_at(sys, cd(0, w)));
-        if (v > best) best = v, wbest = w;
-      }
-      f = std::pow(hi / lo, 1.0 / 200.0);
-    }
-  }
-  const double dinf = sigma_max(sys.D.cast<cd>());
-  if (dinf > best) best = dinf, wbest = std::numeric_limits<double>::infinity();
-  if (peak_omega) *peak_omega = wbest;
-  return best;
+  const test::Sweep sw = test::dense_sweep(sys, -4, 5, 4000);
+  if (peak_omega) *peak_omega = sw.omega;
+  return sw.gain;
 }
 
 template <class F>
