@@ -351,7 +351,9 @@ json step_report(const json& spec, const Mechanism& m, const LinearModel& lm, co
 // signal's value at t_start (baseline), the peak |y − baseline| from t_start to the end
 // of the record or the next pulse, that peak over |value| (1: the whole error went into
 // the plant), the deviation at the pulse's end, and the recovery time after it (last
-// time |y − baseline| > tolerance·|value|, from the pulse's end; −1 if never back).
+// time |y − baseline| > tolerance·|value|, from the pulse's end; 0 if inside from then
+// on, −1 if still outside when the window ends). Without a true state (a hardware run)
+// the signal is the measurement, pulse included.
 json disturbance_report(const json& spec, const Mechanism& m, const ExperimentRun& r, const Scenario& s) {
   json out = json::array();
   const Recorder& rec = r.loop->recorder();
@@ -366,18 +368,25 @@ json disturbance_report(const json& spec, const Mechanism& m, const ExperimentRu
   const double t0 = t(0);
   for (std::size_t i = 0; i < s.measurement_pulses.size(); ++i) {
     const MeasurementPulse& p = s.measurement_pulses[i];
-    const double t_next = i + 1 < s.measurement_pulses.size() ? s.measurement_pulses[i + 1].t_start : INFINITY;
+    double t_next = INFINITY;  // the window ends at the next pulse's start (any order)
+    for (const MeasurementPulse& o : s.measurement_pulses)
+      if (o.t_start > p.t_start) t_next = std::min(t_next, o.t_start);
     Eigen::Index k0 = 0;
     while (k0 + 1 < t.size() && t(k0) - t0 < p.t_start - 0.5 * s.Ts) ++k0;
     const double base = y(k0);
-    double peak = 0, at_end = 0, recovery = -1;
+    double peak = 0, at_end = 0, last_out = -INFINITY;
+    bool out_at_last = false;
     const double t_end = p.t_start + p.duration;
     for (Eigen::Index k = k0; k < t.size() && t(k) - t0 < t_next; ++k) {
       const double dev = std::abs(y(k) - base);
       peak = std::max(peak, dev);
       if (t(k) - t0 < t_end) at_end = y(k) - base;
-      if (t(k) - t0 >= t_end && dev > tol * std::abs(p.value)) recovery = t(k) - t0 - t_end;
+      out_at_last = dev > tol * std::abs(p.value);
+      if (t(k) - t0 >= t_end && out_at_last) last_out = t(k) - t0;
     }
+    // −1: still outside the band at the window's end; else the last time outside after
+    // the pulse's end (0: inside from the pulse's end on).
+    const double recovery = out_at_last ? -1.0 : (std::isfinite(last_out) ? last_out - t_end : 0.0);
     out.push_back({{"signal", sig}, {"measurement", p.measurement}, {"t_start", p.t_start}, {"duration", p.duration},
                    {"value", p.value}, {"baseline", base}, {"peak_deviation", peak},
                    {"peak_over_value", p.value != 0 ? peak / std::abs(p.value) : 0.0},

@@ -1,5 +1,6 @@
 #include "hardware/robust_design.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -118,6 +119,9 @@ RobustDesign design_robust(const json& spec, const DesignContext& ctx, const std
     json_check_keys(spec, path, {"type", "outputs", "reduce", "W1", "W2", "factor", "torque_limit"});
   }
   json_number(spec, "torque_limit", path, 20.0, 1e-9);
+  if (mech.num_joints() != 1)
+    json_error(path + ".type", "the robust designs are for one actuated joint; \"" + mech.name + "\" has " +
+                                   std::to_string(mech.num_joints()));
   d.outputs = output_labels(spec, path);
   d.plant = torque_to_outputs(*ctx.model, mech, d.outputs, 0, path + ".outputs");
   const int p = static_cast<int>(d.outputs.size());
@@ -152,13 +156,14 @@ RobustDesign design_robust(const json& spec, const DesignContext& ctx, const std
       HinfOptions o;
       o.gamma_start = json_number(spec, "gamma_start", path, 10.0, 1e-6, 1e12);
       o.gamma_max = json_number(spec, "gamma_max", path, 1e8, o.gamma_start, 1e15);
-      o.gamma_tol = json_number(spec, "gamma_tol", path, 1e-3, 1e-9, 0.5);
+      o.gamma_tol = json_number(spec, "gamma_tol", path, 1e-3, 1e-6, 0.5);  // SB10AD scans γ in steps of GTOL
       const double factor = json_number(spec, "gamma_factor", path, 1.0, 1.0, 100.0);
       MixedSensitivity ms = mixed_sensitivity(d.design_plant, w, o);
       d.gamma_optimal = ms.synthesis.gamma;
       if (factor > 1) {  // the central controller at factor·γ_opt: better conditioned
         o.fixed_gamma = true;
         o.gamma_start = factor * ms.synthesis.gamma;
+        o.gamma_max = std::max(o.gamma_max, o.gamma_start);
         ms.synthesis = hinf_synthesis(ms.plant, p, 1, o);
       }
       d.generalized_plant = ms.plant;
@@ -207,7 +212,12 @@ std::shared_ptr<Controller> robust_controller(const RobustDesign& d, const json&
   const int first_q = mech.num_free() * 2 + nq;  // [u̇…, q̇…, u…, q…]
   Eigen::MatrixXd Cr = Eigen::MatrixXd::Zero(nq, lm.F.rows());
   for (int j = 0; j < nq; ++j) Cr(j, first_q + j) = 1;
-  const SteadyStateTarget ss = steady_state_target(lm.F, lm.G.leftCols(nq), Cr, false);
+  SteadyStateTarget ss;
+  try {
+    ss = steady_state_target(lm.F, lm.G.leftCols(nq), Cr, false);
+  } catch (const std::exception& e) {
+    json_error(path + ".outputs", std::string("no static reference for the elastic outputs: ") + e.what());
+  }
   const Eigen::VectorXd q_e = lm.equilibrium.x.tail(nq);
   c.reference_map = Eigen::MatrixXd::Zero(ne, nq);
   c.setpoint = Eigen::VectorXd::Zero(ne);

@@ -24,6 +24,8 @@
 // every other output, u_s its static value with the arm held at q_ref in the linear
 // model (x_e + N_x (q_ref − q_e), control/steady_state_target.h: gravity keeps u25 off
 // zero, thesis Fig. 5.15); τ = τ_e + K(s) e, K discretized by Tustin at Ts.
+// The sampled-loop check assumes no actuator or sensor delay (an experiment's
+// "actuator_delay_samples", a sensor's "delay_samples" are not seen here).
 // Errors name the field ("controller.reduce.order: …", "controller: no γ ≤ 1e8 …").
 // Units: SI; weights dimensionless per unit of their channel (rad, m, N·m).
 #pragma once

@@ -129,13 +129,15 @@ std::string robust_design_text(const json& experiment, const std::string& config
   const Eigen::VectorXd w = grid_omegas(grid);
   const std::string P = "experiment";
   const json mech_config = json_load_file(config_dir + "/" + json_string(experiment, "mechanism", P));
-  const Mechanism m = mechanism_from_json(mech_config);
+  const MechanismOverrides overrides = mechanism_overrides_from_json(experiment, "mechanism_overrides", P);
+  const Mechanism m = mechanism_from_json(mech_config, overrides);
   const json& q0j = json_require(experiment, "q0_deg", P);
   const double q0_deg = q0j.is_array() && !q0j.empty() ? json_to_number(q0j[0], P + ".q0_deg[0]")
                                                        : json_to_number(q0j, P + ".q0_deg");
   const Eigen::VectorXd q = Eigen::VectorXd::Constant(1, q0_deg * std::numbers::pi / 180);
   const LinearModel lm = linearize(m, q);
   json spec = json_require(experiment, "controller", P);
+  double Ts = json_number(json_require(experiment, "scenario", P), "Ts", P + ".scenario", NAN, 1e-6, 1.0);
   if (!variant.empty()) {
     const json* found = nullptr;
     if (const json* vs = json_member(experiment, "variants"); vs && vs->is_array())
@@ -143,6 +145,7 @@ std::string robust_design_text(const json& experiment, const std::string& config
         if (v.is_object() && v.value("label", "") == variant) found = &v;
     if (!found) json_error("variant", "no variant labelled \"" + variant + "\" in the experiment");
     spec = variant_controller(spec, *found);
+    Ts = json_number(*found, "Ts", "variant", Ts, 1e-6, 1.0);
   }
   std::vector<int> measured;
   if (const json* s = json_member(experiment, "sensors")) {
@@ -151,7 +154,6 @@ std::string robust_design_text(const json& experiment, const std::string& config
   } else {
     for (int i = 0; i < static_cast<int>(lm.F.rows()); ++i) measured.push_back(i);
   }
-  const double Ts = json_number(json_require(experiment, "scenario", P), "Ts", P + ".scenario", NAN, 1e-6, 1.0);
   const DesignContext ctx{&m, &lm, Ts, measured, {}};
   const RobustDesign d = design_robust(spec, ctx, P + ".controller");
 
@@ -164,7 +166,7 @@ std::string robust_design_text(const json& experiment, const std::string& config
     out["controller_bode"].push_back({{"input", "e." + d.outputs[static_cast<std::size_t>(i)]}, {"output", "tau"},
                                       {"magnitude_db", vec(b.magnitude_db)}, {"phase_deg", vec(b.phase_deg)}});
   }
-  const std::vector<PlantFamilyMember> fam = plant_family(mech_config, q, d.outputs);
+  const std::vector<PlantFamilyMember> fam = plant_family(mech_config, q, d.outputs, {0.8, 1.0, 1.2}, {0.8, 1.0, 1.2}, overrides);
   std::vector<StateSpace> members;
   for (const PlantFamilyMember& f : fam) members.push_back(f.G);
   const UncertaintyEnvelope env = relative_uncertainty(d.plant, members, w);

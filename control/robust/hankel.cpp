@@ -33,7 +33,7 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-// AB09ED needs ~2.5 n² doubles of workspace plus copies; beyond this the O(n³) work
+// AB09ED needs ~3.5 n² doubles of workspace plus copies; beyond this the O(n³) work
 // (and the int sizes of the Fortran interface) are not what this wrapper is for.
 constexpr Index kMaxStates = 2000;
 

@@ -33,8 +33,9 @@ namespace {
 using Eigen::Index;
 using Eigen::MatrixXd;
 
-// SB10AD's workspace is O(n²) doubles plus (n+m+p)²; 2000 states need ~80 MB.
-constexpr Index kMaxStates = 2000;
+// SB10AD's workspace is ~15 n² doubles plus the 4 n² closed loop, again for every γ
+// probe: 500 states need ~75 MB each time.
+constexpr Index kMaxStates = 500;
 // SB10AD's stability test takes max(−1000, max Re λ(AC)) < ACTOL: ACTOL = −actol must
 // exceed −1000 for any γ to count.
 constexpr double kMaxActol = 1000;

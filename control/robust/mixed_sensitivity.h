@@ -8,7 +8,7 @@
 // and hinf_synthesis (control/robust/hinf_synthesis.h) minimizes γ > ‖F_l(P, K)‖∞,
 // which bounds each of |Ws S|, |WT T|, |Wu K S| by γ at every frequency (eqs. 5-17 …
 // 5-19). P's state is [x_G, x_Ws, x_WT, x_Wu]. Requirements come from SB10AD: Wu needs
-// a feedthrough (D12 = [0; WT_D G_D; Wu_D] full column rank) and G must have no poles on
+// a feedthrough (D12 = [−Ws_D G_D; WT_D G_D; Wu_D] full column rank) and G must have no poles on
 // the imaginary axis (a pure integrator needs a small shift). Units: those of G; the
 // weights make z dimensionless.
 #pragma once

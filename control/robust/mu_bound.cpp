@@ -26,7 +26,7 @@ namespace {
 
 using Eigen::Index;
 
-// AB13MD's workspace grows as n²·blocks; 100 states and 100 blocks need ~2 MB real and
+// AB13MD's workspace grows as n²·blocks; n = 100 with 100 blocks needs ~16 MB real and
 // ~100 MB complex.
 constexpr Index kMaxSize = 100;
 

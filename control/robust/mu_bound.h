@@ -37,7 +37,7 @@ struct MuBound {
   Eigen::VectorXd warm;  // AB13MD's X: pass to the next call for a nearby M
 };
 
-/// μ upper bound of M for `blocks` (sizes summing to M's size; at most 200 blocks).
+/// μ upper bound of M for `blocks` (sizes summing to M's size; at most 100 blocks, M at most 100×100).
 /// warm: the previous call's result.warm for the same blocks (empty: cold start).
 /// Throws std::invalid_argument for a non-square or non-finite M, bad blocks (naming
 /// blocks[i]) or a warm vector of the wrong length; std::runtime_error when AB13MD fails.

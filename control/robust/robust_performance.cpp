@@ -5,6 +5,7 @@
 #include <string>
 
 #include "control/frequency_response.h"
+#include "control/interconnect.h"
 #include "control/matrix_checks.h"
 #include "control/robust/mu_bound.h"
 
@@ -31,12 +32,13 @@ UncertaintyEnvelope relative_uncertainty(const StateSpace& G, const std::vector<
                                          const Eigen::VectorXd& omegas) {
   const char* where = "relative_uncertainty";
   validate(G, where, "G");
+  if (is_discrete(G)) fail_argument(where, "G: must be continuous");
   if (num_inputs(G) != 1) fail_argument(where, "G: one input only (the cover |G_p − G|/|G| needs G p×1)");
   if (family.empty()) fail_argument(where, "family: no members");
   for (std::size_t i = 0; i < family.size(); ++i) {
     const std::string name = "family[" + std::to_string(i) + "]";
     validate(family[i], where, name.c_str());
-    if (num_inputs(family[i]) != 1 || num_outputs(family[i]) != num_outputs(G))
+    if (is_discrete(family[i]) || num_inputs(family[i]) != 1 || num_outputs(family[i]) != num_outputs(G))
       fail_argument(where, name + ": must have G's size");
   }
   if (omegas.size() < 2) fail_argument(where, "omegas: at least 2 frequencies");
@@ -71,6 +73,8 @@ RobustPerformance robust_performance(const StateSpace& G, const StateSpace& K, c
   validate(Wp, where, "Wp");
   const Index p = num_outputs(G), m = num_inputs(G);
   if (num_inputs(K) != p || num_outputs(K) != m) fail_argument(where, "K: must map G's outputs to its inputs");
+  if (is_discrete(G) || is_discrete(K)) fail_argument(where, "G, K: must be continuous");
+  if (!is_stable(feedback(G, K))) fail_argument(where, "K: the nominal loop is not stable (μ would mean nothing)");
   if (num_inputs(Wp) != p || num_outputs(Wp) != p) fail_argument(where, "Wp: must be p×p with p = G's outputs");
   const bool has_wu = num_inputs(Wu) + num_outputs(Wu) > 0;
   if (has_wu) {

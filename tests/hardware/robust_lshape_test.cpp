@@ -104,11 +104,11 @@ TEST(LshapeReduction, HankelNormErrorLiesBetweenItsBounds) {
   const auto g = frequency_response(G, w), gr = frequency_response(h.reduced, w);
   double err = 0;
   for (std::size_t k = 0; k < g.size(); ++k) err = std::max(err, (g[k] - gr[k]).jacobiSvd().singularValues()(0));
-  const double s25 = h.sigma(23);  // σ_{k+1}, k = 23 stable states kept
-  std::printf("L-shape reduction 50 -> 24: sigma_25 = %.4e, |G - Gr|inf = %.4e, 2 sum = %.4e\n", s25, err,
+  const double s24 = h.sigma(23);  // σ_{k+1}, k = 23 stable states kept
+  std::printf("L-shape reduction 50 -> 24: sigma_24 = %.4e, |G - Gr|inf = %.4e, 2 sum = %.4e\n", s24, err,
               h.upper_bound);
-  EXPECT_NEAR(h.lower_bound, s25, 1e-12 * s25);
-  EXPECT_GE(err, s25 * (1 - 1e-3));
+  EXPECT_NEAR(h.lower_bound, s24, 1e-12 * s24);
+  EXPECT_GE(err, s24 * (1 - 1e-3));
   EXPECT_LE(err, h.upper_bound * (1 + 1e-6));
 }
 
