@@ -46,12 +46,12 @@ HardwareRunOptions options(const Emulator& e) {
 }
 
 // The tracking tests measure tracking, not the watchdogs (which have their own tests):
-// both watchdogs allow 50 silent periods, so one scheduling hiccup of a busy CI machine
-// (a 21 ms stall was seen once) does not end them.
+// both watchdogs allow 200 silent periods, so one scheduling hiccup of a busy CI machine
+// (stalls of 21 ms and 51 ms were seen) does not end them.
 HardwareRunOptions tracking_options(const Emulator& e) {
   HardwareRunOptions o = options(e);
-  o.stale_periods = 50;
-  o.rig_watchdog_periods = 50;
+  o.stale_periods = 200;
+  o.rig_watchdog_periods = 200;
   return o;
 }
 

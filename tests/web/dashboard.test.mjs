@@ -176,15 +176,27 @@ try {
   await page.fill('#controller input[data-path="R"]', "1");
 
   // A tip drag: a spring pull while the mouse is down, the tip bends (u25), released after.
+  // Under load the press can land where the tip was a frame ago and miss it: a missed
+  // press is released and tried again (3 times at most); the pull itself is what is tested.
   const u25before = await page.evaluate(() => window.__flexlab.u25);
-  const tip = await page.evaluate(() => window.__flexlab.nodeOnScreen(window.__flexlab.layout.scene.tip_node));
-  await page.mouse.move(tip.x, tip.y);
-  await page.mouse.down();
-  for (let i = 1; i <= 10; i++) {
-    await page.mouse.move(tip.x, tip.y - 8 * i);
-    await new Promise((r) => setTimeout(r, 60));
+  for (let attempt = 1; ; attempt++) {
+    const tip = await page.evaluate(() => window.__flexlab.nodeOnScreen(window.__flexlab.layout.scene.tip_node));
+    await page.mouse.move(tip.x, tip.y);
+    await page.mouse.down();
+    for (let i = 1; i <= 10; i++) {
+      await page.mouse.move(tip.x, tip.y - 8 * i);
+      await new Promise((r) => setTimeout(r, 60));
+    }
+    try {
+      await until(() => window.__flexlab.liveForce > 1, undefined, attempt < 3 ? 5000 : 15000);
+      break;
+    } catch (e) {
+      await page.mouse.up();
+      if (attempt >= 3) throw e;
+      console.log(`dashboard: tip drag attempt ${attempt} did not pull; retrying`);
+      await new Promise((r) => setTimeout(r, 500));
+    }
   }
-  await until(() => window.__flexlab.liveForce > 1);
   await new Promise((r) => setTimeout(r, 300));
   const u25during = await page.evaluate(() => window.__flexlab.u25);
   await page.mouse.up();
