@@ -448,10 +448,7 @@ std::shared_ptr<Controller> design_pid(const json& s, const DesignContext& ctx, 
   const std::string label = json_string(s, "measurement", path, "q");
   const int k = state_index(mech, label, path + ".measurement");
   PidParams p;
-  p.measurement_index = -1;
-  for (std::size_t i = 0; i < ctx.measured_states.size(); ++i) {
-    if (ctx.measured_states[i] == k) p.measurement_index = static_cast<int>(i);
-  }
+  p.measurement_index = measurement_of(ctx, k);
   if (p.measurement_index < 0) json_error(path + ".measurement", "the rig does not measure " + label);
   p.kp = json_number(s, "kp", path, 0.0);
   p.ki = json_number(s, "ki", path, 0.0);
@@ -540,6 +537,13 @@ std::shared_ptr<Controller> design_hybrid(const json& s, const DesignContext& ct
 }
 
 }  // namespace
+
+int measurement_of(const DesignContext& ctx, int state) {
+  int where = -1;
+  for (std::size_t i = 0; i < ctx.measured_states.size(); ++i)
+    if (ctx.measured_states[i] == state) where = static_cast<int>(i);
+  return where;
+}
 
 std::shared_ptr<Controller> design_controller(const json& spec, const DesignContext& ctx,
                                               const std::string& path) {

@@ -65,6 +65,9 @@ struct DesignContext {
   std::vector<int> measured_rates;     // per measurement: the state whose derivative it is, else −1 (may be empty)
 };
 
+/// Which rig measurement (index into ctx.measured_states) senses state `state`, or −1.
+int measurement_of(const DesignContext& ctx, int state);
+
 /// Builds the controller `spec` describes (path names the spec in errors).
 /// Throws std::invalid_argument naming the field when the spec or the design is bad.
 std::shared_ptr<Controller> design_controller(const nlohmann::json& spec, const DesignContext& ctx,

@@ -224,9 +224,7 @@ std::shared_ptr<Controller> robust_controller(const RobustDesign& d, const json&
   for (Eigen::Index i = 0; i < ne; ++i) {
     const std::string& label = d.outputs[static_cast<std::size_t>(i)];
     const int state = mech.state_index(label);
-    int where = -1;
-    for (std::size_t k = 0; k < ctx.measured_states.size(); ++k)
-      if (ctx.measured_states[k] == state) where = static_cast<int>(k);
+    const int where = measurement_of(ctx, state);
     if (where < 0)
       json_error(path + ".outputs[" + std::to_string(i) + "]",
                  "\"" + label + "\" is not among the rig's sensors (add it to \"sensors\")");
