@@ -25,6 +25,8 @@ find_package(SUNDIALS 6 REQUIRED COMPONENTS cvode nvecserial sunmatrixdense sunl
 find_package(LAPACK REQUIRED)
 find_package(Boost 1.74 REQUIRED)   # Beast and Asio, header-only
 find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)  # the rig protocol's HMAC-SHA-256, randomness
 find_library(SLICOT_LIBRARY NAMES slicot REQUIRED)
 add_library(slicot::slicot UNKNOWN IMPORTED)
 set_target_properties(slicot::slicot PROPERTIES IMPORTED_LOCATION ${SLICOT_LIBRARY}

@@ -9,8 +9,9 @@ using nlohmann::json;
 
 json rig_stats_json(const NetworkRigStats& s) {
   return {{"sensor_accepted", s.sensor_accepted}, {"lost", s.lost},
-          {"refused_replay", s.refused_replay}, {"refused_checksum", s.refused_checksum},
-          {"refused_other", s.refused_other},   {"repeats", s.repeats},
+          {"refused_replay", s.refused_replay}, {"refused_window", s.refused_window},
+          {"refused_mac", s.refused_mac},       {"refused_other", s.refused_other},
+          {"repeats", s.repeats},
           {"commands_sent", s.commands_sent},   {"rig_status", s.rig_status},
           {"last_age_s", s.last_age},           {"armed", s.armed},
           {"estopped", s.estopped},             {"faulted", s.faulted},
@@ -24,7 +25,7 @@ json timing_json(const TimingStats& t) {
 }
 
 NetworkRigConfig network_rig_config(const std::string& url, const SimRig& twin, double Ts, int stale_periods,
-                                    int rig_watchdog_periods) {
+                                    int rig_watchdog_periods, const RigKey& key, bool insecure_no_key) {
   NetworkRigConfig nc;
   nc.url = url;
   nc.period = Ts;
@@ -32,6 +33,8 @@ NetworkRigConfig network_rig_config(const std::string& url, const SimRig& twin, 
   nc.rig_watchdog_periods = rig_watchdog_periods;
   nc.expect_sensors = twin.measurement_labels();
   nc.torque_limit = twin.config().torque_limit;
+  nc.key = key;
+  nc.insecure_no_key = insecure_no_key;
   return nc;
 }
 
@@ -48,7 +51,7 @@ ExperimentResult run_experiment_on_rig(const json& config, const std::string& co
   ro.first_run_only = o.run.empty();
   ro.clock = clock;
   ro.make_rig = [&](const SimRig& twin, double Ts) {
-    rig = std::make_shared<NetworkRig>(network_rig_config(o.url, twin, Ts, o.stale_periods, o.rig_watchdog_periods));
+    rig = std::make_shared<NetworkRig>(network_rig_config(o.url, twin, Ts, o.stale_periods, o.rig_watchdog_periods, o.key, o.insecure_no_key));
     return rig;
   };
   auto prepared = prepare_experiment(config, config_dir, ro);
@@ -61,7 +64,10 @@ ExperimentResult run_experiment_on_rig(const json& config, const std::string& co
     rig->write(Eigen::VectorXd::Zero(rig->num_actuators()), {});
   } catch (const std::exception&) {
   }
-  json hw = {{"url", o.url}, {"rig", rig_stats_json(rig->stats())}, {"timing", timing_json(clock->timing())}};
+  json hw = {{"url", o.url},
+             {"authenticated", !o.insecure_no_key},
+             {"rig", rig_stats_json(rig->stats())},
+             {"timing", timing_json(clock->timing())}};
   hw["realtime"] = {{"sched_fifo", rt.sched_fifo}, {"priority", rt.priority},
                     {"memory_locked", rt.memory_locked}, {"note", rt.note}};
   r.summary["hardware"] = hw;

@@ -9,7 +9,8 @@
 // the Loop's periods → disarm. A RigFault (our watchdog, a limit, an e-stop) ends the
 // run as a failed run with its message, like a diverged simulation. The summary gains
 // "hardware": the rig's URL, its counters (NetworkRigStats), the timing statistics
-// (jitter, compute, overruns [s]) and the real-time note. Units: SI, times [s].
+// (jitter, compute, overruns [s]), the real-time note and whether the rig protocol was
+// authenticated ("authenticated": false under --insecure-no-key). Units: SI, times [s].
 #pragma once
 
 #include <functional>
@@ -20,6 +21,7 @@
 #include "hardware/experiment.h"
 #include "hardware/network_rig.h"
 #include "hardware/realtime_clock.h"
+#include "hardware/rig_key.h"
 
 namespace flexlab {
 
@@ -28,7 +30,9 @@ struct HardwareRunOptions {
   std::string run;               // the experiment's run label; "" = its first run
   bool arm = false;              // must be true: a hardware run moves the rig
   int stale_periods = 20;        // our watchdog [periods]
-  int rig_watchdog_periods = 20; // the rig's [periods]
+  int rig_watchdog_periods = 20; // the rig's [periods] (1 … rigproto::kMaxWatchdogPeriods)
+  RigKey key{};                  // the rig protocol's pre-shared key (load_rig_key(--key-file))
+  bool insecure_no_key = false;  // --insecure-no-key: the all-zero key (key must be left all zero)
   RealTimeOptions realtime{};
   /// Called from the loop's thread with the connected rig before the first period
   /// (a test's fault injection, a UI's e-stop handle); may be empty.
@@ -36,9 +40,11 @@ struct HardwareRunOptions {
 };
 
 /// The NetworkRig of a run whose model twin is `twin` (period Ts): it must measure the
-/// twin's sensors (what the controller is designed for) and keeps the twin's torque limit.
+/// twin's sensors (what the controller is designed for) and keeps the twin's torque limit;
+/// it authenticates with `key`, or with none if insecure_no_key (the NetworkRig refuses
+/// an all-zero key without it: "network_rig.key: …").
 NetworkRigConfig network_rig_config(const std::string& url, const SimRig& twin, double Ts, int stale_periods,
-                                    int rig_watchdog_periods);
+                                    int rig_watchdog_periods, const RigKey& key = {}, bool insecure_no_key = false);
 
 /// std::invalid_argument for a config or option that cannot run (naming the field,
 /// "--arm" missing); std::runtime_error when the rig does not answer.

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <random>
 #include <set>
 #include <sstream>
 
@@ -14,13 +13,6 @@ namespace {
 
 void require(bool ok, const std::string& field, const std::string& what) {
   if (!ok) throw std::invalid_argument("network_rig." + field + ": " + what);
-}
-
-std::uint32_t random_session() {
-  std::random_device rd;
-  std::uint32_t s = 0;
-  while (s == 0) s = rd();
-  return s;
 }
 
 std::string format_value(double v) {
@@ -37,13 +29,18 @@ NetworkRig::NetworkRig(NetworkRigConfig config)
       address_(parse_udp_url(config_.url)),
       peer_(UdpSocket::resolve(address_.host, address_.port)),
       socket_("", 0),
-      session_(random_session()),
+      session_(random_nonce()),
       t_origin_ns_(monotonic_ns()) {
   require(std::isfinite(config_.period) && config_.period > 0 && config_.period <= 1.0, "period",
           "must be in (0, 1] s");
   require(config_.stale_periods >= 1 && config_.stale_periods <= 10000, "stale_periods", "must be 1 … 10000");
-  require(config_.rig_watchdog_periods >= 1 && config_.rig_watchdog_periods <= 10000, "rig_watchdog_periods",
-          "must be 1 … 10000");
+  require(config_.rig_watchdog_periods >= 1 && config_.rig_watchdog_periods <= kMaxWatchdogPeriods,
+          "rig_watchdog_periods", "must be 1 … " + std::to_string(kMaxWatchdogPeriods));
+  require(!is_insecure(config_.key) || config_.insecure_no_key, "key",
+          "no key; give the rig's pre-shared key (--key-file), or insecure_no_key (--insecure-no-key) to "
+          "connect without authentication");
+  require(is_insecure(config_.key) || !config_.insecure_no_key, "key",
+          "a key and insecure_no_key both given; choose one");
   require(std::isfinite(config_.connect_timeout) && config_.connect_timeout > 0, "connect_timeout",
           "must be > 0 s");
   for (int i = 0; i < config_.torque_limit.size(); ++i) {
@@ -56,7 +53,7 @@ NetworkRig::NetworkRig(NetworkRigConfig config)
 
 NetworkRig::~NetworkRig() {
   try {
-    send_command(estop_ ? std::uint32_t{kCommandEstop} : 0u, zero_);
+    close();
   } catch (...) {
   }
 }
@@ -65,33 +62,60 @@ void NetworkRig::handshake() {
   std::vector<std::uint8_t> hello;
   const std::uint64_t t_end = monotonic_ns() + static_cast<std::uint64_t>(config_.connect_timeout * 1e9);
   std::uint64_t next_hello = 0;
+  Hello h{static_cast<std::uint32_t>(std::llround(config_.period * 1e9)),
+          static_cast<std::uint16_t>(config_.rig_watchdog_periods),
+          {}};
+  bool busy = false, described = false;
+  long refused_mac = 0;
   while (monotonic_ns() < t_end) {
     if (monotonic_ns() >= next_hello) {
-      encode_hello({PacketType::kHello, 0, session_, ++tx_seq_, monotonic_ns()},
-                   {static_cast<std::uint32_t>(std::llround(config_.period * 1e9)),
-                    static_cast<std::uint16_t>(config_.rig_watchdog_periods)},
-                   hello);
+      encode_hello(config_.key, {PacketType::kHello, 0, session_, ++tx_seq_, monotonic_ns()}, h, hello);
       socket_.send_to(peer_, hello);
       next_hello = monotonic_ns() + 100'000'000;
     }
-    UdpPeer from;
-    const std::size_t n = socket_.receive(rx_, 0.01, &from);
+    const std::size_t n = socket_.receive(rx_, 0.01);
     if (n == 0) continue;
-    const Frame f = decode_frame({rx_.data(), n});
-    if (f.error != DecodeError::kNone || f.header.type != PacketType::kDescription ||
-        f.header.session != session_) {
-      continue;  // sensor packets of an earlier session, noise
+    const Frame f = decode_frame(config_.key, {rx_.data(), n});
+    if (f.error == DecodeError::kMac) ++refused_mac;
+    if (f.error != DecodeError::kNone || host_nonce(f.header.session) != host_nonce(session_)) {
+      continue;  // sensor packets of an earlier session, noise, forgeries
     }
+    if (f.header.type == PacketType::kChallenge && rig_nonce(f.header.session) == 0) {
+      Challenge c;
+      if (decode_challenge(f, c) != DecodeError::kNone) continue;
+      if (c.refusal == Refusal::kWatchdog) {
+        throw std::invalid_argument("network_rig.rig_watchdog_periods: the rig at " + config_.url + " refuses " +
+                                    std::to_string(config_.rig_watchdog_periods) + " periods");
+      }
+      busy = c.refusal == Refusal::kBusy;
+      if (busy) continue;  // the next HELLO in 100 ms asks again
+      h.cookie = c.cookie;
+      next_hello = 0;  // at once, with the cookie
+      continue;
+    }
+    if (f.header.type != PacketType::kDescription || rig_nonce(f.header.session) == 0) continue;
     if (decode_description(f, description_) != DecodeError::kNone) {
       throw std::runtime_error("rig " + config_.url + ": its description is malformed");
     }
+    session_ = f.header.session;
     rig_id_ = f.header.rig_id;
     last_seq_ = f.header.seq;  // one sequence per sender and session, over every type
+    described = true;
     break;
   }
-  if (rig_id_ == 0 && description_.sensors.empty()) {
+  {
+    std::lock_guard lock(stats_mutex_);
+    stats_.refused_mac += refused_mac;
+  }
+  if (!described && busy) {
+    throw std::runtime_error("rig " + config_.url + ": busy: its session belongs to another host (a rig serves one "
+                             "host at a time, until that host closes or falls silent)");
+  }
+  if (!described) {
     throw std::runtime_error("rig " + config_.url + ": no answer to HELLO within " +
-                             format_value(config_.connect_timeout) + " s (is the rig, or flexlab-rig, running there?)");
+                             format_value(config_.connect_timeout) +
+                             " s (is the rig, or flexlab-rig, running there, with this key? a rig answers nothing "
+                             "that fails its MAC)");
   }
   const int na = static_cast<int>(description_.actuators.size());
   const int ns = static_cast<int>(description_.sensors.size());
@@ -137,23 +161,30 @@ double NetworkRig::time() const { return static_cast<double>(monotonic_ns() - t_
 void NetworkRig::receive_all() {
   const int ns = static_cast<int>(description_.sensors.size());
   const int na = static_cast<int>(description_.actuators.size());
-  long accepted = 0, lost = 0, replay = 0, checksum = 0, other = 0;
+  long accepted = 0, lost = 0, replay = 0, window = 0, mac = 0, other = 0;
   bool fresh = false;
   for (;;) {
     const std::size_t n = socket_.receive(rx_, 0.0);
     if (n == 0) break;
-    const Frame f = decode_frame({rx_.data(), n});
-    if (f.error == DecodeError::kChecksum) {
-      ++checksum;
+    const Frame f = decode_frame(config_.key, {rx_.data(), n});
+    if (f.error == DecodeError::kMac) {
+      ++mac;
       continue;
     }
     if (f.error != DecodeError::kNone || f.header.rig_id != rig_id_ || f.header.session != session_ ||
         f.header.type != PacketType::kSensor) {
-      if (!(f.error == DecodeError::kNone && f.header.type == PacketType::kDescription)) ++other;
+      // (a DESCRIPTION the rig sent again, or a CHALLENGE, of this handshake: not an error)
+      const bool handshake = f.error == DecodeError::kNone && host_nonce(f.header.session) == host_nonce(session_) &&
+                             (f.header.type == PacketType::kDescription || f.header.type == PacketType::kChallenge);
+      if (!handshake) ++other;
       continue;
     }
     if (f.header.seq <= last_seq_) {
       ++replay;
+      continue;
+    }
+    if (!seq_fresh(f.header.seq, last_seq_)) {
+      ++window;
       continue;
     }
     if (decode_sensor(f, ns, na, packet_) != DecodeError::kNone) {
@@ -172,7 +203,8 @@ void NetworkRig::receive_all() {
   stats_.sensor_accepted += accepted;
   stats_.lost += lost;
   stats_.refused_replay += replay;
-  stats_.refused_checksum += checksum;
+  stats_.refused_window += window;
+  stats_.refused_mac += mac;
   stats_.refused_other += other;
   if (!fresh) ++stats_.repeats;
   if (fresh) stats_.rig_status = packet_.status;
@@ -196,6 +228,7 @@ void NetworkRig::fault(const std::string& why) {
 }
 
 const Measurement& NetworkRig::read() {
+  if (closed_) throw RigFault("rig: session closed");
   if (estop_) fault("rig: e-stop");
   if (faulted_) {
     std::lock_guard lock(stats_mutex_);
@@ -252,9 +285,11 @@ void NetworkRig::write(const Eigen::VectorXd& torque, const std::vector<NodalLoa
 }
 
 void NetworkRig::send_command(std::uint32_t flags, const Eigen::VectorXd& torque) {
+  if (closed_) return;
   command_.flags = flags;
   command_.torque.assign(torque.data(), torque.data() + torque.size());  // keeps its capacity
-  encode_command({PacketType::kCommand, rig_id_, session_, ++tx_seq_, monotonic_ns()}, command_, tx_loop_);
+  encode_command(config_.key, {PacketType::kCommand, rig_id_, session_, ++tx_seq_, monotonic_ns()}, command_,
+                 tx_loop_);
   socket_.send_to(peer_, tx_loop_);
   std::lock_guard lock(stats_mutex_);
   ++stats_.commands_sent;
@@ -277,21 +312,33 @@ void NetworkRig::estop() {
   std::vector<std::uint8_t> tx;
   Command c{kCommandEstop, std::vector<double>(zero_.size(), 0.0)};
   for (int i = 0; i < 2; ++i) {
-    encode_command({PacketType::kCommand, rig_id_, session_, ++tx_seq_, monotonic_ns()}, c, tx);
+    encode_command(config_.key, {PacketType::kCommand, rig_id_, session_, ++tx_seq_, monotonic_ns()}, c, tx);
     socket_.send_to(peer_, tx);
   }
 }
 
 void NetworkRig::clear() {
+  if (closed_) return;
   estop_ = false;
   faulted_ = false;
   armed_ = false;
   std::vector<std::uint8_t> tx;
   Command c{kCommandClear, std::vector<double>(zero_.size(), 0.0)};
-  encode_command({PacketType::kCommand, rig_id_, session_, ++tx_seq_, monotonic_ns()}, c, tx);
+  encode_command(config_.key, {PacketType::kCommand, rig_id_, session_, ++tx_seq_, monotonic_ns()}, c, tx);
   socket_.send_to(peer_, tx);
   std::lock_guard lock(stats_mutex_);
   stats_.fault.clear();
+}
+
+void NetworkRig::close() {
+  if (closed_.exchange(true)) return;
+  armed_ = false;
+  std::vector<std::uint8_t> tx;
+  Command c{kCommandClose | (estop_ ? std::uint32_t{kCommandEstop} : 0u), std::vector<double>(zero_.size(), 0.0)};
+  for (int i = 0; i < 2; ++i) {  // in case one is lost (the second is refused as no session: harmless)
+    encode_command(config_.key, {PacketType::kCommand, rig_id_, session_, ++tx_seq_, monotonic_ns()}, c, tx);
+    socket_.send_to(peer_, tx);
+  }
 }
 
 NetworkRigStats NetworkRig::stats() const {

@@ -1,15 +1,23 @@
-// NetworkRig: the Rig of a real rig's real-time target over the rig protocol
-// (hardware/rig_protocol.h, docs/rig-protocol.md), UDP.
+// NetworkRig: the Rig of a real rig's real-time target over the rig protocol, version 2
+// (hardware/rig_protocol.h, docs/rig-protocol.md), UDP, every packet authenticated by
+// a MAC under the pre-shared key (config.key; the all-zero key only with
+// config.insecure_no_key).
 //
-// Connecting: HELLO (a fresh random session nonce, the Loop's period, the rig's
-// watchdog) is sent every 100 ms until the rig's DESCRIPTION comes back; no answer
-// within connect_timeout → std::runtime_error. The description gives the sensors
+// Connecting: HELLO (a fresh random nonce, the Loop's period, the rig's watchdog) is
+// sent every 100 ms; the rig's CHALLENGE gives a cookie, which the next HELLO carries
+// at once; the rig's DESCRIPTION with our nonce opens the session (its id: our nonce
+// and the rig's). A CHALLENGE refusing us "busy" (the rig's session belongs to another
+// host) is retried until connect_timeout, then std::runtime_error "… busy …"; one
+// refusing our watchdog_periods is std::invalid_argument; no answer within
+// connect_timeout → std::runtime_error "no answer to HELLO" (a rig answers nothing
+// whose MAC fails: a wrong key looks like no rig). The description gives the sensors
 // (measurement labels, units, valid ranges) and the actuators (torque limits).
 //
 // Each period, on the Loop's thread:
-//   read()   drains the socket; a SENSOR packet is accepted only if its checksum,
-//            rig id, session and size are right and its seq is above the last accepted
-//            (a replayed or reordered packet is refused); gaps count as lost. The newest
+//   read()   drains the socket; a SENSOR packet is accepted only if its MAC, rig id,
+//            session and size are right and its seq is fresh (above the last accepted,
+//            by at most rigproto::kSeqWindow: a replayed, reordered or far-jumping packet
+//            is refused); gaps count as lost; every refusal is counted by reason. The newest
 //            accepted values are returned (the previous ones again if none came: a
 //            repeat). No accepted packet within stale_periods periods → our watchdog:
 //            a zero, disarmed command is sent, the rig is faulted and read() throws
@@ -22,7 +30,9 @@
 //   advance_to() does nothing: the Loop's Clock paces a hardware run.
 // From any thread: arm() (nothing moves before it), disarm(), estop() — always wins: it
 // is latched here, sent at once from the calling thread (twice, fresh seqs) and on every
-// later command — and stats(). The destructor sends a disarmed zero command.
+// later command — close() and stats(). close() (and the destructor) sends CLOSE: the
+// rig disarms and is free for another host at once (otherwise its session lapses when
+// we fall silent: docs/rig-protocol.md).
 // Time: time() is this host's CLOCK_MONOTONIC [s] since construction; units SI.
 #pragma once
 
@@ -36,6 +46,7 @@
 
 #include "hardware/clock.h"
 #include "hardware/rig.h"
+#include "hardware/rig_key.h"
 #include "hardware/rig_protocol.h"
 #include "hardware/udp_socket.h"
 
@@ -50,10 +61,12 @@ struct NetworkRigConfig {
   std::string url;                  // "udp://host:port" of the rig's target
   double period = 0.001;            // [s] the Loop's Ts, sent in HELLO
   int stale_periods = 20;           // our watchdog [periods] (≥ 1)
-  int rig_watchdog_periods = 20;    // asked of the rig in HELLO (≥ 1)
+  int rig_watchdog_periods = 20;    // asked of the rig in HELLO (1 … rigproto::kMaxWatchdogPeriods)
   double connect_timeout = 1.0;     // [s]
   Eigen::VectorXd torque_limit{};   // our side, per actuator [N·m] (empty: the rig's only)
   std::vector<std::string> expect_sensors{};  // if given, the rig must measure exactly these
+  RigKey key{};                     // the pre-shared key (load_rig_key); all zero: none
+  bool insecure_no_key = false;     // must be set to connect with the all-zero key
 };
 
 /// Counters since connection (consistent per field, read from any thread).
@@ -61,8 +74,9 @@ struct NetworkRigStats {
   long sensor_accepted = 0;
   long lost = 0;             // seq gaps
   long refused_replay = 0;   // seq not above the last accepted (replayed or reordered)
-  long refused_checksum = 0;
-  long refused_other = 0;    // magic, version, size, type, rig id, session
+  long refused_window = 0;   // seq more than rigproto::kSeqWindow above the last accepted
+  long refused_mac = 0;      // the MAC did not verify (forged, corrupted, another key)
+  long refused_other = 0;    // length, magic, version, type, rig id, session, size
   long repeats = 0;          // periods that found no new packet
   long commands_sent = 0;
   std::uint32_t rig_status = 0;   // the last accepted packet's RigStatus bits
@@ -76,7 +90,8 @@ struct NetworkRigStats {
 class NetworkRig : public Rig {
  public:
   /// Connects (handshake); std::invalid_argument for a bad config field
-  /// ("network_rig.stale_periods: …") or a rig that does not fit (expect_sensors).
+  /// ("network_rig.stale_periods: …", "network_rig.key: …") or a rig that does not fit
+  /// (expect_sensors); std::runtime_error for no answer or a busy rig.
   explicit NetworkRig(NetworkRigConfig config);
   ~NetworkRig() override;
 
@@ -94,6 +109,10 @@ class NetworkRig : public Rig {
   void estop();
   /// Clears our e-stop and fault latches and asks the rig to clear its own (stays disarmed).
   void clear();
+  /// Ends the session: CLOSE is sent (twice; with E-STOP if e-stopped), the rig is free
+  /// for another host; from then on read() throws RigFault "rig: session closed" and
+  /// nothing more is sent. Idempotent.
+  void close();
   NetworkRigStats stats() const;
   const rigproto::Description& description() const { return description_; }
   const NetworkRigConfig& config() const { return config_; }
@@ -108,7 +127,7 @@ class NetworkRig : public Rig {
   rigproto::UdpAddress address_;
   UdpPeer peer_;
   UdpSocket socket_;
-  std::uint32_t session_ = 0;
+  std::uint64_t session_ = 0;      // our nonce, then (from the DESCRIPTION) with the rig's
   std::uint32_t rig_id_ = 0;
   rigproto::Description description_;
   std::vector<std::string> labels_;
@@ -132,6 +151,7 @@ class NetworkRig : public Rig {
   std::atomic<bool> armed_{false};
   std::atomic<bool> estop_{false};
   std::atomic<bool> faulted_{false};
+  std::atomic<bool> closed_{false};
   mutable std::mutex stats_mutex_;  // guards stats_ (the socket's sendto is safe from any thread)
   NetworkRigStats stats_;
 };

@@ -58,20 +58,10 @@ std::pair<double, double> position_limits(const json& experiment) {
 
 // What the rig thread alone touches.
 struct ThreadState {
-  bool session = false;
-  UdpPeer host{};
-  std::uint32_t nonce = 0;
-  std::uint16_t watchdog_periods = 20;
-  std::uint32_t tx_seq = 0;        // the rig's packets in this session
-  std::uint32_t last_command = 0;  // seq of the last accepted command
-  bool armed = false;
-  bool estop = false;
-  bool watchdog = false;
-  bool command_fault = false;  // a non-finite torque (CLEAR clears it)
-  bool plant_fault = false;    // the plant failed (for good)
-  long silent = 0;             // periods armed without an accepted command
-  Eigen::VectorXd torque;      // the last accepted command's torque
+  RigSession session;             // the protocol's rig side
+  Eigen::VectorXd torque;         // session.torque as the SimRig takes it
   Eigen::VectorXd zero;
+  std::string plant_fault;        // why the plant failed, empty if not
   std::mt19937_64 rng;
   std::uint64_t seed = 0;
   int stuck = -1;
@@ -84,7 +74,7 @@ struct ThreadState {
     rigproto::Sensor sensor;
   };
   std::multimap<std::uint64_t, Queued> queue;  // by due time [ns]
-  std::vector<std::uint8_t> rx, tx;
+  std::vector<std::uint8_t> rx, tx, reply;
   RigEmulatorStats stats;
 };
 
@@ -135,6 +125,14 @@ std::string measurement_unit(const std::string& label, const std::vector<std::st
 }
 
 RigEmulator::RigEmulator(RigEmulatorConfig config) : config_(std::move(config)) {
+  if (is_insecure(config_.key) && !config_.insecure_no_key) {
+    throw std::invalid_argument(
+        "rig_emulator.key: no key; give the rig a pre-shared key (flexlab-rig --key-file), or set "
+        "insecure_no_key (--insecure-no-key) to run without authentication");
+  }
+  if (!is_insecure(config_.key) && config_.insecure_no_key) {
+    throw std::invalid_argument("rig_emulator.key: a key and insecure_no_key both given; choose one");
+  }
   RunOptions options;
   options.first_run_only = true;
   // The experiment's actuator_delay_samples models a real rig's period of delay in a
@@ -174,7 +172,7 @@ RigEmulator::RigEmulator(RigEmulatorConfig config) : config_(std::move(config)) 
   // Refuse now what could not go on the wire (too many channels, long labels).
   try {
     std::vector<std::uint8_t> probe;
-    rigproto::encode_description({}, description_, probe);
+    rigproto::encode_description(config_.key, {}, description_, probe);
   } catch (const std::invalid_argument& e) {
     json_error("experiment.sensors",
                std::to_string(description_.sensors.size()) + " sensors and " + std::to_string(na) +
@@ -183,6 +181,7 @@ RigEmulator::RigEmulator(RigEmulatorConfig config) : config_(std::move(config)) 
   }
   validate(config_.faults, static_cast<int>(description_.sensors.size()));
   faults_ = config_.faults;
+  session_config_ = {config_.key, config_.rig_id, description_};
   stats_.last_torque.assign(na, 0.0);
   stats_.plant_time = rig_->time();
 
@@ -235,59 +234,10 @@ void send(UdpSocket& socket, const UdpPeer& to, const std::vector<std::uint8_t>&
   }
 }
 
-void send_sensor(UdpSocket& socket, ThreadState::Queued& q, ThreadState& st) {
+void send_sensor(UdpSocket& socket, const RigKey& key, ThreadState::Queued& q, ThreadState& st) {
   q.header.t_send_ns = monotonic_ns();
-  rigproto::encode_sensor(q.header, q.sensor, st.tx);
+  rigproto::encode_sensor(key, q.header, q.sensor, st.tx);
   send(socket, q.peer, st.tx, st.stats);
-}
-
-// One command, checked in the order of the header comment.
-void handle_command(const rigproto::Frame& f, std::uint32_t rig_id, int actuators, ThreadState& st,
-                    bool& accepted) {
-  RigEmulatorStats& s = st.stats;
-  if (f.header.rig_id != rig_id) {
-    ++s.refused_other;
-    return;
-  }
-  if (!st.session || f.header.session != st.nonce) {
-    ++s.refused_session;
-    return;
-  }
-  rigproto::Command c;
-  const rigproto::DecodeError e = rigproto::decode_command(f, actuators, c);
-  if (e != rigproto::DecodeError::kNone) {
-    ++(e == rigproto::DecodeError::kPayload ? s.refused_payload : s.refused_other);
-    return;
-  }
-  if (f.header.seq <= st.last_command) {
-    ++s.refused_replay;
-    return;
-  }
-  st.last_command = f.header.seq;
-  ++s.commands_accepted;
-  accepted = true;
-  const bool finite = std::all_of(c.torque.begin(), c.torque.end(),
-                                  [](double v) { return std::isfinite(v); });
-  st.torque = finite ? Eigen::Map<const Eigen::VectorXd>(c.torque.data(), actuators).eval() : st.zero;
-  if (c.flags & rigproto::kCommandEstop) {
-    if (!st.estop) ++s.estops;
-    st.estop = true;
-    st.armed = false;
-  } else if (c.flags & rigproto::kCommandClear) {
-    st.estop = st.watchdog = st.command_fault = false;
-    if (!st.plant_fault) s.fault.clear();
-    st.armed = false;
-  } else if (c.flags & rigproto::kCommandArm) {
-    st.armed = !(st.estop || st.watchdog || st.command_fault || st.plant_fault);
-  } else {
-    st.armed = false;
-  }
-  if (!finite) {
-    st.command_fault = true;
-    st.armed = false;
-    s.fault = "a command's torque is not finite";
-  }
-  st.silent = 0;
 }
 
 }  // namespace
@@ -296,10 +246,12 @@ void RigEmulator::run() {
   ThreadState st;
   const int na = rig_->num_actuators();
   const int ns = static_cast<int>(description_.sensors.size());
+  st.session = new_rig_session(session_config_, monotonic_ns());
   st.zero = Eigen::VectorXd::Zero(na);
   st.torque = st.zero;
   st.rx.resize(rigproto::kMaxPacketBytes + 64);
   st.tx.reserve(rigproto::kMaxPacketBytes);
+  st.reply.reserve(rigproto::kMaxDescriptionBytes);
   {
     std::lock_guard<std::mutex> lock(mutex_);
     st.stats = stats_;
@@ -309,15 +261,21 @@ void RigEmulator::run() {
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
   // Published before every send, so a host that got a packet finds it counted.
   auto publish = [&] {
-    st.stats.armed = st.armed;
+    static_cast<RigSessionStats&>(st.stats) = st.session.stats;
+    st.stats.armed = st.session.armed;
+    st.stats.session_open = st.session.open;
     st.stats.plant_time = rig_->time();
+    st.stats.fault = !st.plant_fault.empty()       ? st.plant_fault
+                     : st.session.command_fault ? "a command's torque is not finite"
+                                                : "";
     std::lock_guard<std::mutex> lock(mutex_);
     stats_ = st.stats;
+    description_.watchdog_periods = st.session.watchdog_periods;
   };
   auto plant_failed = [&](const std::exception& e) {
-    st.plant_fault = true;
-    st.armed = false;
-    st.stats.fault = std::string("plant: ") + e.what();
+    st.session.plant_fault = true;
+    st.session.armed = false;
+    st.plant_fault = std::string("plant: ") + e.what();
   };
 
   try {
@@ -343,65 +301,21 @@ void RigEmulator::run() {
           UdpPeer from;
           const std::size_t got = socket_->receive(st.rx, 0.0, &from);
           if (got == 0) break;
-          const rigproto::Frame fr = rigproto::decode_frame({st.rx.data(), got});
-          if (fr.error != rigproto::DecodeError::kNone) {
-            ++(fr.error == rigproto::DecodeError::kChecksum ? st.stats.refused_checksum
-                                                             : st.stats.refused_other);
-            continue;
+          accepted |= rig_receive(st.session, session_config_, {st.rx.data(), got}, from, monotonic_ns(), st.reply);
+          if (!st.reply.empty()) {
+            publish();
+            send(*socket_, from, st.reply, st.stats);
           }
-          if (fr.header.type == rigproto::PacketType::kCommand) {
-            handle_command(fr, config_.rig_id, na, st, accepted);
-            continue;
-          }
-          rigproto::Hello hello;
-          if (fr.header.type != rigproto::PacketType::kHello ||
-              (fr.header.rig_id != 0 && fr.header.rig_id != config_.rig_id)) {
-            ++st.stats.refused_other;
-            continue;
-          }
-          if (rigproto::decode_hello(fr, hello) != rigproto::DecodeError::kNone) {
-            ++st.stats.refused_payload;
-            continue;
-          }
-          // A repeated HELLO of the session (a host's retry) keeps both seq counters.
-          const bool retry = st.session && fr.header.session == st.nonce && from == st.host;
-          if (!retry) {
-            st.tx_seq = 0;
-            st.last_command = 0;
-            ++st.stats.sessions;
-          }
-          st.session = true;
-          st.host = from;
-          st.nonce = fr.header.session;
-          st.watchdog_periods = hello.watchdog_periods;
-          st.armed = false;
-          st.silent = 0;
-          st.torque = st.zero;
-          rigproto::Description d;
-          {
-            std::lock_guard<std::mutex> lock(mutex_);
-            description_.watchdog_periods = hello.watchdog_periods;
-            d = description_;
-          }
-          const rigproto::Header h{rigproto::PacketType::kDescription, config_.rig_id, st.nonce,
-                                   ++st.tx_seq, monotonic_ns()};
-          rigproto::encode_description(h, d, st.tx);
-          publish();
-          send(*socket_, st.host, st.tx, st.stats);
         }
-        // 2. The watchdog.
-        if (accepted) {
-          st.silent = 0;
-        } else if (st.armed && ++st.silent >= st.watchdog_periods) {
-          st.armed = false;
-          st.watchdog = true;
-          ++st.stats.watchdog_trips;
-        }
+        // 2. The watchdog; a silent owner's session lapses.
+        rig_end_period(st.session, session_config_, accepted, monotonic_ns());
       }
 
       // 3. The torque from now on; the sample.
+      const bool armed = st.session.armed;
+      for (int i = 0; i < na; ++i) st.torque[i] = st.session.torque[i];
       try {
-        rig_->write(st.armed ? st.torque : st.zero, {});
+        rig_->write(armed ? st.torque : st.zero, {});
       } catch (const std::exception& e) {
         plant_failed(e);
         rig_->write(st.zero, {});
@@ -419,24 +333,24 @@ void RigEmulator::run() {
           y[st.stuck] = st.stuck_value;
         }
         st.last_y = y;
-        const Eigen::VectorXd applied = st.armed ? rig_->applied_torque() : st.zero;
+        const Eigen::VectorXd applied = st.session.armed ? rig_->applied_torque() : st.zero;
         std::uint32_t status = 0;
-        if (st.armed) status |= rigproto::kStatusArmed;
-        if (st.estop) status |= rigproto::kStatusEstop;
-        if (st.watchdog) status |= rigproto::kStatusWatchdog;
-        if (st.command_fault || st.plant_fault) status |= rigproto::kStatusFault;
+        if (st.session.armed) status |= rigproto::kStatusArmed;
+        if (st.session.estop) status |= rigproto::kStatusEstop;
+        if (st.session.watchdog) status |= rigproto::kStatusWatchdog;
+        if (st.session.command_fault || st.session.plant_fault) status |= rigproto::kStatusFault;
         for (int i = 0; i < na; ++i) {
           if (std::abs(applied[i]) >= torque_limit_[i]) status |= rigproto::kStatusSaturated;
         }
         st.stats.status = status;
         st.stats.last_values.assign(y.data(), y.data() + y.size());
         st.stats.last_torque.assign(applied.data(), applied.data() + applied.size());
-        if (st.session) {
+        if (st.session.open) {
           ThreadState::Queued q;
-          q.peer = st.host;
-          q.header = {rigproto::PacketType::kSensor, config_.rig_id, st.nonce, ++st.tx_seq, 0};
+          q.peer = st.session.host;
+          q.header = rig_next_header(st.session, session_config_, rigproto::PacketType::kSensor, 0);
           q.sensor.t_sample_ns = monotonic_ns();
-          q.sensor.command_seq = st.last_command;
+          q.sensor.command_seq = st.session.last_command;
           q.sensor.status = status;
           q.sensor.values = st.stats.last_values;
           q.sensor.applied = st.stats.last_torque;
@@ -456,13 +370,13 @@ void RigEmulator::run() {
             static_cast<long>(std::distance(st.queue.begin(), st.queue.upper_bound(now)));
         publish();
         while (!st.queue.empty() && st.queue.begin()->first <= now) {
-          send_sensor(*socket_, st.queue.begin()->second, st);
+          send_sensor(*socket_, config_.key, st.queue.begin()->second, st);
           st.queue.erase(st.queue.begin());
         }
       }
 
       // 4. The plant runs while armed; disarmed the brake holds it.
-      if (st.armed && !st.plant_fault) {
+      if (st.session.armed && !st.session.plant_fault) {
         try {
           rig_->advance_to(rig_->time() + Ts_);
         } catch (const std::exception& e) {
@@ -474,6 +388,7 @@ void RigEmulator::run() {
       clock_->wait_until(static_cast<double>(k + 1) * Ts_);
     }
   } catch (const std::exception& e) {
+    publish();
     st.stats.fault = std::string("rig thread ended: ") + e.what();
     st.stats.dead = true;
     st.stats.armed = false;

@@ -11,43 +11,39 @@
 // The emulator keeps the PreparedExperiment alive and never runs its Loop (the
 // experiment's controller must still be designable from its sensors).
 //
-// Description (every valid HELLO gets one): mechanism L-shape; the SimRig's
+// Description (the answer to a proven HELLO): mechanism L-shape (Feriba-3 for a cable
+// robot); the SimRig's
 // measurement labels as sensors with units from the mechanism's DOF numbering
 // ("q" rad, "dq" rad/s, "ddq" rad/s2; u-labels: translations m, rotations rad, a
 // leading "d" per derivative adds /s, /s2) and ranges −inf … +inf, except "q": the
 // experiment's optional "rig": {"position_limits_deg": [min, max]} (in rad on the
-// wire); actuator "tau" N.m, ∓ the torque limit (±inf if none); period_ns = Ts;
+// wire); actuator "tau" N.m, ∓ the torque limit (±inf if none: then commands are not
+// clamped, and flexlab-rig warns); period_ns = Ts;
 // watchdog_periods as the HELLO asked. A description that does not fit one packet
 // is refused (std::invalid_argument, "experiment.sensors: …"): a DESCRIPTION's
 // 8192 bytes hold 203 channels (a full-state L-shape has 50 sensors).
 //
+// Authentication: every packet carries a MAC under config.key (hardware/rig_key.h);
+// the constructor refuses the all-zero key unless config.insecure_no_key says so.
+//
 // The rig thread (start() spawns it, stop() and the destructor join) runs period
 // k = 0, 1, … to the absolute deadline (k + 1)·Ts of its Clock (default RealTimeClock(1));
 // in each:
-//  1. Drain the socket. HELLO (rig_id 0 = any, or ours) → a new session: the sender
-//     becomes the host; its nonce, its watchdog_periods; command seq tracking reset;
-//     rig seq restarts at 1 (DESCRIPTION and SENSOR share it); disarmed, latches
-//     kept (an e-stop stays latched across sessions until CLEAR); DESCRIPTION back.
-//     A HELLO repeating the session's nonce from its host (a retry) is answered and
-//     disarms too, but keeps both seq counters (the rig's stays increasing for the
-//     host, old commands stay refused).
-//     COMMAND → accepted only if rig_id and session match, the payload holds the
-//     described actuator count, and seq > the last accepted command seq (replays and
-//     reordering are refused); every refusal is counted by reason. An accepted
-//     command, in this order: ESTOP → e-stop latched, disarmed, torque 0 at once;
-//     else CLEAR → e-stop, watchdog and command-fault latches cleared, stays
-//     disarmed (even with ARM set); else ARM set and nothing latched → armed; ARM
-//     clear → disarmed. Its torque is stored; a non-finite one latches kStatusFault
-//     (cleared by CLEAR) and disarms.
-//  2. Watchdog (as drive firmware): armed and no accepted command for
-//     watchdog_periods consecutive periods → disarmed, kStatusWatchdog latched.
+//  1. Drain the socket (at most 256 datagrams, so a flood cannot stall the plant):
+//     each goes to the protocol's rig side, hardware/rig_session.h (rig_receive: the
+//     MAC, the HELLO → CHALLENGE → HELLO-with-cookie handshake and its bucket, the
+//     session's owner, sequence windows, E-STOP from any key holder, the clamp to the
+//     described torque limits), and its reply, if any, goes back to the sender.
+//  2. rig_end_period: the command watchdog (as drive firmware: armed and no accepted
+//     command for watchdog_periods consecutive periods → disarmed, kStatusWatchdog
+//     latched) and the lapse of a silent owner's session.
 //  3. The torque in effect from now on is written to the SimRig (saturated; 0 when
 //     disarmed). Sample y = SimRig.read() (a stuck sensor repeats its value from
-//     when the fault was set) and send SENSOR to the host (if there is a session):
-//     t_sample_ns = monotonic_ns(), command_seq = last accepted command seq, status
-//     bits (armed, estop, watchdog, fault, saturated when |applied| ≥ limit), values,
-//     applied = SimRig.applied_torque() (0 when disarmed): the torque of the command
-//     echoed, as it acts until the next period.
+//     when the fault was set) and send SENSOR to the session's owner (if there is a
+//     session): t_sample_ns = monotonic_ns(), command_seq = last accepted command seq,
+//     status bits (armed, estop, watchdog, fault, saturated when |applied| ≥ limit),
+//     values, applied = SimRig.applied_torque() (0 when disarmed): the torque of the
+//     command echoed, as it acts until the next period.
 //  4. Plant: armed → advance_to(plant time + Ts). Disarmed → a holding brake: the
 //     plant is NOT advanced and holds its state (the inverted L-shape would fall
 //     before anyone arms otherwise); its time stops too. A plant error
@@ -89,7 +85,9 @@
 #include <vector>
 
 #include "hardware/clock.h"
+#include "hardware/rig_key.h"
 #include "hardware/rig_protocol.h"
+#include "hardware/rig_session.h"
 #include "hardware/udp_socket.h"
 
 namespace flexlab {
@@ -116,24 +114,19 @@ struct RigEmulatorConfig {
   std::uint32_t rig_id = 1;
   RigFaults faults{};
   std::shared_ptr<Clock> clock{};  // paces the periods; empty: RealTimeClock(1.0)
+  RigKey key{};                    // the pre-shared key (all zero: none)
+  bool insecure_no_key = false;    // must be set to run with the all-zero key
 };
 
-/// Counters since construction, and the state at the last period.
-struct RigEmulatorStats {
+/// Counters since construction (the protocol's, RigSessionStats, and the emulator's),
+/// and the state at the last period.
+struct RigEmulatorStats : RigSessionStats {
   long periods = 0;
-  long sessions = 0;            // sessions begun (HELLOs with a new nonce or host)
   long sensor_sent = 0;         // SENSOR packets handed to the socket
   long sensor_dropped = 0;      // SENSOR packets dropped by the loss fault
-  long commands_accepted = 0;
-  long refused_checksum = 0;    // crc mismatch
-  long refused_session = 0;     // a command of no session or another session
-  long refused_replay = 0;      // a command seq not above the last accepted
-  long refused_payload = 0;     // payload of the wrong size (actuator count) or contents
-  long refused_other = 0;       // magic, version, length, type, rig id
-  long watchdog_trips = 0;
-  long estops = 0;              // e-stops latched (an ESTOP while latched counts no more)
   long send_errors = 0;         // sendto failures the OS reported (the packet is lost)
   bool armed = false;
+  bool session_open = false;    // a host owns the session
   bool dead = false;            // the thread has ended (the dead fault, or an error: `fault`)
   std::uint32_t status = 0;     // RigStatus bits of the last sample
   std::vector<double> last_torque;  // applied [N·m] per actuator at the last sample
@@ -145,8 +138,8 @@ struct RigEmulatorStats {
 class RigEmulator {
  public:
   /// Prepares the experiment and binds the socket. Throws std::invalid_argument
-  /// naming the field (the experiment's, "rig_emulator.faults.loss: …") and
-  /// std::runtime_error when the socket cannot be bound.
+  /// naming the field (the experiment's, "rig_emulator.faults.loss: …",
+  /// "rig_emulator.key: …") and std::runtime_error when the socket cannot be bound.
   explicit RigEmulator(RigEmulatorConfig config);
   ~RigEmulator();
   RigEmulator(const RigEmulator&) = delete;
@@ -177,7 +170,8 @@ class RigEmulator {
   std::shared_ptr<SimRig> rig_;
   std::shared_ptr<Clock> clock_;
   double Ts_ = 0.0;
-  rigproto::Description description_;  // watchdog_periods filled per HELLO
+  rigproto::Description description_;  // watchdog_periods: the session's
+  RigSessionConfig session_config_;    // the key, the rig id, the description
   Eigen::VectorXd torque_limit_;       // per actuator, +inf when none
   std::unique_ptr<UdpSocket> socket_;  // the rig thread's once started
   std::uint16_t port_ = 0;

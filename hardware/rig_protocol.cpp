@@ -1,5 +1,7 @@
 #include "hardware/rig_protocol.h"
 
+#include <sodium.h>
+
 #include <cstring>
 #include <stdexcept>
 
@@ -56,22 +58,25 @@ void begin(const Header& h, PacketType type, std::vector<std::uint8_t>& out) {
   put_u8(out, static_cast<std::uint8_t>(type));
   put_u8(out, 0);
   put_u32(out, h.rig_id);
-  put_u32(out, h.session);
+  put_u64(out, h.session);
   put_u32(out, h.seq);
   put_u64(out, h.t_send_ns);
   put_u16(out, 0);  // payload_len, filled in by finish()
   put_u16(out, 0);
 }
 
-void finish(std::vector<std::uint8_t>& out, std::size_t limit = kMaxPacketBytes) {
+constexpr std::size_t kPayloadLenAt = 32;
+
+void finish(const RigKey& key, std::vector<std::uint8_t>& out, std::size_t limit = kMaxPacketBytes) {
   const std::size_t payload = out.size() - kHeaderBytes;
-  if (out.size() + kCrcBytes > limit) {
-    throw std::invalid_argument("rig_protocol: packet of " + std::to_string(out.size() + kCrcBytes) +
+  if (out.size() + kMacBytes > limit) {
+    throw std::invalid_argument("rig_protocol: packet of " + std::to_string(out.size() + kMacBytes) +
                                 " bytes exceeds " + std::to_string(limit));
   }
-  out[28] = static_cast<std::uint8_t>(payload);
-  out[29] = static_cast<std::uint8_t>(payload >> 8);
-  put_u32(out, crc32(out));
+  out[kPayloadLenAt] = static_cast<std::uint8_t>(payload);
+  out[kPayloadLenAt + 1] = static_cast<std::uint8_t>(payload >> 8);
+  const Mac mac = packet_mac(key, out);
+  out.insert(out.end(), mac.begin(), mac.end());
 }
 
 void check_count(std::size_t n, const char* field) {
@@ -91,58 +96,86 @@ const char* to_string(DecodeError e) {
     case DecodeError::kShort: return "short packet";
     case DecodeError::kMagic: return "not a rig packet (magic)";
     case DecodeError::kVersion: return "unsupported protocol version";
-    case DecodeError::kChecksum: return "checksum mismatch";
+    case DecodeError::kMac: return "authentication failed (MAC)";
     case DecodeError::kType: return "unexpected packet type";
     case DecodeError::kPayload: return "payload does not match its type";
   }
   return "?";
 }
 
-std::uint32_t crc32(std::span<const std::uint8_t> bytes) {
-  static const auto table = [] {
-    std::array<std::uint32_t, 256> t{};
-    for (std::uint32_t i = 0; i < 256; ++i) {
-      std::uint32_t c = i;
-      for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-      t[i] = c;
-    }
-    return t;
-  }();
-  std::uint32_t c = 0xFFFFFFFFu;
-  for (std::uint8_t b : bytes) c = table[(c ^ b) & 0xFF] ^ (c >> 8);
-  return c ^ 0xFFFFFFFFu;
+const char* to_string(Refusal r) {
+  switch (r) {
+    case Refusal::kNone: return "none";
+    case Refusal::kBusy: return "busy: the rig's session belongs to another host";
+    case Refusal::kWatchdog: return "watchdog_periods out of range";
+  }
+  return "?";
 }
 
-Frame decode_frame(std::span<const std::uint8_t> d) {
+std::array<std::uint8_t, 32> hmac_sha256(std::span<const std::uint8_t> key, std::span<const std::uint8_t> data) {
+  crypto_auth_hmacsha256_state state;
+  std::array<std::uint8_t, 32> out{};
+  crypto_auth_hmacsha256_init(&state, key.data(), key.size());
+  crypto_auth_hmacsha256_update(&state, data.data(), data.size());
+  crypto_auth_hmacsha256_final(&state, out.data());
+  sodium_memzero(&state, sizeof state);
+  return out;
+}
+
+Mac packet_mac(const RigKey& key, std::span<const std::uint8_t> bytes) {
+  const std::array<std::uint8_t, 32> full = hmac_sha256(key.bytes, bytes);
+  Mac mac;
+  std::memcpy(mac.data(), full.data(), mac.size());
+  return mac;
+}
+
+std::uint32_t random_nonce() {
+  static const bool ready = sodium_init() >= 0;
+  if (!ready) throw std::runtime_error("libsodium: sodium_init failed");
+  std::uint32_t n = 0;
+  while (n == 0) randombytes_buf(&n, sizeof n);
+  return n;
+}
+
+Frame decode_frame(const RigKey& key, std::span<const std::uint8_t> d) {
   Frame f;
-  if (d.size() < kHeaderBytes + kCrcBytes) return {DecodeError::kShort};
+  if (d.size() < kHeaderBytes + kMacBytes) return {DecodeError::kShort};
   const std::uint8_t* p = d.data();
   if (get_le(p, 4) != kMagic) return {DecodeError::kMagic};
   if (get_le(p + 4, 2) != kVersion) return {DecodeError::kVersion};
-  const std::size_t payload_len = get_le(p + 28, 2);
-  if (d.size() != kHeaderBytes + payload_len + kCrcBytes) return {DecodeError::kShort};
-  const std::uint32_t crc = static_cast<std::uint32_t>(get_le(p + kHeaderBytes + payload_len, 4));
-  if (crc != crc32(d.subspan(0, kHeaderBytes + payload_len))) return {DecodeError::kChecksum};
+  const std::size_t payload_len = get_le(p + kPayloadLenAt, 2);
+  if (d.size() != kHeaderBytes + payload_len + kMacBytes) return {DecodeError::kShort};
+  const Mac mac = packet_mac(key, d.subspan(0, kHeaderBytes + payload_len));
+  if (crypto_verify_16(mac.data(), p + kHeaderBytes + payload_len) != 0) return {DecodeError::kMac};
   const std::uint8_t type = p[6];
-  if (type < 1 || type > 4) return {DecodeError::kType};
+  if (type < 1 || type > 5) return {DecodeError::kType};
   f.header.type = static_cast<PacketType>(type);
   f.header.rig_id = static_cast<std::uint32_t>(get_le(p + 8, 4));
-  f.header.session = static_cast<std::uint32_t>(get_le(p + 12, 4));
-  f.header.seq = static_cast<std::uint32_t>(get_le(p + 16, 4));
-  f.header.t_send_ns = get_le(p + 20, 8);
+  f.header.session = get_le(p + 12, 8);
+  f.header.seq = static_cast<std::uint32_t>(get_le(p + 20, 4));
+  f.header.t_send_ns = get_le(p + 24, 8);
   f.payload = d.subspan(kHeaderBytes, payload_len);
   return f;
 }
 
-void encode_hello(const Header& h, const Hello& p, std::vector<std::uint8_t>& out) {
+void encode_hello(const RigKey& key, const Header& h, const Hello& p, std::vector<std::uint8_t>& out) {
   begin(h, PacketType::kHello, out);
   put_u32(out, p.period_ns);
   put_u16(out, p.watchdog_periods);
   put_u16(out, 0);
-  finish(out);
+  out.insert(out.end(), p.cookie.begin(), p.cookie.end());
+  finish(key, out);
 }
 
-void encode_description(const Header& h, const Description& p, std::vector<std::uint8_t>& out) {
+void encode_challenge(const RigKey& key, const Header& h, const Challenge& p, std::vector<std::uint8_t>& out) {
+  begin(h, PacketType::kChallenge, out);
+  out.insert(out.end(), p.cookie.begin(), p.cookie.end());
+  put_u8(out, static_cast<std::uint8_t>(p.refusal));
+  for (int i = 0; i < 3; ++i) put_u8(out, 0);
+  finish(key, out);
+}
+
+void encode_description(const RigKey& key, const Header& h, const Description& p, std::vector<std::uint8_t>& out) {
   check_count(p.sensors.size(), "description.sensors");
   check_count(p.actuators.size(), "description.actuators");
   begin(h, PacketType::kDescription, out);
@@ -161,10 +194,10 @@ void encode_description(const Header& h, const Description& p, std::vector<std::
       put_f64(out, c.max);
     }
   }
-  finish(out, kMaxDescriptionBytes);
+  finish(key, out, kMaxDescriptionBytes);
 }
 
-void encode_sensor(const Header& h, const Sensor& p, std::vector<std::uint8_t>& out) {
+void encode_sensor(const RigKey& key, const Header& h, const Sensor& p, std::vector<std::uint8_t>& out) {
   check_count(p.values.size(), "sensor.values");
   check_count(p.applied.size(), "sensor.applied");
   begin(h, PacketType::kSensor, out);
@@ -173,24 +206,36 @@ void encode_sensor(const Header& h, const Sensor& p, std::vector<std::uint8_t>& 
   put_u32(out, p.status);
   for (double v : p.values) put_f64(out, v);
   for (double v : p.applied) put_f64(out, v);
-  finish(out);
+  finish(key, out);
 }
 
-void encode_command(const Header& h, const Command& p, std::vector<std::uint8_t>& out) {
+void encode_command(const RigKey& key, const Header& h, const Command& p, std::vector<std::uint8_t>& out) {
   check_count(p.torque.size(), "command.torque");
   begin(h, PacketType::kCommand, out);
   put_u32(out, p.flags);
   for (double v : p.torque) put_f64(out, v);
-  finish(out);
+  finish(key, out);
 }
 
 DecodeError decode_hello(const Frame& f, Hello& out) {
   if (f.error != DecodeError::kNone) return f.error;
   if (f.header.type != PacketType::kHello) return DecodeError::kType;
-  if (f.payload.size() != 8) return DecodeError::kPayload;
+  if (f.payload.size() != kHelloPayloadBytes) return DecodeError::kPayload;
   out.period_ns = static_cast<std::uint32_t>(get_le(f.payload.data(), 4));
   out.watchdog_periods = static_cast<std::uint16_t>(get_le(f.payload.data() + 4, 2));
+  std::memcpy(out.cookie.data(), f.payload.data() + 8, kCookieBytes);
   if (out.period_ns == 0 || out.watchdog_periods == 0) return DecodeError::kPayload;
+  return DecodeError::kNone;
+}
+
+DecodeError decode_challenge(const Frame& f, Challenge& out) {
+  if (f.error != DecodeError::kNone) return f.error;
+  if (f.header.type != PacketType::kChallenge) return DecodeError::kType;
+  if (f.payload.size() != kChallengePayloadBytes) return DecodeError::kPayload;
+  const std::uint8_t r = f.payload[kCookieBytes];
+  if (r > static_cast<std::uint8_t>(Refusal::kWatchdog)) return DecodeError::kPayload;
+  std::memcpy(out.cookie.data(), f.payload.data(), kCookieBytes);
+  out.refusal = static_cast<Refusal>(r);
   return DecodeError::kNone;
 }
 

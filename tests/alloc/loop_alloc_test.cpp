@@ -296,7 +296,9 @@ TEST(LoopLive, APeriodAllocatesNothingWithLiveInputsAndAfterASwitch) {
 // armed, stepped here so that only this thread is counted.
 Counted on_network_rig(const std::string& name) {
   json c = experiment(name);
-  RigEmulator emu(RigEmulatorConfig{c, FLEXLAB_CONFIG_DIR, "127.0.0.1", 0, 1, {}, {}});
+  RigKey key;  // the rig protocol's (authenticated: the MAC of every packet is on the control path)
+  for (std::size_t i = 0; i < key.bytes.size(); ++i) key.bytes[i] = static_cast<std::uint8_t>(i + 1);
+  RigEmulator emu(RigEmulatorConfig{c, FLEXLAB_CONFIG_DIR, "127.0.0.1", 0, 1, {}, {}, key, false});
   emu.start();
   std::shared_ptr<NetworkRig> rig;
   RunOptions o;
@@ -305,7 +307,7 @@ Counted on_network_rig(const std::string& name) {
   o.make_rig = [&](const SimRig& twin, double Ts) {
     // Both watchdogs at 200 periods: a loaded test machine is not a fault here.
     rig = std::make_shared<NetworkRig>(
-        network_rig_config("udp://127.0.0.1:" + std::to_string(emu.port()), twin, Ts, 200, 200));
+        network_rig_config("udp://127.0.0.1:" + std::to_string(emu.port()), twin, Ts, 200, 200, key));
     return rig;
   };
   auto prepared = prepare_experiment(c, FLEXLAB_CONFIG_DIR, o);

@@ -1,5 +1,7 @@
 // NetworkRig against a scripted rig written here with the protocol's encoders: the
-// handshake, what it accepts and refuses, our watchdog, limits, arming and e-stop.
+// handshake (HELLO, CHALLENGE, HELLO with the cookie, DESCRIPTION), the key, what it
+// accepts and refuses (forged, replayed, far-jumping packets), our watchdog, limits,
+// arming, e-stop and close.
 #include "hardware/network_rig.h"
 
 #include <gtest/gtest.h>
@@ -15,13 +17,25 @@ namespace {
 
 using namespace rigproto;
 
-// The rig side, by hand: answers HELLO with a description, sends what the test asks,
-// and reads the commands that come back.
+RigKey test_key(std::uint8_t salt = 0) {
+  RigKey k;
+  for (std::size_t i = 0; i < k.bytes.size(); ++i) k.bytes[i] = static_cast<std::uint8_t>(0x33 + 11 * i + salt);
+  return k;
+}
+const RigKey kKey = test_key();
+
+// The rig side, by hand: answers a HELLO with a CHALLENGE (cookie kCookie), a HELLO
+// carrying it with the description, sends what the test asks, and reads the commands
+// that come back.
 struct ScriptedRig {
+  static constexpr Cookie kCookie{1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16};
   UdpSocket socket{"127.0.0.1", 0};
+  RigKey key = kKey;
   UdpPeer host{};
-  std::uint32_t session = 0;
+  std::uint64_t session = 0;
   std::uint32_t seq = 0;
+  Refusal refusal = Refusal::kNone;  // what the CHALLENGE says
+  int hellos = 0;
   Description description{Mechanism::kLShape, 1'000'000, 20,
                           {{"q", "rad", -0.5, 3.5}, {"u25", "m", -INFINITY, INFINITY}},
                           {{"tau", "N.m", -20, 20}}};
@@ -29,20 +43,27 @@ struct ScriptedRig {
 
   std::string url() const { return "udp://127.0.0.1:" + std::to_string(socket.local_port()); }
 
-  // Waits for a HELLO and answers it.
+  // Waits for the handshake and answers it; true when the DESCRIPTION went out.
   bool answer_hello(double timeout = 2.0) {
     const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout);
     while (std::chrono::steady_clock::now() < end) {
       UdpPeer from;
       const std::size_t n = socket.receive(buf, 0.05, &from);
       if (n == 0) continue;
-      const Frame f = decode_frame({buf.data(), n});
+      const Frame f = decode_frame(key, {buf.data(), n});
       Hello h;
       if (decode_hello(f, h) != DecodeError::kNone) continue;
-      host = from;
-      session = f.header.session;
+      ++hellos;
       std::vector<std::uint8_t> out;
-      encode_description({PacketType::kDescription, 7, session, ++seq, monotonic_ns()}, description, out);
+      if (h.cookie != kCookie || refusal != Refusal::kNone) {
+        encode_challenge(key, {PacketType::kChallenge, 7, f.header.session, 0, monotonic_ns()},
+                         {refusal == Refusal::kNone ? kCookie : Cookie{}, refusal}, out);
+        socket.send_to(from, out);
+        continue;
+      }
+      host = from;
+      session = session_id(host_nonce(f.header.session), 0xABCD0123);
+      encode_description(key, {PacketType::kDescription, 7, session, ++seq, monotonic_ns()}, description, out);
       socket.send_to(host, out);
       return true;
     }
@@ -50,9 +71,9 @@ struct ScriptedRig {
   }
 
   std::vector<std::uint8_t> sensor_packet(double q, std::uint32_t status = 0, std::optional<std::uint32_t> s = {},
-                                          std::uint32_t sess = 0) {
+                                          std::uint64_t sess = 0) {
     std::vector<std::uint8_t> out;
-    encode_sensor({PacketType::kSensor, 7, sess ? sess : session, s ? *s : ++seq, monotonic_ns()},
+    encode_sensor(key, {PacketType::kSensor, 7, sess ? sess : session, s ? *s : ++seq, monotonic_ns()},
                   {monotonic_ns(), 0, status, {q, 1e-4}, {0.0}}, out);
     return out;
   }
@@ -66,7 +87,7 @@ struct ScriptedRig {
       if (n == 0) continue;
       Command c;
       const int na = static_cast<int>(description.actuators.size());
-      if (decode_command(decode_frame({buf.data(), n}), na, c) == DecodeError::kNone) return c;
+      if (decode_command(decode_frame(key, {buf.data(), n}), na, c) == DecodeError::kNone) return c;
     }
     return std::nullopt;
   }
@@ -78,7 +99,13 @@ struct ScriptedRig {
   }
 };
 
-std::unique_ptr<NetworkRig> connect(ScriptedRig& fake, NetworkRigConfig cfg = {}) {
+NetworkRigConfig keyed() {
+  NetworkRigConfig cfg;
+  cfg.key = kKey;
+  return cfg;
+}
+
+std::unique_ptr<NetworkRig> connect(ScriptedRig& fake, NetworkRigConfig cfg = keyed()) {
   cfg.url = fake.url();
   auto answered = std::async(std::launch::async, [&] { return fake.answer_hello(); });
   auto rig = std::make_unique<NetworkRig>(cfg);
@@ -93,12 +120,141 @@ TEST(NetworkRig, HandshakeGivesTheRigsChannels) {
   auto rig = connect(fake);
   EXPECT_EQ(rig->measurement_labels(), (std::vector<std::string>{"q", "u25"}));
   EXPECT_EQ(rig->num_actuators(), 1);
-  EXPECT_NE(fake.session, 0u);
+  EXPECT_NE(host_nonce(fake.session), 0u);
+  EXPECT_EQ(fake.hellos, 2);  // the first for the CHALLENGE, the second with its cookie, at once
+  // Its commands carry the whole session id (our nonce and the rig's).
+  rig->write(Eigen::VectorXd::Zero(1), {});
+  ASSERT_TRUE(fake.next_command());
+}
+
+TEST(NetworkRig, NoKeyIsRefusedUnlessInsecureNoKeyIsSaid) {
+  NetworkRigConfig cfg;
+  cfg.url = "udp://127.0.0.1:9";
+  try {
+    NetworkRig rig(cfg);
+    FAIL() << "connected without a key";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("network_rig.key: no key"), std::string::npos) << e.what();
+  }
+  cfg.key = kKey;
+  cfg.insecure_no_key = true;
+  EXPECT_THROW(NetworkRig{cfg}, std::invalid_argument);
+  ScriptedRig fake;
+  fake.key = insecure_rig_key();
+  cfg.key = {};
+  auto rig = connect(fake, cfg);
+  EXPECT_EQ(rig->num_actuators(), 1);
+}
+
+// A rig with another key (or a forger without ours): its answers fail our MAC, and
+// ours fail its, so it looks like no rig at all.
+TEST(NetworkRig, ARigWithAnotherKeyIsNoRig) {
+  ScriptedRig fake;
+  fake.key = test_key(1);
+  NetworkRigConfig cfg = keyed();
+  cfg.url = fake.url();
+  cfg.connect_timeout = 0.3;
+  auto answered = std::async(std::launch::async, [&] { return fake.answer_hello(0.6); });
+  try {
+    NetworkRig rig(cfg);
+    FAIL() << "connected under another key";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("no answer to HELLO"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("key"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(answered.get());
+  EXPECT_EQ(fake.hellos, 0);  // it could not read ours either
+}
+
+TEST(NetworkRig, ABusyRigAndARefusedWatchdogAreClearErrors) {
+  ScriptedRig fake;
+  fake.refusal = Refusal::kBusy;
+  NetworkRigConfig cfg = keyed();
+  cfg.url = fake.url();
+  cfg.connect_timeout = 0.35;
+  auto answered = std::async(std::launch::async, [&] { return fake.answer_hello(0.5); });
+  try {
+    NetworkRig rig(cfg);
+    FAIL() << "connected to a busy rig";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("busy"), std::string::npos) << e.what();
+  }
+  answered.get();
+  EXPECT_GE(fake.hellos, 3);  // it asked again every 100 ms
+  fake.refusal = Refusal::kWatchdog;
+  answered = std::async(std::launch::async, [&] { return fake.answer_hello(0.5); });
+  try {
+    NetworkRig rig(cfg);
+    FAIL() << "the rig's refusal was ignored";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("network_rig.rig_watchdog_periods"), std::string::npos) << e.what();
+  }
+  answered.get();
+  cfg.rig_watchdog_periods = kMaxWatchdogPeriods + 1;  // refused before asking
+  EXPECT_THROW(NetworkRig{cfg}, std::invalid_argument);
+}
+
+TEST(NetworkRig, ForgedAndFarJumpingSensorPacketsAreRefused) {
+  ScriptedRig fake;
+  NetworkRigConfig cfg = keyed();
+  cfg.stale_periods = 1000;
+  auto rig = connect(fake, cfg);
+  fake.send(fake.sensor_packet(1.0));
+  settle();
+  EXPECT_DOUBLE_EQ(rig->read().y[0], 1.0);
+  // A forger who saw the session: right ids, its own key.
+  const RigKey ours = fake.key;
+  fake.key = test_key(1);
+  fake.send(fake.sensor_packet(3.0));
+  fake.key = ours;
+  // seq 0xffffffff would lock out every later packet of the rig: it jumps the window.
+  fake.send(fake.sensor_packet(3.1, 0, 0xffffffffu));
+  fake.send(fake.sensor_packet(3.2, 0, fake.seq + kSeqWindow + 1));
+  settle();
+  EXPECT_DOUBLE_EQ(rig->read().y[0], 1.0);
+  fake.send(fake.sensor_packet(1.1));
+  settle();
+  EXPECT_DOUBLE_EQ(rig->read().y[0], 1.1);  // the rig's next packet still counts
+  const NetworkRigStats s = rig->stats();
+  EXPECT_EQ(s.refused_mac, 1);
+  EXPECT_EQ(s.refused_window, 2);
+  EXPECT_EQ(s.sensor_accepted, 2);
+}
+
+TEST(NetworkRig, CloseEndsTheSessionAndTheDestructorCloses) {
+  ScriptedRig fake;
+  auto rig = connect(fake);
+  rig->arm();
+  fake.last_command();
+  rig->close();
+  auto c = fake.next_command();
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->flags, std::uint32_t{kCommandClose});
+  EXPECT_EQ(c->torque[0], 0.0);
+  try {
+    rig->read();
+    FAIL() << "read after close";
+  } catch (const RigFault& e) {
+    EXPECT_NE(std::string(e.what()).find("session closed"), std::string::npos) << e.what();
+  }
+  fake.last_command();
+  rig->write(Eigen::VectorXd::Constant(1, 3.0), {});
+  EXPECT_FALSE(fake.next_command(0.05));  // nothing more is sent
+  rig->close();
+  EXPECT_FALSE(fake.next_command(0.05));  // once
+  ScriptedRig other;
+  auto second = connect(other);
+  second->estop();
+  other.last_command();
+  second.reset();
+  c = other.next_command();
+  ASSERT_TRUE(c);
+  EXPECT_EQ(c->flags, std::uint32_t{kCommandClose | kCommandEstop});
 }
 
 TEST(NetworkRig, NoRigThereIsAClearError) {
   UdpSocket silent("127.0.0.1", 0);  // bound, never answers
-  NetworkRigConfig cfg;
+  NetworkRigConfig cfg = keyed();
   cfg.url = "udp://127.0.0.1:" + std::to_string(silent.local_port());
   cfg.connect_timeout = 0.3;
   try {
@@ -111,7 +267,7 @@ TEST(NetworkRig, NoRigThereIsAClearError) {
 
 TEST(NetworkRig, RefusesARigThatMeasuresOtherThings) {
   ScriptedRig fake;
-  NetworkRigConfig cfg;
+  NetworkRigConfig cfg = keyed();
   cfg.expect_sensors = {"q"};
   cfg.url = fake.url();
   auto answered = std::async(std::launch::async, [&] { return fake.answer_hello(); });
@@ -120,7 +276,7 @@ TEST(NetworkRig, RefusesARigThatMeasuresOtherThings) {
 }
 
 TEST(NetworkRig, BadConfigNamesTheField) {
-  NetworkRigConfig cfg;
+  NetworkRigConfig cfg = keyed();
   cfg.url = "udp://127.0.0.1:9";
   cfg.stale_periods = 0;
   try {
@@ -135,7 +291,7 @@ TEST(NetworkRig, BadConfigNamesTheField) {
 
 TEST(NetworkRig, TakesTheNewestPacketAndRefusesReplaysCorruptionAndStrangers) {
   ScriptedRig fake;
-  NetworkRigConfig cfg;
+  NetworkRigConfig cfg = keyed();
   cfg.stale_periods = 1000;  // this test reads slowly
   auto rig = connect(fake, cfg);
   fake.send(fake.sensor_packet(1.0));
@@ -156,7 +312,7 @@ TEST(NetworkRig, TakesTheNewestPacketAndRefusesReplaysCorruptionAndStrangers) {
   NetworkRigStats s = rig->stats();
   EXPECT_EQ(s.sensor_accepted, 2);
   EXPECT_EQ(s.refused_replay, 2);
-  EXPECT_EQ(s.refused_checksum, 1);
+  EXPECT_EQ(s.refused_mac, 1);
   EXPECT_EQ(s.refused_other, 1);
   EXPECT_EQ(s.repeats, 1);
 
@@ -189,7 +345,7 @@ TEST(NetworkRig, FourMotorsOfACableRobotAreClampedEach) {
 
 TEST(NetworkRig, NothingMovesBeforeArmingAndTorqueIsClampedOnOurSide) {
   ScriptedRig fake;
-  NetworkRigConfig cfg;
+  NetworkRigConfig cfg = keyed();
   cfg.torque_limit = Eigen::VectorXd::Constant(1, 5.0);  // below the rig's 20
   auto rig = connect(fake, cfg);
   fake.last_command();
@@ -222,7 +378,7 @@ TEST(NetworkRig, NothingMovesBeforeArmingAndTorqueIsClampedOnOurSide) {
 
 TEST(NetworkRig, OurWatchdogZeroesTheCommandAndFaults) {
   ScriptedRig fake;
-  NetworkRigConfig cfg;
+  NetworkRigConfig cfg = keyed();
   cfg.stale_periods = 5;  // 5 ms at 1 kHz
   auto rig = connect(fake, cfg);
   rig->arm();

@@ -1,7 +1,8 @@
 // RigEmulator: the rig side of the rig protocol against a minimal host written here
 // (UdpSocket + the rigproto encoders, independent of NetworkRig), on loopback:
-// the description, the holding brake, armed motion, the watchdog, the e-stop,
-// refused commands, and the injected faults (loss, latency, dead, frozen, stuck).
+// the handshake and description, the holding brake, armed motion, the watchdog, the
+// e-stop, refused commands, the key, and the injected faults (loss, latency, dead,
+// frozen, stuck). Item 8's attacks are rig_security_test.cpp's.
 // Waits are generous and assertions are on packet contents and counts, not timing.
 #include "hardware/rig_emulator.h"
 #include "hardware/realtime_clock.h"
@@ -23,6 +24,9 @@
 namespace flexlab {
 namespace {
 
+using rigproto::Challenge;
+using rigproto::Cookie;
+using rigproto::decode_challenge;
 using rigproto::decode_description;
 using rigproto::decode_frame;
 using rigproto::decode_sensor;
@@ -46,6 +50,13 @@ using nlohmann::json;
 constexpr double kQuantum = 9.587379924285257e-05;  // 2π / 65536 [rad]
 constexpr double kQ0 = std::numbers::pi / 2;
 
+RigKey test_key() {
+  RigKey k;
+  for (std::size_t i = 0; i < k.bytes.size(); ++i) k.bytes[i] = static_cast<std::uint8_t>(0x5A ^ (7 * i));
+  return k;
+}
+const RigKey kKey = test_key();
+
 json experiment() {
   json c = json_load_file(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/live_lshape.json");
   c["sensors"] = json::array({{{"state", "q"}, {"quantum", kQuantum}}, {{"state", "u25"}}});
@@ -59,6 +70,7 @@ RigEmulatorConfig config(json c = experiment(), RigFaults faults = {}) {
   rc.experiment = std::move(c);
   rc.config_dir = FLEXLAB_CONFIG_DIR;
   rc.faults = faults;
+  rc.key = kKey;
   return rc;
 }
 
@@ -77,23 +89,29 @@ struct SensorPacket {
   std::uint64_t rx_ns = 0;  // our monotonic clock at receive
 };
 
-// The host side: HELLO, COMMAND out; DESCRIPTION, SENSOR in.
+// The host side: HELLO, COMMAND out; CHALLENGE, DESCRIPTION, SENSOR in.
 struct Host {
   UdpSocket socket{"127.0.0.1", 0};
   UdpPeer rig;
+  RigKey key = kKey;
   std::uint32_t rig_id = 1;
-  std::uint32_t session = 0xC0FFEE01;
+  std::uint32_t nonce = 0xC0FFEE01;  // ours, in HELLO
+  std::uint64_t session = 0;         // nonce and the rig's, from the DESCRIPTION
   std::uint32_t seq = 0;
+  Cookie cookie{};
   int sensors = 2, actuators = 1;
-  std::vector<std::uint8_t> tx, rx = std::vector<std::uint8_t>(2048);
+  std::vector<std::uint8_t> tx, rx = std::vector<std::uint8_t>(rigproto::kMaxDescriptionBytes + 1);
 
   explicit Host(std::uint16_t port) : rig(UdpSocket::resolve("127.0.0.1", port)) {}
 
-  // retry: the same session again, our seq going on.
+  // retry: the same nonce again, our seq and cookie going on.
   void hello(std::uint16_t watchdog_periods, bool retry = false) {
-    if (!retry) seq = 0;
-    encode_hello({PacketType::kHello, rig_id, session, ++seq, monotonic_ns()},
-                 {1'000'000, watchdog_periods}, tx);
+    if (!retry) {
+      seq = 0;
+      cookie = {};
+    }
+    encode_hello(key, {PacketType::kHello, rig_id, nonce, ++seq, monotonic_ns()}, {1'000'000, watchdog_periods, cookie},
+                 tx);
     socket.send_to(rig, tx);
   }
   // The next datagram's frame within timeout [s] (error kShort if none came).
@@ -101,7 +119,19 @@ struct Host {
     const std::size_t n = socket.receive(rx, timeout);
     if (rx_ns) *rx_ns = monotonic_ns();
     if (n == 0) return Frame{DecodeError::kShort};
-    return decode_frame({rx.data(), n});
+    return decode_frame(key, {rx.data(), n});
+  }
+  // A CHALLENGE's cookie for our nonce within timeout [s].
+  std::optional<Challenge> wait_challenge(double timeout) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout);
+    while (std::chrono::steady_clock::now() < end) {
+      const Frame f = next(0.01);
+      Challenge c;
+      if (f.error == DecodeError::kNone && f.header.session == nonce && decode_challenge(f, c) == DecodeError::kNone) {
+        return c;
+      }
+    }
+    return std::nullopt;
   }
   std::optional<Description> wait_description(double timeout, std::uint32_t* rig_seq = nullptr) {
     const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout);
@@ -110,8 +140,10 @@ struct Host {
       Description d;
       if (f.error == DecodeError::kNone && f.header.type == PacketType::kDescription &&
           decode_description(f, d) == DecodeError::kNone) {
-        EXPECT_EQ(f.header.session, session);
+        EXPECT_EQ(rigproto::host_nonce(f.header.session), nonce);
+        EXPECT_NE(rigproto::rig_nonce(f.header.session), 0u);
         EXPECT_EQ(f.header.rig_id, rig_id);
+        session = f.header.session;
         if (rig_seq) *rig_seq = f.header.seq;
         sensors = static_cast<int>(d.sensors.size());
         actuators = static_cast<int>(d.actuators.size());
@@ -120,10 +152,15 @@ struct Host {
     }
     return std::nullopt;
   }
-  Description connect(std::uint16_t watchdog_periods = 20) {
+  // HELLO → CHALLENGE → HELLO with its cookie → DESCRIPTION.
+  Description connect(std::uint16_t watchdog_periods = 20, std::uint32_t* rig_seq = nullptr) {
     for (int attempt = 0; attempt < 10; ++attempt) {
       hello(watchdog_periods);
-      if (auto d = wait_description(0.1)) return *d;
+      const auto c = wait_challenge(0.1);
+      if (!c || c->refusal != rigproto::Refusal::kNone) continue;
+      cookie = c->cookie;
+      hello(watchdog_periods, true);
+      if (auto d = wait_description(0.1, rig_seq)) return *d;
     }
     ADD_FAILURE() << "no DESCRIPTION";
     return {};
@@ -141,9 +178,9 @@ struct Host {
     return std::nullopt;
   }
   std::vector<std::uint8_t> command_bytes(std::uint32_t flags, double torque, std::uint32_t s,
-                                          std::uint32_t sess) {
+                                          std::uint64_t sess) {
     std::vector<std::uint8_t> out;
-    encode_command({PacketType::kCommand, rig_id, sess, s, monotonic_ns()}, {flags, {torque}}, out);
+    encode_command(key, {PacketType::kCommand, rig_id, sess, s, monotonic_ns()}, {flags, {torque}}, out);
     return out;
   }
   std::uint32_t command(std::uint32_t flags, double torque) {
@@ -201,8 +238,9 @@ TEST(RigEmulator, HelloGetsTheDescription) {
   EXPECT_EQ(d.actuators[0].unit, "N.m");
   EXPECT_EQ(d.actuators[0].min, -20.0);
   EXPECT_EQ(d.actuators[0].max, 20.0);
-  // Every HELLO gets one, with the watchdog it asks for; a new session restarts the
-  // rig's seq, a retry of this one goes on with it.
+  // A retry of the session (its DESCRIPTION lost) gets it again, the rig's seq going
+  // on; a new session (a new nonce, a new handshake) restarts it, with the watchdog it
+  // asks for.
   auto p = h.sensor();
   ASSERT_TRUE(p);
   h.hello(8, true);
@@ -210,11 +248,10 @@ TEST(RigEmulator, HelloGetsTheDescription) {
   ASSERT_TRUE(h.wait_description(1.0, &seq));
   EXPECT_GT(seq, p->header.seq);
   EXPECT_EQ(emu.stats().sessions, 1);
-  h.session = 0xBEEF;
-  h.hello(9);
-  const auto d9 = h.wait_description(1.0, &seq);
-  ASSERT_TRUE(d9);
-  EXPECT_EQ(d9->watchdog_periods, 9);
+  EXPECT_EQ(emu.stats().challenges_sent, 1);
+  h.nonce = 0xBEEF;
+  const Description d9 = h.connect(9, &seq);
+  EXPECT_EQ(d9.watchdog_periods, 9);
   EXPECT_EQ(seq, 1u);
   EXPECT_EQ(emu.stats().sessions, 2);
 
@@ -375,7 +412,7 @@ TEST(RigEmulator, EstopLatchesWithinOnePeriodAndAcrossSessions) {
   EXPECT_EQ(p->sensor.applied[0], 0.0);
   EXPECT_EQ(emu.stats().estops, 1);
   // A new session: still latched, and ARM does nothing.
-  h.session += 1;
+  h.nonce += 1;
   h.connect(500);
   for (int i = 0; i < 10; ++i) {
     h.command(kCommandArm, tau_e);
@@ -414,12 +451,12 @@ TEST(RigEmulator, ReplayedCorruptedAndForeignCommandsAreRefused) {
   h.socket.send_to(h.rig, h.command_bytes(kCommandArm, tau_e + 3, good + 2, h.session + 1));  // foreign
   ASSERT_TRUE(wait_for([&] {
     const RigEmulatorStats s = emu.stats();
-    return s.refused_replay >= before.refused_replay + 2 && s.refused_checksum > before.refused_checksum &&
+    return s.refused_replay >= before.refused_replay + 2 && s.refused_mac > before.refused_mac &&
            s.refused_session > before.refused_session;
   }));
   const RigEmulatorStats after = emu.stats();
   EXPECT_EQ(after.refused_replay, before.refused_replay + 2);
-  EXPECT_EQ(after.refused_checksum, before.refused_checksum + 1);
+  EXPECT_EQ(after.refused_mac, before.refused_mac + 1);
   EXPECT_EQ(after.refused_session, before.refused_session + 1);
   EXPECT_EQ(after.commands_accepted, before.commands_accepted);
   h.drain();
@@ -532,9 +569,9 @@ TEST(RigEmulator, DeadStaysDeadAndFrozenSendsNothing) {
   f.dead = false;
   emu.set_faults(f);  // stays dead
   h.drain();
-  h.session += 1;
+  h.nonce += 1;
   h.hello(20);
-  EXPECT_FALSE(h.wait_description(0.1));
+  EXPECT_FALSE(h.wait_challenge(0.1));
   EXPECT_TRUE(emu.stats().dead);
 }
 
@@ -566,7 +603,7 @@ TEST(RigEmulator, StuckSensorRepeatsItsValue) {
   EXPECT_GT(emu.stats().plant_time, t0 + 0.05);
 }
 
-// Every state (no "sensors": 50 on the L-shape) is served: its DESCRIPTION (2092
+// Every state (no "sensors": 50 on the L-shape) is served: its DESCRIPTION (2104
 // bytes) is the one packet allowed beyond the 1400-byte MTU budget.
 TEST(RigEmulator, FullStateSensorsAreDescribed) {
   json c = experiment();
@@ -576,11 +613,35 @@ TEST(RigEmulator, FullStateSensorsAreDescribed) {
   EXPECT_EQ(emu.description().sensors[24].name, "dq");  // du7 … du30, dq, u7 … u30, q
   EXPECT_EQ(emu.description().sensors[49].name, "q");
   std::vector<std::uint8_t> out;
-  rigproto::encode_description({}, emu.description(), out);
+  rigproto::encode_description(kKey, {}, emu.description(), out);
   EXPECT_GT(out.size(), rigproto::kMaxPacketBytes);
   Description back;
-  ASSERT_EQ(rigproto::decode_description(rigproto::decode_frame(out), back), rigproto::DecodeError::kNone);
+  ASSERT_EQ(rigproto::decode_description(rigproto::decode_frame(kKey, out), back), rigproto::DecodeError::kNone);
   EXPECT_EQ(back.sensors.size(), 50u);
+}
+
+TEST(RigEmulator, RunsWithoutAKeyOnlyWhenToldInsecureNoKey) {
+  RigEmulatorConfig rc = config();
+  rc.key = {};
+  try {
+    RigEmulator emu(rc);
+    ADD_FAILURE() << "started without a key";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("rig_emulator.key: no key"), std::string::npos) << e.what();
+  }
+  rc.key = kKey;
+  rc.insecure_no_key = true;
+  EXPECT_THROW(RigEmulator{rc}, std::invalid_argument);  // both: which one was meant?
+  rc.key = insecure_rig_key();
+  RigEmulator emu(rc);
+  emu.start();
+  Host stranger(emu.port());  // our key: the insecure rig answers nothing
+  stranger.hello(20);
+  EXPECT_FALSE(stranger.wait_challenge(0.1));
+  Host h(emu.port());
+  h.key = insecure_rig_key();
+  EXPECT_EQ(h.connect().sensors.size(), 2u);
+  EXPECT_EQ(emu.stats().refused_mac, 1);
 }
 
 TEST(RigEmulator, BadFaultValuesAreRefusedWithTheField) {

@@ -23,6 +23,13 @@ namespace {
 using nlohmann::json;
 constexpr double kDeg = 180.0 / std::numbers::pi;
 
+// The rig protocol's pre-shared key of these runs (both sides).
+RigKey lab_key() {
+  RigKey k;
+  for (std::size_t i = 0; i < k.bytes.size(); ++i) k.bytes[i] = static_cast<std::uint8_t>(0xE1 ^ (13 * i));
+  return k;
+}
+
 json experiment(double duration) {
   json c = json_load_file(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/rig_lshape_lqr.json");
   c["scenario"]["duration"] = duration;
@@ -32,7 +39,7 @@ json experiment(double duration) {
 struct Emulator {
   RigEmulator rig;
   explicit Emulator(const json& c, RigFaults f = {})
-      : rig(RigEmulatorConfig{c, FLEXLAB_CONFIG_DIR, "127.0.0.1", 0, 1, f, {}}) {
+      : rig(RigEmulatorConfig{c, FLEXLAB_CONFIG_DIR, "127.0.0.1", 0, 1, f, {}, lab_key(), false}) {
     rig.start();
   }
   std::string url() const { return "udp://127.0.0.1:" + std::to_string(rig.port()); }
@@ -42,6 +49,7 @@ HardwareRunOptions options(const Emulator& e) {
   HardwareRunOptions o;
   o.url = e.url();
   o.arm = true;
+  o.key = lab_key();
   return o;
 }
 
@@ -95,7 +103,9 @@ TEST(HardwareLoop, LqrThroughTheEmulatorTracksLikeTheSimRig) {
   EXPECT_NEAR(sh["rise_time_s"].get<double>(), ss["rise_time_s"].get<double>(), 0.02);
   EXPECT_NEAR(sh["overshoot_percent"].get<double>(), ss["overshoot_percent"].get<double>(), 5.0);
   EXPECT_LT(std::abs(sh["final_error_deg"].get<double>()), 0.05);
-  EXPECT_EQ(r["refused_checksum"].get<long>(), 0);
+  EXPECT_EQ(r["refused_mac"].get<long>(), 0);
+  EXPECT_EQ(r["refused_window"].get<long>(), 0);
+  EXPECT_TRUE(hw.summary["hardware"]["authenticated"].get<bool>());
   EXPECT_EQ(r["refused_replay"].get<long>(), 0);
   EXPECT_EQ(t["periods"].get<long>(), 10000);
 }
@@ -161,6 +171,7 @@ TEST(HardwareLoop, ADeadHostTripsTheRigsWatchdog) {
   Emulator emu(experiment(1.0));
   NetworkRigConfig nc;
   nc.url = emu.url();
+  nc.key = lab_key();
   nc.rig_watchdog_periods = 10;
   nc.stale_periods = 1000;
   auto host = std::make_unique<NetworkRig>(nc);
@@ -223,6 +234,7 @@ TEST(HardwareLoop, NoArmNoRunAndNoRigAClearError) {
   const json c = experiment(1.0);
   HardwareRunOptions o;
   o.url = "udp://127.0.0.1:9";
+  o.key = lab_key();
   EXPECT_THROW(run_experiment_on_rig(c, FLEXLAB_CONFIG_DIR, o), std::invalid_argument);  // --arm missing
   o.arm = true;
   try {
