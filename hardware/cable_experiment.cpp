@@ -8,6 +8,7 @@
 #include "control/cable_tension.h"
 #include "hardware/cable_tracking_controller.h"
 #include "hardware/experiment_config.h"
+#include "model/config_files.h"
 #include "hardware/planar_trajectory.h"
 #include "hardware/sim_rig.h"
 #include "model/cable_robot_plant.h"
@@ -147,14 +148,16 @@ PreparedCableRuns prepare_cable_runs(const json& c, const std::string& config_di
   }
   PreparedCableRuns out;
   const std::string robot_file = json_string(c, "robot", P);
+  const std::string robot_path = config_reference(config_dir, "robots", robot_file, P + ".robot");
+  const json robot_config = load_config(robot_path, robot_file, P + ".robot");
   std::shared_ptr<CableRobot> robot;
   try {
-    robot = std::make_shared<CableRobot>(load_cable_robot(config_dir + "/" + robot_file));
+    robot = std::make_shared<CableRobot>(cable_robot_from_json(robot_config));
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(P + ".robot (" + robot_file + "): " + e.what());
   }
   out.robot = robot;
-  out.summary["name"] = json_string(c, "name", P);
+  out.summary["name"] = experiment_name(c, P);
   out.summary["title"] = c.value("title", "");
   out.summary["robot"] = robot->name;
 
@@ -186,12 +189,13 @@ PreparedCableRuns prepare_cable_runs(const json& c, const std::string& config_di
   if (!c.contains("variants")) {
     variants.push_back({"", base, plant0});
   } else {
-    const json& vs = c["variants"];
-    if (!vs.is_array() || vs.empty()) json_error(P + ".variants", "expected a non-empty array");
+    const json& vs = variants_array(c, P);
+    std::vector<std::string> labels;
     for (std::size_t i = 0; i < vs.size(); ++i) {
       const std::string vp = P + ".variants[" + std::to_string(i) + "]";
       json_check_keys(vs[i], vp, {"label", "controller", "plant_overrides"});
-      variants.push_back({json_string(vs[i], "label", vp), variant_controller(base, vs[i]),
+      labels.push_back(variant_label(vs[i], vp, labels));
+      variants.push_back({labels.back(), variant_controller(base, vs[i]),
                           plant_options_from_json(vs[i], "plant_overrides", vp, plant0)});
     }
   }
@@ -207,6 +211,7 @@ PreparedCableRuns prepare_cable_runs(const json& c, const std::string& config_di
 
   // Every controller is designed before anything runs.
   for (std::size_t vi = 0; vi < variants.size(); ++vi) {
+    if (opts.check) opts.check();
     const CableVariant& v = variants[vi];
     const std::string cpath =
         v.label.empty() ? P + ".controller" : P + ".variants[" + std::to_string(vi) + "].controller";

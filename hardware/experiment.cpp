@@ -20,6 +20,7 @@
 #include "hardware/step_metrics.h"
 #include "model/equilibrium.h"
 #include "model/erls_plant.h"
+#include "model/config_files.h"
 #include "model/json_fields.h"
 #include "model/linear_plant.h"
 #include "model/linearize.h"
@@ -53,6 +54,7 @@ Eigen::VectorXd q0_from_json(const json& c, int nq) {
     json_error(P + ".q0_deg", "expected " + std::to_string(nq) + " angles in degrees");
   }
   if (!q.allFinite()) json_error(P + ".q0_deg", "must be finite");
+  if (q.cwiseAbs().maxCoeff() > 360.0) json_error(P + ".q0_deg", "expected angles in -360 … 360 degrees");
   return q * std::numbers::pi / 180.0;
 }
 
@@ -161,11 +163,16 @@ struct Built {
 Built parse(const json& c, const std::string& config_dir) {
   if (!c.is_object()) json_error(P, "expected an object");
   Built b;
+  json_check_keys(c, P,
+                  {"name", "title", "description", "notes", "mechanism", "mechanism_overrides", "plant_overrides",
+                   "q0_deg", "plants", "solver", "torque_limit", "actuator_delay_samples", "controller", "variants",
+                   "sensors", "observer", "scenario", "report", "rig"});
+  experiment_name(c, P);
   const std::string mech_file = json_string(c, "mechanism", P);
-  b.mech_file = config_dir + "/" + mech_file;
+  b.mech_file = config_reference(config_dir, "mechanisms", mech_file, P + ".mechanism");
+  b.mech_config = load_config(b.mech_file, mech_file, P + ".mechanism");
   b.overrides = mechanism_overrides_from_json(c, "mechanism_overrides", P);
   try {
-    b.mech_config = json_load_file(b.mech_file);
     b.mech = mechanism_from_json(b.mech_config, b.overrides);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(P + ".mechanism (" + mech_file + "): " + e.what());
@@ -194,15 +201,17 @@ Built parse(const json& c, const std::string& config_dir) {
   if (!c.contains("variants")) {
     b.variants.push_back({"", base, plant0, b.scenario.Ts});
   } else {
-    const json& vs = c["variants"];
-    if (!vs.is_array() || vs.empty()) json_error(P + ".variants", "expected a non-empty array");
+    const json& vs = variants_array(c, P);
+    std::vector<std::string> labels;
     for (std::size_t i = 0; i < vs.size(); ++i) {
       const std::string vp = P + ".variants[" + std::to_string(i) + "]";
       Variant v;
-      v.label = json_string(vs[i], "label", vp);
+      json_check_keys(vs[i], vp, {"label", "controller", "plant_overrides", "Ts", "description", "notes"});
+      v.label = variant_label(vs[i], vp, labels);
+      labels.push_back(v.label);
       v.controller = variant_controller(base, vs[i]);
       v.plant = mechanism_overrides_from_json(vs[i], "plant_overrides", vp, plant0);
-      v.Ts = json_number(vs[i], "Ts", vp, b.scenario.Ts, 1e-6, 1.0);
+      v.Ts = json_number(vs[i], "Ts", vp, b.scenario.Ts, kMinTs, kMaxTs);
       b.variants.push_back(std::move(v));
     }
   }
@@ -426,7 +435,7 @@ std::shared_ptr<Plant> build_plant(const Built& b, const LinearModel& lm, const 
   x0 = lm.equilibrium.x;
   std::shared_ptr<const Mechanism> pm;  // the plant's own mechanism when it differs from the design model
   if (!(overrides == b.overrides)) {
-    pm = std::make_shared<const Mechanism>(load_mechanism(b.mech_file, overrides));
+    pm = std::make_shared<const Mechanism>(mechanism_from_json(b.mech_config, overrides));
     if (pm->state_labels() != m.state_labels()) {
       throw std::invalid_argument(P + ".plant_overrides: the plant must keep the design model's mesh");
     }
@@ -480,7 +489,7 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
   const Eigen::VectorXd& xe = lm.equilibrium.x;
   const int nq = m.num_joints();
   json& summary = pe->summary;
-  summary["name"] = json_string(c, "name", P);
+  summary["name"] = experiment_name(c, P);
   summary["title"] = c.value("title", "");
   summary["mechanism"] = m.name;
   summary["q0_rad"] = std::vector<double>(b.q0.data(), b.q0.data() + b.q0.size());
@@ -510,6 +519,7 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
     const std::string path =
         v.label.empty() ? P + ".controller" : P + ".variants[" + std::to_string(vi) + "].controller";
     DesignContext ctx{&m, &lm, v.Ts, measured, rates, family, {}};
+    if (opts.check) ctx.progress = [&opts](const json&) { opts.check(); };
     auto& memo = memos[v.Ts];
     if (!memo) memo = std::make_shared<DesignMemo>();
     ctx.memo = memo;
@@ -518,6 +528,7 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
       if (!opts.only_run.empty() && label != opts.only_run) continue;
       if (opts.first_run_only && !plan.empty()) continue;
       // A fresh controller per run: controllers keep state.
+      if (opts.check) opts.check();
       plan.push_back({&v, kind, design_controller(v.controller, ctx, path)});
     }
   }
@@ -602,7 +613,15 @@ long prepared_samples(const PreparedExperiment& pe) {
   return n;
 }
 
-ExperimentResult run_prepared(PreparedExperiment& pe) {
+double prepared_values(const PreparedExperiment& pe) {
+  double v = 0;
+  for (const auto& r : pe.runs) {
+    v += static_cast<double>(r.loop->total_samples()) * static_cast<double>(r.loop->recorder().column_names().size());
+  }
+  return v;
+}
+
+ExperimentResult run_prepared(PreparedExperiment& pe, const std::function<std::string()>& stop) {
   const json& c = pe.config;
   const Mechanism& m = pe.b.mech;
   const LinearModel& lm = pe.lm;
@@ -613,7 +632,12 @@ ExperimentResult run_prepared(PreparedExperiment& pe) {
   for (std::size_t i = 0; i < pe.runs.size(); ++i) {
     ExperimentRun& run = pe.runs[i];
     const auto t0 = std::chrono::steady_clock::now();
-    run.result = run.loop->run_batch();
+    if (stop && !stop().empty()) {
+      run.result.ok = false;
+      run.result.error = "not started: " + stop();
+    } else {
+      run.result = run.loop->run_batch(stop);
+    }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     json rs = pe.run_info[i];
     rs.update({{"ok", run.result.ok}, {"error", run.result.error}, {"samples", run.result.samples},

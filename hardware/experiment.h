@@ -87,6 +87,9 @@ struct RunOptions {
   /// measure the twin's sensors, in order, and drive as many actuators
   /// (std::invalid_argument otherwise).
   std::function<std::shared_ptr<Rig>(const SimRig& twin, double Ts)> make_rig{};
+  /// Called before each controller design and at each iteration of a long one (D-K);
+  /// it may throw to stop preparing (the server's deadline). Empty: none.
+  std::function<void()> check{};
 };
 
 /// The rig make_rig returned, checked against its twin: the same measurement labels
@@ -129,8 +132,12 @@ std::shared_ptr<Plant> make_run_plant(const PreparedExperiment& prepared, std::s
                                       std::shared_ptr<const Mechanism>* geometry = nullptr);
 /// Control periods over all runs of a prepared experiment (its cost).
 long prepared_samples(const PreparedExperiment& prepared);
-/// Runs every Loop of a prepared experiment (once) and computes the report.
-ExperimentResult run_prepared(PreparedExperiment& prepared);
+/// Recorded values over all runs: Σ periods × columns (8 bytes each in memory, about
+/// 20 as CSV text).
+double prepared_values(const PreparedExperiment& prepared);
+/// Runs every Loop of a prepared experiment (once) and computes the report. `stop`
+/// (Loop::run_batch) ends a run early with its reason; the later runs do not start.
+ExperimentResult run_prepared(PreparedExperiment& prepared, const std::function<std::string()>& stop = {});
 /// prepare_experiment + run_prepared.
 ExperimentResult run_experiment(const nlohmann::json& config, const std::string& config_dir);
 

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 
+#include "model/config_files.h"
 #include "model/json_fields.h"
 
 namespace flexlab {
@@ -42,9 +43,36 @@ std::vector<std::string> plants_from_json(const nlohmann::json& c, const std::st
     if (!pl[i].is_string() || std::find(kinds.begin(), kinds.end(), pl[i].get<std::string>()) == kinds.end()) {
       json_error(path + "[" + std::to_string(i) + "]", "expected " + either);
     }
+    if (std::find(out.begin(), out.end(), pl[i].get<std::string>()) != out.end()) {
+      json_error(path + "[" + std::to_string(i) + "]", "\"" + pl[i].get<std::string>() + "\" is listed twice");
+    }
     out.push_back(pl[i].get<std::string>());
   }
   return out;
+}
+
+std::string experiment_name(const nlohmann::json& c, const std::string& path) {
+  const std::string name = json_string(c, "name", path);
+  if (!file_name_safe(name)) json_error(path + ".name", "1 … 64 letters, digits, '_', '-', '+' or '.' (it names files)");
+  return name;
+}
+
+const nlohmann::json& variants_array(const nlohmann::json& c, const std::string& path) {
+  const nlohmann::json& vs = json_require(c, "variants", path);
+  if (!vs.is_array() || vs.empty()) json_error(path + ".variants", "expected a non-empty array");
+  if (vs.size() > kMaxVariants) {
+    json_error(path + ".variants", "at most " + std::to_string(kMaxVariants) + " variants, got " + std::to_string(vs.size()));
+  }
+  return vs;
+}
+
+std::string variant_label(const nlohmann::json& v, const std::string& vp, const std::vector<std::string>& earlier) {
+  const std::string label = json_string(v, "label", vp);
+  if (!file_name_safe(label)) json_error(vp + ".label", "1 … 64 letters, digits, '_', '-', '+' or '.' (it names files)");
+  if (std::find(earlier.begin(), earlier.end(), label) != earlier.end()) {
+    json_error(vp + ".label", "\"" + label + "\" labels another variant too");
+  }
+  return label;
 }
 
 nlohmann::json variant_controller(const nlohmann::json& base, const nlohmann::json& variant) {

@@ -1,7 +1,8 @@
 // The parts of an experiment config both kinds of experiment share
 // (hardware/experiment.h for the L-shape, hardware/cable_experiment.h for the cable
-// robot): the sensors, read against the plant's state labels (the L-shape's "q",
-// "u19" …, the cable robot's "phi1" …), and a variant's controller.
+// robot): the name and the variants' labels (they name files: file_name_safe), the
+// cost caps on variants and plants, the sensors, read against the plant's state labels
+// (the L-shape's "q", "u19" …, the cable robot's "phi1" …), and a variant's controller.
 //   "sensors": [ { "state": "q", "noise_std": 0, "quantum": 0, "delay_samples": 0,
 //                  "derivative": false } ]
 // Errors name the field ("experiment.sensors[1].state: unknown state \"qq\" (use …)").
@@ -15,13 +16,27 @@
 
 namespace flexlab {
 
+/// Variants one experiment may list (each is designed and built before any runs).
+inline constexpr std::size_t kMaxVariants = 64;
+
+/// The experiment's "name" (required; it names files).
+std::string experiment_name(const nlohmann::json& config, const std::string& path);
+
+/// The "variants" array (at path.variants): non-empty, at most kMaxVariants.
+const nlohmann::json& variants_array(const nlohmann::json& config, const std::string& path);
+
+/// Variant i's "label" (at `vp`): it names files, and no earlier variant has it.
+std::string variant_label(const nlohmann::json& variant, const std::string& vp,
+                          const std::vector<std::string>& earlier);
+
 /// The sensors listed in `sensors` (an array at `path`); `hint` ends the unknown-state
 /// error ("use u7 … u30, q, du7 …, dq").
 std::vector<SensorSpec> sensors_from_json(const nlohmann::json& sensors, const std::vector<std::string>& state_labels,
                                           const std::string& path, const std::string& hint);
 
-/// The "plants" of a config (an array of names among `kinds`, default `kinds[0]` alone):
-/// "<path>: expected [\"a\", \"b\"] or a subset", "<path>[1]: expected \"a\" or \"b\"".
+/// The "plants" of a config (an array of names among `kinds`, each at most once, default
+/// `kinds[0]` alone): "<path>: expected [\"a\", \"b\"] or a subset", "<path>[1]: expected \"a\"
+/// or \"b\"", "<path>[2]: \"a\" is listed twice".
 std::vector<std::string> plants_from_json(const nlohmann::json& config, const std::string& path,
                                           const std::vector<std::string>& kinds);
 

@@ -257,8 +257,16 @@ bool Loop::step() {
   return !failed_;
 }
 
-LoopResult Loop::run_batch() {
+LoopResult Loop::run_batch(const std::function<std::string()>& stop) {
   while (step()) {
+    if (stop && k_ % 256 == 0) {
+      if (std::string why = stop(); !why.empty()) {
+        failed_ = true;
+        result_.ok = false;
+        result_.error = "stopped at t = " + num(next_time(), 10) + " s: " + why;
+        break;
+      }
+    }
   }
   return result_;
 }

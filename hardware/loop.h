@@ -48,6 +48,7 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -100,8 +101,9 @@ class Loop {
   /// if the period completed; false once the run has finished or failed.
   bool step();
   /// Runs every remaining period, paced only by the clock (BatchClock: as fast
-  /// as possible), and returns the result.
-  LoopResult run_batch();
+  /// as possible), and returns the result. `stop` (if given) is asked every 256
+  /// periods; when it answers a reason, the run ends there with that error.
+  LoopResult run_batch(const std::function<std::string()>& stop = {});
 
   bool finished() const { return failed_ || k_ >= n_; }
   const LoopResult& result() const { return result_; }

@@ -88,6 +88,10 @@ void validate(const Scenario& s) {
   const std::string root = "scenario";
   json_check_positive(s.duration, root + ".duration");
   json_check_positive(s.Ts, root + ".Ts");
+  if (!(s.Ts >= kMinTs && s.Ts <= kMaxTs)) {
+    field_error(root + ".Ts", "expected " + json_number_text(kMinTs) + " … " + json_number_text(kMaxTs) + " s, got " +
+                                  json_number_text(s.Ts));
+  }
   if (s.duration / s.Ts > kMaxScenarioSamples) {
     field_error(root + ".duration", "duration / Ts = " + json_number_text(s.duration / s.Ts) +
                                         " samples exceeds the limit of " +

@@ -83,6 +83,9 @@ struct Scenario {
 
 /// Most samples a scenario may ask for (duration / Ts).
 inline constexpr double kMaxScenarioSamples = 1e8;
+/// The control period's range [s]: 10 µs (100 kHz) … 1 s. A live session asks more
+/// (live_session.h: at least kMinLiveTs).
+inline constexpr double kMinTs = 1e-5, kMaxTs = 1.0;
 
 /// Checks every value; throws std::invalid_argument naming the field, e.g.
 /// "scenario.torque_pulses[0].duration: must be > 0, got -1".

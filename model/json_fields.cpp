@@ -82,8 +82,8 @@ double json_number(const nlohmann::json& j, const std::string& key, const std::s
   if (!it->is_number()) json_error(p, "expected a number, got " + std::string(it->type_name()));
   const double v = it->get<double>();
   if (!std::isfinite(v)) json_error(p, "must be finite");
-  if (v < min) json_error(p, "must be >= " + std::to_string(min) + ", got " + std::to_string(v));
-  if (v > max) json_error(p, "must be <= " + std::to_string(max) + ", got " + std::to_string(v));
+  if (v < min) json_error(p, "must be >= " + json_number_text(min) + ", got " + json_number_text(v));
+  if (v > max) json_error(p, "must be <= " + json_number_text(max) + ", got " + json_number_text(v));
   return v;
 }
 
@@ -100,7 +100,7 @@ long json_integer(const nlohmann::json& j, const std::string& key, const std::st
   const long v = it->get<long>();
   if (v < min || v > max) {
     json_error(p, "must be in [" + std::to_string(min) + ", " + std::to_string(max) + "], got " +
-                      std::to_string(v));
+                      json_number_text(v));
   }
   return v;
 }

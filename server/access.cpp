@@ -57,31 +57,60 @@ bool host_allowed(const AccessPolicy& p, std::string_view host_header) {
   return host_name_allowed(p, host_part(host_header));
 }
 
-bool origin_allowed(const AccessPolicy& p, std::string_view origin) {
+namespace {
+
+// "http://host[:port]" → host (no brackets, lower case) and port; false if malformed.
+bool parse_http_origin(std::string_view origin, std::string& host, std::string& port) {
+  constexpr std::string_view scheme = "http://";
+  if (origin.substr(0, scheme.size()) != scheme) return false;
+  const std::string_view hp = origin.substr(scheme.size());
+  if (hp.empty() || hp.find_first_of("/?#@") != std::string_view::npos) return false;
+  std::string_view h, p = "80";
+  if (hp.front() == '[') {
+    const auto close = hp.find(']');
+    if (close == std::string_view::npos) return false;
+    h = hp.substr(1, close - 1);
+    const std::string_view rest = hp.substr(close + 1);
+    if (!rest.empty()) {
+      if (rest.front() != ':') return false;
+      p = rest.substr(1);
+    }
+  } else {
+    const auto colon = hp.rfind(':');
+    h = hp.substr(0, colon);
+    if (colon != std::string_view::npos) p = hp.substr(colon + 1);
+  }
+  if (h.empty() || p.empty() || p.size() > 5 || p.find_first_not_of("0123456789") != std::string_view::npos) return false;
+  host.clear();
+  for (const char c : h) host += static_cast<char>(c >= 'A' && c <= 'Z' ? c - 'A' + 'a' : c);
+  port = std::string(p);
+  while (port.size() > 1 && port.front() == '0') port.erase(0, 1);
+  return true;
+}
+
+bool loopback_name(const std::string& host) {
+  if (host == "localhost") return true;
+  boost::system::error_code ec;
+  const auto a = boost::asio::ip::make_address(host, ec);
+  return !ec && a.is_loopback();
+}
+
+}  // namespace
+
+bool origin_allowed(const AccessPolicy& p, std::string_view origin, std::string_view host_header) {
   if (origin.empty()) return true;
   for (const auto& o : p.allowed_origins) {
     if (o == origin) return true;
   }
-  constexpr std::string_view scheme = "http://";
-  if (origin.substr(0, scheme.size()) != scheme) return false;
-  const std::string_view hp = origin.substr(scheme.size());
-  if (hp.empty() || hp.find('/') != std::string_view::npos) return false;
-  std::string_view host, port = "80";
-  if (hp.front() == '[') {
-    const auto close = hp.find(']');
-    if (close == std::string_view::npos) return false;
-    host = hp.substr(1, close - 1);
-    const std::string_view rest = hp.substr(close + 1);
-    if (!rest.empty()) {
-      if (rest.front() != ':') return false;
-      port = rest.substr(1);
-    }
-  } else {
-    const auto colon = hp.rfind(':');
-    host = hp.substr(0, colon);
-    if (colon != std::string_view::npos) port = hp.substr(colon + 1);
+  std::string host, port;
+  if (!parse_http_origin(origin, host, port) || port != std::to_string(p.port)) return false;
+  if (p.loopback) return loopback_name(host);  // nothing else can reach a loopback socket
+  // The origin the client reached us by: the Host header, read as an origin's host:port.
+  std::string own_host, own_port;
+  if (!host_allowed(p, host_header) || !parse_http_origin("http://" + std::string(host_header), own_host, own_port)) {
+    return false;
   }
-  return host_name_allowed(p, host) && port == std::to_string(p.port);
+  return host == own_host && port == own_port;
 }
 
 bool token_ok(const AccessPolicy& p, std::string_view authorization, std::string_view query_token) {

@@ -3,13 +3,17 @@
 // Loopback without a token: every local client may do everything. With a token
 // (required when the server binds any other address; generated at start and
 // printed, like Jupyter, unless configured): every state-changing request
-// (POST, PUT, PATCH, DELETE under /api/) and every WebSocket control connection
-// must carry it, as "Authorization: Bearer <token>" or the query parameter
-// token=<token>. Browsers' cross-site requests are refused: a request carrying an
-// Origin header must come from the server's own origin (an allowed host at the
-// server's port) or from the allowlist, and the Host header must name an allowed
-// host — an IP literal, localhost, or a configured name — so a DNS-rebinding page
-// cannot reach the server under its own name.
+// (POST, PUT, PATCH, DELETE under /api/) must carry it as "Authorization: Bearer
+// <token>", and every WebSocket control connection as that header or the query
+// parameter token=<token> (browsers cannot set headers on a WebSocket).
+// Browsers' cross-site requests are refused: a request carrying an Origin header
+// must come from the server's own origin — http://<the host and port the client
+// reached it by>, or for a loopback server any loopback name (localhost, 127.0.0.1,
+// [::1]) at the server's port — or from the allowlist (--allow-origin). An IP
+// literal in an Origin is no better than a name: a page served from any address may
+// not drive the server. The Host header must name an allowed host — an IP literal,
+// localhost, or a configured name — so a DNS-rebinding page cannot reach the server
+// under its own name.
 #pragma once
 
 #include <string>
@@ -23,6 +27,7 @@ struct AccessPolicy {
   std::vector<std::string> allowed_hosts;    // besides IP literals and localhost
   std::vector<std::string> allowed_origins;  // full origins, "http://lab.example:8080"
   unsigned short port = 0;                   // the server's port
+  bool loopback = true;                      // the server binds a loopback address
 };
 
 /// Hex of `bytes` bytes from std::random_device, 2 lowercase chars per byte.
@@ -32,10 +37,13 @@ std::string generate_token();
 
 /// The Host header (host[:port]) names an allowed host.
 bool host_allowed(const AccessPolicy& p, std::string_view host_header);
-/// An Origin header value is the server's own origin or in the allowlist.
-/// An empty origin (no header: not a browser page) is allowed.
-bool origin_allowed(const AccessPolicy& p, std::string_view origin);
-/// The request carries the token (Authorization header or ?token=), or none is required.
+/// An Origin header value is the server's own origin — the origin of `host_header`
+/// (the Host the request was sent to) at the server's port, or a loopback name for a
+/// loopback server — or in the allowlist. An empty origin (no header: not a browser
+/// page) is allowed; "null" and every other origin are not.
+bool origin_allowed(const AccessPolicy& p, std::string_view origin, std::string_view host_header);
+/// The request carries the token (Authorization header, or query_token where the
+/// caller accepts one), or none is required.
 bool token_ok(const AccessPolicy& p, std::string_view authorization, std::string_view query_token);
 /// Compares secrets in time independent of where they differ.
 bool secrets_equal(std::string_view a, std::string_view b);

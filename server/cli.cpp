@@ -1,4 +1,5 @@
 #include "server/cli.h"
+#include "server/http_reply.h"
 #include "server/http_server.h"
 #include "server/model_export.h"
 #include "server/robust_export.h"
@@ -66,8 +67,10 @@ const char* kUsage = R"(usage:
       E, rho +-20 % family with the weights of eqs. 5-37, 5-38 (Fig. 5.23); JSON.
   flexlab serve [--host 127.0.0.1] [--port 8080] [--web DIR] [--results DIR]
                 [--token T] [--allow-host NAME,…] [--allow-origin URL,…]
-                [--max-sessions 32] [--session-idle SECONDS] [--rig udp://HOST:PORT [--fifo] [--mlock]
-                 [--stale-periods 20] [--rig-watchdog-periods 20]]
+                [--max-sessions 32] [--max-sessions-per-client 8] [--session-idle SECONDS]
+                [--max-connections-per-client 64] [--compute-threads 2] [--compute-deadline 60]
+                [--run-max-samples 2000000] [--run-max-bytes 1G] [--results-max-bytes 10G]
+                [--rig udp://HOST:PORT [--fifo] [--mlock] [--stale-periods 20] [--rig-watchdog-periods 20]]
       HTTP and WebSocket server: live sessions (/api/sessions, /ws/sessions/{id};
       docs/protocol.md), the REST API under /api/ (OpenAPI at /api/openapi.json),
       the dashboard's files; scripted runs (POST /api/runs) kept under --results
@@ -75,6 +78,8 @@ const char* kUsage = R"(usage:
       state-changing requests need the access token (printed at start unless --token).
       With --rig, a session created with {"hardware": true} drives that rig (one at a
       time; nothing moves before "arm"), and the token is required even on loopback.
+      Every limit (connections, compute share and deadline, run and results budgets)
+      is described in docs/security.md.
   flexlab workspace --robot <name | file> [--theta DEG] [--wrench FX,FY,M] [--grid N]
       The cable robot's wrench-feasible workspace (config/robots/<name>.json): on an
       N × N grid over the frame at orientation θ, the smallest tension margin [N] over
@@ -154,6 +159,19 @@ long int_option(const Args& a, const std::string& key, long lo, long hi) {
   return n;
 }
 
+// A size in bytes: "5000000", "500M", "10G" (k, M, G, T: powers of 1000).
+double byte_option(const Args& a, const std::string& key) {
+  const std::string& v = a.options.at(key);
+  char* end = nullptr;
+  double x = std::strtod(v.c_str(), &end);
+  const std::string unit(end);
+  const double scale = unit.empty() ? 1 : unit == "k" ? 1e3 : unit == "M" ? 1e6 : unit == "G" ? 1e9 : unit == "T" ? 1e12 : -1;
+  if (end == v.c_str() || scale < 0 || !std::isfinite(x) || x < 0) {
+    throw UsageError("--" + key + ": expected bytes such as 500M or 10G");
+  }
+  return x * scale;
+}
+
 // The options of every rig user (run --rig, serve --rig): the watchdogs and the
 // real-time requests; fields not given keep their defaults.
 void rig_options(const Args& a, int& stale_periods, int& rig_watchdog_periods, RealTimeOptions& realtime) {
@@ -190,7 +208,7 @@ int cmd_run(const Args& a) {
   for (const auto& run : r.runs) {
     if (!run.result.ok) std::cerr << "flexlab: " << run.plant << " run failed: " << run.result.error << "\n";
   }
-  std::cout << r.summary.dump(2) << "\n";
+  std::cout << json_text(r.summary, 2) << "\n";
   return r.ok() ? 0 : 1;
 }
 
@@ -322,7 +340,7 @@ int cmd_workspace(const Args& a) {
   }
   const TensionLimits limits{robot.tension_min, robot.tension_max};
   const WorkspaceMap map = option([&] { return wrench_feasible_workspace(robot, g, w, limits); });
-  std::cout << workspace_to_json(map, limits).dump() << "\n";
+  std::cout << json_text(workspace_to_json(map, limits)) << "\n";
   return 0;
 }
 
@@ -347,6 +365,19 @@ int cmd_serve(const Args& a) {
   if (a.options.count("allow-host")) o.allowed_hosts = comma_list(a.options.at("allow-host"));
   if (a.options.count("allow-origin")) o.allowed_origins = comma_list(a.options.at("allow-origin"));
   if (a.options.count("max-sessions")) o.max_sessions = static_cast<int>(int_option(a, "max-sessions", 1, 1000));
+  if (a.options.count("max-sessions-per-client")) {
+    o.max_sessions_per_client = static_cast<int>(int_option(a, "max-sessions-per-client", 1, 1000));
+  }
+  if (a.options.count("max-connections-per-client")) {
+    o.max_connections_per_client = static_cast<int>(int_option(a, "max-connections-per-client", 1, 100000));
+  }
+  if (a.options.count("compute-threads")) o.compute_threads = static_cast<int>(int_option(a, "compute-threads", 1, 64));
+  if (a.options.count("compute-deadline")) {
+    o.compute_deadline = std::chrono::seconds(int_option(a, "compute-deadline", 1, 3600));
+  }
+  if (a.options.count("run-max-samples")) o.run_max_samples = static_cast<double>(int_option(a, "run-max-samples", 1, 100000000));
+  if (a.options.count("run-max-bytes")) o.run_max_bytes = byte_option(a, "run-max-bytes");
+  if (a.options.count("results-max-bytes")) o.results_max_bytes = byte_option(a, "results-max-bytes");
   if (a.options.count("session-idle")) o.session_idle = std::chrono::seconds(int_option(a, "session-idle", 1, 86400 * 7));
   HttpServer server(o);
   const unsigned short port = server.start();
@@ -368,7 +399,9 @@ int run_cli(int argc, char** argv) {
     }
     const Args a = parse_args(argc, argv, {"out", "mechanism", "q", "outputs", "format", "count", "config-dir",
                                            "host", "port", "web", "results", "token", "allow-host",
-                                           "allow-origin", "max-sessions", "session-idle", "input", "w-min", "w-max",
+                                           "allow-origin", "max-sessions", "session-idle", "max-sessions-per-client",
+                                           "max-connections-per-client", "compute-threads", "compute-deadline",
+                                           "run-max-samples", "run-max-bytes", "results-max-bytes", "input", "w-min", "w-max",
                                            "points", "rig", "run", "stale-periods", "rig-watchdog-periods",
                                            "robot", "theta", "wrench", "grid", "E", "rho", "order", "variant"});
     if (a.command == "run") return cmd_run(a);

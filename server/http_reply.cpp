@@ -2,10 +2,23 @@
 
 namespace flexlab {
 
+std::string json_text(const nlohmann::json& j, int indent) {
+  return j.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+bool valid_utf8(std::string_view s) {
+  try {
+    (void)nlohmann::json(std::string(s)).dump();  // the strict writer throws type_error.316
+    return true;
+  } catch (const nlohmann::json::type_error&) {
+    return false;
+  }
+}
+
 HttpReply json_reply(unsigned status, const nlohmann::json& j) {
   HttpReply r;
   r.status = status;
-  r.body = j.dump() + "\n";
+  r.body = json_text(j) + "\n";
   return r;
 }
 

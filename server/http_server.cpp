@@ -1,25 +1,32 @@
 #include "server/http_server.h"
 
+#include <fcntl.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/signal_set.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <boost/asio/strand.hpp>
-#include <boost/asio/thread_pool.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/version.hpp>
 #include <boost/beast/websocket.hpp>
-#include <regex>
+#include <cstdlib>
 #include <iostream>
+#include <map>
+#include <mutex>
 #include <stdexcept>
 #include <thread>
 #include <vector>
 
 #include "hardware/rig_protocol.h"
 #include "server/access.h"
+#include "server/compute_pool.h"
+#include "server/http_route.h"
 #include "server/rest_api.h"
 #include "server/run_store.h"
 #include "server/session_manager.h"
-#include "server/static_files.h"
 #include "server/ws_session.h"
 
 namespace flexlab {
@@ -31,68 +38,57 @@ using tcp = net::ip::tcp;
 
 namespace {
 
+// Connections per client address. acquire() hands out a slot that gives the count
+// back when the last holder (the HttpSession, then its WsSession) lets it go.
+class ConnectionCounter {
+ public:
+  explicit ConnectionCounter(int per_client) : cap_(per_client) {}
+  std::shared_ptr<void> acquire(const std::string& client) {
+    std::lock_guard<std::mutex> lock(mu_);
+    int& n = count_[client];
+    if (n >= cap_) {
+      if (n == 0) count_.erase(client);
+      return nullptr;
+    }
+    ++n;
+    struct Slot {
+      Slot(ConnectionCounter* c, std::string name) : counter(c), client(std::move(name)) {}
+      Slot(const Slot&) = delete;
+      Slot& operator=(const Slot&) = delete;
+      ~Slot() { counter->release(client); }
+      ConnectionCounter* counter;
+      std::string client;
+    };
+    return std::make_shared<Slot>(this, client);
+  }
+
+ private:
+  void release(const std::string& client) {
+    std::lock_guard<std::mutex> lock(mu_);
+    const auto it = count_.find(client);
+    if (it != count_.end() && --it->second <= 0) count_.erase(it);
+  }
+  const int cap_;
+  std::mutex mu_;
+  std::map<std::string, int> count_;
+};
+
 // What every connection shares.
 struct Shared {
   ServerOptions o;
   AccessPolicy policy;
   RunStore* runs = nullptr;
   SessionManager* sessions = nullptr;
-  net::thread_pool* commands = nullptr;
+  ComputePool* compute = nullptr;
+  ConnectionCounter* connections = nullptr;
+
+  RouteContext route(const CancelToken* cancel, const std::string& client) const {
+    return RouteContext{&policy, o.config_dir, o.web_root, runs, sessions, cancel, client};
+  }
 };
 
-bool state_changing(http::verb v) { return v != http::verb::get && v != http::verb::head && v != http::verb::options; }
-
-// Access checks (access.h) before any handler: 403 for a foreign Host or Origin,
-// 401 without the token where it is needed. Empty when the request may go on.
-std::optional<HttpReply> check_access(const http::request<http::string_body>& req, const Shared& sh, bool control) {
-  const auto host = req.find(http::field::host);
-  if (host != req.end() && !host_allowed(sh.policy, std::string_view(host->value().data(), host->value().size()))) {
-    return error_reply(403, "forbidden", "Host", "this server answers only to its own host names");
-  }
-  const auto origin = req.find(http::field::origin);
-  const std::string_view o = origin == req.end() ? std::string_view{} : std::string_view(origin->value().data(), origin->value().size());
-  if ((control || state_changing(req.method())) && !origin_allowed(sh.policy, o)) {
-    return error_reply(403, "forbidden", "Origin", "cross-origin requests may not change state: " + std::string(o));
-  }
-  if (control) {
-    const auto auth = req.find(http::field::authorization);
-    const std::string_view a = auth == req.end() ? std::string_view{} : std::string_view(auth->value().data(), auth->value().size());
-    const std::string target(req.target());
-    if (!token_ok(sh.policy, a, query_value(target, "token"))) {
-      return error_reply(401, "unauthorized", "token", "this server needs its access token (Authorization: Bearer …)");
-    }
-  }
-  return std::nullopt;
-}
-
-// The answer to one request: /api/ → REST, otherwise a static file (GET/HEAD).
-HttpReply route(const http::request<http::string_body>& req, const Shared& sh) {
-  const std::string target(req.target());
-  const std::string method(req.method_string());
-  try {
-    const bool api = target.rfind("/api/", 0) == 0 || target == "/api";
-    // An e-stop needs no token: stopping a rig must never wait for credentials (Host
-    // and Origin are still checked, so no foreign page can send it).
-    static const std::regex estop_route("/api/sessions/[A-Za-z0-9_-]{1,64}/estop");
-    const bool estop = std::regex_match(target, estop_route);
-    if (auto denied = check_access(req, sh, api && state_changing(req.method()) && !estop)) return *denied;
-    if (api) {
-      ApiContext ctx{sh.o.config_dir, sh.runs, sh.sessions, ""};
-      const auto key = req.find("X-Control-Key");
-      ctx.control_key = key != req.end() ? std::string(key->value()) : query_value(target, "control");
-      return handle_api(method, target, req.body(), ctx);
-    }
-    if (req.method() != http::verb::get && req.method() != http::verb::head) {
-      return error_reply(405, "method not allowed", "method", method + ": files are read with GET");
-    }
-    return serve_static(sh.o.web_root, target.substr(0, target.find('?')));
-  } catch (const std::exception& e) {
-    return error_reply(500, "internal error", "", e.what());
-  }
-}
-
-http::response<http::string_body> to_response(const HttpReply& r, unsigned version, bool keep_alive,
-                                              bool head) {
+// HttpReply → a Beast response (string body; a file body is written by write_file).
+http::response<http::string_body> to_response(const HttpReply& r, unsigned version, bool keep_alive, bool head) {
   http::response<http::string_body> res{static_cast<http::status>(r.status), version};
   res.set(http::field::server, std::string("flexlab/") + kFlexlabVersion);
   res.set(http::field::content_type, r.content_type);
@@ -107,16 +103,41 @@ http::response<http::string_body> to_response(const HttpReply& r, unsigned versi
   return res;
 }
 
+std::string compute_refusal(ComputePool::Admit a) {
+  switch (a) {
+    case ComputePool::Admit::client_busy: return "too many requests from this address are waiting or running";
+    case ComputePool::Admit::full: return "the server's compute queue is full";
+    case ComputePool::Admit::stopping: return "the server is stopping";
+    case ComputePool::Admit::ok: break;
+  }
+  return "";
+}
+
 // One connection: read → answer → write, until the client closes or idles out.
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
-  HttpSession(tcp::socket&& socket, const Shared& sh) : stream_(std::move(socket)), sh_(sh) {}
+  HttpSession(tcp::socket&& socket, const Shared& sh, std::string client, std::shared_ptr<void> slot)
+      : stream_(std::move(socket)), deadline_(stream_.get_executor()), sh_(sh), client_(std::move(client)),
+        slot_(std::move(slot)) {}
 
   void start() {
-    net::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::read, shared_from_this()));
+    net::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::begin, shared_from_this()));
   }
 
  private:
+  void begin() {
+    if (!slot_) {
+      // Over this address's connection cap: one 503, then close.
+      HttpReply r = error_reply(503, "too many connections", "",
+                                "at most " + std::to_string(sh_.o.max_connections_per_client) +
+                                    " connections from one address");
+      r.headers.push_back({"Retry-After", "1"});
+      drain_on_close_ = false;
+      return write(to_response(r, 11, false, false));
+    }
+    read();
+  }
+
   void read() {
     parser_.emplace();
     parser_->body_limit(sh_.o.body_limit);
@@ -126,71 +147,126 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   }
 
   void on_read(beast::error_code ec, std::size_t) {
-    if (ec == http::error::end_of_stream || ec == beast::error::timeout || ec == net::error::operation_aborted) {
-      return close();
+    try {
+      if (ec == http::error::end_of_stream || ec == beast::error::timeout || ec == net::error::operation_aborted) {
+        return close();
+      }
+      if (ec == http::error::body_limit) {
+        return write(to_response(error_reply(413, "payload too large", "body",
+                                             "at most " + std::to_string(sh_.o.body_limit) + " bytes"),
+                                 11, false, false));
+      }
+      if (ec == http::error::header_limit) {
+        return write(to_response(error_reply(431, "request header fields too large", "", "at most 16384 bytes"), 11,
+                                 false, false));
+      }
+      if (ec) return write(to_response(error_reply(400, "bad request", "", ec.message()), 11, false, false));
+      if (beast::websocket::is_upgrade(parser_->get())) return upgrade(parser_->release());
+      auto req = std::make_shared<HttpRequest>(parser_->release());
+      if (request_lane(*req) == Lane::compute) return compute(std::move(req));
+      answer(*req, route_request(*req, sh_.route(nullptr, client_)));
+    } catch (const std::exception& e) {
+      write(to_response(error_reply(500, "internal error", "", e.what()), 11, false, false));
+    } catch (...) {
+      close();
     }
-    if (ec == http::error::body_limit) {
-      return write(to_response(error_reply(413, "payload too large", "body",
-                                           "at most " + std::to_string(sh_.o.body_limit) + " bytes"),
-                               11, false, false));
-    }
-    if (ec) {
-      return write(to_response(error_reply(400, "bad request", "", ec.message()), 11, false, false));
-    }
-    if (beast::websocket::is_upgrade(parser_->get())) return upgrade(parser_->release());
-    const auto& req = parser_->get();
-    if (designs(req)) {
-      // A robust design (D-K: seconds) runs on the command pool, not on the thread that
-      // serves this and other connections; the answer is written back here.
-      stream_.expires_never();
-      auto r = std::make_shared<http::request<http::string_body>>(parser_->release());
-      net::post(*sh_.commands, [self = shared_from_this(), r] {
-        auto res = to_response(route(*r, self->sh_), r->version(), r->keep_alive(), r->method() == http::verb::head);
-        net::post(self->stream_.get_executor(),
-                  [self, res = std::move(res)]() mutable { self->write(std::move(res)); });
-      });
-      return;
-    }
-    write(to_response(route(req, sh_), req.version(), req.keep_alive(), req.method() == http::verb::head));
   }
 
-  // Routes that design controllers or build model families: seconds, not milliseconds.
-  static bool designs(const http::request<http::string_body>& req) {
-    const std::string_view target(req.target().data(), req.target().size());
-    const std::string_view path = target.substr(0, target.find('?'));
-    return path == "/api/robust" || path == "/api/family";
+  // On the compute pool, fairly shared per client address; the client is answered
+  // by the deadline whatever the job does (its late result is dropped).
+  void compute(std::shared_ptr<HttpRequest> req) {
+    stream_.expires_never();
+    std::shared_ptr<CancelToken> token;
+    const auto self = shared_from_this();
+    const ComputePool::Admit a = sh_.compute->submit(
+        client_,
+        [self, req](const CancelToken& t) {
+          HttpReply r = route_request(*req, self->sh_.route(&t, self->client_));
+          net::post(self->stream_.get_executor(), [self, req, r = std::move(r)] { self->finish(*req, r); });
+        },
+        &token);
+    if (a != ComputePool::Admit::ok) {
+      HttpReply r = error_reply(a == ComputePool::Admit::client_busy ? 429 : 503,
+                                a == ComputePool::Admit::client_busy ? "too many requests" : "unavailable", "",
+                                compute_refusal(a));
+      r.headers.push_back({"Retry-After", "1"});
+      return answer(*req, r);
+    }
+    waiting_ = true;
+    deadline_.expires_at(token->deadline());
+    deadline_.async_wait([self, req](beast::error_code ec) {
+      if (ec || !self->waiting_) return;
+      self->finish(*req, error_reply(504, "deadline exceeded", "",
+                                     "the request took longer than its deadline of " +
+                                         std::to_string(self->sh_.o.compute_deadline.count()) + " ms; it was cancelled"));
+    });
+  }
+
+  void finish(const HttpRequest& req, const HttpReply& r) {
+    if (!waiting_) return;  // answered already (the deadline passed)
+    waiting_ = false;
+    deadline_.cancel();
+    answer(req, r);
+  }
+
+  void answer(const HttpRequest& req, const HttpReply& r) {
+    const bool head = req.method() == http::verb::head;
+    if (!r.file.empty()) return write_file(r, req.version(), req.keep_alive(), head);
+    write(to_response(r, req.version(), req.keep_alive(), head), r.hold);
   }
 
   // GET /ws/sessions/{id}[?control=<key>][&token=<token>] → a WsSession, or an HTTP error.
-  void upgrade(http::request<http::string_body> req) {
-    static const std::regex ws_route("/ws/sessions/([A-Za-z0-9_-]{1,64})");
-    const std::string target(req.target());
-    const std::string path = target.substr(0, target.find('?'));
-    std::smatch m;
-    auto refuse = [&](const HttpReply& r) { write(to_response(r, req.version(), false, false)); };
-    if (!std::regex_match(path, m, ws_route)) return refuse(error_reply(404, "not found", "path", path));
-    const std::string key = query_value(target, "control");
-    if (auto denied = check_access(req, sh_, !key.empty())) return refuse(*denied);
-    // Even a watcher's upgrade from a browser page must come from our own origin.
-    const auto origin = req.find(http::field::origin);
-    if (origin != req.end() && !origin_allowed(sh_.policy, std::string_view(origin->value().data(), origin->value().size()))) {
-      return refuse(error_reply(403, "forbidden", "Origin", "cross-origin WebSocket: " + std::string(origin->value())));
-    }
-    const auto session = sh_.sessions ? sh_.sessions->find(m[1].str()) : nullptr;
-    if (!session) return refuse(error_reply(404, "not found", "id", "no live session " + m[1].str()));
-    if (!key.empty() && !secrets_equal(key, session->control_key())) {
-      return refuse(error_reply(403, "forbidden", "control", "the control key does not match"));
-    }
+  void upgrade(HttpRequest req) {
+    UpgradeCheck c = check_upgrade(req, sh_.route(nullptr, client_));
+    if (!c.grant) return write(to_response(c.refusal, req.version(), false, false));
     WsOptions wo;
-    wo.control = !key.empty();
+    wo.control = c.grant->control;
     stream_.expires_never();
-    start_ws_session(stream_.release_socket(), std::move(req), session, wo, *sh_.commands);
+    start_ws_session(stream_.release_socket(), std::move(req), c.grant->session, wo, *sh_.compute, client_,
+                     std::move(slot_));
   }
 
-  void write(http::response<http::string_body>&& res) {
+  void write(http::response<http::string_body>&& res, std::shared_ptr<void> hold = {}) {
     auto sp = std::make_shared<http::response<http::string_body>>(std::move(res));
-    http::async_write(stream_, *sp, [self = shared_from_this(), sp](beast::error_code ec, std::size_t) {
+    stream_.expires_after(sh_.o.idle_timeout);
+    http::async_write(stream_, *sp, [self = shared_from_this(), sp, hold](beast::error_code ec, std::size_t) {
       if (ec || !sp->keep_alive()) return self->close();
+      self->read();
+    });
+  }
+
+  // A file streamed from disk in the body's own chunks: constant memory whatever its size.
+  void write_file(const HttpReply& r, unsigned version, bool keep_alive, bool head) {
+    http::file_body::value_type body;
+    beast::error_code ec;
+    body.open(r.file.c_str(), beast::file_mode::scan, ec);
+    if (ec) return write(to_response(error_reply(404, "not found", "", "the file is gone"), version, keep_alive, head));
+    if (head) {
+      HttpReply h = r;
+      h.file.clear();
+      auto res = to_response(h, version, keep_alive, true);
+      res.content_length(body.size());
+      return write(std::move(res));
+    }
+    auto sp = std::make_shared<http::response<http::file_body>>(std::piecewise_construct, std::make_tuple(std::move(body)),
+                                                                std::make_tuple(http::status::ok, version));
+    sp->set(http::field::server, std::string("flexlab/") + kFlexlabVersion);
+    sp->set(http::field::content_type, r.content_type);
+    for (const auto& [k, v] : r.headers) sp->set(k, v);
+    sp->keep_alive(keep_alive);
+    sp->prepare_payload();
+    write_some(sp, std::make_shared<http::response_serializer<http::file_body>>(*sp));
+  }
+
+  // One chunk at a time, each with the idle timeout: a long download is fine, a
+  // stalled reader is dropped.
+  void write_some(std::shared_ptr<http::response<http::file_body>> res,
+                  std::shared_ptr<http::response_serializer<http::file_body>> sr) {
+    stream_.expires_after(sh_.o.idle_timeout);
+    http::async_write_some(stream_, *sr, [self = shared_from_this(), res, sr](beast::error_code e, std::size_t) {
+      if (e) return self->close();
+      if (!sr->is_done()) return self->write_some(res, sr);
+      if (!res->keep_alive()) return self->close();
       self->read();
     });
   }
@@ -200,6 +276,11 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   // an oversize body then reads our 413 instead of a connection reset.
   void close() {
     beast::error_code ec;
+    if (!drain_on_close_) {
+      stream_.socket().shutdown(tcp::socket::shutdown_both, ec);
+      stream_.socket().close(ec);
+      return;
+    }
     stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
     if (ec) return;
     drained_ = 0;
@@ -218,11 +299,16 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   static constexpr std::size_t kDrainBytes = 16 << 20;
   std::vector<char> drain_buffer_;
   std::size_t drained_ = 0;
+  bool drain_on_close_ = true;
 
   beast::tcp_stream stream_;
+  net::steady_timer deadline_;
+  bool waiting_ = false;  // a compute job's answer is due
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
   const Shared& sh_;
+  const std::string client_;
+  std::shared_ptr<void> slot_;
 };
 
 }  // namespace
@@ -230,32 +316,68 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 struct HttpServer::Impl {
   Shared sh;
   // Declared before the io_context so they outlive its handlers.
+  std::unique_ptr<ConnectionCounter> connections;
   std::unique_ptr<RunStore> runs;
   std::unique_ptr<SessionManager> sessions;
-  std::unique_ptr<net::thread_pool> commands;
+  std::unique_ptr<ComputePool> compute;
   net::io_context ioc;
   tcp::acceptor acceptor{net::make_strand(ioc)};
+  net::steady_timer backoff{acceptor.get_executor()};
+  int reserve_fd = -1;  // kept open to answer 503 when the process is out of descriptors
   std::vector<std::thread> threads;
   bool running = false;
 
   void accept() {
     acceptor.async_accept(net::make_strand(ioc), [this](beast::error_code ec, tcp::socket socket) {
+      if (ec == net::error::operation_aborted || !acceptor.is_open()) return;
       if (ec) {
-        if (ec == net::error::operation_aborted) return;
-      } else {
-        std::make_shared<HttpSession>(std::move(socket), sh)->start();
+        // Out of descriptors (or any other accept failure): never spin. Shed what waits
+        // with a 503 from the reserve descriptor, then wait a little before accepting.
+        if (ec == net::error::no_descriptors || ec.value() == ENFILE) shed();
+        backoff.expires_after(std::chrono::milliseconds(50));
+        backoff.async_wait([this](beast::error_code e) {
+          if (!e && acceptor.is_open()) accept();
+        });
+        return;
       }
-      if (acceptor.is_open()) accept();
+      admit(std::move(socket));
+      accept();
     });
+  }
+
+  void admit(tcp::socket socket) {
+    beast::error_code ec;
+    const auto remote = socket.remote_endpoint(ec);
+    if (ec) return;  // gone already
+    const std::string client = remote.address().to_string();
+    std::make_shared<HttpSession>(std::move(socket), sh, client, connections->acquire(client))->start();
+  }
+
+  // Frees the reserve descriptor, answers 503 to up to 16 waiting connections and
+  // closes them, then takes the reserve back.
+  void shed() {
+    if (reserve_fd >= 0) ::close(reserve_fd);
+    static constexpr char kBusy[] =
+        "HTTP/1.1 503 Service Unavailable\r\nContent-Type: application/json\r\nConnection: close\r\n"
+        "Retry-After: 1\r\nContent-Length: 89\r\n\r\n"
+        "{\"error\":\"unavailable\",\"field\":\"\",\"detail\":\"the server is out of file descriptors\"}\n";
+    for (int i = 0; i < 16; ++i) {
+      const int fd = ::accept4(acceptor.native_handle(), nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
+      if (fd < 0) break;
+      [[maybe_unused]] const auto n = ::send(fd, kBusy, sizeof kBusy - 1, MSG_NOSIGNAL);
+      ::shutdown(fd, SHUT_RDWR);
+      ::close(fd);
+    }
+    reserve_fd = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
   }
 };
 
 HttpServer::HttpServer(ServerOptions options) : impl_(std::make_unique<Impl>()) {
   if (options.threads < 1 || options.threads > 64) throw std::invalid_argument("server.threads: expected 1 … 64");
-  if (options.command_threads < 1 || options.command_threads > 64) {
-    throw std::invalid_argument("server.command_threads: expected 1 … 64");
-  }
   if (options.body_limit < 1024) throw std::invalid_argument("server.body_limit: at least 1024 bytes");
+  if (options.max_connections_per_client < 1) {
+    throw std::invalid_argument("--max-connections-per-client: must be ≥ 1");
+  }
   beast::error_code ec;
   const auto addr = net::ip::make_address(options.host, ec);
   if (ec) throw std::invalid_argument("--host: not an IP address: " + options.host);
@@ -270,23 +392,40 @@ HttpServer::HttpServer(ServerOptions options) : impl_(std::make_unique<Impl>()) 
   s.sh.policy.token = s.sh.o.token;
   s.sh.policy.allowed_hosts = s.sh.o.allowed_hosts;
   s.sh.policy.allowed_origins = s.sh.o.allowed_origins;
+  s.sh.policy.loopback = addr.is_loopback();
+  ComputeOptions co;
+  co.threads = s.sh.o.compute_threads;
+  co.share = s.sh.o.compute_share;
+  co.per_client = s.sh.o.compute_per_client;
+  co.deadline = s.sh.o.compute_deadline;
+  co.nice = s.sh.o.compute_nice;
+  s.compute = std::make_unique<ComputePool>(co);  // (checks its options first)
   if (!s.sh.o.results_dir.empty()) {
-    s.runs = std::make_unique<RunStore>(
-        RunStoreOptions{s.sh.o.results_dir, s.sh.o.config_dir, s.sh.o.run_workers, 16, 2e7});
+    RunStoreOptions ro;
+    ro.results_dir = s.sh.o.results_dir;
+    ro.config_dir = s.sh.o.config_dir;
+    ro.workers = s.sh.o.run_workers;
+    ro.max_samples = s.sh.o.run_max_samples;
+    ro.max_bytes = s.sh.o.run_max_bytes;
+    ro.results_max_bytes = s.sh.o.results_max_bytes;
+    ro.nice = s.sh.o.compute_nice;
+    s.runs = std::make_unique<RunStore>(ro);
   }
   SessionManagerOptions so;
   so.config_dir = s.sh.o.config_dir;
   so.max_sessions = s.sh.o.max_sessions;
+  so.max_sessions_per_client = s.sh.o.max_sessions_per_client;
   so.idle_timeout = s.sh.o.session_idle;
   so.rig_url = s.sh.o.rig_url;
   so.realtime = s.sh.o.realtime;
   so.stale_periods = s.sh.o.stale_periods;
   so.rig_watchdog_periods = s.sh.o.rig_watchdog_periods;
   s.sessions = std::make_unique<SessionManager>(so);
-  s.commands = std::make_unique<net::thread_pool>(s.sh.o.command_threads);
+  s.connections = std::make_unique<ConnectionCounter>(s.sh.o.max_connections_per_client);
   s.sh.runs = s.runs.get();
   s.sh.sessions = s.sessions.get();
-  s.sh.commands = s.commands.get();
+  s.sh.compute = s.compute.get();
+  s.sh.connections = s.connections.get();
 }
 
 const std::string& HttpServer::token() const { return impl_->sh.o.token; }
@@ -301,9 +440,11 @@ unsigned short HttpServer::start() {
   if (!ec) s.acceptor.set_option(net::socket_base::reuse_address(true), ec);
   if (!ec) s.acceptor.bind(ep, ec);
   if (!ec) s.acceptor.listen(net::socket_base::max_listen_connections, ec);
+  if (!ec) s.acceptor.non_blocking(true, ec);  // shed() accepts directly and must never block
   if (ec) {
     throw std::runtime_error("cannot listen on " + s.sh.o.host + ":" + std::to_string(s.sh.o.port) + ": " + ec.message());
   }
+  s.reserve_fd = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
   s.sh.policy.port = s.acceptor.local_endpoint().port();
   s.accept();
   s.running = true;
@@ -311,20 +452,30 @@ unsigned short HttpServer::start() {
   return s.sh.policy.port;
 }
 
-void HttpServer::stop() {
+bool HttpServer::stop(std::chrono::milliseconds grace) {
   Impl& s = *impl_;
-  if (!s.running) return;
+  if (!s.running) return true;
   s.running = false;
+  const auto t0 = std::chrono::steady_clock::now();
   net::post(s.acceptor.get_executor(), [&s] {
     beast::error_code ec;
     s.acceptor.close(ec);
+    s.backoff.cancel();
   });
-  s.sessions->stop_all();  // session threads end; their clients get a last "stopped" status …
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // … within a few display ticks
+  // Compute jobs and scripted runs are cancelled first (they stop at their next check),
+  // sessions end (their clients get a last "stopped" status within a few display ticks).
+  if (s.runs) s.runs->cancel_all();
+  const bool compute_done = s.compute->stop(grace / 2);
+  s.sessions->stop_all();
+  const auto left = grace - std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - t0);
+  std::this_thread::sleep_for(std::clamp(left, std::chrono::milliseconds(0), std::chrono::milliseconds(300)));
+  const bool runs_done = !s.runs || s.runs->wait_idle(std::max(std::chrono::milliseconds(0), left));
   s.ioc.stop();
   for (auto& t : s.threads) t.join();
   s.threads.clear();
-  s.commands->join();
+  if (s.reserve_fd >= 0) ::close(s.reserve_fd);
+  s.reserve_fd = -1;
+  return compute_done && runs_done;
 }
 
 void HttpServer::run_until_signal() {
@@ -332,7 +483,12 @@ void HttpServer::run_until_signal() {
   net::signal_set signals(sig_ioc, SIGINT, SIGTERM);
   signals.async_wait([](beast::error_code, int) {});
   sig_ioc.run();
-  stop();
+  if (!stop(std::chrono::milliseconds(1500))) {
+    // A job inside one long library call cannot be interrupted: the process ends
+    // without it (scripted runs' status files say so already).
+    std::cout << "flexlab: a job did not stop within 1.5 s; exiting without it" << std::endl;
+    std::_Exit(0);
+  }
 }
 
 }  // namespace flexlab

@@ -3,14 +3,18 @@
 // (ws_session.h) at /ws/sessions/{id}, and the dashboard's files (static_files.h)
 // elsewhere.
 //
-// One HttpSession per connection (http_server.cpp): read a request (body at most
-// body_limit bytes, else 413) → check access (access.h: Host, Origin, token) →
-// answer → write → keep alive or close, or hand the socket to a WsSession on an
-// upgrade; idle connections time out after idle_timeout. Handlers run on the
-// server's thread pool; a failing handler answers 500 and the server goes on.
-// Commands that design controllers, and the REST routes /api/robust and /api/family,
-// run on a separate command pool. Off loopback
-// an access token is required (generated when not given; token() tells it).
+// One HttpSession per connection (http_server.cpp): read a request (headers at most
+// 16 KiB, body at most body_limit bytes, else 413) → route (http_route.h: access,
+// then the handler) → write → keep alive or close, or hand the socket to a WsSession
+// on an upgrade; idle connections time out after idle_timeout. Cheap requests are
+// answered on the I/O thread that read them; every request whose cost grows with its
+// parameters, and every live command but the e-stop, runs on the ComputePool
+// (compute_pool.h: niced workers, a fair share per client address, a deadline — 504
+// when it passes). A client address holds at most max_connections_per_client
+// connections (more get 503); when the process runs out of file descriptors the
+// accept loop backs off and answers 503 from a descriptor kept in reserve. No
+// exception leaves a connection handler. Off loopback an access token is required
+// (generated when not given; token() tells it). docs/security.md lists every limit.
 #pragma once
 
 #include <chrono>
@@ -36,8 +40,17 @@ struct ServerOptions {
   std::vector<std::string> allowed_hosts;   // Host names besides IP literals and localhost
   std::vector<std::string> allowed_origins; // extra browser origins allowed to command
   int max_sessions = 32;                    // live sessions at once
+  int max_sessions_per_client = 8;          // of them, created by one client address
   std::chrono::seconds session_idle{600};   // a session with no client and no command expires
-  int command_threads = 2;                  // designs for live commands
+  int compute_threads = 2;                  // the ComputePool's workers (compute_pool.h)
+  int compute_share = 1;                    // of them, at most this many run one client's jobs
+  int compute_per_client = 8;               // one client's jobs queued or running at once (more: 429)
+  std::chrono::milliseconds compute_deadline{60000};  // per compute job (then 504)
+  int compute_nice = 10;                    // the workers' (and run workers') CPU priority
+  int max_connections_per_client = 64;      // per client address (more: 503)
+  double run_max_samples = 2e6;             // a scripted run's control periods over all its runs
+  double run_max_bytes = 1e9;               // a scripted run's estimated CSV bytes (run_store.h)
+  double results_max_bytes = 1e10;          // the results folder (oldest finished runs deleted first)
   std::string rig_url;                      // a rig hardware sessions drive; its token is required even on loopback
   RealTimeOptions realtime{};               // a hardware session's thread (SCHED_FIFO, mlockall)
   int stale_periods = 20, rig_watchdog_periods = 20;  // a hardware session's watchdogs (network_rig.h)
@@ -54,9 +67,12 @@ class HttpServer {
   /// Binds, listens and starts the threads; returns the bound port. Throws
   /// std::runtime_error if the address cannot be bound.
   unsigned short start();
-  /// Stops accepting, closes connections, joins the threads. Idempotent.
-  void stop();
-  /// Blocks until SIGINT or SIGTERM, then stops.
+  /// Stops accepting, stops sessions and runs, cancels compute jobs, closes
+  /// connections, joins the threads. Idempotent. Returns false when a compute job
+  /// or a run was still running after `grace` (the threads are joined anyway, later).
+  bool stop(std::chrono::milliseconds grace = std::chrono::milliseconds(1500));
+  /// Blocks until SIGINT or SIGTERM, then stops within 2 s: a job that does not
+  /// stop by then ends with the process (std::_Exit after the results are saved).
   void run_until_signal();
   /// The access token in force ("" if none).
   const std::string& token() const;

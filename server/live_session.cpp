@@ -1,6 +1,7 @@
 #include "server/live_session.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <regex>
@@ -12,8 +13,10 @@
 #include "hardware/recorder.h"
 #include "hardware/retune.h"
 #include "model/cable_robot_plant.h"
+#include "model/config_files.h"
 #include "model/json_fields.h"
 #include "server/access.h"
+#include "server/http_reply.h"
 #include "server/protocol.h"
 #include "server/scene_export.h"
 
@@ -122,7 +125,8 @@ json single_run_config(const json& experiment, const PreparedRun& r, const json&
 
 }  // namespace
 
-LiveSession::LiveSession(std::string id, SessionSource source, LiveSessionOptions options)
+LiveSession::LiveSession(std::string id, SessionSource source, LiveSessionOptions options,
+                         const std::function<void()>& check)
     : id_(std::move(id)),
       control_key_(random_hex(16)),
       options_(std::move(options)),
@@ -131,7 +135,7 @@ LiveSession::LiveSession(std::string id, SessionSource source, LiveSessionOption
   if (!(speed_ >= kMinSpeed && speed_ <= kMaxSpeed)) {
     throw std::invalid_argument("speed: expected " + std::to_string(kMinSpeed) + " … " + std::to_string(kMaxSpeed));
   }
-  auto first = build(source, 0, 1);
+  auto first = build(source, 0, 1, check);
   controller_spec_ = first->run.controller_spec;
   plant_overrides_ = first->run.plant_overrides;
   source.experiment = single_run_config(source.experiment, first->run, controller_spec_, plant_overrides_);
@@ -156,7 +160,7 @@ void LiveSession::stop() {
 }
 
 std::shared_ptr<SessionRun> LiveSession::build(const SessionSource& source, std::uint64_t first_seq,
-                                               std::uint32_t epoch) const {
+                                               std::uint32_t epoch, const std::function<void()>& check) const {
   auto relay = std::make_shared<RingRelay>();
   RunOptions ro;
   ro.only_run = source.run;
@@ -166,6 +170,7 @@ std::shared_ptr<SessionRun> LiveSession::build(const SessionSource& source, std:
   ro.keep_samples = false;
   ro.sink = relay;
   ro.live_inputs = true;
+  ro.check = check;
   auto r = std::make_shared<SessionRun>();
   if (!options_.rig_url.empty()) {
     ro.make_rig = [&](const SimRig& twin, double Ts) {
@@ -182,7 +187,13 @@ std::shared_ptr<SessionRun> LiveSession::build(const SessionSource& source, std:
   r->run = prepared_run(*r->prepared, 0);
   const Loop& loop = *r->run.loop;
   const double Ts = r->run.design.Ts;
-  const auto capacity = static_cast<std::size_t>(std::clamp(options_.telemetry_seconds / Ts, 1024.0, 131072.0));
+  if (Ts < kMinLiveTs) {
+    throw std::invalid_argument("experiment.scenario.Ts: a live session runs at Ts >= " + json_number_text(kMinLiveTs) +
+                                " s, got " + json_number_text(Ts));
+  }
+  const double cols = static_cast<double>(loop.recorder().column_names().size());
+  const auto capacity = static_cast<std::size_t>(
+      std::clamp(std::min(options_.telemetry_seconds / Ts, kMaxRingBytes / (8.0 * cols)), 1024.0, 131072.0));
   r->ring = std::make_shared<TelemetryRing>(loop.recorder().column_names().size(), capacity, first_seq);
   relay->ring = r->ring;
   const std::vector<std::string>& columns = loop.recorder().column_names();
@@ -232,10 +243,16 @@ std::shared_ptr<const SessionRun> LiveSession::current() const {
   return run_;
 }
 
+namespace {
+CommandLimits limits_of(const SessionRun& r) {
+  const int nodes = r.run.cable_robot ? 1 : r.run.mechanism->num_nodes();  // the cable robot: its disc
+  return CommandLimits{nodes, reference_size(r.run.loop->scenario())};
+}
+}  // namespace
+
 CommandLimits LiveSession::limits() const {
-  auto r = current();
-  const int nodes = r->run.cable_robot ? 1 : r->run.mechanism->num_nodes();  // the cable robot: its disc
-  return CommandLimits{nodes, reference_size(r->run.loop->scenario())};
+  std::lock_guard<std::mutex> lock(mu_);
+  return limits_of(pending_run_ ? *pending_run_ : *run_);  // the run the next command acts on
 }
 
 bool LiveSession::allow_command() {
@@ -263,11 +280,25 @@ std::string telemetry_text(const SessionRun& run, ExportFormat format) {
   const json& columns = run.layout["columns"];
   const std::size_t nc = ring.cols();
   if (format == ExportFormat::json) {
-    json out = {{"columns", columns}, {"first_seq", r.first_seq}, {"rows", json::array()}};
+    // Written directly (a DOM of every value would take several times the text's memory).
+    std::string out = "{\"columns\":" + json_text(columns) + ",\"first_seq\":" + std::to_string(r.first_seq) + ",\"rows\":[";
+    out.reserve(out.size() + static_cast<std::size_t>(r.rows) * nc * 12);
+    char buf[64];
     for (std::uint32_t i = 0; i < r.rows; ++i) {
-      out["rows"].push_back(std::vector<double>(rows.begin() + i * nc, rows.begin() + (i + 1) * nc));
+      out += i ? ",[" : "[";
+      for (std::size_t c = 0; c < nc; ++c) {
+        const double v = rows[i * nc + c];
+        if (c) out += ',';
+        if (std::isfinite(v)) {
+          out.append(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
+        } else {
+          out += "null";
+        }
+      }
+      out += ']';
     }
-    return out.dump();
+    out += "]}";
+    return out;
   }
   std::string csv;
   for (std::size_t c = 0; c < columns.size(); ++c) csv += (c ? "," : "") + columns[c].get<std::string>();
@@ -303,7 +334,8 @@ void LiveSession::detach(bool control) {
   changed();
 }
 
-json LiveSession::execute(const SessionCommand& c, const std::function<void(const json&)>& progress) {
+json LiveSession::execute(const SessionCommand& c, const std::function<void(const json&)>& progress,
+                          const std::function<void()>& check) {
   // A full controller spec for a mechanism run: designed first, outside the command lock.
   std::shared_ptr<Controller> designed;
   std::shared_ptr<const SessionRun> designed_for;
@@ -324,6 +356,16 @@ json LiveSession::execute(const SessionCommand& c, const std::function<void(cons
       }
     }
   }
+  // The e-stop always wins: it does not wait for another command (a preset being
+  // built, a design), and acts on the rig that runs now.
+  if (std::holds_alternative<EstopCommand>(c.action)) {
+    touch();
+    std::shared_ptr<const SessionRun> now = current();
+    if (!now->hardware) throw CommandError{"cmd", c.name + ": " + refused_on_hardware(c, false), std::nullopt};
+    now->hardware->estop();
+    changed();
+    return json{{"estopped", true}};
+  }
   std::lock_guard<std::mutex> serial(command_mu_);
   touch();
   // A run built by a reset or preset but not yet taken is the one commands act on.
@@ -332,6 +374,7 @@ json LiveSession::execute(const SessionCommand& c, const std::function<void(cons
     std::lock_guard<std::mutex> lock(mu_);
     run = pending_run_ ? pending_run_ : run_;
   }
+  check_command_fits(c, limits_of(*run));
   Loop& loop = *run->run.loop;
   LiveInputs& live = *loop.live();
   json result = json::object();
@@ -345,7 +388,7 @@ json LiveSession::execute(const SessionCommand& c, const std::function<void(cons
         std::lock_guard<std::mutex> lock(mu_);
         epoch = (pending_run_ ? pending_run_->epoch : run_->epoch) + 1;
       }
-      return build(src, run->ring->next_seq(), epoch);
+      return build(src, run->ring->next_seq(), epoch, check);
     } catch (const std::invalid_argument& e) {
       throw command_error(e.what(), "");
     }
@@ -433,9 +476,13 @@ json LiveSession::execute(const SessionCommand& c, const std::function<void(cons
     changed();
     result["plant_overrides"] = mechanism_overrides_to_json(o);
   } else if (const auto* pr = std::get_if<PresetCommand>(&c.action)) {
-    const std::string file = options_.config_dir + "/experiments/" + pr->name + ".json";
-    if (!std::filesystem::exists(file)) throw CommandError{"name", "no experiment preset named " + pr->name, std::nullopt};
-    SessionSource src{json_load_file(file), pr->name, pr->run};
+    SessionSource src{{}, pr->name, pr->run};
+    try {
+      src.experiment = load_config(config_file(options_.config_dir, "experiments", pr->name, "name"),
+                                   "experiments/" + pr->name + ".json", "name");
+    } catch (const std::invalid_argument& e) {
+      throw CommandError{"name", e.what(), std::nullopt};
+    }
     auto next = rebuild(src);
     src.experiment = single_run_config(src.experiment, next->run, next->run.controller_spec, next->run.plant_overrides);
     src.run = next->run.plant_kind;
@@ -507,10 +554,6 @@ json LiveSession::execute(const SessionCommand& c, const std::function<void(cons
     }
     changed();
     result["armed"] = ac->arm;
-  } else if (std::holds_alternative<EstopCommand>(c.action)) {
-    run->hardware->estop();
-    changed();
-    result["estopped"] = true;
   } else if (std::holds_alternative<ClearFaultCommand>(c.action)) {
     run->hardware->clear();
     changed();

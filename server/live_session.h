@@ -41,6 +41,13 @@
 
 namespace flexlab {
 
+/// A live session's shortest control period [s] (10 kHz): every period is a row of
+/// telemetry, paced to the wall clock.
+inline constexpr double kMinLiveTs = 1e-4;
+/// The telemetry ring's memory per session [bytes]: the window is telemetry_seconds or
+/// what fits in this, whichever is shorter.
+inline constexpr double kMaxRingBytes = 16e6;
+
 struct LiveSessionOptions {
   std::string config_dir;          // experiments/ and mechanisms/
   double speed = 1.0;              // ×, kMinSpeed … kMaxSpeed
@@ -72,8 +79,10 @@ struct SessionRun {
 class LiveSession {
  public:
   /// Builds the first run (std::invalid_argument naming the field for a bad
-  /// source) and starts the session thread.
-  LiveSession(std::string id, SessionSource source, LiveSessionOptions options);
+  /// source) and starts the session thread. `check` is called while the run is
+  /// prepared (it may throw to stop: the request's deadline).
+  LiveSession(std::string id, SessionSource source, LiveSessionOptions options,
+              const std::function<void()>& check = {});
   /// Stops the thread (at most one period's wait).
   ~LiveSession();
   LiveSession(const LiveSession&) = delete;
@@ -90,9 +99,11 @@ class LiveSession {
   /// spec is designed before the command lock is taken (a μ-synthesis takes seconds:
   /// other commands, the e-stop among them, go on meanwhile) and installed only if the
   /// run is still the one it was designed for; `progress` receives the design's events
-  /// (hardware/controller_design.h DesignContext::progress) on the calling thread.
+  /// (hardware/controller_design.h DesignContext::progress) on the calling thread;
+  /// `check` is called while a preset or reset is prepared (it may throw to stop).
   nlohmann::json execute(const SessionCommand& command,
-                         const std::function<void(const nlohmann::json&)>& progress = {});
+                         const std::function<void(const nlohmann::json&)>& progress = {},
+                         const std::function<void()>& check = {});
   /// What the parser needs for this session's commands.
   CommandLimits limits() const;
   /// The REST commands' rate limit (50 per s, burst 100): false when over it.
@@ -123,8 +134,8 @@ class LiveSession {
   bool stopped() const { return stopped_.load(); }
 
  private:
-  std::shared_ptr<SessionRun> build(const SessionSource& source, std::uint64_t first_seq,
-                                    std::uint32_t epoch) const;
+  std::shared_ptr<SessionRun> build(const SessionSource& source, std::uint64_t first_seq, std::uint32_t epoch,
+                                    const std::function<void()>& check = {}) const;
   void run_thread();
   void touch();
   void changed() { ++status_version_; }

@@ -11,6 +11,7 @@
 #include "control/state_space.h"
 #include "model/linearize.h"
 #include "model/modes.h"
+#include "server/http_reply.h"
 
 namespace flexlab {
 
@@ -106,7 +107,7 @@ std::string linear_model_text(const Mechanism& m, const Eigen::VectorXd& q,
                   {"F", matrix_json(lm.F)}, {"G", matrix_json(lm.G)}, {"H", matrix_json(lm.H)},
                   {"D", matrix_json(lm.D)}, {"x_e", vec(lm.equilibrium.x)}, {"input_e", vec(lm.input_e)},
                   {"units", "SI: m, rad, s, N, N·m"}};
-  return j.dump(1) + "\n";
+  return json_text(j, 1) + "\n";
 }
 
 std::string modes_text(const Mechanism& m, const Eigen::VectorXd& q, long count, ExportFormat f) {
@@ -141,7 +142,7 @@ std::string modes_text(const Mechanism& m, const Eigen::VectorXd& q, long count,
                           {"damping", md.damping}, {"oscillatory", md.oscillatory},
                           {"shape", vec(md.shape)}});
   }
-  return j.dump(1) + "\n";
+  return json_text(j, 1) + "\n";
 }
 
 void validate(const BodeGrid& g) {
@@ -194,7 +195,7 @@ std::string bode_text(const Mechanism& m, const Eigen::VectorXd& q, const std::v
                                 {"phase_deg", vec(curves[i].phase_deg)}});
   }
   for (const auto& p : poles) j_out["poles"].push_back({p.real(), p.imag()});
-  return j_out.dump(1) + "\n";
+  return json_text(j_out, 1) + "\n";
 }
 
 }  // namespace flexlab

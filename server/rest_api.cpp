@@ -1,5 +1,6 @@
 #include "server/rest_api.h"
 
+#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -9,6 +10,7 @@
 #include <regex>
 #include <sstream>
 
+#include "model/config_files.h"
 #include "model/json_fields.h"
 #include "hardware/cable_workspace.h"
 #include "model/cable_robot.h"
@@ -16,6 +18,7 @@
 #include "server/model_export.h"
 #include "server/robust_export.h"
 #include "server/access.h"
+#include "server/compute_pool.h"
 #include "server/run_store.h"
 #include "server/session_manager.h"
 #include "server/static_files.h"
@@ -64,14 +67,11 @@ const std::string& require(const Query& q, const std::string& k) {
   return it->second;
 }
 
-// A mechanism by name: letters, digits, '_' and '-' only (no paths).
+// A mechanism by name (model/config_files.h: a plain name inside config/mechanisms/).
 Mechanism mechanism_named(const ApiContext& ctx, const std::string& name, std::string* file = nullptr) {
-  static const std::regex ok("[A-Za-z0-9_-]{1,64}");
-  if (!std::regex_match(name, ok)) throw BadRequest{"mechanism", "expected a mechanism name such as lshape"};
-  const std::string f = ctx.config_dir + "/mechanisms/" + name + ".json";
-  if (!std::filesystem::exists(f)) throw BadRequest{"mechanism", "no mechanism named " + name};
+  const std::string f = config_file(ctx.config_dir, "mechanisms", name, "mechanism");
   if (file) *file = f;
-  return load_mechanism(f);
+  return mechanism_from_json(load_config(f, "mechanisms/" + name + ".json", "mechanism"));
 }
 
 HttpReply text_reply(const std::string& body, ExportFormat f) {
@@ -81,14 +81,18 @@ HttpReply text_reply(const std::string& body, ExportFormat f) {
   return r;
 }
 
-// Runs f; turns the model's and our own argument errors into 400 naming the field.
+// Runs f; turns the model's and our own argument errors into 400 naming the field
+// (and, for a query, a name of no mechanism, robot or experiment into 404).
 template <class F>
 HttpReply guarded(const std::string& field_on_model_error, F&& f) {
   try {
     return f();
   } catch (const BadRequest& b) {
-    return error_reply(b.field == "mechanism" && b.detail.rfind("no mechanism", 0) == 0 ? 404 : 400,
-                       "bad request", b.field, b.detail);
+    return error_reply(400, "bad request", b.field, b.detail);
+  } catch (const ConfigNotFound& e) {
+    const std::string msg = e.what();
+    return error_reply(field_on_model_error == "query" ? 404 : 400, field_on_model_error == "query" ? "not found" : "bad request",
+                       msg.substr(0, msg.find(':')), msg);
   } catch (const std::invalid_argument& e) {
     const std::string msg = e.what();
     const auto colon = msg.find(':');
@@ -148,14 +152,10 @@ HttpReply get_mechanisms(const ApiContext& ctx) {
 // The wrench-feasible workspace of config/robots/<name>.json (hardware/cable_workspace.h):
 // theta [deg] (default 0), wrench "FX,FY,M" (default 1,1,0.01), grid cells per axis 2 … 201 (41).
 json workspace_reply(const ApiContext& ctx, const std::string& raw_name, const Query& q) {
-  static const std::regex ok("[A-Za-z0-9_-]{1,64}");
   std::string name;
-  if (!url_decode(raw_name, name) || !std::regex_match(name, ok)) {
-    throw BadRequest{"robot", "expected a robot name such as feriba3"};
-  }
-  const std::string file = ctx.config_dir + "/robots/" + name + ".json";
-  if (!std::filesystem::exists(file)) throw BadRequest{"robot", "no robot named " + name};
-  const CableRobot robot = load_cable_robot(file);
+  if (!url_decode(raw_name, name)) throw BadRequest{"robot", "malformed percent escape"};
+  const CableRobot robot =
+      cable_robot_from_json(load_config(config_file(ctx.config_dir, "robots", name, "robot"), "robots/" + name + ".json", "robot"));
   WorkspaceGrid g;
   g.lo = robot.frame_min;
   g.hi = robot.frame_max;
@@ -200,6 +200,25 @@ HttpReply get_experiments(const ApiContext& ctx) {
   return json_reply(200, list);
 }
 
+// A slot of the telemetry exports' budget, or null when all are taken.
+std::shared_ptr<void> telemetry_export_slot() {
+  static std::atomic<int> taken{0};
+  if (taken.fetch_add(1) >= kMaxTelemetryExports) {
+    --taken;
+    return nullptr;
+  }
+  struct Slot {
+    ~Slot() { --taken; }
+  };
+  return std::make_shared<Slot>();
+}
+
+// The request's deadline as a check point for long work (empty on an I/O thread).
+std::function<void()> check_of(const ApiContext& ctx) {
+  if (!ctx.cancel) return {};
+  return [t = ctx.cancel] { t->check(); };
+}
+
 // A JSON body, refusing deep nesting before it costs anything.
 json parse_body(const std::string& body) {
   struct TooDeep {};
@@ -223,10 +242,15 @@ HttpReply runs_api(const std::string& method, const std::string& path, const Que
       allow_only(q, {});
       const json exp = parse_body(body);
       try {
-        const std::string id = ctx.runs->submit(exp);
+        const std::string id = ctx.runs->submit(exp, check_of(ctx));
         return json_reply(202, {{"id", id}, {"state", "queued"}, {"href", "/api/runs/" + id}});
-      } catch (const std::length_error& e) {
+      } catch (const std::overflow_error& e) {
         return error_reply(429, "too many runs", "", e.what());
+      } catch (const std::length_error& e) {  // over a per-run budget: the message has the figures
+        const std::string msg = e.what();
+        return error_reply(413, "run too large", msg.substr(0, msg.find(':')), msg);
+      } catch (const std::range_error& e) {
+        return error_reply(507, "insufficient storage", "", e.what());
       }
     }
     if (method != "GET" && method != "HEAD") return error_reply(405, "method not allowed", "method", "use GET or POST");
@@ -244,14 +268,11 @@ HttpReply runs_api(const std::string& method, const std::string& path, const Que
   const std::string file = ctx.runs->csv_path(id, run);
   if (file.empty()) {
     return error_reply((*st)["state"] == "done" ? 404 : 409, "no csv", "run",
-                       "run " + id + " is " + (*st)["state"].get<std::string>() + "; labels: " + (*st)["runs"].dump());
+                       "run " + id + " is " + (*st)["state"].get<std::string>() + "; labels: " + json_text((*st)["runs"]));
   }
-  std::ifstream in(file);
-  std::ostringstream out;
-  out << in.rdbuf();
-  HttpReply r;
+  HttpReply r;  // streamed from disk by the server (constant memory)
   r.content_type = "text/csv; charset=utf-8";
-  r.body = out.str();
+  r.file = file;
   return r;
 }
 
@@ -264,7 +285,7 @@ HttpReply sessions_api(const std::string& method, const std::string& path, const
       const json req = body.empty() ? json::object() : parse_body(body);
       std::shared_ptr<LiveSession> s;
       try {
-        s = ctx.sessions->create(req);
+        s = ctx.sessions->create(req, check_of(ctx), ctx.client);
       } catch (const std::length_error& e) {
         return error_reply(429, "too many sessions", "", e.what());
       }
@@ -315,7 +336,11 @@ HttpReply sessions_api(const std::string& method, const std::string& path, const
     }
     json reply;
     try {
-      reply = {{"type", "ack"}, {"cmd", c.name}, {"result", s->execute(c)}};
+      const auto check = check_of(ctx);
+      const auto progress = [&check](const json&) {
+        if (check) check();
+      };
+      reply = {{"type", "ack"}, {"cmd", c.name}, {"result", s->execute(c, progress, check)}};
     } catch (const CommandError& e) {
       return refused(e, c.id);
     }
@@ -326,7 +351,18 @@ HttpReply sessions_api(const std::string& method, const std::string& path, const
     if (method != "GET" && method != "HEAD") return error_reply(405, "method not allowed", "method", "use GET");
     allow_only(q, {"format"});
     const ExportFormat f = export_format(q.count("format") ? q.at("format") : "json", "format");
-    return text_reply(telemetry_text(*s->current(), f), f);
+    // An export is up to a few tens of MB (the ring's window, kMaxRingBytes of values):
+    // at most kMaxTelemetryExports are built or being written at once.
+    std::shared_ptr<void> slot = telemetry_export_slot();
+    if (!slot) {
+      HttpReply busy = error_reply(503, "busy", "", std::to_string(kMaxTelemetryExports) +
+                                                        " telemetry exports are being sent; retry");
+      busy.headers.push_back({"Retry-After", "1"});
+      return busy;
+    }
+    HttpReply r = text_reply(telemetry_text(*s->current(), f), f);
+    r.hold = std::move(slot);
+    return r;
   }
   allow_only(q, {"control"});
   if (method == "DELETE") {
@@ -396,7 +432,8 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
       std::string name, file;
       if (!url_decode(mm[1].str(), name)) throw BadRequest{"mechanism", "malformed name"};
       const Mechanism m = mechanism_named(ctx, name, &file);
-      return json_reply(200, {{"name", name}, {"config", json_load_file(file)}, {"state_labels", m.state_labels()},
+      return json_reply(200, {{"name", name}, {"config", load_config(file, "mechanisms/" + name + ".json", "mechanism")},
+                              {"state_labels", m.state_labels()},
                               {"joints", m.num_joints()}, {"tip_node", m.tip_node + 1}});
     }
     if (std::regex_match(path, mm, workspace_route)) {
@@ -405,13 +442,9 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
     }
     if (path == "/api/robust") {
       allow_only(q, {"experiment", "variant", "w_min", "w_max", "points"});
-      static const std::regex ok("[A-Za-z0-9_.-]{1,64}");
       const std::string& name = require(q, "experiment");
-      if (!std::regex_match(name, ok) || name.find("..") != std::string::npos)
-        throw BadRequest{"experiment", "expected an experiment name such as fig5_14_robust_step"};
-      const std::string file = ctx.config_dir + "/experiments/" + name + ".json";
-      if (!std::filesystem::exists(file)) throw BadRequest{"experiment", "no experiment named " + name};
-      return text_reply(robust_design_text(json_load_file(file), ctx.config_dir,
+      const std::string file = config_file(ctx.config_dir, "experiments", name, "experiment");
+      return text_reply(robust_design_text(load_config(file, "experiments/" + name + ".json", "experiment"), ctx.config_dir,
                                            q.count("variant") ? q.at("variant") : "", grid_param(q)),
                         ExportFormat::json);
     }
@@ -425,7 +458,7 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
       const auto scales = [&](const char* key) {
         return q.count(key) ? number_list(q.at(key), -1, key) : std::vector<double>{0.8, 1.0, 1.2};
       };
-      return text_reply(family_bode_text(json_load_file(file), angles, comma_list(q.count("outputs") ? q.at("outputs") : "q,u25"),
+      return text_reply(family_bode_text(load_config(file, "mechanisms/" + mech + ".json", "mechanism"), angles, comma_list(q.count("outputs") ? q.at("outputs") : "q,u25"),
                                          scales("E"), scales("rho"), grid_param(q), f),
                         f);
     }

@@ -31,6 +31,7 @@
 
 namespace flexlab {
 
+class CancelToken;
 class RunStore;
 class SessionManager;
 
@@ -39,10 +40,14 @@ struct ApiContext {
   RunStore* runs = nullptr;            // scripted runs; null: /api/runs answers 503
   SessionManager* sessions = nullptr;  // live sessions; null: /api/sessions answers 503
   std::string control_key{};           // the request's X-Control-Key header (or ?control=)
+  const CancelToken* cancel = nullptr; // the compute job's deadline (null: none)
+  std::string client{};                // the client's address (its share of sessions)
 };
 
 /// Request bodies: JSON nested at most this deep.
 inline constexpr int kMaxJsonDepth = 64;
+/// Telemetry exports (GET /api/sessions/{id}/telemetry) built or being written at once.
+inline constexpr int kMaxTelemetryExports = 4;
 
 inline constexpr const char* kFlexlabVersion = "0.3.0";
 inline constexpr int kProtocolVersion = 1;

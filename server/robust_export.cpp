@@ -9,10 +9,12 @@
 #include "control/robust/hankel.h"
 #include "control/robust/robust_performance.h"
 #include "hardware/experiment_config.h"
+#include "model/config_files.h"
 #include "model/json_fields.h"
 #include "hardware/plant_family.h"
 #include "hardware/robust_design.h"
 #include "model/linearize.h"
+#include "server/http_reply.h"
 
 namespace flexlab {
 
@@ -74,7 +76,7 @@ std::string family_bode_text(const json& mechanism_config, const Eigen::VectorXd
                               {"phase_deg", vec(curves[i][o].phase_deg)}});
     j["members"].push_back(std::move(m));
   }
-  return j.dump(1) + "\n";
+  return json_text(j, 1) + "\n";
 }
 
 std::string hankel_text(const Mechanism& m, const Eigen::VectorXd& q, const std::vector<std::string>& outputs,
@@ -121,14 +123,16 @@ std::string hankel_text(const Mechanism& m, const Eigen::VectorXd& q, const std:
     j["reduced"].push_back({{"label", outputs[i]}, {"magnitude_db", vec(br[i].magnitude_db)},
                             {"phase_deg", vec(br[i].phase_deg)}});
   }
-  return j.dump(1) + "\n";
+  return json_text(j, 1) + "\n";
 }
 
 std::string robust_design_text(const json& experiment, const std::string& config_dir, const std::string& variant,
                                const BodeGrid& grid) {
   const Eigen::VectorXd w = grid_omegas(grid);
   const std::string P = "experiment";
-  const json mech_config = json_load_file(config_dir + "/" + json_string(experiment, "mechanism", P));
+  const std::string mech_ref = json_string(experiment, "mechanism", P);
+  const json mech_config =
+      load_config(config_reference(config_dir, "mechanisms", mech_ref, P + ".mechanism"), mech_ref, P + ".mechanism");
   const MechanismOverrides overrides = mechanism_overrides_from_json(experiment, "mechanism_overrides", P);
   const Mechanism m = mechanism_from_json(mech_config, overrides);
   const json& q0j = json_require(experiment, "q0_deg", P);
@@ -193,7 +197,7 @@ std::string robust_design_text(const json& experiment, const std::string& config
                  {"weights", "the design's own: W_p on its performance outputs, W_u on the torque, the fitted cover"}};
   }
   out["units"] = "omega rad/s; controller magnitude dB of [N m]/[error unit]; phase deg; mu dimensionless";
-  return out.dump(1) + "\n";
+  return json_text(out, 1) + "\n";
 }
 
 }  // namespace flexlab

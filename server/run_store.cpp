@@ -1,12 +1,16 @@
 #include "server/run_store.h"
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <regex>
 #include <stdexcept>
 
 #include "hardware/experiment.h"
 #include "model/json_fields.h"
+#include "server/compute_pool.h"
+#include "server/http_reply.h"
 
 namespace flexlab {
 
@@ -14,17 +18,44 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
+
 const std::regex& id_pattern() {
   static const std::regex re("run-([0-9]{1,12})");
   return re;
 }
+
+double folder_bytes(const fs::path& dir) {
+  std::error_code ec;
+  double n = 0;
+  for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::recursive_directory_iterator();
+       it.increment(ec)) {
+    if (it->is_regular_file(ec)) n += static_cast<double>(it->file_size(ec));
+  }
+  return n;
+}
+
+// "1.2 GB", "340 MB": a figure for an error message.
+std::string bytes_text(double b) {
+  const char* unit[] = {"B", "kB", "MB", "GB", "TB"};
+  int u = 0;
+  while (b >= 1000 && u < 4) {
+    b /= 1000;
+    ++u;
+  }
+  return json_number_text(std::round(b * 10) / 10) + " " + unit[u];
+}
+
 }  // namespace
 
 RunStore::RunStore(RunStoreOptions options) : o_(std::move(options)) {
   if (o_.workers < 1 || o_.workers > 16) throw std::invalid_argument("runs.workers: expected 1 … 16");
   if (o_.max_queued < 1) throw std::invalid_argument("runs.max_queued: must be ≥ 1");
+  if (!(o_.max_samples >= 1)) throw std::invalid_argument("--run-max-samples: must be ≥ 1");
+  if (!(o_.max_bytes >= 1e3)) throw std::invalid_argument("--run-max-bytes: at least 1000");
+  if (!(o_.results_max_bytes >= o_.max_bytes)) throw std::invalid_argument("--results-max-bytes: at least --run-max-bytes");
   fs::create_directories(o_.results_dir);
-  // Runs of earlier servers: their status.json (a run interrupted then is failed).
+  // Runs of earlier servers: their status.json (a run interrupted then is failed, and
+  // its status.json is rewritten to say so).
   for (const auto& d : fs::directory_iterator(o_.results_dir)) {
     std::smatch mt;
     const std::string name = d.path().filename().string();
@@ -33,75 +64,127 @@ RunStore::RunStore(RunStoreOptions options) : o_(std::move(options)) {
     next_ = std::max(next_, n + 1);
     Entry e;
     e.id = name;
+    bool rewrite = false;
     try {
       const json st = json_load_file((d.path() / "status.json").string());
       e.state = st.value("state", "failed");
       e.name = st.value("name", "");
       e.error = st.value("error", "");
       e.run_labels = st.value("runs", std::vector<std::string>{});
-      if (e.state != "done") {
+      if (e.state != "done" && e.state != "failed") {
         e.state = "failed";
         if (e.error.empty()) e.error = "the server stopped before the run finished";
+        rewrite = true;
       }
       if (fs::exists(d.path() / "summary.json")) e.summary = json_load_file((d.path() / "summary.json").string());
     } catch (const std::exception& ex) {
       e.state = "failed";
-      e.error = std::string("unreadable status: ") + ex.what();
+      e.error = "unreadable status";
+      rewrite = true;
     }
+    if (rewrite) persist(e);
+    e.bytes = folder_bytes(d.path());
     runs_[n] = std::move(e);
   }
   for (int i = 0; i < o_.workers; ++i) workers_.emplace_back([this] { work(); });
 }
 
 RunStore::~RunStore() {
+  cancel_all();
   {
     std::lock_guard<std::mutex> lock(mu_);
     stopping_ = true;
-    for (long n : queue_) {
-      runs_[n].state = "failed";
-      runs_[n].error = "the server stopped before the run started";
-      runs_[n].prepared.reset();
-      persist(runs_[n]);
-    }
-    queue_.clear();
   }
   cv_.notify_all();
   for (auto& t : workers_) t.join();
 }
 
-std::string RunStore::submit(const json& experiment) {
-  // Names become file names and mechanism (robot) paths are read: plain names only.
-  static const std::regex name_re("[A-Za-z0-9_-]{1,64}"), mech_re("mechanisms/[A-Za-z0-9_-]{1,64}\\.json");
-  if (!experiment.is_object()) throw std::invalid_argument("experiment: expected an object");
-  if (!std::regex_match(json_string(experiment, "name", "experiment"), name_re)) {
-    throw std::invalid_argument("experiment.name: letters, digits, '_' and '-' only (it names files)");
+void RunStore::cancel_all() {
+  std::lock_guard<std::mutex> lock(mu_);
+  cancel_ = true;
+  for (long n : queue_) {
+    runs_[n].state = "failed";
+    runs_[n].error = "the server stopped before the run started";
+    runs_[n].prepared.reset();
+    persist(runs_[n]);
   }
-  static const std::regex robot_re("robots/[A-Za-z0-9_-]{1,64}\\.json");
-  if (experiment.contains("robot")) {  // a cable-robot experiment (hardware/cable_experiment.h)
-    if (!std::regex_match(json_string(experiment, "robot", "experiment"), robot_re)) {
-      throw std::invalid_argument("experiment.robot: expected \"robots/<name>.json\"");
+  queue_.clear();
+}
+
+bool RunStore::wait_idle(std::chrono::milliseconds grace) {
+  std::unique_lock<std::mutex> lock(mu_);
+  return idle_cv_.wait_for(lock, grace, [this] { return running_ == 0; });
+}
+
+double RunStore::used_bytes() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  double b = 0;
+  for (const auto& [n, e] : runs_) b += e.bytes;
+  return b;
+}
+
+void RunStore::make_room(double bytes) {
+  double used = 0;
+  for (const auto& [n, e] : runs_) used += e.bytes;
+  for (auto it = runs_.begin(); used + bytes > o_.results_max_bytes && it != runs_.end();) {
+    Entry& e = it->second;
+    if (e.state != "done" && e.state != "failed") {
+      ++it;
+      continue;
     }
-  } else if (!std::regex_match(json_string(experiment, "mechanism", "experiment"), mech_re)) {
-    throw std::invalid_argument("experiment.mechanism: expected \"mechanisms/<name>.json\"");
+    std::error_code ec;
+    fs::remove_all(fs::path(o_.results_dir) / e.id, ec);
+    std::cerr << "flexlab: results quota (" << bytes_text(o_.results_max_bytes) << "): deleted " << e.id << " ("
+              << bytes_text(e.bytes) << "), the oldest finished run" << std::endl;
+    used -= e.bytes;
+    it = runs_.erase(it);
   }
-  // Preparing designs the controllers: done here, outside the lock.
-  std::shared_ptr<PreparedExperiment> pe = prepare_experiment(experiment, o_.config_dir);
-  if (static_cast<double>(prepared_samples(*pe)) > o_.max_samples) {
-    throw std::invalid_argument("experiment.scenario.duration: " + std::to_string(prepared_samples(*pe)) +
-                                " control periods in all, at most " + std::to_string(static_cast<long>(o_.max_samples)));
+  if (used + bytes > o_.results_max_bytes) {
+    throw std::range_error("results quota: this run needs about " + bytes_text(bytes) + " and " + bytes_text(used) +
+                           " of " + bytes_text(o_.results_max_bytes) + " are held by runs still queued or running");
+  }
+}
+
+std::string RunStore::submit(const json& experiment, const std::function<void()>& check) {
+  if (!experiment.is_object()) throw std::invalid_argument("experiment: expected an object");
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (static_cast<int>(queue_.size()) >= o_.max_queued) {
+      throw std::overflow_error("runs: " + std::to_string(queue_.size()) + " runs are already waiting");
+    }
+  }
+  // Preparing validates every field (names, confined config paths, caps) and designs
+  // the controllers: done here, outside the lock.
+  RunOptions ro;
+  ro.check = check;
+  std::shared_ptr<PreparedExperiment> pe = prepare_experiment(experiment, o_.config_dir, ro);
+  const double samples = static_cast<double>(prepared_samples(*pe));
+  if (samples > o_.max_samples) {
+    throw std::length_error("experiment.scenario.duration: " + json_number_text(samples) +
+                            " control periods over all runs; this server takes at most " +
+                            json_number_text(o_.max_samples) + " (--run-max-samples)");
+  }
+  const double bytes = prepared_values(*pe) * kCsvBytesPerValue;
+  if (bytes > o_.max_bytes) {
+    throw std::length_error("experiment.scenario.duration: about " + bytes_text(bytes) +
+                            " of results; this server takes at most " + bytes_text(o_.max_bytes) +
+                            " per experiment (--run-max-bytes)");
   }
   std::lock_guard<std::mutex> lock(mu_);
+  if (cancel_) throw std::overflow_error("runs: the server is stopping");
   if (static_cast<int>(queue_.size()) >= o_.max_queued) {
-    throw std::length_error("runs: " + std::to_string(queue_.size()) + " runs are already waiting");
+    throw std::overflow_error("runs: " + std::to_string(queue_.size()) + " runs are already waiting");
   }
+  make_room(bytes);
   const long n = next_++;
   Entry& e = runs_[n];
   e.id = runs_id(n);
   e.state = "queued";
   e.name = experiment.value("name", "");
   e.prepared = std::move(pe);
+  e.bytes = bytes;
   fs::create_directories(fs::path(o_.results_dir) / e.id);
-  std::ofstream(fs::path(o_.results_dir) / e.id / "experiment.json") << experiment.dump(1) << "\n";
+  std::ofstream(fs::path(o_.results_dir) / e.id / "experiment.json") << json_text(experiment, 1) << "\n";
   persist(e);
   queue_.push_back(n);
   cv_.notify_one();
@@ -109,6 +192,7 @@ std::string RunStore::submit(const json& experiment) {
 }
 
 void RunStore::work() {
+  lower_thread_priority(o_.nice);
   for (;;) {
     long n = 0;
     std::shared_ptr<PreparedExperiment> pe;
@@ -122,24 +206,46 @@ void RunStore::work() {
       e.state = "running";
       pe = std::move(e.prepared);
       persist(e);
+      ++running_;
     }
+    const auto deadline = std::chrono::steady_clock::now() + o_.run_deadline;
+    const auto stop = [this, deadline]() -> std::string {
+      if (cancel_) return "the server stopped";
+      if (std::chrono::steady_clock::now() > deadline) {
+        return "past the run deadline of " + std::to_string(o_.run_deadline.count()) + " s";
+      }
+      return "";
+    };
     std::string error;
     ExperimentResult res;
+    const fs::path dir = fs::path(o_.results_dir) / runs_id(n);
     try {
-      res = run_prepared(*pe);
-      const fs::path dir = fs::path(o_.results_dir) / runs_id(n);
-      write_experiment_outputs(res, dir.string());
-      std::ofstream(dir / "summary.json") << res.summary.dump(1) << "\n";
+      res = run_prepared(*pe, stop);
+      if (const std::string why = stop(); !why.empty()) {
+        error = "stopped: " + why;
+      } else {
+        write_experiment_outputs(res, dir.string());
+        std::ofstream(dir / "summary.json") << json_text(res.summary, 1) << "\n";
+      }
     } catch (const std::exception& ex) {
       error = ex.what();
     }
+    std::vector<std::string> labels;
+    if (error.empty()) {
+      for (const auto& r : res.runs) labels.push_back(r.plant);
+    }
+    pe.reset();
+    res.runs.clear();  // the samples go now, not when the next run replaces them
     std::lock_guard<std::mutex> lock(mu_);
     Entry& e = runs_[n];
     e.state = error.empty() ? "done" : "failed";
     e.error = error;
     e.summary = res.summary;
-    for (const auto& r : res.runs) e.run_labels.push_back(r.plant);
+    e.run_labels = std::move(labels);
     persist(e);
+    e.bytes = folder_bytes(dir);
+    --running_;
+    idle_cv_.notify_all();
   }
 }
 
@@ -147,11 +253,12 @@ std::string RunStore::runs_id(long n) { return "run-" + std::to_string(n); }
 
 void RunStore::persist(const Entry& e) const {
   const fs::path dir = fs::path(o_.results_dir) / e.id;
-  fs::create_directories(dir);
+  std::error_code ec;
+  fs::create_directories(dir, ec);
   const json st = {{"id", e.id}, {"state", e.state}, {"name", e.name}, {"error", e.error}, {"runs", e.run_labels}};
   const fs::path tmp = dir / "status.json.tmp";
-  std::ofstream(tmp) << st.dump(1) << "\n";
-  fs::rename(tmp, dir / "status.json");
+  std::ofstream(tmp) << json_text(st, 1) << "\n";
+  fs::rename(tmp, dir / "status.json", ec);
 }
 
 json RunStore::status_json(const Entry& e, bool with_summary) const {

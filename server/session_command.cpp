@@ -436,4 +436,24 @@ SessionCommand parse_session_command(const nlohmann::json& j, const CommandLimit
   return parse_object(j, limits);
 }
 
+void check_command_fits(const SessionCommand& c, const CommandLimits& limits) {
+  const auto node_fits = [&](int node) {
+    if (node < 1 || node > limits.num_nodes) {
+      throw CommandError{"node",
+                         "expected a node 1 … " + std::to_string(limits.num_nodes) + " of the run now, got " +
+                             std::to_string(node),
+                         c.id};
+    }
+  };
+  if (const auto* f = std::get_if<ApplyForceCommand>(&c.action)) node_fits(f->node);
+  if (const auto* p = std::get_if<SpringPullCommand>(&c.action)) node_fits(p->node);
+  if (const auto* r = std::get_if<SetReferenceCommand>(&c.action); r && r->value &&
+                                                                   r->value->size() != limits.reference_size) {
+    throw CommandError{"value",
+                       "expected " + std::to_string(limits.reference_size) + " numbers for the run now, got " +
+                           std::to_string(r->value->size()),
+                       c.id};
+  }
+}
+
 }  // namespace flexlab

@@ -136,5 +136,9 @@ struct CommandError {
 SessionCommand parse_session_command(std::string_view text, const CommandLimits& limits);
 /// The same for an already parsed JSON value (its depth and finiteness checked too).
 SessionCommand parse_session_command(const nlohmann::json& j, const CommandLimits& limits);
+/// Checks a parsed command against the run that will execute it (its nodes, its
+/// reference size): a command parsed before a preset or reset changed the run is
+/// refused here, naming the field, instead of acting on the wrong run.
+void check_command_fits(const SessionCommand& c, const CommandLimits& limits);
 
 }  // namespace flexlab

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <regex>
 
+#include "model/config_files.h"
 #include "model/json_fields.h"
 #include "server/access.h"
 
@@ -36,6 +37,8 @@ void SessionManager::stop_all() {
   cv_.notify_all();
   if (reaper_.joinable() && reaper_.get_id() != std::this_thread::get_id()) reaper_.join();
   for (auto& [id, s] : all) s->stop();
+  std::lock_guard<std::mutex> lock(mu_);
+  owner_.clear();
 }
 
 // One session at a time drives the rig (call with mu_ held).
@@ -46,7 +49,16 @@ void SessionManager::require_rig_free() const {
   }
 }
 
-std::shared_ptr<LiveSession> SessionManager::create(const json& req) {
+namespace {
+int owned_by(const std::map<std::string, std::string>& owner, const std::string& client) {
+  int n = 0;
+  for (const auto& [id, c] : owner) n += c == client;
+  return n;
+}
+}  // namespace
+
+std::shared_ptr<LiveSession> SessionManager::create(const json& req, const std::function<void()>& check,
+                                                    const std::string& client) {
   const std::string P = "body";
   if (!req.is_object()) json_error(P, "expected an object");
   for (auto it = req.begin(); it != req.end(); ++it) {
@@ -65,6 +77,10 @@ std::shared_ptr<LiveSession> SessionManager::create(const json& req) {
     if (static_cast<int>(sessions_.size()) >= o_.max_sessions) {
       throw std::length_error("at most " + std::to_string(o_.max_sessions) + " live sessions");
     }
+    if (owned_by(owner_, client) >= o_.max_sessions_per_client) {
+      throw std::length_error("at most " + std::to_string(o_.max_sessions_per_client) +
+                              " live sessions per client address (delete one first)");
+    }
     if (hardware) {
       require_rig_free();
       rig_reserved_ = true;  // until this session is in the map or has failed
@@ -79,17 +95,14 @@ std::shared_ptr<LiveSession> SessionManager::create(const json& req) {
       m->rig_reserved_ = false;
     }
   } release{this, hardware};
-  static const std::regex name_ok("[A-Za-z0-9_-]{1,64}");
   SessionSource src;
   if (req.contains("experiment")) {
     if (!req["experiment"].is_object()) json_error("body.experiment", "expected an experiment object");
     src.experiment = req["experiment"];
   } else {
     src.preset = json_string(req, "preset", P, o_.default_preset);
-    if (!std::regex_match(src.preset, name_ok)) json_error("body.preset", "expected a name such as live_lshape");
-    const std::string file = o_.config_dir + "/experiments/" + src.preset + ".json";
-    if (!std::filesystem::exists(file)) json_error("body.preset", "no experiment named " + src.preset);
-    src.experiment = json_load_file(file);
+    src.experiment = load_config(config_file(o_.config_dir, "experiments", src.preset, "body.preset"),
+                                 "experiments/" + src.preset + ".json", "body.preset");
   }
   static const std::regex run_ok("[A-Za-z0-9_+.-]{1,64}");  // labels such as E+30_nonlinear
   src.run = json_string(req, "run", P, "");
@@ -114,7 +127,7 @@ std::shared_ptr<LiveSession> SessionManager::create(const json& req) {
   }
   std::shared_ptr<LiveSession> s;
   try {
-    s = std::make_shared<LiveSession>(id, std::move(src), lo);
+    s = std::make_shared<LiveSession>(id, std::move(src), lo, check);
   } catch (const std::invalid_argument& e) {
     const std::string msg = e.what();
     if (msg.rfind("experiment", 0) == 0) throw std::invalid_argument("body." + msg);  // names its field
@@ -125,7 +138,12 @@ std::shared_ptr<LiveSession> SessionManager::create(const json& req) {
   if (static_cast<int>(sessions_.size()) >= o_.max_sessions) {
     throw std::length_error("at most " + std::to_string(o_.max_sessions) + " live sessions");
   }
+  if (owned_by(owner_, client) >= o_.max_sessions_per_client) {
+    throw std::length_error("at most " + std::to_string(o_.max_sessions_per_client) +
+                            " live sessions per client address (delete one first)");
+  }
   sessions_[id] = s;
+  owner_[id] = client;
   return s;
 }
 
@@ -163,6 +181,7 @@ bool SessionManager::remove(const std::string& id) {
     if (it == sessions_.end()) return false;
     s = it->second;
     sessions_.erase(it);
+    owner_.erase(id);
   }
   s->stop();
   return true;
@@ -175,6 +194,7 @@ int SessionManager::reap() {
     for (auto it = sessions_.begin(); it != sessions_.end();) {
       if (it->second->clients() == 0 && it->second->idle_for() > o_.idle_timeout) {
         idle.push_back(it->second);
+        owner_.erase(it->first);
         it = sessions_.erase(it);
       } else {
         ++it;

@@ -13,6 +13,7 @@
 
 #include <chrono>
 #include <condition_variable>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -27,6 +28,7 @@ namespace flexlab {
 struct SessionManagerOptions {
   std::string config_dir;
   int max_sessions = 32;
+  int max_sessions_per_client = 8;  // live sessions one client address may hold
   std::chrono::seconds idle_timeout{600};
   double telemetry_seconds = 10.0;
   std::string default_preset = "live_lshape";
@@ -41,9 +43,12 @@ class SessionManager {
   /// Stops every session.
   ~SessionManager();
 
-  /// Builds and starts a session from a create request. Throws std::invalid_argument
-  /// naming the field, std::length_error at the cap.
-  std::shared_ptr<LiveSession> create(const nlohmann::json& request);
+  /// Builds and starts a session from a create request of `client` (its address).
+  /// Throws std::invalid_argument naming the field, std::length_error at a cap (all
+  /// sessions, or this client's). `check` is called while the run is prepared (it
+  /// may throw to stop: the request's deadline).
+  std::shared_ptr<LiveSession> create(const nlohmann::json& request, const std::function<void()>& check = {},
+                                      const std::string& client = "");
   std::shared_ptr<LiveSession> find(const std::string& id) const;
   /// Every session's status.
   nlohmann::json list() const;
@@ -64,6 +69,7 @@ class SessionManager {
   mutable std::mutex mu_;
   bool rig_reserved_ = false;  // a hardware session is being built (mu_)
   std::map<std::string, std::shared_ptr<LiveSession>> sessions_;
+  std::map<std::string, std::string> owner_;  // session id → the address that created it
   std::condition_variable cv_;
   bool stopping_ = false;
   std::thread reaper_;

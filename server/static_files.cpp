@@ -45,6 +45,7 @@ HttpReply serve_static(const std::string& web_root, const std::string& path) {
   if (!url_decode(path, p) || p.empty() || p[0] != '/') {
     return error_reply(400, "bad path", "path", "the URL path is malformed");
   }
+  if (!valid_utf8(p)) return error_reply(400, "bad path", "path", "the URL path is not valid UTF-8");
   if (p.find('\\') != std::string::npos) return error_reply(400, "bad path", "path", "backslashes are not allowed");
   std::stringstream ss(p);
   std::string part;
@@ -61,7 +62,7 @@ HttpReply serve_static(const std::string& web_root, const std::string& path) {
   if (ec || fs_.compare(0, rs.size(), rs) != 0 || (fs_.size() > rs.size() && fs_[rs.size()] != '/')) {
     return error_reply(400, "bad path", "path", "outside the web root");
   }
-  if (!fs::is_regular_file(file, ec)) return error_reply(404, "not found", "path", p);
+  if (!fs::is_regular_file(file, ec)) return error_reply(404, "not found", "path", p.substr(0, 200));
   std::ifstream in(file, std::ios::binary);
   std::ostringstream body;
   body << in.rdbuf();

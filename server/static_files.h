@@ -1,6 +1,7 @@
 // Static files: the dashboard under a web root, served by GET/HEAD with the right
-// content type and caching. A request path is percent-decoded and must stay inside
-// the root: "..", backslashes, NUL bytes and absolute tricks are refused (400), a
+// content type and caching. A request path is percent-decoded and must be valid
+// UTF-8 (so overlong forms such as %c0%ae are refused) and stay inside the root:
+// "..", backslashes, NUL bytes and absolute tricks are refused (400), a
 // missing file is 404. "/" is index.html. HTML pages carry a Content-Security-Policy
 // that allows only same-origin scripts, styles and connections (WebSocket included).
 #pragma once

@@ -8,6 +8,8 @@
 #include <deque>
 #include <nlohmann/json.hpp>
 
+#include "server/compute_pool.h"
+#include "server/http_reply.h"
 #include "server/live_session.h"
 #include "server/protocol.h"
 #include "server/rate_limit.h"
@@ -33,12 +35,15 @@ json error_message(const CommandError& e) {
 
 class WsSession : public std::enable_shared_from_this<WsSession> {
  public:
-  WsSession(tcp::socket&& socket, std::shared_ptr<LiveSession> live, WsOptions o, net::thread_pool& pool)
+  WsSession(tcp::socket&& socket, std::shared_ptr<LiveSession> live, WsOptions o, ComputePool& pool,
+            std::string client, std::shared_ptr<void> slot)
       : ws_(std::move(socket)),
         timer_(ws_.get_executor()),
         live_(std::move(live)),
         o_(o),
-        commands_(net::make_strand(pool)),
+        pool_(pool),
+        client_(std::move(client)),
+        slot_(std::move(slot)),
         limiter_(o.command_rate, o.command_burst) {
     live_->attach(o_.control);
   }
@@ -60,6 +65,20 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
  private:
   void on_accept(beast::error_code ec) {
     if (ec) return;
+    guarded([&] { begin(); });
+  }
+
+  // Runs f; any exception closes this connection only (nothing leaves a handler).
+  template <class F>
+  void guarded(F&& f) {
+    try {
+      f();
+    } catch (...) {
+      close();
+    }
+  }
+
+  void begin() {
     run_ = live_->current();
     cursor_ = run_->ring->next_seq();
     queue_text({{"type", "hello"},
@@ -78,12 +97,16 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
 
   void on_read(beast::error_code ec, std::size_t) {
     if (ec) return close();
-    const std::string text = beast::buffers_to_string(in_.data());
-    in_.consume(in_.size());
-    if (!ws_.got_text()) {
-      queue_text(error_message({"", "commands are JSON text messages", std::nullopt}));
-    } else {
-      handle(text);
+    try {
+      const std::string text = beast::buffers_to_string(in_.data());
+      in_.consume(in_.size());
+      if (!ws_.got_text()) {
+        queue_text(error_message({"", "commands are JSON text messages", std::nullopt}));
+      } else {
+        handle(text);
+      }
+    } catch (...) {  // nothing a client sends may end more than its own connection
+      return close();
     }
     read();
   }
@@ -123,18 +146,37 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         return queue_text(error_message({"", std::string("the session could not run it: ") + e.what(), cmd.id}));
       }
     }
-    // Designs take milliseconds to seconds: off the connection's thread, answered back on
-    // it; a long design's progress events come first, as {"type": "progress", "cmd",
-    // "id", "event"} messages.
-    net::post(commands_, [self = shared_from_this(), cmd = std::move(cmd)] {
+    // Designs take milliseconds to seconds: off the connection's thread, one at a time.
+    if (pending_.size() >= o_.max_pending_commands) {
+      return queue_text(error_message({"", "too many commands waiting on this connection (at most " +
+                                               std::to_string(o_.max_pending_commands) + ")",
+                                       cmd.id}));
+    }
+    pending_.push_back(std::move(cmd));
+    run_next_command();
+  }
+
+  // The next waiting command on the compute pool, in this client address's share;
+  // its answer comes back here. A long design's progress events come first, as
+  // {"type": "progress", "cmd", "id", "event"} messages.
+  void run_next_command() {
+    if (command_running_ || pending_.empty() || closed_) return;
+    SessionCommand cmd = std::move(pending_.front());
+    pending_.pop_front();
+    const std::optional<long long> id = cmd.id;
+    command_running_ = true;
+    const ComputePool::Admit a = pool_.submit(client_, [self = shared_from_this(), cmd = std::move(cmd)](
+                                                           const CancelToken& token) {
       json reply;
-      const auto progress = [self, &cmd](const json& event) {
+      const auto progress = [self, &cmd, &token](const json& event) {
+        token.check();  // a design past its deadline stops at its next iteration
         json m = {{"type", "progress"}, {"cmd", cmd.name}, {"event", event}};
         if (cmd.id) m["id"] = *cmd.id;
-        net::post(self->ws_.get_executor(), [self, m = std::move(m)] { self->queue_text(m); });
+        net::post(self->ws_.get_executor(), [self, m = std::move(m)] { self->guarded([&] { self->queue_text(m); }); });
       };
       try {
-        reply = self->ack(cmd, self->live_->execute(cmd, progress));
+        token.check();
+        reply = self->ack(cmd, self->live_->execute(cmd, progress, [&token] { token.check(); }));
       } catch (const CommandError& e) {
         CommandError err = e;
         err.id = cmd.id;
@@ -142,8 +184,22 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       } catch (const std::exception& e) {
         reply = error_message({"", std::string("the session could not run it: ") + e.what(), cmd.id});
       }
-      net::post(self->ws_.get_executor(), [self, reply = std::move(reply)] { self->queue_text(reply); });
+      net::post(self->ws_.get_executor(), [self, reply = std::move(reply)] {
+        self->command_running_ = false;
+        self->guarded([&] {
+          self->queue_text(reply);
+          self->run_next_command();
+        });
+      });
     });
+    if (a != ComputePool::Admit::ok) {
+      command_running_ = false;
+      queue_text(error_message({"", a == ComputePool::Admit::client_busy
+                                        ? "busy: too many requests from this address are running; retry"
+                                        : "the server cannot take commands now",
+                                id}));
+      net::post(ws_.get_executor(), [self = shared_from_this()] { self->guarded([&] { self->run_next_command(); }); });
+    }
   }
 
   static json ack(const SessionCommand& c, json result) {
@@ -158,17 +214,19 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         std::chrono::duration<double>(1.0 / o_.display_rate)));
     timer_.async_wait([self = shared_from_this()](beast::error_code ec) {
       if (ec || self->closed_) return;
-      if (self->live_->stopped() && !self->writing_ && self->texts_.empty()) return self->finish();
-      self->frame_due_ = true;
-      self->pump();
-      self->tick();
+      self->guarded([&] {
+        if (self->live_->stopped() && !self->writing_ && self->texts_.empty()) return self->finish();
+        self->frame_due_ = true;
+        self->pump();
+        self->tick();
+      });
     });
   }
 
   void queue_text(const json& j) {
     if (closed_) return;
     if (texts_.size() >= o_.max_queued_texts) return close();
-    texts_.push_back(j.dump());
+    texts_.push_back(json_text(j));
     pump();
   }
 
@@ -193,7 +251,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     ws_.async_write(net::buffer(out_), [self = shared_from_this()](beast::error_code ec, std::size_t) {
       self->writing_ = false;
       if (ec) return self->close();
-      self->pump();
+      self->guarded([&] { self->pump(); });
     });
   }
 
@@ -205,17 +263,17 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (now_run != run_ && cursor_ >= run_->ring->next_seq()) {
       run_ = now_run;
       // cursor_ stays: read() reports any rows of the new run already gone as lost.
-      texts_.push_back(run_->layout.dump());
+      texts_.push_back(json_text(run_->layout));
     }
     if (live_->status_version() != status_sent_) {
       status_sent_ = live_->status_version();
       json st = live_->status();
       st["type"] = "status";
-      texts_.push_back(st.dump());
+      texts_.push_back(json_text(st));
     }
     const TelemetryRing::ReadResult r = run_->ring->read(cursor_, o_.max_frame_rows, rows_, state_);
     if (r.lost) {
-      texts_.push_back(json{{"type", "lag"}, {"lost", r.lost}, {"from", cursor_}, {"resumed_at", r.first_seq}}.dump());
+      texts_.push_back(json_text(json{{"type", "lag"}, {"lost", r.lost}, {"from", cursor_}, {"resumed_at", r.first_seq}}));
     }
     cursor_ = r.first_seq + r.rows;
     // A cable robot's frame carries its state and no node poses (the page draws it from the state).
@@ -245,7 +303,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   void finish() {
     json st = live_->status();
     st["type"] = "status";
-    out_ = st.dump();
+    out_ = json_text(st);
     ws_.text(true);
     writing_ = true;
     ws_.async_write(net::buffer(out_), [self = shared_from_this()](beast::error_code ec, std::size_t) {
@@ -262,14 +320,19 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (closed_) return;
     closed_ = true;
     timer_.cancel();
-    beast::get_lowest_layer(ws_).socket().close();
+    beast::error_code ec;
+    beast::get_lowest_layer(ws_).socket().close(ec);
   }
 
   websocket::stream<beast::tcp_stream> ws_;
   net::steady_timer timer_;
   std::shared_ptr<LiveSession> live_;
   WsOptions o_;
-  net::strand<net::thread_pool::executor_type> commands_;  // this connection's commands, in order
+  ComputePool& pool_;
+  const std::string client_;
+  std::shared_ptr<void> slot_;  // this address's connection count (http_server.cpp)
+  std::deque<SessionCommand> pending_;  // waiting for the one running, in order
+  bool command_running_ = false;
   RateLimiter limiter_;
   beast::flat_buffer in_;
   std::deque<std::string> texts_;
@@ -287,9 +350,11 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
 }  // namespace
 
 void start_ws_session(tcp::socket&& socket, http::request<http::string_body> upgrade,
-                      std::shared_ptr<LiveSession> session, WsOptions options, net::thread_pool& command_pool) {
+                      std::shared_ptr<LiveSession> session, WsOptions options, ComputePool& compute,
+                      std::string client, std::shared_ptr<void> slot) {
   // The socket's executor is the connection's strand: every handler above runs on it.
-  std::make_shared<WsSession>(std::move(socket), std::move(session), options, command_pool)
+  std::make_shared<WsSession>(std::move(socket), std::move(session), options, compute, std::move(client),
+                              std::move(slot))
       ->accept(std::move(upgrade));
 }
 

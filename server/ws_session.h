@@ -1,13 +1,16 @@
 // WsSession: one WebSocket connection to a live session (Boost.Beast), speaking
 // docs/protocol.md. Every async step is a member below:
 //   accept(upgrade request) → on_accept: hello, layout (text); status comes with the first frame
-//   read → on_read: a JSON command → parsed here, run on the command pool
-//          (LiveSession::execute), its ack or error queued as text
+//   read → on_read: a JSON command → parsed here, run on the compute pool
+//          (compute_pool.h, this client address's share; LiveSession::execute), its
+//          ack or error queued as text; the e-stop and display run here at once
 //   tick (timer at the client's display rate) → a frame is due
 //   pump: one write at a time — queued text first, then a frame built now from the
 //          latest state (latest wins) and every telemetry row since this client's
 //          cursor (complete, up to the ring's window; beyond it a "lag" message)
-// Commands of one connection run in order (a strand on the command pool). When
+// Commands of one connection run in order, one at a time (at most max_pending_commands
+// wait; more are refused). No exception leaves a handler: a failure closes this
+// connection only. When
 // the session ends (deleted, expired, server stopping) the client gets a last
 // status ("stopped") and a close. Nothing here blocks the session's thread or
 // another connection: a client that stops reading only stops its own frames (its
@@ -15,7 +18,6 @@
 #pragma once
 
 #include <boost/asio/ip/tcp.hpp>
-#include <boost/asio/thread_pool.hpp>
 #include <boost/beast/http.hpp>
 #include <memory>
 #include <string>
@@ -24,6 +26,7 @@
 
 namespace flexlab {
 
+class ComputePool;
 class LiveSession;
 
 struct WsOptions {
@@ -33,12 +36,14 @@ struct WsOptions {
   int command_burst = 100;       // … and its burst
   std::size_t max_frame_rows = kTelemetryChunkRows;  // one ring read per frame
   std::size_t max_queued_texts = 256;  // acks/errors/status waiting; more closes the connection
+  std::size_t max_pending_commands = 16;  // commands waiting for the one running; more are refused
 };
 
 /// Takes over the socket of an HTTP connection whose request is a WebSocket upgrade.
+/// client: the peer's address (its compute share); slot: held while the connection lives.
 void start_ws_session(boost::asio::ip::tcp::socket&& socket,
                       boost::beast::http::request<boost::beast::http::string_body> upgrade,
-                      std::shared_ptr<LiveSession> session, WsOptions options,
-                      boost::asio::thread_pool& command_pool);
+                      std::shared_ptr<LiveSession> session, WsOptions options, ComputePool& compute,
+                      std::string client, std::shared_ptr<void> slot);
 
 }  // namespace flexlab

@@ -37,6 +37,11 @@ add_serial_suite(load flexlab_app)
 # The hardware loop end to end (NetworkRig ↔ flexlab-rig's emulator over loopback, in
 # real time, with faults): paced to the wall clock.
 add_serial_suite(rig flexlab_hardware)
+# Hardening (docs/security.md): each attack on a real `flexlab serve` process, which
+# must refuse it clearly and go on serving; timing-sensitive, so alone.
+add_serial_suite(security flexlab_app)
+target_compile_definitions(test_security PRIVATE FLEXLAB_BIN="$<TARGET_FILE:flexlab>")
+add_dependencies(test_security flexlab)
 # Allocation on the control path: the Loop with each controller on a SimRig, and over a
 # NetworkRig against the emulator in real time. Its one source includes
 # tests/malloc_counter.h (it defines malloc).

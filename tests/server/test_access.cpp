@@ -19,14 +19,14 @@ TEST(Access, HostsOriginsAndTokens) {
   EXPECT_TRUE(host_allowed(p, "lab.example"));
   EXPECT_FALSE(host_allowed(p, "attacker.example:8080"));  // a rebound name
   EXPECT_FALSE(host_allowed(p, ""));
-  EXPECT_TRUE(origin_allowed(p, ""));  // not a browser page
-  EXPECT_TRUE(origin_allowed(p, "http://127.0.0.1:8080"));
-  EXPECT_TRUE(origin_allowed(p, "http://[::1]:8080"));
-  EXPECT_FALSE(origin_allowed(p, "http://127.0.0.1:9999"));  // another local service's page
-  EXPECT_FALSE(origin_allowed(p, "http://evil.example:8080"));
-  EXPECT_FALSE(origin_allowed(p, "null"));
+  EXPECT_TRUE(origin_allowed(p, "", "127.0.0.1:8080"));  // not a browser page
+  EXPECT_TRUE(origin_allowed(p, "http://127.0.0.1:8080", "127.0.0.1:8080"));
+  EXPECT_TRUE(origin_allowed(p, "http://[::1]:8080", "[::1]:8080"));
+  EXPECT_FALSE(origin_allowed(p, "http://127.0.0.1:9999", "127.0.0.1:8080"));  // another local service's page
+  EXPECT_FALSE(origin_allowed(p, "http://evil.example:8080", "evil.example:8080"));
+  EXPECT_FALSE(origin_allowed(p, "null", "127.0.0.1:8080"));
   p.allowed_origins = {"https://lab.example"};
-  EXPECT_TRUE(origin_allowed(p, "https://lab.example"));
+  EXPECT_TRUE(origin_allowed(p, "https://lab.example", "lab.example"));
   EXPECT_TRUE(token_ok(p, "", ""));  // no token configured
   p.token = "0123456789abcdef0123";
   EXPECT_FALSE(token_ok(p, "", ""));

@@ -153,7 +153,7 @@ TEST(RestApi, BadRequestsNameTheParameter) {
       {"/api/hankel?mechanism=lshape&q=90&order=0", 400, "order"},
       {"/api/hankel?mechanism=lshape&q=90&order=2.5", 400, "order"},
       {"/api/robust?experiment=../../etc/passwd", 400, "experiment"},
-      {"/api/robust?experiment=nosuch", 400, "experiment"},
+      {"/api/robust?experiment=nosuch", 404, "experiment"},  // a well-formed name of nothing
       {"/api/robust", 400, "experiment"},
       {"/api/robust?experiment=fig5_14_robust_step&variant=nosuch", 400, "variant"},
       {"/api/robust?experiment=fig5_14_robust_step&points=1", 400, "points"},
@@ -278,7 +278,7 @@ TEST(RestApi, CableWorkspaceIsTheHardwareLayersMap) {
            {"/api/robots/nope/workspace", "robot"},
            {"/api/robots/..%2Fx/workspace", "robot"}}) {
     const HttpReply bad = get(target);
-    EXPECT_EQ(bad.status, 400u) << target << " " << bad.body;
+    EXPECT_EQ(bad.status, std::string(target).find("nope") != std::string::npos ? 404u : 400u) << target << " " << bad.body;
     EXPECT_EQ(body(bad).value("field", ""), param) << target << " " << bad.body;
   }
 }

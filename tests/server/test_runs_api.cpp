@@ -3,6 +3,8 @@
 // restart of the store, and bad experiments are refused up front with the field named.
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include <chrono>
 #include <filesystem>
 #include <numbers>
@@ -64,7 +66,11 @@ TEST(RunsApi, AScriptedRunEqualsTheCommandLineRunAndSurvivesARestart) {
     }
     const HttpReply csv = handle_api("GET", "/api/runs/" + id + "?format=csv&run=nonlinear", "", ctx);
     ASSERT_EQ(csv.status, 200u) << csv.body;
-    EXPECT_EQ(csv.body.rfind("t,", 0), 0u);
+    ASSERT_FALSE(csv.file.empty());  // streamed from disk by the server
+    std::ifstream streamed(csv.file);
+    std::string head(2, ' ');
+    streamed.read(head.data(), 2);
+    EXPECT_EQ(head, "t,");
     EXPECT_EQ(handle_api("GET", "/api/runs/" + id + "?format=csv&run=nope", "", ctx).status, 404u);
     EXPECT_EQ(json::parse(handle_api("GET", "/api/runs", "", ctx).body).size(), 1u);
   }
@@ -110,13 +116,17 @@ TEST(RunsApi, BadExperimentsAreRefusedUpFrontWithTheField) {
                         {hc.dump(), "experiment.controller.Hc"},
                         {name.dump(), "experiment.name"},
                         {mech.dump(), "experiment.mechanism"},
-                        {nan.dump(), "experiment.scenario.Ts"},
-                        {longrun.dump(), "experiment.scenario.duration"}};
+                        {nan.dump(), "experiment.scenario.Ts"}};
   for (const Case& k : cases) {
     const auto [status, j] = post(k.body);
     EXPECT_EQ(status, 400u) << k.body.substr(0, 80) << " → " << j.dump();
     EXPECT_EQ(j["field"], k.field) << j.dump();
   }
+  // Over the run budget: 413 with the figure.
+  const auto [status, j] = post(longrun.dump());
+  EXPECT_EQ(status, 413u) << j.dump();
+  EXPECT_EQ(j["field"], "experiment.scenario.duration") << j.dump();
+  EXPECT_NE(j["detail"].get<std::string>().find("200000000 control periods"), std::string::npos) << j.dump();
   EXPECT_EQ(json::parse(handle_api("GET", "/api/runs", "", ctx).body).size(), 0u);  // nothing was queued
   EXPECT_EQ(handle_api("GET", "/api/runs/run-999", "", ctx).status, 404u);
   EXPECT_EQ(handle_api("GET", "/api/runs/../../x", "", ctx).status, 404u);
