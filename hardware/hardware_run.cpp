@@ -51,7 +51,8 @@ ExperimentResult run_experiment_on_rig(const json& config, const std::string& co
   ro.first_run_only = o.run.empty();
   ro.clock = clock;
   ro.make_rig = [&](const SimRig& twin, double Ts) {
-    rig = std::make_shared<NetworkRig>(network_rig_config(o.url, twin, Ts, o.stale_periods, o.rig_watchdog_periods, o.key, o.insecure_no_key));
+    rig = std::make_shared<NetworkRig>(
+        network_rig_config(o.url, twin, Ts, o.stale_periods, o.rig_watchdog_periods, o.key, o.insecure_no_key));
     return rig;
   };
   auto prepared = prepare_experiment(config, config_dir, ro);

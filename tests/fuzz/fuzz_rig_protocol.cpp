@@ -142,7 +142,8 @@ void decoders(std::span<const std::uint8_t> d) {
       Sensor s;
       if (decode_sensor(f, sensors, actuators, s) == DecodeError::kNone) {
         check(f.header.type == PacketType::kSensor, "sensor of its type");
-        check(s.values.size() == static_cast<std::size_t>(sensors) && s.applied.size() == static_cast<std::size_t>(actuators),
+        check(s.values.size() == static_cast<std::size_t>(sensors) &&
+                  s.applied.size() == static_cast<std::size_t>(actuators),
               "sensor sizes");
         encode_sensor(kFuzzKey, f.header, s, again);
         Sensor b;

@@ -7,6 +7,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -48,7 +49,10 @@ TEST(RigKey, LoadsSixtyFourHexDigitsWithWhitespaceAnywhere) {
   for (std::size_t i = 0; i < kRigKeyBytes; ++i) EXPECT_EQ(k.bytes[i], i) << i;
   EXPECT_EQ(rig_key_hex(k), kHex);
   std::string spaced = "  ";
-  for (std::size_t i = 0; i < kHex.size(); ++i) spaced += std::string(1, static_cast<char>(std::toupper(kHex[i]))) + (i % 8 == 7 ? "\r\n\t" : "");
+  for (std::size_t i = 0; i < kHex.size(); ++i) {
+    spaced += static_cast<char>(std::toupper(kHex[i]));
+    if (i % 8 == 7) spaced += "\r\n\t";
+  }
   EXPECT_EQ(load_rig_key(t.write("spaced", spaced, 0400)), k);
   EXPECT_FALSE(is_insecure(k));
   EXPECT_TRUE(is_insecure(insecure_rig_key()));
