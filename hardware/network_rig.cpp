@@ -48,6 +48,7 @@ NetworkRig::NetworkRig(NetworkRigConfig config)
   }
   rx_.resize(kMaxDescriptionBytes + 1);
   tx_loop_.reserve(kMaxPacketBytes);
+  if (config_.before_connect) config_.before_connect();
   handshake();
 }
 

@@ -32,13 +32,15 @@
 // is latched here, sent at once from the calling thread (twice, fresh seqs) and on every
 // later command — close() and stats(). close() (and the destructor) sends CLOSE: the
 // rig disarms and is free for another host at once (otherwise its session lapses when
-// we fall silent: docs/rig-protocol.md).
+// we fall silent: docs/rig-protocol.md). A NetworkRig that replaces another (a new run
+// on the same rig) closes the old one from config.before_connect.
 // Time: time() is this host's CLOCK_MONOTONIC [s] since construction; units SI.
 #pragma once
 
 #include <Eigen/Dense>
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <mutex>
 #include <stdexcept>
 #include <string>
@@ -67,6 +69,9 @@ struct NetworkRigConfig {
   std::vector<std::string> expect_sensors{};  // if given, the rig must measure exactly these
   RigKey key{};                     // the pre-shared key (load_rig_key); all zero: none
   bool insecure_no_key = false;     // must be set to connect with the all-zero key
+  /// Called once, just before the first HELLO: e.g. to close() the NetworkRig this one
+  /// replaces (a rig serves one host socket at a time). Empty: nothing.
+  std::function<void()> before_connect{};
 };
 
 /// Counters since connection (consistent per field, read from any thread).

@@ -12,14 +12,13 @@
 // experiment's controller must still be designable from its sensors).
 //
 // Description (the answer to a proven HELLO): mechanism L-shape (Feriba-3 for a cable
-// robot); the SimRig's
-// measurement labels as sensors with units from the mechanism's DOF numbering
-// ("q" rad, "dq" rad/s, "ddq" rad/s2; u-labels: translations m, rotations rad, a
-// leading "d" per derivative adds /s, /s2) and ranges −inf … +inf, except "q": the
-// experiment's optional "rig": {"position_limits_deg": [min, max]} (in rad on the
-// wire); actuator "tau" N.m, ∓ the torque limit (±inf if none: then commands are not
-// clamped, and flexlab-rig warns); period_ns = Ts;
-// watchdog_periods as the HELLO asked. A description that does not fit one packet
+// robot); the SimRig's measurement labels as sensors with units from the mechanism's
+// DOF numbering ("q" rad, "dq" rad/s, "ddq" rad/s2; u-labels: translations m,
+// rotations rad, a leading "d" per derivative adds /s, /s2) and ranges −inf … +inf,
+// except "q": the experiment's optional "rig": {"position_limits_deg": [min, max]} (in
+// rad on the wire); actuator "tau" N.m, ∓ the torque limit (±inf if none: then commands
+// are not clamped, and flexlab-rig warns); period_ns = Ts; watchdog_periods as the
+// session's HELLO asked (1 … rigproto::kMaxWatchdogPeriods). A description that does not fit one packet
 // is refused (std::invalid_argument, "experiment.sensors: …"): a DESCRIPTION's
 // 8192 bytes hold 203 channels (a full-state L-shape has 50 sensors).
 //

@@ -242,6 +242,19 @@ TEST(NetworkRig, CloseEndsTheSessionAndTheDestructorCloses) {
   EXPECT_FALSE(fake.next_command(0.05));  // nothing more is sent
   rig->close();
   EXPECT_FALSE(fake.next_command(0.05));  // once
+  // A NetworkRig that replaces another closes it before its first HELLO.
+  NetworkRigConfig next = keyed();
+  int hellos_at_close = -1;
+  std::shared_ptr<NetworkRig> old = connect(fake);
+  next.before_connect = [&] {
+    hellos_at_close = fake.hellos;
+    old->close();
+  };
+  fake.hellos = 0;
+  fake.last_command();
+  auto replacement = connect(fake, next);
+  EXPECT_EQ(hellos_at_close, 0);
+  EXPECT_EQ(fake.hellos, 2);
   ScriptedRig other;
   auto second = connect(other);
   second->estop();
