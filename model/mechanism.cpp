@@ -286,7 +286,7 @@ MechanismOverrides mechanism_overrides_from_json(const nlohmann::json& c, const 
   o.E_scale = json_number(j, "E_scale", p, o.E_scale, 1e-6, 1e9);
   o.rho_scale = json_number(j, "rho_scale", p, o.rho_scale, 1e-6, 1e6);
   o.length_scale = json_number(j, "length_scale", p, o.length_scale, 1e-3, 1e3);
-  o.elements_per_beam = static_cast<int>(json_integer(j, "elements_per_beam", p, o.elements_per_beam, 0, 64));
+  o.elements_per_beam = static_cast<int>(json_integer(j, "elements_per_beam", p, o.elements_per_beam, 0, kMaxElementsPerBeam));
   o.zero_gravity = json_bool(j, "zero_gravity", p, o.zero_gravity);
   o.zero_damping = json_bool(j, "zero_damping", p, o.zero_damping);
   o.damping_scale = json_number(j, "damping_scale", p, o.damping_scale, 0.0, 1e3);

@@ -81,12 +81,16 @@ struct Mechanism {
   int state_index(const std::string& label) const;
 };
 
+/// The finest mesh an override may ask for: 16 elements per beam make the L-shape 386
+/// states, whose LQR design takes about 3.4 s here (a cost cap of the server's).
+inline constexpr int kMaxElementsPerBeam = 16;
+
 /// Physical-parameter overrides applied while building (plant mismatch, sweeps).
 struct MechanismOverrides {
   double E_scale = 1.0;
   double rho_scale = 1.0;
   double length_scale = 1.0;
-  int elements_per_beam = 0;      // 0: as in the config
+  int elements_per_beam = 0;      // 0: as in the config; at most kMaxElementsPerBeam
   bool zero_gravity = false;
   bool zero_damping = false;
   double damping_scale = 1.0;     // factor on the Rayleigh α and β (0 … 1e3)

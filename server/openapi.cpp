@@ -2,6 +2,10 @@
 // describes; tests/server/test_openapi_routes.cpp checks that its paths and methods
 // are exactly the routes handle_api() answers. The live WebSocket protocol itself
 // (/ws/sessions/{id}) is not a REST route: docs/protocol.md describes it.
+#include "hardware/experiment_config.h"
+#include "hardware/scenario.h"
+#include "model/mechanism.h"
+#include "server/live_session.h"
 #include "server/rest_api.h"
 #include "server/session_command.h"
 
@@ -60,6 +64,56 @@ json access_errors(json r) {
       "(field \"control_key\")");
   r["413"] = error_response("the body exceeds the server's body limit (field \"body\"; default 1 MiB)");
   return r;
+}
+
+// The answers of a route that runs on the compute pool (server/compute_pool.h).
+json compute_errors(json r) {
+  r["429"] = error_response("this client address already has compute.per_client requests queued or running (default 8)");
+  r["503"] = error_response("the compute queue is full, or the server is stopping");
+  r["504"] = error_response("the request ran past its deadline (--compute-deadline, default 60 s) and was cancelled");
+  return r;
+}
+
+// Every limit of the server (docs/security.md), as the document's x-limits.
+json limits_document() {
+  const auto limit = [](double value, const char* unit, const char* what, const char* option, const char* answer) {
+    return json{{"value", value}, {"unit", unit}, {"what", what}, {"option", option}, {"answer", answer}};
+  };
+  return {
+      {"body_bytes", limit(1 << 20, "bytes", "a request body", "", "413")},
+      {"header_bytes", limit(16384, "bytes", "a request's header", "", "431")},
+      {"json_depth", limit(kMaxJsonDepth, "levels", "nesting of a JSON body", "", "400 field body")},
+      {"idle_timeout", limit(30, "s", "an idle or stalled HTTP connection", "", "closed")},
+      {"connections_per_client", limit(64, "connections", "open connections of one client address", "--max-connections-per-client", "503")},
+      {"sessions", limit(32, "sessions", "live sessions", "--max-sessions", "429")},
+      {"sessions_per_client", limit(8, "sessions", "live sessions created by one client address", "--max-sessions-per-client", "429")},
+      {"compute_threads", limit(2, "threads", "workers of the compute pool (nice 10)", "--compute-threads", "")},
+      {"compute_share", limit(1, "jobs", "of them running one client address's requests", "", "")},
+      {"compute_per_client", limit(8, "jobs", "one client address's compute requests queued or running", "", "429")},
+      {"compute_deadline", limit(60, "s", "one compute request (cancelled after)", "--compute-deadline", "504")},
+      {"outputs", limit(kMaxOutputs, "outputs", "outputs of /api/bode, /api/linearize, /api/family, /api/hankel", "", "400 field outputs")},
+      {"points", limit(5000, "points", "frequency points of a grid", "", "400 field points")},
+      {"response_points", limit(kMaxResponsePoints, "outputs × points", "/api/bode, /api/hankel", "", "400 field points")},
+      {"family_scales", limit(kMaxFamilyScales, "factors", "E and rho factors each of /api/family", "", "400 field E or rho")},
+      {"family_points", limit(kMaxFamilyPoints, "members × outputs × points", "/api/family", "", "400 field points")},
+      {"robust_points", limit(kMaxRobustPoints, "points", "frequency points of /api/robust", "", "400 field points")},
+      {"workspace_grid", limit(201, "cells per axis", "/api/robots/{name}/workspace", "", "400 field grid")},
+      {"elements_per_beam", limit(kMaxElementsPerBeam, "elements", "mechanism_overrides.elements_per_beam of an experiment", "", "400")},
+      {"variants", limit(static_cast<double>(kMaxVariants), "variants", "variants of one experiment (labels unique)", "", "400")},
+      {"plants", limit(2, "plants", "plants of one experiment, each at most once", "", "400")},
+      {"Ts", limit(kMinTs, "s", "shortest control period (longest: 1 s)", "", "400 field experiment.scenario.Ts")},
+      {"live_Ts", limit(kMinLiveTs, "s", "shortest control period of a live session", "", "400")},
+      {"run_samples", limit(2e6, "periods", "control periods over all runs of one scripted run", "--run-max-samples", "413")},
+      {"run_bytes", limit(1e9, "bytes", "a scripted run's estimated CSV (20 bytes a value)", "--run-max-bytes", "413")},
+      {"results_bytes", limit(1e10, "bytes", "the results folder; the oldest finished runs are deleted first", "--results-max-bytes", "507")},
+      {"runs_queued", limit(16, "runs", "scripted runs waiting", "", "429")},
+      {"run_deadline", limit(1800, "s", "wall time of one scripted run (then failed)", "", "")},
+      {"telemetry_ring_bytes", limit(kMaxRingBytes, "bytes", "a session's telemetry window in memory", "", "")},
+      {"telemetry_exports", limit(kMaxTelemetryExports, "exports", "telemetry exports built or sent at once", "", "503")},
+      {"commands_per_connection", limit(50, "per s", "commands on one WebSocket connection (burst 100)", "", "error rate limited")},
+      {"pending_commands", limit(16, "commands", "commands waiting on one WebSocket connection", "", "error")},
+      {"commands_per_session_rest", limit(50, "per s", "REST commands to one session (burst 100)", "", "429")},
+      {"command_bytes", limit(static_cast<double>(kMaxCommandBytes), "bytes", "one command", "", "error / close")}};
 }
 
 // State-changing: the bearer token when the server has one (off loopback it always does).
@@ -234,7 +288,10 @@ json sessions_paths() {
                                        "and experiment both given, a bad preset or run name, speed out of range, or an "
                                        "experiment that does not build (field named: \"body.speed\", \"preset\", "
                                        "\"experiment\", …), or any query parameter")},
-                {"429", error_response("the server's session cap is reached (default 32), or it is stopping")}},
+                {"429", error_response("the server's session cap is reached (default 32), this client address has its 8 "
+                                       "(--max-sessions-per-client), or it is stopping; or this client's compute share is full")},
+                {"503", error_response("the compute queue is full, or the server is stopping")},
+                {"504", error_response("preparing the session ran past the compute deadline")}},
                false))}}},
         {"get",
          {{"summary", "every live session's status"},
@@ -273,8 +330,10 @@ json sessions_paths() {
                {{"200", json_response("done", ref("Ack"))},
                 {"400", error_response("refused: {\"error\": \"bad command\", field, detail} (field \"\" for the message "
                                        "itself; no id, no type); or a query parameter other than control")},
-                {"429", error_response("rate limited (error \"rate limited\")")},
-                {"500", error_response("the session failed running it (error \"internal error\")")}},
+                {"429", error_response("rate limited (error \"rate limited\"), or this client's compute share is full")},
+                {"500", error_response("the session failed running it (error \"internal error\")")},
+                {"503", error_response("the compute queue is full, or the server is stopping")},
+                {"504", error_response("the command ran past the compute deadline")}},
                true))}}}}},
       {"/api/sessions/{id}/estop",
        {{"post",
@@ -297,7 +356,8 @@ json sessions_paths() {
                {{"200",
                  {{"description", "JSON {columns, first_seq, rows} or CSV (a header of column names, one line per period)"},
                   {"content", {{"application/json", {{"schema", ref("Telemetry")}}}, {"text/csv", json::object()}}}}},
-                {"400", error_response("format other than json or csv, or another query parameter")}},
+                {"400", error_response("format other than json or csv, or another query parameter")},
+                {"503", error_response("4 telemetry exports are being sent (x-limits telemetry_exports), or the compute queue is full")}},
                true)}}}}}};
 }
 
@@ -368,7 +428,7 @@ json openapi_document() {
       {"/api/mechanisms/{name}",
        {{"get", {{"summary", "one mechanism's config and state labels"},
                  {"parameters", json::array({path_param("name", "mechanism name, e.g. lshape")})},
-                 {"responses", responses("{name, config, state_labels, joints, tip_node}")}}}}},
+                 {"responses", compute_errors(responses("{name, config, state_labels, joints, tip_node}"))}}}}},
       {"/api/robots/{name}/workspace",
        {{"get", {{"summary", "a cable robot's wrench-feasible workspace: the smallest tension margin [N] over the corners "
                               "of a wrench box on a grid over its frame (null where the disc does not fit)"},
@@ -376,69 +436,76 @@ json openapi_document() {
                                              query_param("theta", "the disc's orientation [deg] (default 0)", false, "number"),
                                              query_param("wrench", "the box's half-widths FX,FY [N],M [N·m] (default 1,1,0.01)", false),
                                              query_param("grid", "cells per axis, 2 … 201 (default 41)", false, "integer")})},
-                 {"responses", responses("{x, y, theta, wrench, t_min, t_max, margin: [[row y0], …], feasible_cells}")}}}}},
+                 {"responses", compute_errors(responses("{x, y, theta, wrench, t_min, t_max, margin: [[row y0], …], feasible_cells}"))}}}}},
       {"/api/linearize",
        {{"get", {{"summary", "linear model F, G, H, D and the equilibrium at q (thesis eqs. 2-24…2-33)"},
                  {"parameters", json::array({mech, q,
-                                             query_param("outputs", "output state labels, comma-separated (default: full state)", false),
+                                             query_param("outputs", "output state labels, comma-separated (default: full state; at most 32)", false),
                                              format})},
-                 {"responses", responses("the model as JSON, or CSV blocks F, G, H, D, x_e, v_e")}}}}},
+                 {"responses", compute_errors(responses("the model as JSON, or CSV blocks F, G, H, D, x_e, v_e"))}}}}},
       {"/api/modes",
        {{"get", {{"summary", "eigenvalues, frequencies, damping and mode shapes at q"},
                  {"parameters", json::array({mech, q, query_param("count", "how many modes (default all)", false, "integer"),
                                              format})},
-                 {"responses", responses("modes as JSON or CSV")}}}}},
+                 {"responses", compute_errors(responses("modes as JSON or CSV"))}}}}},
       {"/api/bode",
        {{"get", {{"summary", "Bode data of the linear model at q from one input to each output, and the poles of F"},
                  {"parameters", json::array({mech, q,
-                                             query_param("outputs", "output state labels, comma-separated (default q; at most 32)", false),
+                                             query_param("outputs", "output state labels, comma-separated (default q; at most 32, and outputs × points at most 20000)", false),
                                              query_param("input", "input label (default the first joint's torque, e.g. tau_q)", false),
                                              w_min, w_max, points,
                                              format})},
-                 {"responses", responses("JSON {input, omega_rad_s, outputs: [{label, magnitude_db, phase_deg}], poles: [[re, im]]} "
-                                         "or CSV omega_rad_s, <output>_mag_db, <output>_phase_deg")}}}}},
+                 {"responses", compute_errors(responses("JSON {input, omega_rad_s, outputs: [{label, magnitude_db, phase_deg}], poles: [[re, im]]} "
+                                         "or CSV omega_rad_s, <output>_mag_db, <output>_phase_deg"))}}}}},
       {"/api/family",
        {{"get", {{"summary", "Bode data of the uncertain plant family: the model at q for every E and rho scale (thesis Figs. 5.1-5.6)"},
                  {"parameters", json::array({mech, q,
                                              query_param("outputs", "output state labels, comma-separated (default q,u25)", false),
-                                             query_param("E", "E scales, comma-separated, each 0.1 … 10 (default 0.8,1,1.2)", false),
-                                             query_param("rho", "rho scales (default 0.8,1,1.2); at most 121 members", false),
+                                             query_param("E", "E scales, comma-separated, each 0.1 … 10 (default 0.8,1,1.2; at most 5)", false),
+                                             query_param("rho", "rho scales (default 0.8,1,1.2; at most 5); members × outputs × points at most 40000", false),
                                              w_min, w_max, points,
                                              format})},
-                 {"responses", responses("JSON {q_rad, input, outputs, omega_rad_s, members: [{E_scale, rho_scale, equilibrium_torque, outputs: "
-                                         "[{label, magnitude_db, phase_deg}]}]} or CSV")}}}}},
+                 {"responses", compute_errors(responses("JSON {q_rad, input, outputs, omega_rad_s, members: [{E_scale, rho_scale, equilibrium_torque, outputs: "
+                                         "[{label, magnitude_db, phase_deg}]}]} or CSV"))}}}}},
       {"/api/hankel",
        {{"get", {{"summary", "Hankel singular values and the Hankel-norm reduction to order states with its error bounds, full vs reduced Bode (Figs. 5.7-5.9)"},
                  {"parameters", json::array({mech, q,
-                                             query_param("outputs", "output state labels (default q,u25)", false),
+                                             query_param("outputs", "output state labels (default q,u25); outputs × points at most 20000", false),
                                              query_param("order", "reduced order, 1 … 10000 (default 24)", false, "integer"),
                                              w_min, w_max, points,
                                              format})},
-                 {"responses", responses("JSON {states, order, unstable_states, hankel_singular_values, error_lower_bound, error_upper_bound, error_on_grid, "
-                                         "omega_rad_s, full: [{label, magnitude_db, phase_deg}], reduced: […]} or CSV")}}}}},
+                 {"responses", compute_errors(responses("JSON {states, order, unstable_states, hankel_singular_values, error_lower_bound, error_upper_bound, error_on_grid, "
+                                         "omega_rad_s, full: [{label, magnitude_db, phase_deg}], reduced: […]} or CSV"))}}}}},
       {"/api/robust",
        {{"get", {{"summary", "an experiment's robust design (hinf_mixed, hinf_loop_shaping, mu_synthesis): gamma, the controller's Bode, "
                              "mu against the E, rho +-20 % family; for mu_synthesis its D-K iterations and cover. Seconds for D-K."},
                  {"parameters", json::array({query_param("experiment", "experiment name, e.g. fig5_14_robust_step", true),
                                              query_param("variant", "variant label whose controller patches the experiment's", false),
-                                             w_min, w_max, points})},
-                 {"responses", responses("JSON as flexlab robust: {type, outputs, gamma, margin, controller_states, omega_rad_s, "
+                                             w_min, w_max, query_param("points", "log-spaced frequencies, 2 … 1000 (default 400)", false, "integer")})},
+                 {"responses", compute_errors(responses("JSON as flexlab robust: {type, outputs, gamma, margin, controller_states, omega_rad_s, "
                                          "controller_bode, mu: {omega_rad_s, uncertainty, robust_stability, nominal_performance, "
-                                         "robust_performance, peak_…}, dk?: {iterations, best, peak_mu, omega_rad_s, mu, cover}}")}}}}},
+                                         "robust_performance, peak_…}, dk?: {iterations, best, peak_mu, omega_rad_s, mu, cover}}"))}}}}},
       {"/api/runs",
        {{"post", {{"summary", "queue a scripted run: an experiment JSON as in config/experiments/ (202 {id, state, href}; 429 when the queue is full)"},
+                  {"description", "Prepared (validated, controllers designed) on the compute pool before the answer. Budgets: "
+                                  "at most --run-max-samples control periods (default 2e6) and --run-max-bytes of estimated "
+                                  "CSV (default 1 GB, 20 bytes a value) per experiment (413 with the figure); the results "
+                                  "folder holds --results-max-bytes (default 10 GB): the oldest finished runs are deleted "
+                                  "to make room (507 when runs still queued or running hold it); a run fails after 1800 s."},
                   {"security", kTokenSecurity},
                   {"requestBody", {{"required", true}, {"content", {{"application/json", json::object()}}}}},
-                  {"responses", access_errors({{"202", {{"description", "queued"}}},
+                  {"responses", compute_errors(access_errors({{"202", {{"description", "queued"}}},
                                                {"400", {{"description", "bad experiment: {error, field, detail}"}}},
-                                               {"429", {{"description", "too many runs waiting"}}},
-                                               {"503", error_response("scripted runs are not enabled on this server")}})}}},
+                                               {"413", error_response("over a run budget (field: the field driving it, e.g. experiment.scenario.duration), or the body limit")},
+                                               {"429", error_response("too many runs waiting (16), or this client's compute share is full")},
+                                               {"503", error_response("scripted runs are not enabled on this server, or the compute queue is full")},
+                                               {"507", error_response("the results quota cannot make room")}}))}}},
         {"get", {{"summary", "every run's id, state, name"}, {"responses", responses("[{id, state, name, runs}]")}}}}},
       {"/api/runs/{id}",
        {{"get", {{"summary", "a run's state and summary, or with format=csv&run=<label> one run's samples"},
                  {"parameters", json::array({path_param("id", "the run's id"), format,
                                              query_param("run", "run label (with format=csv), e.g. nonlinear", false)})},
-                 {"responses", responses("{id, state, name, runs, summary} or CSV")}}}}}};
+                 {"responses", responses("{id, state, name, runs, summary} or CSV (streamed from disk)")}}}}}};
   paths.update(sessions_paths());
   return {
       {"openapi", "3.0.3"},
@@ -450,6 +517,7 @@ json openapi_document() {
          "Errors are JSON {error, field, detail}. Live sessions stream over the WebSocket /ws/sessions/{id} "
          "(docs/protocol.md, protocol " + std::to_string(kProtocolVersion) + "). Requests carrying an Origin header must "
          "come from the server's own origin when they change state; the Host header must name an allowed host."}}},
+      {"x-limits", limits_document()},
       {"paths", std::move(paths)},
       {"components",
        {{"securitySchemes",

@@ -219,6 +219,13 @@ std::function<void()> check_of(const ApiContext& ctx) {
   return [t = ctx.cancel] { t->check(); };
 }
 
+// Refuses a request over a cost cap, naming the parameter that drives it.
+void cap(const std::string& field, double cost, double max, const std::string& what) {
+  if (cost > max) {
+    throw BadRequest{field, what + " = " + json_number_text(cost) + " is over this route's cap of " + json_number_text(max)};
+  }
+}
+
 // A JSON body, refusing deep nesting before it costs anything.
 json parse_body(const std::string& body) {
   struct TooDeep {};
@@ -444,8 +451,10 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
       allow_only(q, {"experiment", "variant", "w_min", "w_max", "points"});
       const std::string& name = require(q, "experiment");
       const std::string file = config_file(ctx.config_dir, "experiments", name, "experiment");
+      const BodeGrid grid = grid_param(q);
+      cap("points", grid.points, kMaxRobustPoints, "points");
       return text_reply(robust_design_text(load_config(file, "experiments/" + name + ".json", "experiment"), ctx.config_dir,
-                                           q.count("variant") ? q.at("variant") : "", grid_param(q)),
+                                           q.count("variant") ? q.at("variant") : "", grid, check_of(ctx)),
                         ExportFormat::json);
     }
     const std::string mech = require(q, "mechanism");
@@ -456,10 +465,18 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
       const Eigen::VectorXd angles = angles_from_degrees(require(q, "q"), m.num_joints(), "q");
       const ExportFormat f = export_format(q.count("format") ? q.at("format") : "json", "format");
       const auto scales = [&](const char* key) {
-        return q.count(key) ? number_list(q.at(key), -1, key) : std::vector<double>{0.8, 1.0, 1.2};
+        const std::vector<double> v = q.count(key) ? number_list(q.at(key), -1, key) : std::vector<double>{0.8, 1.0, 1.2};
+        cap(key, static_cast<double>(v.size()), kMaxFamilyScales, std::string("factors of ") + key);
+        return v;
       };
-      return text_reply(family_bode_text(load_config(file, "mechanisms/" + mech + ".json", "mechanism"), angles, comma_list(q.count("outputs") ? q.at("outputs") : "q,u25"),
-                                         scales("E"), scales("rho"), grid_param(q), f),
+      const std::vector<double> E = scales("E"), rho = scales("rho");
+      const std::vector<std::string> outputs = comma_list(q.count("outputs") ? q.at("outputs") : "q,u25");
+      cap("outputs", static_cast<double>(outputs.size()), kMaxOutputs, "outputs");
+      const BodeGrid grid = grid_param(q);
+      cap("points", static_cast<double>(E.size() * rho.size() * outputs.size()) * grid.points, kMaxFamilyPoints,
+          "members × outputs × points");
+      return text_reply(family_bode_text(load_config(file, "mechanisms/" + mech + ".json", "mechanism"), angles, outputs,
+                                         E, rho, grid, f),
                         f);
     }
     if (path == "/api/hankel") {
@@ -469,9 +486,11 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
       const ExportFormat f = export_format(q.count("format") ? q.at("format") : "json", "format");
       const double order = number_param(q, "order", 24);
       if (order != std::floor(order) || order < 1 || order > 10000) throw BadRequest{"order", "expected an integer 1 … 10000"};
-      return text_reply(hankel_text(m, angles, comma_list(q.count("outputs") ? q.at("outputs") : "q,u25"),
-                                    static_cast<int>(order), grid_param(q), f),
-                        f);
+      const std::vector<std::string> outputs = comma_list(q.count("outputs") ? q.at("outputs") : "q,u25");
+      cap("outputs", static_cast<double>(outputs.size()), kMaxOutputs, "outputs");
+      const BodeGrid grid = grid_param(q);
+      cap("points", static_cast<double>(outputs.size()) * grid.points, kMaxResponsePoints, "outputs × points");
+      return text_reply(hankel_text(m, angles, outputs, static_cast<int>(order), grid, f), f);
     }
     if (path == "/api/linearize") {
       allow_only(q, {"mechanism", "q", "outputs", "format"});
@@ -479,6 +498,7 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
       const Eigen::VectorXd angles = angles_from_degrees(require(q, "q"), m.num_joints(), "q");
       const ExportFormat f = export_format(q.count("format") ? q.at("format") : "json", "format");
       const std::vector<std::string> outputs = q.count("outputs") ? comma_list(q.at("outputs")) : std::vector<std::string>{};
+      cap("outputs", static_cast<double>(outputs.size()), kMaxOutputs, "outputs");
       for (const auto& o : outputs) {
         if (m.state_index(o) < 0) throw BadRequest{"outputs", "unknown state " + o};
       }
@@ -490,11 +510,13 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
       const Eigen::VectorXd angles = angles_from_degrees(require(q, "q"), m.num_joints(), "q");
       const ExportFormat f = export_format(q.count("format") ? q.at("format") : "json", "format");
       const std::vector<std::string> outputs = comma_list(q.count("outputs") ? q.at("outputs") : "q");
-      if (outputs.size() > 32) throw BadRequest{"outputs", "at most 32 outputs"};
+      cap("outputs", static_cast<double>(outputs.size()), kMaxOutputs, "outputs");
       for (const auto& o : outputs) {
         if (m.state_index(o) < 0) throw BadRequest{"outputs", "unknown state " + o};
       }
-      return text_reply(bode_text(m, angles, outputs, q.count("input") ? q.at("input") : "", grid_param(q), f), f);
+      const BodeGrid grid = grid_param(q);
+      cap("points", static_cast<double>(outputs.size()) * grid.points, kMaxResponsePoints, "outputs × points");
+      return text_reply(bode_text(m, angles, outputs, q.count("input") ? q.at("input") : "", grid, f), f);
     }
     allow_only(q, {"mechanism", "q", "count", "format"});
     const Mechanism m = mechanism_named(ctx, mech);

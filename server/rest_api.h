@@ -49,6 +49,15 @@ inline constexpr int kMaxJsonDepth = 64;
 /// Telemetry exports (GET /api/sessions/{id}/telemetry) built or being written at once.
 inline constexpr int kMaxTelemetryExports = 4;
 
+/// Cost caps of the computing routes (docs/security.md; named in the OpenAPI document).
+/// A frequency response costs about 22 µs per output and frequency point here, a μ
+/// point about 1 ms: each cap keeps its route near a second on this 2-core machine.
+inline constexpr std::size_t kMaxOutputs = 32;       // outputs of /api/bode, /api/linearize
+inline constexpr long kMaxResponsePoints = 20000;    // outputs × points of /api/bode, /api/hankel
+inline constexpr std::size_t kMaxFamilyScales = 5;   // E and rho factors each of /api/family (25 members)
+inline constexpr long kMaxFamilyPoints = 40000;      // members × outputs × points of /api/family
+inline constexpr int kMaxRobustPoints = 1000;        // frequency points of /api/robust
+
 inline constexpr const char* kFlexlabVersion = "0.3.0";
 inline constexpr int kProtocolVersion = 1;
 

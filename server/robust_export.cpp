@@ -13,6 +13,7 @@
 #include "model/json_fields.h"
 #include "hardware/plant_family.h"
 #include "hardware/robust_design.h"
+#include "hardware/scenario.h"
 #include "model/linearize.h"
 #include "server/http_reply.h"
 
@@ -127,7 +128,7 @@ std::string hankel_text(const Mechanism& m, const Eigen::VectorXd& q, const std:
 }
 
 std::string robust_design_text(const json& experiment, const std::string& config_dir, const std::string& variant,
-                               const BodeGrid& grid) {
+                               const BodeGrid& grid, const std::function<void()>& check) {
   const Eigen::VectorXd w = grid_omegas(grid);
   const std::string P = "experiment";
   const std::string mech_ref = json_string(experiment, "mechanism", P);
@@ -141,7 +142,7 @@ std::string robust_design_text(const json& experiment, const std::string& config
   const Eigen::VectorXd q = Eigen::VectorXd::Constant(1, q0_deg * std::numbers::pi / 180);
   const LinearModel lm = linearize(m, q);
   json spec = json_require(experiment, "controller", P);
-  double Ts = json_number(json_require(experiment, "scenario", P), "Ts", P + ".scenario", NAN, 1e-6, 1.0);
+  double Ts = json_number(json_require(experiment, "scenario", P), "Ts", P + ".scenario", NAN, kMinTs, kMaxTs);
   if (!variant.empty()) {
     const json* found = nullptr;
     if (const json* vs = json_member(experiment, "variants"); vs && vs->is_array())
@@ -149,7 +150,7 @@ std::string robust_design_text(const json& experiment, const std::string& config
         if (v.is_object() && v.value("label", "") == variant) found = &v;
     if (!found) json_error("variant", "no variant labelled \"" + variant + "\" in the experiment");
     spec = variant_controller(spec, *found);
-    Ts = json_number(*found, "Ts", "variant", Ts, 1e-6, 1.0);
+    Ts = json_number(*found, "Ts", "variant", Ts, kMinTs, kMaxTs);
   }
   std::vector<int> measured;
   if (const json* s = json_member(experiment, "sensors")) {
@@ -158,7 +159,8 @@ std::string robust_design_text(const json& experiment, const std::string& config
   } else {
     for (int i = 0; i < static_cast<int>(lm.F.rows()); ++i) measured.push_back(i);
   }
-  const DesignContext ctx{&m, &lm, Ts, measured, {}, family_models(mech_config, q, overrides), {}};
+  DesignContext ctx{&m, &lm, Ts, measured, {}, family_models(mech_config, q, overrides), {}};
+  if (check) ctx.progress = [&check](const json&) { check(); };
   const RobustDesign d = design_robust(spec, ctx, P + ".controller");
 
   json out = {{"type", d.type}, {"outputs", d.outputs}, {"gamma", d.gamma}, {"gamma_optimal", d.gamma_optimal},

@@ -6,6 +6,7 @@
 
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -36,8 +37,10 @@ std::string hankel_text(const Mechanism& m, const Eigen::VectorXd& q, const std:
 /// control/robust/robust_performance.h). A mu_synthesis design adds "dk": its D-K
 /// iterations (γ, peak μ, orders), the μ of its own problem over frequency, and the
 /// family's cover ℓ(ω) with the fitted weight |w_o(jω)|. JSON only. Throws std::invalid_argument naming
-/// the field ("variant", "experiment.controller.type" …).
+/// the field ("variant", "experiment.controller.type" …). `check` is called at each D-K
+/// iteration (it may throw to stop: a request's deadline).
 std::string robust_design_text(const nlohmann::json& experiment, const std::string& config_dir,
-                               const std::string& variant, const BodeGrid& grid);
+                               const std::string& variant, const BodeGrid& grid,
+                               const std::function<void()>& check = {});
 
 }  // namespace flexlab

@@ -16,8 +16,8 @@ namespace {
 // A reply body is valid JSON (strictly: nlohmann refuses invalid UTF-8 when parsing).
 bool json_body(const std::string& body) {
   try {
-    (void)json::parse(body);
-    return true;
+    const json j = json::parse(body);
+    return !j.is_discarded();
   } catch (const std::exception&) {
     return false;
   }
