@@ -20,6 +20,8 @@
 #include "hardware/cable_workspace.h"
 #include "hardware/experiment.h"
 #include "hardware/hardware_run.h"
+#include "hardware/rig_key.h"
+#include "hardware/rig_protocol.h"
 #include "model/cable_robot.h"
 #include "model/json_fields.h"
 #include "model/linearize.h"
@@ -35,13 +37,15 @@ using nlohmann::json;
 
 const char* kUsage = R"(usage:
   flexlab run <experiment.json | name> [--out DIR]
-              [--rig udp://HOST:PORT --arm [--run LABEL] [--stale-periods 20]
+              [--rig udp://HOST:PORT --key-file PATH --arm [--run LABEL] [--stale-periods 20]
                [--rig-watchdog-periods 20] [--fifo] [--mlock]]
       Runs an experiment (config/experiments/<name>.json); writes one CSV per
       plant (every control-period sample, labelled columns) and a JSON summary.
       With --rig, one run of it drives a real rig (or flexlab-rig) over the rig
       protocol (docs/rig-protocol.md) in real time; --arm is required (it moves
-      the rig); --fifo/--mlock ask for SCHED_FIFO and locked memory.
+      the rig); --key-file is the protocol's pre-shared key (flexlab-rig --gen-key
+      PATH makes one; --insecure-no-key instead on a closed test network, loudly);
+      --fifo/--mlock ask for SCHED_FIFO and locked memory.
   flexlab linearize --mechanism <name | file> --q DEG[,DEG…] [--outputs q,u19,…]
                     [--format json|csv]
       Linear model about the static equilibrium: F, G, H, D, u_e, τ_e.
@@ -70,7 +74,8 @@ const char* kUsage = R"(usage:
                 [--max-sessions 32] [--max-sessions-per-client 8] [--session-idle SECONDS]
                 [--max-connections-per-client 64] [--compute-threads 2] [--compute-deadline 60]
                 [--run-max-samples 2000000] [--run-max-bytes 1G] [--results-max-bytes 10G]
-                [--rig udp://HOST:PORT [--fifo] [--mlock] [--stale-periods 20] [--rig-watchdog-periods 20]]
+                [--rig udp://HOST:PORT --key-file PATH [--fifo] [--mlock] [--stale-periods 20]
+                 [--rig-watchdog-periods 20]]
       HTTP and WebSocket server: live sessions (/api/sessions, /ws/sessions/{id};
       docs/protocol.md), the REST API under /api/ (OpenAPI at /api/openapi.json),
       the dashboard's files; scripted runs (POST /api/runs) kept under --results
@@ -108,7 +113,7 @@ Args parse_args(int argc, char** argv, const std::vector<std::string>& known) {
     std::string s = argv[i];
     if (s.rfind("--", 0) == 0) {
       const std::string key = s.substr(2);
-      if (key == "arm" || key == "fifo" || key == "mlock") {  // flags: no value
+      if (key == "arm" || key == "fifo" || key == "mlock" || key == "insecure-no-key") {  // flags: no value
         a.options[key] = "yes";
         continue;
       }
@@ -172,15 +177,27 @@ double byte_option(const Args& a, const std::string& key) {
   return x * scale;
 }
 
-// The options of every rig user (run --rig, serve --rig): the watchdogs and the
-// real-time requests; fields not given keep their defaults.
-void rig_options(const Args& a, int& stale_periods, int& rig_watchdog_periods, RealTimeOptions& realtime) {
+// The options of every rig user (run --rig, serve --rig): the watchdogs, the
+// real-time requests and the protocol's key (--key-file, or --insecure-no-key said
+// loudly); fields not given keep their defaults.
+void rig_options(const Args& a, int& stale_periods, int& rig_watchdog_periods, RealTimeOptions& realtime, RigKey& key,
+                 bool& insecure_no_key) {
   if (a.options.count("stale-periods")) stale_periods = static_cast<int>(int_option(a, "stale-periods", 1, 10000));
   if (a.options.count("rig-watchdog-periods")) {
-    rig_watchdog_periods = static_cast<int>(int_option(a, "rig-watchdog-periods", 1, 10000));
+    rig_watchdog_periods = static_cast<int>(int_option(a, "rig-watchdog-periods", 1, rigproto::kMaxWatchdogPeriods));
   }
   realtime.sched_fifo = a.options.count("fifo") > 0;
   realtime.lock_memory = a.options.count("mlock") > 0;
+  insecure_no_key = a.options.count("insecure-no-key") > 0;
+  if (a.options.count("key-file") && insecure_no_key) throw UsageError("--key-file: or --insecure-no-key, not both");
+  if (a.options.count("key-file")) {
+    key = load_rig_key(a.options.at("key-file"));
+  } else if (insecure_no_key) {
+    std::cerr << kInsecureNoKeyWarning;
+  } else if (a.options.count("rig")) {
+    throw UsageError("--key-file: required with --rig (the rig protocol's pre-shared key: flexlab-rig --gen-key PATH "
+                     "makes one), or --insecure-no-key on a closed test network");
+  }
 }
 
 int cmd_run(const Args& a) {
@@ -188,7 +205,8 @@ int cmd_run(const Args& a) {
   const std::string dir = config_dir(a);
   const std::string file = resolve(dir, "experiments", a.positional[0]);
   const json cfg = json_load_file(file);
-  for (const char* k : {"arm", "run", "stale-periods", "rig-watchdog-periods", "fifo", "mlock"}) {
+  for (const char* k : {"arm", "run", "stale-periods", "rig-watchdog-periods", "fifo", "mlock", "key-file",
+                        "insecure-no-key"}) {
     if (a.options.count(k) && !a.options.count("rig")) throw UsageError(std::string("--") + k + ": only with --rig");
   }
   ExperimentResult r;
@@ -197,7 +215,7 @@ int cmd_run(const Args& a) {
     h.url = a.options.at("rig");
     h.arm = a.options.count("arm") > 0;
     if (a.options.count("run")) h.run = a.options.at("run");
-    rig_options(a, h.stale_periods, h.rig_watchdog_periods, h.realtime);
+    rig_options(a, h.stale_periods, h.rig_watchdog_periods, h.realtime, h.key, h.insecure_no_key);
     r = run_experiment_on_rig(cfg, dir, h);
     std::cerr << "flexlab: " << r.summary["hardware"]["realtime"]["note"].get<std::string>() << "\n";
   } else {
@@ -358,9 +376,12 @@ int cmd_serve(const Args& a) {
   o.results_dir = a.options.count("results") ? a.options.at("results") : "results";
   if (a.options.count("token")) o.token = a.options.at("token");
   if (a.options.count("rig")) o.rig_url = a.options.at("rig");
-  rig_options(a, o.stale_periods, o.rig_watchdog_periods, o.realtime);
+  rig_options(a, o.stale_periods, o.rig_watchdog_periods, o.realtime, o.rig_key, o.rig_insecure_no_key);
   if ((o.realtime.sched_fifo || o.realtime.lock_memory) && o.rig_url.empty()) {
     throw UsageError("--fifo/--mlock: only with --rig (they apply to the hardware session's thread)");
+  }
+  for (const char* k : {"key-file", "insecure-no-key", "stale-periods", "rig-watchdog-periods"}) {
+    if (a.options.count(k) && o.rig_url.empty()) throw UsageError(std::string("--") + k + ": only with --rig");
   }
   if (a.options.count("allow-host")) o.allowed_hosts = comma_list(a.options.at("allow-host"));
   if (a.options.count("allow-origin")) o.allowed_origins = comma_list(a.options.at("allow-origin"));
@@ -403,6 +424,7 @@ int run_cli(int argc, char** argv) {
                                            "max-connections-per-client", "compute-threads", "compute-deadline",
                                            "run-max-samples", "run-max-bytes", "results-max-bytes", "input", "w-min", "w-max",
                                            "points", "rig", "run", "stale-periods", "rig-watchdog-periods",
+                                           "key-file", "insecure-no-key",
                                            "robot", "theta", "wrench", "grid", "E", "rho", "order", "variant"});
     if (a.command == "run") return cmd_run(a);
     if (a.command == "linearize") return cmd_linearize(a);

@@ -319,10 +319,12 @@ struct HttpServer::Impl {
   std::unique_ptr<ConnectionCounter> connections;
   std::unique_ptr<RunStore> runs;
   std::unique_ptr<SessionManager> sessions;
-  std::unique_ptr<ComputePool> compute;
   net::io_context ioc;
   tcp::acceptor acceptor{net::make_strand(ioc)};
   net::steady_timer backoff{acceptor.get_executor()};
+  // Declared after the io_context: its workers are joined first, while the (stopped)
+  // io_context still takes the answers they post.
+  std::unique_ptr<ComputePool> compute;
   int reserve_fd = -1;  // kept open to answer 503 when the process is out of descriptors
   std::vector<std::thread> threads;
   bool running = false;
@@ -420,6 +422,8 @@ HttpServer::HttpServer(ServerOptions options) : impl_(std::make_unique<Impl>()) 
   so.realtime = s.sh.o.realtime;
   so.stale_periods = s.sh.o.stale_periods;
   so.rig_watchdog_periods = s.sh.o.rig_watchdog_periods;
+  so.rig_key = s.sh.o.rig_key;
+  so.rig_insecure_no_key = s.sh.o.rig_insecure_no_key;
   s.sessions = std::make_unique<SessionManager>(so);
   s.connections = std::make_unique<ConnectionCounter>(s.sh.o.max_connections_per_client);
   s.sh.runs = s.runs.get();

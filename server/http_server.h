@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "hardware/realtime_clock.h"
+#include "hardware/rig_key.h"
 
 namespace flexlab {
 
@@ -54,6 +55,8 @@ struct ServerOptions {
   std::string rig_url;                      // a rig hardware sessions drive; its token is required even on loopback
   RealTimeOptions realtime{};               // a hardware session's thread (SCHED_FIFO, mlockall)
   int stale_periods = 20, rig_watchdog_periods = 20;  // a hardware session's watchdogs (network_rig.h)
+  RigKey rig_key{};                         // the rig protocol's key (--key-file, hardware/rig_key.h)
+  bool rig_insecure_no_key = false;         // --insecure-no-key: the all-zero key
 };
 
 class HttpServer {

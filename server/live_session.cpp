@@ -173,10 +173,21 @@ std::shared_ptr<SessionRun> LiveSession::build(const SessionSource& source, std:
   ro.check = check;
   auto r = std::make_shared<SessionRun>();
   if (!options_.rig_url.empty()) {
-    ro.make_rig = [&](const SimRig& twin, double Ts) {
+    // The run this one replaces (a reset, a preset) still owns the rig's session: it
+    // closes it just before the new one's HELLO (the rig would answer "busy" otherwise).
+    std::shared_ptr<NetworkRig> previous;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      const auto& before = pending_run_ ? pending_run_ : run_;
+      if (before) previous = before->hardware;
+    }
+    ro.make_rig = [&, previous](const SimRig& twin, double Ts) {
       try {
-        r->hardware = std::make_shared<NetworkRig>(
-            network_rig_config(options_.rig_url, twin, Ts, options_.stale_periods, options_.rig_watchdog_periods));
+        NetworkRigConfig nc = network_rig_config(options_.rig_url, twin, Ts, options_.stale_periods,
+                                                 options_.rig_watchdog_periods, options_.rig_key,
+                                                 options_.rig_insecure_no_key);
+        if (previous) nc.before_connect = [previous] { previous->close(); };
+        r->hardware = std::make_shared<NetworkRig>(std::move(nc));
       } catch (const std::runtime_error& e) {
         throw std::invalid_argument(std::string("rig: ") + e.what());  // a refused source, not a crash
       }

@@ -56,6 +56,8 @@ struct LiveSessionOptions {
   std::string rig_url;             // non-empty: a hardware session on this rig (udp://host:port)
   int stale_periods = 20;          // a hardware session's watchdogs (hardware/network_rig.h)
   int rig_watchdog_periods = 20;
+  RigKey rig_key{};                // the rig protocol's key (hardware/rig_key.h)
+  bool rig_insecure_no_key = false; // --insecure-no-key: the all-zero key
   RealTimeOptions realtime{};      // a hardware session's thread: SCHED_FIFO, mlockall (where permitted)
 };
 

@@ -240,7 +240,8 @@ json status_schema() {
             {"rig", {{"type", "object"}, {"nullable", true},
                      {"description", "a hardware session's rig (null when simulated): url, armed, estopped, faulted, "
                                      "fault, rig_status (bits: armed, e-stop, watchdog, fault, saturated), "
-                                     "sensor_accepted, lost, refused_replay, refused_checksum, refused_other, repeats, "
+                                     "sensor_accepted, lost, refused_replay, refused_window (a seq jump beyond the window), refused_mac "
+                                     "(a packet whose MAC did not verify), refused_other, repeats, "
                                      "commands_sent, last_age_s (docs/rig-protocol.md)"}}}}}};
 }
 

@@ -117,6 +117,8 @@ std::shared_ptr<LiveSession> SessionManager::create(const json& req, const std::
     lo.realtime = o_.realtime;
     lo.stale_periods = o_.stale_periods;
     lo.rig_watchdog_periods = o_.rig_watchdog_periods;
+    lo.rig_key = o_.rig_key;
+    lo.rig_insecure_no_key = o_.rig_insecure_no_key;
   }
   std::string id;
   {

@@ -35,6 +35,8 @@ struct SessionManagerOptions {
   std::string rig_url;  // a rig sessions may be bound to ({"hardware": true}); "" = none
   RealTimeOptions realtime{};  // for a hardware session's thread
   int stale_periods = 20, rig_watchdog_periods = 20;
+  RigKey rig_key{};              // the rig protocol's key (hardware/rig_key.h)
+  bool rig_insecure_no_key = false;
 };
 
 class SessionManager {

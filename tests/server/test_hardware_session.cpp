@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "hardware/rig_emulator.h"
+#include "hardware/rig_key.h"
 #include "model/json_fields.h"
 #include "tests/server/test_client.h"
 
@@ -27,13 +28,17 @@ json experiment() {
   return c;
 }
 
+// The rig protocol's pre-shared key of both sides (docs/rig-protocol.md).
+const RigKey kKey = random_rig_key();
+
 struct Bench {
-  RigEmulator emu{RigEmulatorConfig{experiment(), FLEXLAB_CONFIG_DIR, "127.0.0.1", 0, 1, {}, {}}};
+  RigEmulator emu{RigEmulatorConfig{experiment(), FLEXLAB_CONFIG_DIR, "127.0.0.1", 0, 1, {}, {}, kKey, false}};
   std::unique_ptr<TestServer> server;
   Bench() {
     emu.start();
     ServerOptions o;
     o.rig_url = "udp://127.0.0.1:" + std::to_string(emu.port());
+    o.rig_key = kKey;
     o.token = kToken;
     server = std::make_unique<TestServer>(o);
   }
@@ -186,6 +191,7 @@ TEST(HardwareSession, NoRigConfiguredOrNoneAnsweringIsAClearError) {
 
   ServerOptions o;
   o.rig_url = "udp://127.0.0.1:9";  // nothing answers there
+  o.rig_key = kKey;
   o.token = kToken;
   TestServer deaf(o);
   const test::Reply d = request(deaf.port, http::verb::post, "/api/sessions",

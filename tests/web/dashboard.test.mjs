@@ -16,7 +16,7 @@
 // (flexlab is <build>/server/flexlab; flexlab-rig is taken from <build>/hardware/).
 import { spawn, spawnSync } from "node:child_process";
 import { randomBytes } from "node:crypto";
-import { existsSync, mkdirSync, readFileSync } from "node:fs";
+import { existsSync, mkdirSync, readFileSync, rmSync } from "node:fs";
 import { createRequire } from "node:module";
 import { dirname, resolve } from "node:path";
 import assert from "node:assert/strict";
@@ -604,7 +604,12 @@ try {
   // trips a watchdog.
   const fifo = spawnSync("chrt", ["-f", "10", "true"]).status === 0;
   const raised = (cmd, args) => (fifo ? ["chrt", ["-f", "10", cmd, ...args]] : ["nice", ["-n", "-10", cmd, ...args]]);
-  const emu = started(...raised(rigEmulator, ["--experiment", "rig_lshape_lqr", "--port", "0"]),
+  // The rig protocol's pre-shared key, made by the rig's own tool (docs/rig-protocol.md).
+  const keyFile = `${outDir}/rig.key`;
+  rmSync(keyFile, { force: true });
+  const gen = spawnSync(rigEmulator, ["--gen-key", keyFile]);
+  assert.equal(gen.status, 0, `flexlab-rig --gen-key: ${gen.stderr}`);
+  const emu = started(...raised(rigEmulator, ["--experiment", "rig_lshape_lqr", "--port", "0", "--key-file", keyFile]),
     /listening on (udp:\/\/127\.0\.0\.1:\d+)/, "flexlab-rig");
   rig = emu.proc;
   const rigUrl = (await emu.match)[1];
@@ -612,7 +617,8 @@ try {
   // Watchdogs of 100 periods: this test is about the page (test_rig times the watchdogs),
   // and a loaded 2-core machine can starve a 20-period one.
   const rs = started(...raised(flexlab, ["serve", "--port", "0", "--web", webDir, "--results", `${outDir}/results-rig`,
-    "--rig", rigUrl, "--token", token, "--stale-periods", "100", "--rig-watchdog-periods", "100"]), serving, "flexlab serve --rig");
+    "--rig", rigUrl, "--key-file", keyFile, "--token", token, "--stale-periods", "100", "--rig-watchdog-periods", "100"]),
+    serving, "flexlab serve --rig");
   rigServer = rs.proc;
   const base = `http://127.0.0.1:${(await rs.match)[1]}`;
 

@@ -47,8 +47,9 @@ export function watchdogText(status) {
 const COUNTERS = [
   ["packets accepted", (s) => s.rig.sensor_accepted],
   ["lost", (s) => s.rig.lost],
-  ["refused (replay + checksum + other)", (s) => `${s.rig.refused_replay + s.rig.refused_checksum + s.rig.refused_other} ` +
-    `(${s.rig.refused_replay} + ${s.rig.refused_checksum} + ${s.rig.refused_other})`],
+  ["refused (replay + window + MAC + other)", (s) =>
+    `${s.rig.refused_replay + s.rig.refused_window + s.rig.refused_mac + s.rig.refused_other} ` +
+    `(${s.rig.refused_replay} + ${s.rig.refused_window} + ${s.rig.refused_mac} + ${s.rig.refused_other})`],
   ["repeats (no new packet)", (s) => s.rig.repeats],
   ["commands sent", (s) => s.rig.commands_sent],
   ["last packet age", (s) => age(s.rig.last_age_s)],
