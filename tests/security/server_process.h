@@ -5,6 +5,7 @@
 #pragma once
 
 #include <fcntl.h>
+#include <arpa/inet.h>
 #include <netinet/in.h>
 #include <poll.h>
 #include <signal.h>
@@ -148,9 +149,17 @@ class ServerProcess {
   std::string log_;
 };
 
-/// A TCP connection to 127.0.0.1:port (a raw descriptor, -1 on failure).
-inline int tcp_connect(unsigned short port) {
+/// A TCP connection to 127.0.0.1:port from the loopback address `from` (any of
+/// 127.0.0.0/8: several "client addresses" on one machine); a raw descriptor, -1 on failure.
+inline int tcp_connect(unsigned short port, const char* from = "127.0.0.1") {
   const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  sockaddr_in src{};
+  src.sin_family = AF_INET;
+  ::inet_pton(AF_INET, from, &src.sin_addr);
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&src), sizeof src) != 0) {
+    ::close(fd);
+    return -1;
+  }
   sockaddr_in a{};
   a.sin_family = AF_INET;
   a.sin_port = htons(port);
@@ -165,8 +174,9 @@ inline int tcp_connect(unsigned short port) {
 /// Sends `bytes` as they are and reads the answer until the server closes or `wait`
 /// passes ("" if nothing came).
 inline std::string raw_exchange(unsigned short port, const std::string& bytes,
-                                std::chrono::milliseconds wait = std::chrono::milliseconds(5000)) {
-  const int fd = tcp_connect(port);
+                                std::chrono::milliseconds wait = std::chrono::milliseconds(5000),
+                                const char* from = "127.0.0.1") {
+  const int fd = tcp_connect(port, from);
   if (fd < 0) return "";
   ::send(fd, bytes.data(), bytes.size(), MSG_NOSIGNAL);
   std::string out;
@@ -224,11 +234,12 @@ struct RawReply {
 /// One HTTP/1.1 request written by hand (headers: "Name: value\r\n" lines), Connection: close.
 inline RawReply http_raw(unsigned short port, const std::string& method, const std::string& target,
                          const std::string& body = "", const std::string& headers = "",
-                         std::chrono::milliseconds wait = std::chrono::milliseconds(30000)) {
+                         std::chrono::milliseconds wait = std::chrono::milliseconds(30000),
+                         const char* from = "127.0.0.1") {
   const std::string req = method + " " + target + " HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) +
                           "\r\nConnection: close\r\n" + headers + "Content-Length: " + std::to_string(body.size()) +
                           "\r\n\r\n" + body;
-  const std::string res = raw_exchange(port, req, wait);
+  const std::string res = raw_exchange(port, req, wait, from);
   return {status_of(res), body_of(res)};
 }
 
