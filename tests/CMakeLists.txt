@@ -64,11 +64,14 @@ if(FLEXLAB_BUILD_BENCHMARKS)
   target_link_libraries(flexlab_rt_jitter PRIVATE flexlab_hardware)
 endif()
 
-# The command parser under libFuzzer for a bounded time (scripts/fuzz builds it with
-# clang, ASan and UBSan; scripts/setup installs clang and libFuzzer).
-add_test(NAME fuzz_session_command COMMAND ${FLEXLAB_SOURCE_DIR}/scripts/fuzz)
-set_tests_properties(fuzz_session_command PROPERTIES TIMEOUT 600
-  ENVIRONMENT "FUZZ_SECONDS=60;FUZZ_OUT=${CMAKE_BINARY_DIR}/fuzz")
+# What reaches the program from outside, under libFuzzer for 60 s each (scripts/fuzz
+# builds the targets with clang, ASan and UBSan; the two that reach most of the program
+# link this build's libraries; scripts/setup installs clang and libFuzzer).
+foreach(target session_command rig_protocol http_request experiment_body)
+  add_test(NAME fuzz_${target} COMMAND ${FLEXLAB_SOURCE_DIR}/scripts/fuzz ${target})
+  set_tests_properties(fuzz_${target} PROPERTIES TIMEOUT 900
+    ENVIRONMENT "FUZZ_SECONDS=60;FUZZ_OUT=${CMAKE_BINARY_DIR}/fuzz/${target};FUZZ_BUILD=${CMAKE_BINARY_DIR}")
+endforeach()
 
 # The dashboard in headless Chromium against a real `flexlab serve` (Playwright;
 # scripts/setup installs chromium and web/'s npm packages). Paced: runs alone.
