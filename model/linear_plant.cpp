@@ -1,6 +1,7 @@
 #include "model/linear_plant.h"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <unsupported/Eigen/MatrixFunctions>
 
@@ -58,13 +59,18 @@ void LinearPlant::discretize(double h) {
   Phi_ = E.topLeftCorner(n, n);
   Gamma_ = E.topRightCorner(n, m);
   h_cached_ = h;
+  ++discretizations_;
 }
 
 void LinearPlant::advance_to(double t) {
   if (t < t_) throw std::invalid_argument("advance_to: t is before the plant time");
   const double h = t - t_;
   if (h == 0) return;
-  if (std::abs(h - h_cached_) > 1e-12 * std::max(h, 1e-300)) discretize(h);
+  // The same step up to the rounding of t (h = t_{k+1} − t_k carries ~ulp(t) of error,
+  // relatively 4e-12 at t = 20 s, Ts = 1 ms: a fixed relative tolerance re-did the
+  // exponential nearly every period of a long run).
+  const double rounding = 16 * std::numeric_limits<double>::epsilon() * std::max(std::abs(t), std::abs(t_));
+  if (std::abs(h - h_cached_) > 1e-12 * h + rounding) discretize(h);
   dx_ = Phi_ * dx_ + Gamma_ * dv_;
   if (!dx_.allFinite()) throw DivergenceError("linear plant: state is not finite at t = " +
                                               std::to_string(t));

@@ -3,6 +3,8 @@
 // Δx⁺ = Φ Δx + Γ Δv with [Φ Γ; 0 I] = exp([F G; 0 0] h). It reports the
 // absolute state x = x_e + Δx and takes absolute inputs: joint torques [N·m]
 // and an optional force on the tip node [N] (the model's only load input).
+// Φ and Γ are kept for the last h: a step of the same h up to the rounding of the
+// times that give it (t_{k+1} − t_k at t = 100 s is off by ~1e-14 s) reuses them.
 #pragma once
 
 #include "model/linearize.h"
@@ -23,6 +25,8 @@ class LinearPlant : public Plant {
   double time() const override { return t_; }
   const Eigen::VectorXd& state() const override { return x_; }
   const LinearModel& model() const { return model_; }
+  /// How many times Φ and Γ were computed (a matrix exponential each).
+  long discretizations() const { return discretizations_; }
 
  private:
   void discretize(double h);
@@ -32,6 +36,7 @@ class LinearPlant : public Plant {
   double t_ = 0;
   Eigen::VectorXd x_, dx_, dv_;
   double h_cached_ = -1;
+  long discretizations_ = 0;
   Eigen::MatrixXd Phi_, Gamma_;
 };
 

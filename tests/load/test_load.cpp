@@ -72,6 +72,7 @@ void stream(unsigned short port, const std::string& target, ClientStats& st) {
 TEST(Load, TwentyLiveSessionsKeepPaceAndDeliverEverySampleDespiteStalledClients) {
   ServerOptions o;
   o.threads = 2;
+  o.max_sessions_per_client = kSessions;  // every client of this test comes from 127.0.0.1
   TestServer s(o);
   std::vector<json> sessions;
   for (int i = 0; i < kSessions; ++i) {
