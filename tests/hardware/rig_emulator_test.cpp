@@ -2,7 +2,7 @@
 // (UdpSocket + the rigproto encoders, independent of NetworkRig), on loopback:
 // the handshake and description, the holding brake, armed motion, the watchdog, the
 // e-stop, refused commands, the key, and the injected faults (loss, latency, dead,
-// frozen, stuck). Item 8's attacks are rig_security_test.cpp's.
+// frozen, stuck). Item 8's attacks are tests/security/test_rig_protocol.cpp's.
 // Waits are generous and assertions are on packet contents and counts, not timing.
 #include "hardware/rig_emulator.h"
 #include "hardware/realtime_clock.h"

@@ -1,4 +1,4 @@
-// The attacks of the hardening issue's item 8 on the rig protocol, each against
+// Hardening item 8: the attacks on the rig protocol, each against
 // flexlab-rig's emulator on loopback, from a second socket (the attacker) beside a
 // host that holds the session: a forged HELLO taking the session over, a forged ARM
 // of 1e308 N·m, seq 0xffffffff locking the host out, one HELLO reflected as a sensor
