@@ -165,7 +165,16 @@ void RealTimeClock::wait_until(double t) {
     last_wake_ns_ = now;
     overruns_.store(overruns_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
   } else {
-    sleep_until_ns(deadline);
+    // In slices when long: interrupt() is noticed within one (a 1 ms period is one sleep).
+    const auto slice = static_cast<std::int64_t>(kWaitSlice * 1e9);
+    while (!interrupted_.load(std::memory_order_relaxed)) {
+      const std::int64_t next = now_ns() + slice;
+      if (next >= deadline) {
+        sleep_until_ns(deadline);
+        break;
+      }
+      sleep_until_ns(next);
+    }
     const std::int64_t woke = now_ns();
     jitter_.add(seconds_of(std::max<std::int64_t>(woke - deadline, 0)));
     last_wake_ns_ = woke;

@@ -94,6 +94,11 @@ class RealTimeClock : public Clock {
   double speed() const { return speed_; }
   /// How late [wall s] the last wait_until was called after its deadline (0 if it slept).
   double behind() const { return behind_; }
+  /// From any thread: the wait under way, and every later one, return at once (a
+  /// long period at a slow speed must not hold up the thread that stops its loop).
+  /// Waits longer than kWaitSlice are slept in slices of it to notice.
+  void interrupt() { interrupted_.store(true); }
+  static constexpr double kWaitSlice = 0.02;  // [wall s]
 
   /// The statistics since start() (any thread; see above).
   TimingStats timing() const;
@@ -105,6 +110,7 @@ class RealTimeClock : public Clock {
   std::int64_t wall_start_ns_ = 0;  // CLOCK_MONOTONIC at start() [ns]
   std::int64_t last_wake_ns_ = 0;   // when the previous wait_until returned [ns]
   bool started_ = false;
+  std::atomic<bool> interrupted_{false};
   std::atomic<long> periods_{0};
   std::atomic<long> overruns_{0};
   LogHistogram jitter_;

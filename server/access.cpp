@@ -39,14 +39,28 @@ std::string_view host_part(std::string_view h) {
   return colon == std::string_view::npos ? h : h.substr(0, colon);
 }
 
+std::string lower(std::string_view s) {
+  std::string out(s);
+  for (char& c : out) c = static_cast<char>(c >= 'A' && c <= 'Z' ? c - 'A' + 'a' : c);
+  return out;
+}
+
+// Host names compare without case and without a final dot ("Lab.Example." is lab.example).
+std::string host_name(std::string_view h) {
+  std::string out = lower(h);
+  if (out.size() > 1 && out.back() == '.') out.pop_back();
+  return out;
+}
+
 bool host_name_allowed(const AccessPolicy& p, std::string_view host) {
   if (host.empty()) return false;
-  if (host == "localhost") return true;
+  const std::string h = host_name(host);
+  if (h == "localhost") return true;
   boost::system::error_code ec;
-  boost::asio::ip::make_address(std::string(host), ec);
+  boost::asio::ip::make_address(h, ec);
   if (!ec) return true;  // an IP literal cannot be rebound
   for (const auto& a : p.allowed_hosts) {
-    if (a == host) return true;
+    if (host_name(a) == h) return true;
   }
   return false;
 }
@@ -81,8 +95,7 @@ bool parse_http_origin(std::string_view origin, std::string& host, std::string& 
     if (colon != std::string_view::npos) p = hp.substr(colon + 1);
   }
   if (h.empty() || p.empty() || p.size() > 5 || p.find_first_not_of("0123456789") != std::string_view::npos) return false;
-  host.clear();
-  for (const char c : h) host += static_cast<char>(c >= 'A' && c <= 'Z' ? c - 'A' + 'a' : c);
+  host = host_name(h);
   port = std::string(p);
   while (port.size() > 1 && port.front() == '0') port.erase(0, 1);
   return true;
@@ -100,17 +113,54 @@ bool loopback_name(const std::string& host) {
 bool origin_allowed(const AccessPolicy& p, std::string_view origin, std::string_view host_header) {
   if (origin.empty()) return true;
   for (const auto& o : p.allowed_origins) {
-    if (o == origin) return true;
+    if (lower(o) == lower(origin)) return true;
   }
   std::string host, port;
-  if (!parse_http_origin(origin, host, port) || port != std::to_string(p.port)) return false;
-  if (p.loopback) return loopback_name(host);  // nothing else can reach a loopback socket
-  // The origin the client reached us by: the Host header, read as an origin's host:port.
+  if (!parse_http_origin(origin, host, port)) return false;
+  // The origin the client reached us by: the Host header (an allowed host), read as an
+  // origin's host:port. Whatever port the client used (a port forward, a NAT): the page
+  // came from the authority it now talks to.
   std::string own_host, own_port;
-  if (!host_allowed(p, host_header) || !parse_http_origin("http://" + std::string(host_header), own_host, own_port)) {
-    return false;
+  if (host_allowed(p, host_header) && parse_http_origin("http://" + std::string(host_header), own_host, own_port) &&
+      host == own_host && port == own_port) {
+    return true;
   }
-  return host == own_host && port == own_port;
+  // A loopback server: any loopback name at its port (a page from localhost:8080
+  // talking to 127.0.0.1:8080); nothing else can reach a loopback socket.
+  return p.loopback && loopback_name(host) && port == std::to_string(p.port);
+}
+
+namespace {
+
+// An address as its key: IPv4 as it is, IPv6 as its /64 ("2001:db8:1:2::/64"),
+// IPv4-mapped IPv6 as IPv4; "" if it is not an address.
+std::string address_key(std::string_view text) {
+  boost::system::error_code ec;
+  auto a = boost::asio::ip::make_address(std::string(text), ec);
+  if (ec) return "";
+  if (a.is_v6() && a.to_v6().is_v4_mapped()) {
+    a = boost::asio::ip::make_address_v4(boost::asio::ip::v4_mapped, a.to_v6());
+  }
+  if (a.is_v4()) return a.to_string();
+  auto bytes = a.to_v6().to_bytes();
+  for (std::size_t i = 8; i < bytes.size(); ++i) bytes[i] = 0;
+  return boost::asio::ip::address_v6(bytes).to_string() + "/64";
+}
+
+}  // namespace
+
+std::string client_key(std::string_view peer, std::string_view forwarded_for,
+                       const std::vector<std::string>& trusted_proxies) {
+  const std::string own = address_key(peer);
+  const std::string key = own.empty() ? std::string(peer) : own;
+  bool trusted = false;
+  for (const auto& t : trusted_proxies) trusted = trusted || address_key(t) == key;
+  if (!trusted || forwarded_for.empty()) return key;
+  std::string_view last = forwarded_for.substr(forwarded_for.rfind(',') + 1);  // npos + 1 = 0
+  while (!last.empty() && last.front() == ' ') last.remove_prefix(1);
+  while (!last.empty() && last.back() == ' ') last.remove_suffix(1);
+  const std::string forwarded = address_key(last);
+  return forwarded.empty() ? key : forwarded;
 }
 
 bool token_ok(const AccessPolicy& p, std::string_view authorization, std::string_view query_token) {

@@ -73,6 +73,7 @@ const char* kUsage = R"(usage:
                 [--token T] [--allow-host NAME,…] [--allow-origin URL,…]
                 [--max-sessions 32] [--max-sessions-per-client 8] [--session-idle SECONDS]
                 [--max-connections-per-client 64] [--compute-threads 2] [--compute-deadline 60]
+                [--compute-share 1] [--compute-per-client 8] [--trusted-proxy ADDRESS,…]
                 [--run-max-samples 2000000] [--run-max-bytes 1G] [--results-max-bytes 10G]
                 [--rig udp://HOST:PORT --key-file PATH [--fifo] [--mlock] [--stale-periods 20]
                  [--rig-watchdog-periods 20]]
@@ -393,6 +394,12 @@ int cmd_serve(const Args& a) {
     o.max_connections_per_client = static_cast<int>(int_option(a, "max-connections-per-client", 1, 100000));
   }
   if (a.options.count("compute-threads")) o.compute_threads = static_cast<int>(int_option(a, "compute-threads", 1, 64));
+  if (a.options.count("compute-share")) o.compute_share = static_cast<int>(int_option(a, "compute-share", 1, 64));
+  if (a.options.count("compute-per-client")) {
+    o.compute_per_client = static_cast<int>(int_option(a, "compute-per-client", 1, 100000));
+  }
+  if (o.compute_per_client < o.compute_share) o.compute_per_client = o.compute_share;
+  if (a.options.count("trusted-proxy")) o.trusted_proxies = comma_list(a.options.at("trusted-proxy"));
   if (a.options.count("compute-deadline")) {
     o.compute_deadline = std::chrono::seconds(int_option(a, "compute-deadline", 1, 3600));
   }
@@ -422,6 +429,7 @@ int run_cli(int argc, char** argv) {
                                            "host", "port", "web", "results", "token", "allow-host",
                                            "allow-origin", "max-sessions", "session-idle", "max-sessions-per-client",
                                            "max-connections-per-client", "compute-threads", "compute-deadline",
+                                           "compute-share", "compute-per-client", "trusted-proxy",
                                            "run-max-samples", "run-max-bytes", "results-max-bytes", "input", "w-min", "w-max",
                                            "points", "rig", "run", "stale-periods", "rig-watchdog-periods",
                                            "key-file", "insecure-no-key",

@@ -41,9 +41,9 @@ ComputePool::Admit ComputePool::submit(const std::string& client, Job job, std::
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (stopping_) return Admit::stopping;
-    Client& c = clients_[client];
-    if (static_cast<int>(c.queued.size()) + c.running >= o_.per_client) return Admit::client_busy;
     if (queued_ >= o_.max_queued) return Admit::full;
+    Client& c = clients_[client];  // (an entry is erased when its last job ends)
+    if (static_cast<int>(c.queued.size()) + c.running >= o_.per_client) return Admit::client_busy;
     if (c.queued.empty()) turn_.push_back(client);
     c.queued.push_back(Entry{client, std::move(job), token});
     ++queued_;

@@ -60,6 +60,8 @@ bool websocket_key_ok(std::string_view k) {
 
 std::optional<HttpReply> check_access(const HttpRequest& req, const AccessPolicy& policy, bool control,
                                       bool query_token) {
+  // One Host: a proxy that reads the last of two would route what we checked the first of.
+  if (req.count(http::field::host) > 1) return error_reply(400, "bad request", "Host", "more than one Host header");
   const auto host = req.find(http::field::host);
   const std::string_view host_value = field_of(req, http::field::host);
   if (host != req.end() && !host_allowed(policy, host_value)) {
@@ -82,6 +84,7 @@ std::optional<HttpReply> check_access(const HttpRequest& req, const AccessPolicy
 }
 
 Lane request_lane(const HttpRequest& req) {
+  if (req.target().size() > kMaxTargetBytes) return Lane::io;  // 414 at once
   const std::string path = path_of(req);
   if (path.rfind("/api/", 0) != 0) return Lane::io;  // files (and /api itself: 404)
   static const std::regex io_routes(
@@ -94,11 +97,18 @@ Lane request_lane(const HttpRequest& req) {
     return post && (path == "/api/runs" || path == "/api/sessions") ? Lane::compute : Lane::io;
   }
   // The e-stop always wins: over /commands too, it never waits in a queue.
-  if (post && std::regex_match(path, commands) && estop_body(req.body())) return Lane::io;
+  if (post && req.body().size() <= 256 && std::regex_match(path, commands) && estop_body(req.body())) return Lane::io;
   return Lane::compute;
 }
 
+// A target too long to route (std::regex recurses per character of what it matches).
+std::optional<HttpReply> too_long(const HttpRequest& req) {
+  if (req.target().size() <= kMaxTargetBytes) return std::nullopt;
+  return error_reply(414, "URI too long", "path", "the request target is over " + std::to_string(kMaxTargetBytes) + " bytes");
+}
+
 HttpReply route_request(const HttpRequest& req, const RouteContext& ctx) {
+  if (auto r = too_long(req)) return *r;
   try {
     const std::string target(req.target());
     const std::string method(req.method_string());
@@ -132,6 +142,10 @@ HttpReply route_request(const HttpRequest& req, const RouteContext& ctx) {
 
 UpgradeCheck check_upgrade(const HttpRequest& req, const RouteContext& ctx) {
   UpgradeCheck out;
+  if (auto r = too_long(req)) {
+    out.refusal = *r;
+    return out;
+  }
   try {
     static const std::regex ws_route("/ws/sessions/([A-Za-z0-9_-]{1,64})");
     const std::string target(req.target());

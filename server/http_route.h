@@ -29,6 +29,9 @@ class SessionManager;
 
 using HttpRequest = boost::beast::http::request<boost::beast::http::string_body>;
 
+/// The longest request target routed (path and query) [bytes]; longer is 414.
+inline constexpr std::size_t kMaxTargetBytes = 4096;
+
 /// What routing needs of the server.
 struct RouteContext {
   const AccessPolicy* policy = nullptr;

@@ -116,9 +116,9 @@ std::string compute_refusal(ComputePool::Admit a) {
 // One connection: read → answer → write, until the client closes or idles out.
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
-  HttpSession(tcp::socket&& socket, const Shared& sh, std::string client, std::shared_ptr<void> slot)
-      : stream_(std::move(socket)), deadline_(stream_.get_executor()), sh_(sh), client_(std::move(client)),
-        slot_(std::move(slot)) {}
+  HttpSession(tcp::socket&& socket, const Shared& sh, std::string peer, std::string client, std::shared_ptr<void> slot)
+      : stream_(std::move(socket)), deadline_(stream_.get_executor()), sh_(sh), peer_(std::move(peer)),
+        client_(std::move(client)), slot_(std::move(slot)) {}
 
   void start() {
     net::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::begin, shared_from_this()));
@@ -132,7 +132,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
                                 "at most " + std::to_string(sh_.o.max_connections_per_client) +
                                     " connections from one address");
       r.headers.push_back({"Retry-After", "1"});
-      drain_on_close_ = false;
+      drain_seconds_ = 1;  // the refusal is read, briefly: a refused connection must not linger
       return write(to_response(r, 11, false, false));
     }
     read();
@@ -164,7 +164,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       if (beast::websocket::is_upgrade(parser_->get())) return upgrade(parser_->release());
       auto req = std::make_shared<HttpRequest>(parser_->release());
       if (request_lane(*req) == Lane::compute) return compute(std::move(req));
-      answer(*req, route_request(*req, sh_.route(nullptr, client_)));
+      answer(*req, route_request(*req, sh_.route(nullptr, client_of(*req))));
     } catch (const std::exception& e) {
       write(to_response(error_reply(500, "internal error", "", e.what()), 11, false, false));
     } catch (...) {
@@ -178,11 +178,15 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     stream_.expires_never();
     std::shared_ptr<CancelToken> token;
     const auto self = shared_from_this();
+    // Each job and its deadline timer answer only the request they were made for: a job
+    // past its deadline (already answered 504) may finish while the next request waits.
+    const std::uint64_t job = ++job_seq_;
+    const std::string client = client_of(*req);
     const ComputePool::Admit a = sh_.compute->submit(
-        client_,
-        [self, req](const CancelToken& t) {
-          HttpReply r = route_request(*req, self->sh_.route(&t, self->client_));
-          net::post(self->stream_.get_executor(), [self, req, r = std::move(r)] { self->finish(*req, r); });
+        client,
+        [self, req, job, client](const CancelToken& t) {
+          HttpReply r = route_request(*req, self->sh_.route(&t, client));
+          net::post(self->stream_.get_executor(), [self, req, job, r = std::move(r)] { self->finish(job, *req, r); });
         },
         &token);
     if (a != ComputePool::Admit::ok) {
@@ -194,16 +198,19 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     }
     waiting_ = true;
     deadline_.expires_at(token->deadline());
-    deadline_.async_wait([self, req](beast::error_code ec) {
-      if (ec || !self->waiting_) return;
-      self->finish(*req, error_reply(504, "deadline exceeded", "",
-                                     "the request took longer than its deadline of " +
-                                         std::to_string(self->sh_.o.compute_deadline.count()) + " ms; it was cancelled"));
+    deadline_.async_wait([self, req, job](beast::error_code ec) {
+      if (ec) return;
+      self->finish(job, *req, error_reply(504, "deadline exceeded", "",
+                                          "the request took longer than its deadline of " +
+                                              std::to_string(self->sh_.o.compute_deadline.count()) +
+                                              " ms; it was cancelled"));
     });
   }
 
-  void finish(const HttpRequest& req, const HttpReply& r) {
-    if (!waiting_) return;  // answered already (the deadline passed)
+  // The answer to compute job `job`, unless that request is answered already (its
+  // deadline passed, or this is a late job's result and another request waits now).
+  void finish(std::uint64_t job, const HttpRequest& req, const HttpReply& r) {
+    if (!waiting_ || job != job_seq_) return;
     waiting_ = false;
     deadline_.cancel();
     answer(req, r);
@@ -217,13 +224,22 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 
   // GET /ws/sessions/{id}[?control=<key>][&token=<token>] → a WsSession, or an HTTP error.
   void upgrade(HttpRequest req) {
-    UpgradeCheck c = check_upgrade(req, sh_.route(nullptr, client_));
+    const std::string client = client_of(req);
+    UpgradeCheck c = check_upgrade(req, sh_.route(nullptr, client));
     if (!c.grant) return write(to_response(c.refusal, req.version(), false, false));
     WsOptions wo;
     wo.control = c.grant->control;
     stream_.expires_never();
-    start_ws_session(stream_.release_socket(), std::move(req), c.grant->session, wo, *sh_.compute, client_,
+    start_ws_session(stream_.release_socket(), std::move(req), c.grant->session, wo, *sh_.compute, client,
                      std::move(slot_));
+  }
+
+  // Whom this request counts against: the peer, or behind a trusted proxy the client it names.
+  std::string client_of(const HttpRequest& req) const {
+    const auto xff = req.find("X-Forwarded-For");
+    return xff == req.end() ? client_
+                            : client_key(peer_, std::string_view(xff->value().data(), xff->value().size()),
+                                         sh_.policy.trusted_proxies);
   }
 
   void write(http::response<http::string_body>&& res, std::shared_ptr<void> hold = {}) {
@@ -272,19 +288,14 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   }
 
   // Half-closes, then reads and discards what the client is still sending (at most
-  // kDrainBytes, for at most 5 s) before the socket closes: a client still writing
-  // an oversize body then reads our 413 instead of a connection reset.
+  // kDrainBytes, for at most drain_seconds_) before the socket closes: a client still
+  // writing an oversize body then reads our 413 instead of a connection reset.
   void close() {
     beast::error_code ec;
-    if (!drain_on_close_) {
-      stream_.socket().shutdown(tcp::socket::shutdown_both, ec);
-      stream_.socket().close(ec);
-      return;
-    }
     stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
     if (ec) return;
     drained_ = 0;
-    stream_.expires_after(std::chrono::seconds(5));
+    stream_.expires_after(std::chrono::seconds(drain_seconds_));
     drain();
   }
 
@@ -299,15 +310,17 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   static constexpr std::size_t kDrainBytes = 16 << 20;
   std::vector<char> drain_buffer_;
   std::size_t drained_ = 0;
-  bool drain_on_close_ = true;
+  int drain_seconds_ = 5;
 
   beast::tcp_stream stream_;
   net::steady_timer deadline_;
-  bool waiting_ = false;  // a compute job's answer is due
+  bool waiting_ = false;       // a compute job's answer is due
+  std::uint64_t job_seq_ = 0;  // the compute job whose answer is due
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
   const Shared& sh_;
-  const std::string client_;
+  const std::string peer_;    // the peer's address
+  const std::string client_;  // its key (client_key: IPv6 by /64): what its connections count against
   std::shared_ptr<void> slot_;
 };
 
@@ -348,11 +361,13 @@ struct HttpServer::Impl {
   }
 
   void admit(tcp::socket socket) {
+    if (reserve_fd < 0) reserve_fd = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
     beast::error_code ec;
     const auto remote = socket.remote_endpoint(ec);
     if (ec) return;  // gone already
-    const std::string client = remote.address().to_string();
-    std::make_shared<HttpSession>(std::move(socket), sh, client, connections->acquire(client))->start();
+    const std::string peer = remote.address().to_string();
+    const std::string client = client_key(peer, "", {});
+    std::make_shared<HttpSession>(std::move(socket), sh, peer, client, connections->acquire(client))->start();
   }
 
   // Frees the reserve descriptor, answers 503 to up to 16 waiting connections and
@@ -366,11 +381,14 @@ struct HttpServer::Impl {
     for (int i = 0; i < 16; ++i) {
       const int fd = ::accept4(acceptor.native_handle(), nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
       if (fd < 0) break;
+      // Read what the client sent already (unread data would turn the close into a reset).
+      char sink[4096];
+      [[maybe_unused]] const auto r = ::recv(fd, sink, sizeof sink, MSG_DONTWAIT);
       [[maybe_unused]] const auto n = ::send(fd, kBusy, sizeof kBusy - 1, MSG_NOSIGNAL);
       ::shutdown(fd, SHUT_RDWR);
       ::close(fd);
     }
-    reserve_fd = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
+    reserve_fd = ::open("/dev/null", O_RDONLY | O_CLOEXEC);  // (-1 if another thread took it: admit() retries)
   }
 };
 
@@ -395,6 +413,12 @@ HttpServer::HttpServer(ServerOptions options) : impl_(std::make_unique<Impl>()) 
   s.sh.policy.allowed_hosts = s.sh.o.allowed_hosts;
   s.sh.policy.allowed_origins = s.sh.o.allowed_origins;
   s.sh.policy.loopback = addr.is_loopback();
+  s.sh.policy.trusted_proxies = s.sh.o.trusted_proxies;
+  for (const auto& t : s.sh.o.trusted_proxies) {
+    beast::error_code pe;
+    net::ip::make_address(t, pe);
+    if (pe) throw std::invalid_argument("--trusted-proxy: not an IP address: " + t);
+  }
   ComputeOptions co;
   co.threads = s.sh.o.compute_threads;
   co.share = s.sh.o.compute_share;
@@ -468,12 +492,16 @@ bool HttpServer::stop(std::chrono::milliseconds grace) {
   });
   // Compute jobs and scripted runs are cancelled first (they stop at their next check),
   // sessions end (their clients get a last "stopped" status within a few display ticks).
+  // Everything shares one deadline, t0 + grace.
+  const auto left = [&] {
+    return std::max(std::chrono::milliseconds(0),
+                    grace - std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - t0));
+  };
   if (s.runs) s.runs->cancel_all();
   const bool compute_done = s.compute->stop(grace / 2);
   s.sessions->stop_all();
-  const auto left = grace - std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - t0);
-  std::this_thread::sleep_for(std::clamp(left, std::chrono::milliseconds(0), std::chrono::milliseconds(300)));
-  const bool runs_done = !s.runs || s.runs->wait_idle(std::max(std::chrono::milliseconds(0), left));
+  std::this_thread::sleep_for(std::min(left(), std::chrono::milliseconds(300)));
+  const bool runs_done = !s.runs || s.runs->wait_idle(left());
   s.ioc.stop();
   for (auto& t : s.threads) t.join();
   s.threads.clear();
@@ -489,7 +517,8 @@ void HttpServer::run_until_signal() {
   sig_ioc.run();
   if (!stop(std::chrono::milliseconds(1500))) {
     // A job inside one long library call cannot be interrupted: the process ends
-    // without it (scripted runs' status files say so already).
+    // without it, and a scripted run still running is marked failed first.
+    if (impl_->runs) impl_->runs->fail_unfinished("the server stopped during the run");
     std::cout << "flexlab: a job did not stop within 1.5 s; exiting without it" << std::endl;
     std::_Exit(0);
   }

@@ -43,6 +43,7 @@ class SessionClock : public Clock {
   }
   long overruns() const override { return rt_.overruns(); }
   void set_speed(double s) { rt_.set_speed(s); }
+  void interrupt() { rt_.interrupt(); }  // the session stops: no more waiting
   TimingStats timing() const { return rt_.timing(); }
   bool free_run = false;
   long slips = 0;
@@ -149,14 +150,19 @@ LiveSession::LiveSession(std::string id, SessionSource source, LiveSessionOption
 LiveSession::~LiveSession() { stop(); }
 
 void LiveSession::stop() {
+  request_stop();
+  if (thread_.joinable() && thread_.get_id() != std::this_thread::get_id()) thread_.join();
+}
+
+void LiveSession::request_stop() {
   {
     std::lock_guard<std::mutex> lock(mu_);
     stopping_ = true;
   }
+  clock_->interrupt();  // a wait for a long period (Ts = 1 s at ×0.1: 10 s) ends now
   cv_.notify_all();
   stopped_ = true;
   changed();
-  if (thread_.joinable() && thread_.get_id() != std::this_thread::get_id()) thread_.join();
 }
 
 std::shared_ptr<SessionRun> LiveSession::build(const SessionSource& source, std::uint64_t first_seq,

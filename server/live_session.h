@@ -130,9 +130,11 @@ class LiveSession {
   int clients() const { return clients_.load(); }
   /// Wall time since the last command or client change.
   std::chrono::steady_clock::duration idle_for() const;
-  /// Stops the thread now (idempotent); the destructor calls it. Clients then see
-  /// the state "stopped".
+  /// Stops the thread now (idempotent; at most one period's computation): the
+  /// destructor calls it. Clients then see the state "stopped".
   void stop();
+  /// The same without waiting for the thread (stop() then joins it at once).
+  void request_stop();
   bool stopped() const { return stopped_.load(); }
 
  private:

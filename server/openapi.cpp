@@ -5,6 +5,7 @@
 #include "hardware/experiment_config.h"
 #include "hardware/scenario.h"
 #include "model/mechanism.h"
+#include "server/http_route.h"
 #include "server/live_session.h"
 #include "server/rest_api.h"
 #include "server/session_command.h"
@@ -88,8 +89,9 @@ json limits_document() {
       {"sessions", limit(32, "sessions", "live sessions", "--max-sessions", "429")},
       {"sessions_per_client", limit(8, "sessions", "live sessions created by one client address", "--max-sessions-per-client", "429")},
       {"compute_threads", limit(2, "threads", "workers of the compute pool (nice 10)", "--compute-threads", "")},
-      {"compute_share", limit(1, "jobs", "of them running one client address's requests", "", "")},
-      {"compute_per_client", limit(8, "jobs", "one client address's compute requests queued or running", "", "429")},
+      {"compute_share", limit(1, "jobs", "of them running one client address's requests", "--compute-share", "")},
+      {"compute_per_client", limit(8, "jobs", "one client address's compute requests queued or running", "--compute-per-client", "429")},
+      {"target_bytes", limit(static_cast<double>(kMaxTargetBytes), "bytes", "a request target (path and query)", "", "414")},
       {"compute_deadline", limit(60, "s", "one compute request (cancelled after)", "--compute-deadline", "504")},
       {"outputs", limit(kMaxOutputs, "outputs", "outputs of /api/bode, /api/linearize, /api/family, /api/hankel", "", "400 field outputs")},
       {"points", limit(5000, "points", "frequency points of a grid", "", "400 field points")},
@@ -104,7 +106,7 @@ json limits_document() {
       {"Ts", limit(kMinTs, "s", "shortest control period (longest: 1 s)", "", "400 field experiment.scenario.Ts")},
       {"live_Ts", limit(kMinLiveTs, "s", "shortest control period of a live session", "", "400")},
       {"run_samples", limit(2e6, "periods", "control periods over all runs of one scripted run", "--run-max-samples", "413")},
-      {"run_bytes", limit(1e9, "bytes", "a scripted run's estimated CSV (20 bytes a value)", "--run-max-bytes", "413")},
+      {"run_bytes", limit(1e9, "bytes", "a scripted run's CSV at most (25 bytes a value)", "--run-max-bytes", "413")},
       {"results_bytes", limit(1e10, "bytes", "the results folder; the oldest finished runs are deleted first", "--results-max-bytes", "507")},
       {"runs_queued", limit(16, "runs", "scripted runs waiting", "", "429")},
       {"run_deadline", limit(1800, "s", "wall time of one scripted run (then failed)", "", "")},
@@ -490,7 +492,7 @@ json openapi_document() {
        {{"post", {{"summary", "queue a scripted run: an experiment JSON as in config/experiments/ (202 {id, state, href}; 429 when the queue is full)"},
                   {"description", "Prepared (validated, controllers designed) on the compute pool before the answer. Budgets: "
                                   "at most --run-max-samples control periods (default 2e6) and --run-max-bytes of estimated "
-                                  "CSV (default 1 GB, 20 bytes a value) per experiment (413 with the figure); the results "
+                                  "CSV (default 1 GB, 25 bytes a value at most) per experiment (413 with the figure); the results "
                                   "folder holds --results-max-bytes (default 10 GB): the oldest finished runs are deleted "
                                   "to make room (507 when runs still queued or running hold it); a run fails after 1800 s."},
                   {"security", kTokenSecurity},

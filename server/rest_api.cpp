@@ -138,8 +138,8 @@ HttpReply get_mechanisms(const ApiContext& ctx) {
   json list = json::array();
   for (const auto& p : config_files(ctx.config_dir + "/mechanisms")) {
     try {
-      const Mechanism m = load_mechanism(p.string());
-      const json cfg = json_load_file(p.string());
+      const json cfg = load_config(p.string(), "mechanisms/" + p.filename().string(), p.stem().string());
+      const Mechanism m = mechanism_from_json(cfg);
       list.push_back({{"name", p.stem().string()}, {"description", cfg.value("description", "")},
                       {"joints", m.num_joints()}, {"states", 2 * m.num_coords()}});
     } catch (const std::exception& e) {
@@ -180,7 +180,7 @@ HttpReply get_experiments(const ApiContext& ctx) {
   json list = json::array();
   for (const auto& p : config_files(ctx.config_dir + "/experiments")) {
     try {
-      const json c = json_load_file(p.string());
+      const json c = load_config(p.string(), "experiments/" + p.filename().string(), p.stem().string());
       json runs = json::array();
       const bool cable = c.contains("robot");  // a cable-robot experiment: its plants default to "rigid"
       const json plants = c.value("plants", json::array({cable ? "rigid" : "nonlinear"}));

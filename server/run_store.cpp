@@ -111,6 +111,16 @@ void RunStore::cancel_all() {
   queue_.clear();
 }
 
+void RunStore::fail_unfinished(const std::string& why) {
+  std::lock_guard<std::mutex> lock(mu_);
+  for (auto& [n, e] : runs_) {
+    if (e.state == "done" || e.state == "failed") continue;
+    e.state = "failed";
+    e.error = why;
+    persist(e);
+  }
+}
+
 bool RunStore::wait_idle(std::chrono::milliseconds grace) {
   std::unique_lock<std::mutex> lock(mu_);
   return idle_cv_.wait_for(lock, grace, [this] { return running_ == 0; });
@@ -164,7 +174,7 @@ std::string RunStore::submit(const json& experiment, const std::function<void()>
                             " control periods over all runs; this server takes at most " +
                             json_number_text(o_.max_samples) + " (--run-max-samples)");
   }
-  const double bytes = prepared_values(*pe) * kCsvBytesPerValue;
+  const double bytes = prepared_values(*pe) * kCsvBytesPerValue + static_cast<double>(json_text(experiment).size());
   if (bytes > o_.max_bytes) {
     throw std::length_error("experiment.scenario.duration: about " + bytes_text(bytes) +
                             " of results; this server takes at most " + bytes_text(o_.max_bytes) +
@@ -177,14 +187,18 @@ std::string RunStore::submit(const json& experiment, const std::function<void()>
   }
   make_room(bytes);
   const long n = next_++;
+  std::error_code ec;
+  fs::create_directories(fs::path(o_.results_dir) / runs_id(n), ec);
+  std::ofstream out(fs::path(o_.results_dir) / runs_id(n) / "experiment.json");
+  if (ec || !(out << json_text(experiment) << "\n")) {  // (no path of the machine in the message)
+    throw std::runtime_error("results: the server cannot write the run's folder (" + ec.message() + ")");
+  }
   Entry& e = runs_[n];
   e.id = runs_id(n);
   e.state = "queued";
   e.name = experiment.value("name", "");
   e.prepared = std::move(pe);
   e.bytes = bytes;
-  fs::create_directories(fs::path(o_.results_dir) / e.id);
-  std::ofstream(fs::path(o_.results_dir) / e.id / "experiment.json") << json_text(experiment, 1) << "\n";
   persist(e);
   queue_.push_back(n);
   cv_.notify_one();
@@ -237,15 +251,18 @@ void RunStore::work() {
     pe.reset();
     res.runs.clear();  // the samples go now, not when the next run replaces them
     std::lock_guard<std::mutex> lock(mu_);
-    Entry& e = runs_[n];
+    --running_;
+    idle_cv_.notify_all();
+    const auto it = runs_.find(n);  // (make_room deletes only finished runs: it is there)
+    if (it == runs_.end()) continue;
+    Entry& e = it->second;
+    if (e.state == "failed") continue;  // fail_unfinished said so already
     e.state = error.empty() ? "done" : "failed";
     e.error = error;
     e.summary = res.summary;
     e.run_labels = std::move(labels);
     persist(e);
     e.bytes = folder_bytes(dir);
-    --running_;
-    idle_cv_.notify_all();
   }
 }
 

@@ -13,8 +13,8 @@
 //
 // Budgets (checked at submit, std::length_error with the figure → 413):
 //   max_samples        control periods over all runs of one experiment
-//   max_bytes          its estimated CSV bytes (kCsvBytesPerValue per recorded value;
-//                      in memory 8 bytes per value while it runs)
+//   max_bytes          its CSV bytes at most (kCsvBytesPerValue per recorded value, a
+//                      bound; in memory 8 bytes per value while it runs)
 //   results_max_bytes  the whole results folder: the oldest finished runs are deleted
 //                      first to make room (said on stderr); when that is not enough the
 //                      run is refused (std::range_error → 507)
@@ -40,8 +40,9 @@ namespace flexlab {
 
 struct PreparedExperiment;
 
-/// About the CSV text of one recorded value (a number with ~17 significant digits and a comma).
-inline constexpr double kCsvBytesPerValue = 20.0;
+/// The most CSV text one recorded value takes: the longest shortest-form double is 24
+/// characters ("-2.2250738585072014e-308"), and a comma.
+inline constexpr double kCsvBytesPerValue = 25.0;
 
 struct RunStoreOptions {
   std::string results_dir;
@@ -77,6 +78,9 @@ class RunStore {
   void cancel_all();
   /// Waits at most `grace` until no run is running; true if none is.
   bool wait_idle(std::chrono::milliseconds grace);
+  /// Marks every run not finished as failed with `why`, in its status.json too (the
+  /// process is about to end without waiting for them).
+  void fail_unfinished(const std::string& why);
   /// Bytes the finished runs' folders take (what the quota counts).
   double used_bytes() const;
 

@@ -36,6 +36,7 @@ void SessionManager::stop_all() {
   }
   cv_.notify_all();
   if (reaper_.joinable() && reaper_.get_id() != std::this_thread::get_id()) reaper_.join();
+  for (auto& [id, s] : all) s->request_stop();  // all at once, then each joined
   for (auto& [id, s] : all) s->stop();
   std::lock_guard<std::mutex> lock(mu_);
   owner_.clear();

@@ -109,10 +109,10 @@ TEST(SecurityBudgets, ADownloadIsStreamedInConstantMemory) {
 
 TEST(SecurityBudgets, TheResultsQuotaDeletesTheOldestFinishedRunFirst) {
   const fs::path dir = scratch("quota");
-  ServerProcess srv({"--results", dir.string(), "--results-max-bytes", "60M", "--run-max-bytes", "40M"});
+  ServerProcess srv({"--results", dir.string(), "--results-max-bytes", "70M", "--run-max-bytes", "40M"});
   const unsigned short port = srv.port();
   const auto run = [&] {
-    const RawReply r = http_raw(port, "POST", "/api/runs", fig3_2(12).dump());  // ~26 MB estimated
+    const RawReply r = http_raw(port, "POST", "/api/runs", fig3_2(12).dump());  // ~28 MB of CSV, 36 MB the bound
     EXPECT_EQ(r.status, 202) << r.body;
     const std::string id = json::parse(r.body)["id"];
     EXPECT_EQ(wait_done(port, id)["state"], "done");
@@ -120,7 +120,7 @@ TEST(SecurityBudgets, TheResultsQuotaDeletesTheOldestFinishedRunFirst) {
   };
   const std::string a = run(), b = run();
   EXPECT_TRUE(fs::exists(dir / a));
-  const std::string c = run();  // a + b + c would be over 60 MB: a goes
+  const std::string c = run();  // a + b + c would be over 70 MB: a goes
   EXPECT_FALSE(fs::exists(dir / a));
   EXPECT_EQ(http_raw(port, "GET", "/api/runs/" + a).status, 404);
   EXPECT_EQ(http_raw(port, "GET", "/api/runs/" + b).status, 200);
@@ -129,7 +129,7 @@ TEST(SecurityBudgets, TheResultsQuotaDeletesTheOldestFinishedRunFirst) {
   for (const auto& f : fs::recursive_directory_iterator(dir)) {
     if (f.is_regular_file()) total += static_cast<double>(f.file_size());
   }
-  EXPECT_LE(total, 60e6);
+  EXPECT_LE(total, 70e6);
   fs::remove_all(dir);
 }
 

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "../server/test_client.h"
+#include "server/access.h"
 #include "server_process.h"
 
 using namespace flexlab::test;
@@ -131,27 +132,112 @@ TEST(SecurityCompute, SigtermStopsAServerBusyDesigningWithinTwoSeconds) {
 TEST(SecurityCompute, OneClientCannotHoldMoreThanItsShare) {
   ServerProcess srv({});
   const unsigned short port = srv.port();
-  // 12 robust designs at once from one address: 8 are taken (one runs, seven wait),
-  // the rest are refused with 429 at once; another address is served meanwhile.
-  std::atomic<int> ok{0}, busy{0};
+  // A μ-synthesis holds this address's share (one job running) for seconds; then 11
+  // more at once: 7 wait (8 in all), 4 are refused with 429 at once. Another address is
+  // served meanwhile by the other worker.
+  std::thread first([&] {
+    http_raw(port, "GET", "/api/robust?experiment=fig5_19_mu_step&points=50", "", "", std::chrono::milliseconds(90000),
+             "127.0.0.7");
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  std::atomic<int> ok{0}, refused{0}, other{0};
   std::vector<std::thread> t;
-  for (int i = 0; i < 12; ++i) {
+  for (int i = 0; i < 11; ++i) {
     t.emplace_back([&] {
       const RawReply r = http_raw(port, "GET", "/api/robust?experiment=fig5_14_robust_step&points=50", "", "",
-                                  std::chrono::milliseconds(60000), "127.0.0.7");
-      (r.status == 200 ? ok : busy)++;
+                                  std::chrono::milliseconds(90000), "127.0.0.7");
+      (r.status == 200 ? ok : r.status == 429 ? refused : other)++;
     });
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const auto t0 = steady::now();
-  const RawReply other = http_raw(port, "GET", "/api/modes?mechanism=lshape&q=0&count=3", "", "",
-                                  std::chrono::milliseconds(10000), "127.0.0.8");
+  const RawReply elsewhere = http_raw(port, "GET", "/api/modes?mechanism=lshape&q=0&count=3", "", "",
+                                      std::chrono::milliseconds(10000), "127.0.0.8");
   const double waited = std::chrono::duration<double>(steady::now() - t0).count();
   for (auto& th : t) th.join();
-  EXPECT_EQ(other.status, 200);
+  first.join();
+  EXPECT_EQ(elsewhere.status, 200);
   EXPECT_LT(waited, 1.0) << "another client waited behind this one's queue";
-  EXPECT_EQ(ok.load(), 8);
-  EXPECT_EQ(busy.load(), 4);
+  EXPECT_EQ(ok.load(), 7);
+  EXPECT_EQ(refused.load(), 4);
+  EXPECT_EQ(other.load(), 0);
+}
+
+TEST(SecurityCompute, BehindATrustedProxyTheCapsCountTheForwardedClient) {
+  ServerProcess proxied({"--trusted-proxy", "127.0.0.1", "--max-sessions-per-client", "1"});
+  const auto create = [](ServerProcess& s, const char* forwarded) {
+    return http_raw(s.port(), "POST", "/api/sessions", "{}", std::string("X-Forwarded-For: 198.51.100.9, ") + forwarded + "\r\n")
+        .status;
+  };
+  EXPECT_EQ(create(proxied, "10.1.1.1"), 201);
+  EXPECT_EQ(create(proxied, "10.1.1.1"), 429);  // that student's one session
+  EXPECT_EQ(create(proxied, "10.1.1.2"), 201);  // another student
+  // Not a trusted proxy: the header is the client's own claim and counts for nothing.
+  ServerProcess direct({"--max-sessions-per-client", "1"});
+  EXPECT_EQ(create(direct, "10.1.1.1"), 201);
+  EXPECT_EQ(create(direct, "10.1.1.2"), 429);
+  // The key as a function: IPv6 by its /64, IPv4-mapped as IPv4, the proxy's last hop.
+  EXPECT_EQ(flexlab::client_key("2001:db8:1:2:aa:bb:cc:dd", "", {}), "2001:db8:1:2::/64");
+  EXPECT_EQ(flexlab::client_key("::ffff:192.0.2.1", "", {}), "192.0.2.1");
+  EXPECT_EQ(flexlab::client_key("127.0.0.1", "1.2.3.4, 10.0.0.7", {"127.0.0.1"}), "10.0.0.7");
+  EXPECT_EQ(flexlab::client_key("127.0.0.1", "not an address", {"127.0.0.1"}), "127.0.0.1");
+  EXPECT_EQ(flexlab::client_key("127.0.0.2", "10.0.0.7", {"127.0.0.1"}), "127.0.0.2");
+}
+
+TEST(SecurityCompute, ALateResultNeverAnswersTheNextRequestOnItsConnection) {
+  ServerProcess srv({"--compute-deadline", "1"});
+  const unsigned short port = srv.port();
+  // One keep-alive connection: a μ design answered 504 at its deadline, then a small
+  // request. The design stops at its next D-K iteration and its result is dropped; the
+  // second request gets its own answer.
+  const int fd = tcp_connect(port);
+  ASSERT_GE(fd, 0);
+  const auto exchange = [&](const std::string& target) {
+    const std::string req = "GET " + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n";
+    ::send(fd, req.data(), req.size(), MSG_NOSIGNAL);
+    std::string in;
+    char buf[65536];
+    for (;;) {
+      const auto head = in.find("\r\n\r\n");
+      if (head != std::string::npos) {
+        const auto cl = in.find("Content-Length: ");
+        const std::size_t n = cl == std::string::npos ? 0 : std::stoul(in.substr(cl + 16));
+        if (in.size() >= head + 4 + n) return in.substr(0, head + 4 + n);
+      }
+      const ssize_t r = ::recv(fd, buf, sizeof buf, 0);
+      if (r <= 0) return in;
+      in.append(buf, static_cast<std::size_t>(r));
+    }
+  };
+  const std::string first = exchange("/api/robust?experiment=fig5_19_mu_step&points=200");
+  EXPECT_EQ(status_of(first), 504) << first.substr(0, 300);
+  const std::string second = exchange("/api/modes?mechanism=lshape&q=0&count=3");
+  ::close(fd);
+  EXPECT_EQ(status_of(second), 200) << second.substr(0, 300);
+  EXPECT_NE(body_of(second).find("\"modes\""), std::string::npos) << body_of(second).substr(0, 300);
+}
+
+TEST(SecurityCompute, ASessionWithALongPeriodStopsAtOnce) {
+  ServerProcess srv({});
+  const unsigned short port = srv.port();
+  std::ifstream in(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/live_lshape.json");
+  json e = json::parse(in, nullptr, true, true);
+  e["scenario"]["Ts"] = 1.0;  // at ×0.1: 10 s of wall time per period
+  const RawReply r = http_raw(port, "POST", "/api/sessions", json{{"experiment", e}, {"speed", 0.1}}.dump());
+  ASSERT_EQ(r.status, 201) << r.body;
+  const json s = json::parse(r.body);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // it waits for its next period now
+  const auto t0 = steady::now();
+  const RawReply d = http_raw(port, "DELETE", "/api/sessions/" + s["id"].get<std::string>(), "",
+                              "X-Control-Key: " + s["control_key"].get<std::string>() + "\r\n");
+  const double took = std::chrono::duration<double>(steady::now() - t0).count();
+  EXPECT_EQ(d.status, 200) << d.body;
+  EXPECT_LT(took, 0.5) << "DELETE waited for the session's period";
+  http_raw(port, "POST", "/api/sessions", json{{"experiment", e}, {"speed", 0.1}}.dump());
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const double term = srv.terminate(std::chrono::milliseconds(5000));
+  EXPECT_GT(term, 0.0);
+  EXPECT_LE(term, 2.0);
 }
 
 TEST(SecurityCompute, ARequestPastItsDeadlineIsAnswered504AndCancelled) {

@@ -48,7 +48,8 @@ TEST(SecurityOrigins, TheRuleAsAFunction) {
   EXPECT_TRUE(origin_allowed(lo, "http://localhost:8080", "127.0.0.1:8080"));
   EXPECT_TRUE(origin_allowed(lo, "http://127.0.0.1:8080", "localhost:8080"));
   EXPECT_FALSE(origin_allowed(lo, "http://203.0.113.5:8080", "127.0.0.1:8080"));
-  EXPECT_FALSE(origin_allowed(lo, "http://203.0.113.5:8080", "203.0.113.5:8080"));  // a loopback server is not there
+  EXPECT_TRUE(origin_allowed(lo, "http://localhost:9000", "localhost:9000"));  // ssh -L 9000:localhost:8080
+  EXPECT_FALSE(origin_allowed(lo, "http://localhost:9000", "localhost:8080"));  // another local service's page
   EXPECT_FALSE(origin_allowed(lo, "https://127.0.0.1:8080", "127.0.0.1:8080"));     // we serve http only
   EXPECT_FALSE(origin_allowed(lo, "http://127.0.0.1:8080/x", "127.0.0.1:8080"));
   EXPECT_FALSE(origin_allowed(lo, "http://user@127.0.0.1:8080", "127.0.0.1:8080"));
@@ -61,6 +62,9 @@ TEST(SecurityOrigins, TheRuleAsAFunction) {
   EXPECT_FALSE(origin_allowed(off, "http://10.0.0.6:8080", "10.0.0.5:8080"));  // another machine's page
   EXPECT_FALSE(origin_allowed(off, "http://localhost:8080", "10.0.0.5:8080"));  // a page on the client's own machine
   EXPECT_FALSE(origin_allowed(off, "http://10.0.0.5:80", "10.0.0.5:8080"));
+  EXPECT_TRUE(origin_allowed(off, "http://192.0.2.7:9000", "192.0.2.7:9000"));  // reached through a NAT's port 9000
+  EXPECT_TRUE(origin_allowed(off, "http://lab.example.", "LAB.EXAMPLE"));      // port 80, a final dot, case
+  EXPECT_TRUE(origin_allowed(off, "http://[2001:db8::5]:8080", "[2001:DB8::5]:8080"));
   off.allowed_origins = {"https://lab.example"};  // a TLS proxy in front
   EXPECT_TRUE(origin_allowed(off, "https://lab.example", "10.0.0.5:8080"));
 }

@@ -106,9 +106,21 @@ TEST(SecurityPaths, TheGateAsAFunction) {
   }
   try {
     config_file(dir, "mechanisms", "nope", "experiment.mechanism");
+    ADD_FAILURE() << "no exception";
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(), "experiment.mechanism: no mechanisms/nope.json");
   }
+  // A well-formed name whose file is a symbolic link out of the folder: refused like a
+  // missing one (a config folder a lab shares may hold anything).
+  namespace fs = std::filesystem;
+  const fs::path tmp = fs::temp_directory_path() / ("flexlab_links_" + std::to_string(::getpid()));
+  fs::create_directories(tmp / "config" / "mechanisms");
+  std::ofstream(tmp / "outside.json") << "{}";
+  fs::create_symlink(tmp / "outside.json", tmp / "config" / "mechanisms" / "evil.json");
+  fs::copy_file(std::string(FLEXLAB_CONFIG_DIR) + "/mechanisms/lshape.json", tmp / "config" / "mechanisms" / "ok.json");
+  EXPECT_THROW(config_file((tmp / "config").string(), "mechanisms", "evil", "m"), ConfigNotFound);
+  EXPECT_NO_THROW(config_file((tmp / "config").string(), "mechanisms", "ok", "m"));
+  fs::remove_all(tmp);
   EXPECT_TRUE(file_name_safe("E+30_nonlinear"));
   EXPECT_TRUE(file_name_safe("fig3_2"));
   EXPECT_FALSE(file_name_safe(".."));

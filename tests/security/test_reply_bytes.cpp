@@ -69,8 +69,11 @@ TEST(SecurityReplyBytes, InvalidUtf8InAnUpgradePathOrOriginIsRefusedAndTheServer
                  "X-Control-Key: " + x + "\r\n"),
         http_raw(port, "POST", "/api/runs", "{\"name\": \"" + x + "\"}"),
         http_raw(port, "POST", "/api/sessions", "{}", "Origin: http://" + x + ":1\r\n"),
-        http_raw(port, "GET", "/api/health", "", "Host: " + x + "\r\n"),
     };
+    // The Host itself (http_raw writes its own: a raw request with this one only).
+    const std::string host_only = raw_exchange(port, "GET /api/health HTTP/1.1\r\nHost: " + x + "\r\n\r\n");
+    EXPECT_EQ(status_of(host_only), 403) << "byte " << b << ": " << host_only;
+    EXPECT_TRUE(json_body(body_of(host_only))) << body_of(host_only);
     for (const RawReply& r : replies) {
       EXPECT_GT(r.status, 0) << "byte " << b;
       EXPECT_NE(r.status, 500) << "byte " << b << ": " << r.body;
@@ -82,6 +85,12 @@ TEST(SecurityReplyBytes, InvalidUtf8InAnUpgradePathOrOriginIsRefusedAndTheServer
     EXPECT_NE(status_of(res), 500) << "byte " << b;
     ASSERT_TRUE(srv.alive()) << "byte " << b;
   }
+  // A target of 16 KiB (std::regex recurses per character): 414, and on.
+  EXPECT_EQ(http_raw(port, "GET", "/api/runs/" + std::string(16000, 'A')).status, 414);
+  EXPECT_EQ(status_of(raw_exchange(port, upgrade_request("/ws/sessions/" + std::string(16000, 'A'), port))), 414);
+  // Two Host headers: a proxy reading the last would route what we checked the first of.
+  EXPECT_EQ(status_of(raw_exchange(port, "GET /api/health HTTP/1.1\r\nHost: 127.0.0.1\r\nHost: evil.example\r\n\r\n")),
+            400);
   EXPECT_EQ(http_raw(port, "GET", "/api/health").status, 200);
   EXPECT_EQ(http_raw(port, "GET", "/api/sessions/" + id).status, 200);  // the session went on
 }

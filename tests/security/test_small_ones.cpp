@@ -39,8 +39,11 @@ TEST(SecuritySmallOnes, CommandsRightAfterAPresetAreCheckedAgainstTheNewRun) {
   ws.send(R"({"id": 2, "cmd": "spring_pull", "node": 5, "target": [0, 0, 0], "stiffness": 10})");
   ws.send(R"({"id": 3, "cmd": "set_reference", "value": [1.6]})");
   std::map<long long, json> answers;
-  for (int i = 0; i < 200000 && answers.size() < 3; ++i) {
-    const std::string m = ws.read();
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (answers.size() < 3 && std::chrono::steady_clock::now() < until) {
+    const auto got = ws.read_for(std::chrono::seconds(10));
+    if (!got) break;
+    const std::string& m = *got;
     if (!ws.text()) continue;
     const json j = json::parse(m);
     if ((j["type"] == "ack" || j["type"] == "error") && j.contains("id")) answers[j["id"]] = j;
