@@ -27,9 +27,10 @@ std::string path_of(const HttpRequest& req) {
   return std::string(t.substr(0, t.find('?')));
 }
 
-// The body is a session command whose "cmd" is "estop" (read with the parser's depth
-// limit: it runs on the I/O thread, so it must stay cheap whatever the body holds).
-bool estop_body(const std::string& body) {
+// The body is an immediate session command (session_command.h: the e-stop, a
+// reference, a load, a flag), read with a depth limit: it runs on the I/O thread, so
+// it must stay cheap whatever the body holds (the caller takes only short bodies).
+bool immediate_body(const std::string& body) {
   struct TooDeep {};
   try {
     const json j = json::parse(body, [](int depth, json::parse_event_t, json&) {
@@ -37,7 +38,12 @@ bool estop_body(const std::string& body) {
       return true;
     });
     const auto c = j.is_object() ? j.find("cmd") : j.end();
-    return j.is_object() && c != j.end() && c->is_string() && c->get_ref<const std::string&>() == "estop";
+    if (!j.is_object() || c == j.end() || !c->is_string()) return false;
+    const std::string& name = c->get_ref<const std::string&>();
+    for (const char* slow : {"set_controller", "set_plant", "preset", "reset"}) {
+      if (name == slow) return false;
+    }
+    return true;  // (an unknown command is refused by the parser at once)
   } catch (...) {
     return false;
   }
@@ -96,8 +102,11 @@ Lane request_lane(const HttpRequest& req) {
     // Preparing an experiment designs its controllers: POST /api/runs and /api/sessions compute.
     return post && (path == "/api/runs" || path == "/api/sessions") ? Lane::compute : Lane::io;
   }
-  // The e-stop always wins: over /commands too, it never waits in a queue.
-  if (post && req.body().size() <= 256 && std::regex_match(path, commands) && estop_body(req.body())) return Lane::io;
+  // The e-stop always wins: over /commands too, it never waits in a queue; nor do the
+  // other immediate commands (a reference, a load, a flag).
+  if (post && req.body().size() <= 1024 && std::regex_match(path, commands) && immediate_body(req.body())) {
+    return Lane::io;
+  }
   return Lane::compute;
 }
 

@@ -3,7 +3,7 @@
 // and fuzzed without a socket (tests/fuzz/fuzz_http_request.cpp).
 //
 //   check_access   Host, Origin and token (access.h): 403 / 401, or go on
-//   request_lane   io (cheap and bounded: health, status, lists, the e-stop, files)
+//   request_lane   io (cheap and bounded: health, status, lists, immediate commands, files)
 //                  or compute (its cost grows with its parameters: ComputePool)
 //   route_request  the reply: REST (rest_api.h) under /api/, else a static file
 //   check_upgrade  a WebSocket upgrade's path, access, Sec-WebSocket-Key/Version and

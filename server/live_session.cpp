@@ -383,7 +383,10 @@ json LiveSession::execute(const SessionCommand& c, const std::function<void(cons
     changed();
     return json{{"estopped", true}};
   }
-  std::lock_guard<std::mutex> serial(command_mu_);
+  // Commands that design or build are serialised; immediate ones (a reference, a load,
+  // a flag) act at once on the run they find, never waiting behind a design.
+  std::unique_lock<std::mutex> serial(command_mu_, std::defer_lock);
+  if (!immediate(c)) serial.lock();
   touch();
   // A run built by a reset or preset but not yet taken is the one commands act on.
   std::shared_ptr<const SessionRun> run;

@@ -97,7 +97,9 @@ class LiveSession {
   const std::string& control_key() const { return control_key_; }
 
   /// Runs a command; returns the ack's result object. Throws CommandError
-  /// naming the field when refused (nothing changes then). A set_controller with a full
+  /// naming the field when refused (nothing changes then). Commands that design or
+  /// build (set_controller, set_plant, preset, reset) are serialised among themselves;
+  /// immediate ones (session_command.h) are not, and never wait for them. A set_controller with a full
   /// spec is designed before the command lock is taken (a μ-synthesis takes seconds:
   /// other commands, the e-stop among them, go on meanwhile) and installed only if the
   /// run is still the one it was designed for; `progress` receives the design's events
@@ -149,7 +151,7 @@ class LiveSession {
   const LiveSessionOptions options_;
   std::shared_ptr<class SessionClock> clock_;
 
-  std::mutex command_mu_;  // serialises execute()
+  std::mutex command_mu_;  // serialises the commands that design or build
   mutable std::mutex mu_;  // everything below, unless atomic
   std::condition_variable cv_;
   SessionSource source_;

@@ -436,6 +436,11 @@ SessionCommand parse_session_command(const nlohmann::json& j, const CommandLimit
   return parse_object(j, limits);
 }
 
+bool immediate(const SessionCommand& c) {
+  return !std::holds_alternative<SetControllerCommand>(c.action) && !std::holds_alternative<SetPlantCommand>(c.action) &&
+         !std::holds_alternative<PresetCommand>(c.action) && !std::holds_alternative<ResetCommand>(c.action);
+}
+
 void check_command_fits(const SessionCommand& c, const CommandLimits& limits) {
   const auto node_fits = [&](int node) {
     if (node < 1 || node > limits.num_nodes) {

@@ -136,6 +136,11 @@ struct CommandError {
 SessionCommand parse_session_command(std::string_view text, const CommandLimits& limits);
 /// The same for an already parsed JSON value (its depth and finiteness checked too).
 SessionCommand parse_session_command(const nlohmann::json& j, const CommandLimits& limits);
+/// A command that acts at once and costs nothing to speak of (a reference, a load, a
+/// flag, the rig's arming): it runs where it is received, without waiting for the
+/// session's other commands. The others (set_controller, set_plant, preset, reset)
+/// design or build and run on the compute pool, one at a time per session.
+bool immediate(const SessionCommand& c);
 /// Checks a parsed command against the run that will execute it (its nodes, its
 /// reference size): a command parsed before a preset or reset changed the run is
 /// refused here, naming the field, instead of acting on the wrong run.

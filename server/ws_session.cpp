@@ -134,8 +134,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
            cmd.id}));
     }
     // The e-stop runs here, now: not behind this connection's queued commands (a
-    // μ-synthesis design takes seconds).
-    if (estop) {
+    // μ-synthesis design takes seconds). Other immediate commands run here too when
+    // none of this connection's is waiting (their order is kept).
+    if (estop || (immediate(cmd) && pending_.empty() && !command_running_)) {
       try {
         return queue_text(ack(cmd, live_->execute(cmd)));
       } catch (const CommandError& e) {

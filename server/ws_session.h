@@ -3,7 +3,8 @@
 //   accept(upgrade request) → on_accept: hello, layout (text); status comes with the first frame
 //   read → on_read: a JSON command → parsed here, run on the compute pool
 //          (compute_pool.h, this client address's share; LiveSession::execute), its
-//          ack or error queued as text; the e-stop and display run here at once
+//          ack or error queued as text; the e-stop, display and the other immediate
+//          commands (session_command.h) run here at once when none is waiting
 //   tick (timer at the client's display rate) → a frame is due
 //   pump: one write at a time — queued text first, then a frame built now from the
 //          latest state (latest wins) and every telemetry row since this client's

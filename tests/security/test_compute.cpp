@@ -253,3 +253,29 @@ TEST(SecurityCompute, ARequestPastItsDeadlineIsAnswered504AndCancelled) {
   const RawReply after = http_raw(port, "GET", "/api/modes?mechanism=lshape&q=0&count=3");
   EXPECT_EQ(after.status, 200);
 }
+
+TEST(SecurityCompute, ImmediateCommandsDoNotWaitBehindADesign) {
+  ServerProcess srv({});
+  const unsigned short port = srv.port();
+  const json s = json::parse(http_raw(port, "POST", "/api/sessions", "{}").body);
+  const std::string key = "X-Control-Key: " + s["control_key"].get<std::string>() + "\r\n";
+  const std::string commands = "/api/sessions/" + s["id"].get<std::string>() + "/commands";
+  // A μ-synthesis preset: seconds of design, holding the session's command order.
+  std::thread preset([&] {
+    http_raw(port, "POST", commands, json{{"cmd", "preset"}, {"name", "fig5_19_mu_step"}}.dump(), key,
+             std::chrono::milliseconds(90000));
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  double worst = 0;
+  for (const json& c : {json{{"cmd", "set_reference"}, {"value", 1.6}},
+                        json{{"cmd", "apply_force"}, {"node", 5}, {"force", {0, 0, 1}}, {"duration", 0.1}},
+                        json{{"cmd", "speed"}, {"value", 2}}}) {
+    const auto t0 = steady::now();
+    const RawReply r = http_raw(port, "POST", commands, c.dump(), key);
+    worst = std::max(worst, std::chrono::duration<double>(steady::now() - t0).count());
+    EXPECT_EQ(r.status, 200) << c.dump() << " → " << r.body;
+  }
+  std::printf("immediate commands during a μ preset: at worst %.1f ms\n", 1e3 * worst);
+  EXPECT_LT(worst, 0.5);
+  preset.join();
+}
