@@ -20,6 +20,7 @@
 #include "hardware/step_metrics.h"
 #include "model/equilibrium.h"
 #include "model/erls_plant.h"
+#include "model/erls_solver.h"
 #include "model/config_files.h"
 #include "model/json_fields.h"
 #include "model/linear_plant.h"
@@ -152,7 +153,7 @@ struct Built {
   Mechanism mech;
   Eigen::VectorXd q0;
   std::vector<std::string> plants;
-  ErlsPlantOptions solver;
+  ErlsSolverOptions solver;
   Scenario scenario;
   std::vector<SensorSpec> sensors;
   double torque_limit = 0;       // rig saturation [N·m], 0 = none
@@ -179,14 +180,7 @@ Built parse(const json& c, const std::string& config_dir) {
   }
   b.q0 = q0_from_json(c, b.mech.num_joints());
   b.plants = plants_from_json(c, P + ".plants", {"nonlinear", "linear"});
-  if (c.contains("solver")) {
-    const json& s = c["solver"];
-    const std::string p = P + ".solver";
-    b.solver.rtol = json_number(s, "rtol", p, b.solver.rtol, 1e-14, 1e-2);
-    b.solver.atol_position = json_number(s, "atol_position", p, b.solver.atol_position, 1e-20, 1.0);
-    b.solver.atol_velocity = json_number(s, "atol_velocity", p, b.solver.atol_velocity, 1e-20, 1.0);
-    b.solver.max_step = json_number(s, "max_step", p, 0.0, 0.0, 1e3);
-  }
+  if (c.contains("solver")) b.solver = erls_solver_from_json(c["solver"], P + ".solver");
   try {
     b.scenario = scenario_from_json(json_require(c, "scenario", P));
   } catch (const std::invalid_argument& e) {
@@ -444,7 +438,7 @@ std::shared_ptr<Plant> build_plant(const Built& b, const LinearModel& lm, const 
   const Mechanism& plant_mech = *geometry;
   if (kind == "nonlinear") {
     if (pm) x0 = static_equilibrium(*pm, b.q0).x;
-    return std::make_shared<ErlsPlant>(plant_mech, b.solver);
+    return make_erls_plant(plant_mech, b.solver);
   }
   if (pm) {
     const LinearModel plm = linearize(*pm, b.q0);

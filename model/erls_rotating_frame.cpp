@@ -157,17 +157,28 @@ struct Accel {
   double qdd, Dn;
 };
 
+// From ξ's ũ and ṽ already in ws.xi (segments 0 and 2nf): the rest of ξ, then ã's
+// parts and q̈.
+Accel accel_from_turning(const RotatingFrameModel& rf, const Mechanism& m, double qd, const Eigen::Vector3d& gt,
+                         const ErlsInput& in, const Eigen::Matrix3d& Rt, RotatingFrameWorkspace& ws);
+
 Accel turning_frame_accel(const RotatingFrameModel& rf, const Mechanism& m, const Eigen::Ref<const Eigen::VectorXd>& x,
                           const ErlsInput& in, const Eigen::Matrix3d& Rt, RotatingFrameWorkspace& ws) {
   const int nf = rf.nf;
   const int n = nf + 1;
-  const double qd = x[nf];
   rotate_triples(Rt, x.segment(n, nf), ws.xi.segment(0, nf));
   rotate_triples(Rt, x.segment(0, nf), ws.xi.segment(2 * nf, nf));
+  return accel_from_turning(rf, m, x[nf], Rt * rf.gravity, in, Rt, ws);
+}
+
+// gt: gravity in the turning frame (Rt g, or carried as a state: turning_state_derivative).
+Accel accel_from_turning(const RotatingFrameModel& rf, const Mechanism& m, double qd, const Eigen::Vector3d& gt,
+                         const ErlsInput& in, const Eigen::Matrix3d& Rt, RotatingFrameWorkspace& ws) {
+  const int nf = rf.nf;
   ws.xi.segment(nf, nf) = (qd * qd) * ws.xi.segment(0, nf);
   ws.xi.segment(3 * nf, nf) = qd * ws.xi.segment(2 * nf, nf);
   ws.xi[4 * nf] = qd * qd;
-  ws.xi.tail<3>() = Rt * rf.gravity;
+  ws.xi.tail<3>() = gt;
   ws.yq.noalias() = rf.W * ws.xi;
   double rq = ws.yq[nf] + in.torque[0];
   if (!in.loads.empty()) {
@@ -203,6 +214,45 @@ void rotating_frame_state_derivative(const RotatingFrameModel& rf, const Mechani
   rotate_triples(R, ws.yq.head(nf), xdot.head(nf));
   xdot[nf] = a.qdd;
   xdot.tail(n) = x.head(n);
+}
+
+void turning_state(const RotatingFrameModel& rf, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> z) {
+  const int nf = rf.nf;
+  const int n = nf + 1;
+  const Eigen::Matrix3d Rt = Eigen::AngleAxisd(x[n + nf], rf.axis).toRotationMatrix().transpose();
+  rotate_triples(Rt, x.segment(0, nf), z.segment(0, nf));
+  rotate_triples(Rt, x.segment(n, nf), z.segment(n, nf));
+  z[nf] = x[nf];
+  z[n + nf] = x[n + nf];
+}
+
+void global_state(const RotatingFrameModel& rf, const Eigen::Ref<const Eigen::VectorXd>& z, Eigen::Ref<Eigen::VectorXd> x) {
+  const int nf = rf.nf;
+  const int n = nf + 1;
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(z[n + nf], rf.axis).toRotationMatrix();
+  rotate_triples(R, z.segment(0, nf), x.segment(0, nf));
+  rotate_triples(R, z.segment(n, nf), x.segment(n, nf));
+  x[nf] = z[nf];
+  x[n + nf] = z[n + nf];
+}
+
+void turning_state_derivative(const RotatingFrameModel& rf, const Mechanism& m, const Eigen::Ref<const Eigen::VectorXd>& z,
+                              const ErlsInput& in, RotatingFrameWorkspace& ws, Eigen::Ref<Eigen::VectorXd> zdot) {
+  const int nf = rf.nf;
+  const int n = nf + 1;
+  const double qd = z[nf];
+  const Eigen::Matrix3d Rt = Eigen::AngleAxisd(z[n + nf], rf.axis).toRotationMatrix().transpose();
+  ws.xi.segment(0, nf) = z.segment(n, nf);
+  ws.xi.segment(2 * nf, nf) = z.segment(0, nf);
+  const Accel a = accel_from_turning(rf, m, qd, Rt * rf.gravity, in, Rt, ws);
+  ws.yq.head(nf).noalias() -= a.qdd * ws.z;  // ã = R̂ᵀü
+  // d/dt (R̂ᵀw) = R̂ᵀẇ − q̇ a × (R̂ᵀw) per triple (a × is invariant under rotations about a).
+  for (int t = 0; t < nf; t += 3) {
+    zdot.segment<3>(t) = ws.yq.segment<3>(t) - qd * rf.axis.cross(z.segment<3>(t));
+    zdot.segment<3>(n + t) = z.segment<3>(t) - qd * rf.axis.cross(z.segment<3>(n + t));
+  }
+  zdot[nf] = a.qdd;
+  zdot[n + nf] = qd;
 }
 
 void rotating_frame_jacobian(const RotatingFrameModel& rf, const Mechanism& m,

@@ -66,6 +66,17 @@ void rotating_frame_state_derivative(const RotatingFrameModel& rf, const Mechani
                                      const Eigen::Ref<const Eigen::VectorXd>& x, const ErlsInput& in,
                                      RotatingFrameWorkspace& ws, Eigen::Ref<Eigen::VectorXd> xdot);
 
+/// The turning-frame state z = [ṽ, q̇, ũ, q] (ṽ = R̂ᵀu̇, ũ = R̂ᵀu) of a global state x, and back.
+void turning_state(const RotatingFrameModel& rf, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> z);
+void global_state(const RotatingFrameModel& rf, const Eigen::Ref<const Eigen::VectorXd>& z, Eigen::Ref<Eigen::VectorXd> x);
+
+/// ż for the turning-frame state z: [ã − q̇ a×ṽ; q̈; ṽ − q̇ a×ũ; q̇] per triple (the
+/// frame turns at q̇ about a). In these coordinates the elastic part is nearly linear
+/// whatever q does: what is not linear is gravity's direction (smooth in q), the terms
+/// in q̇ (centrifugal, gyroscopic, the frame's turn) and M̃'s affine q column.
+void turning_state_derivative(const RotatingFrameModel& rf, const Mechanism& m, const Eigen::Ref<const Eigen::VectorXd>& z,
+                              const ErlsInput& in, RotatingFrameWorkspace& ws, Eigen::Ref<Eigen::VectorXd> zdot);
+
 /// J = ∂ẋ/∂x (2n × 2n, n = nf + 1): analytic in u and u̇, central difference
 /// quotients (of the turning-frame RHS, exact to rounding for the quadratic
 /// q̇ dependence) in q̇ and q. Rows n… are [I 0] exactly.
