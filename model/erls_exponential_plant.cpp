@@ -90,7 +90,12 @@ void ExponentialErlsPlant::advance_to(double t) {
   const long base = std::max(1L, static_cast<long>(std::ceil(span / opt_.step * (1 - 1e-9))));
   int level = 0;
   while (level < opt_.max_halvings && std::abs(z_[nf]) > opt_.rate_step * static_cast<double>(1L << level)) ++level;
-  const EtdMatrices& e = matrices(span / static_cast<double>(base))[static_cast<std::size_t>(level)];
+  // Halve only down to step / 2^level: an interval already shorter than `step` (a
+  // 0.1 ms period) counts those halvings as done.
+  const double hb = span / static_cast<double>(base);
+  const double target = opt_.step / static_cast<double>(1L << level);
+  while (level > 0 && hb / static_cast<double>(1L << (level - 1)) <= target * (1 + 1e-9)) --level;
+  const EtdMatrices& e = matrices(hb)[static_cast<std::size_t>(level)];
   const long count = base << level;
   for (long k = 0; k < count; ++k) etd2_step(e, rhs, z_, etd_);
   steps_ += count;

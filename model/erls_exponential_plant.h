@@ -13,10 +13,11 @@
 //
 // Steps: each advance_to() interval is cut into equal steps of at most `step` (1 ms:
 // one step per control period at 1 kHz, ten at 100 Hz). While |q̇| exceeds rate_step
-// the step halves, and again each time |q̇| doubles (at most max_halvings times): N's
-// q̇ terms (the frame's turn, centrifugal, gyroscopic) grow with the rate. Each step
-// costs two evaluations of g and three products with 50 × 50 matrices, about 2 µs on
-// the L-shape, whatever the input or the vibration. L and φ1, φ2 of every step size
+// (0.25 rad/s) the step halves, and again each time |q̇| doubles (at most max_halvings
+// times) — to step / 2^k for the k halvings the rate calls for, so a 0.1 ms period is
+// not cut further: N's q̇ terms (the frame's turn, centrifugal, gyroscopic) grow with
+// the rate. Each step costs two evaluations of g and two matrix products (100 × 50 and
+// 50 × 50), about 2 µs on the L-shape, whatever the input or the vibration. L and φ1, φ2 of every step size
 // (etd_matrices_halvings, a few ms) are made at reset(), for a base step of `step`
 // (again at the first interval if its steps differ), and shared by every plant with
 // the same L (a process-wide cache: the runs of an experiment, a live session's resets).
@@ -38,7 +39,7 @@ namespace flexlab {
 
 struct ExponentialPlantOptions {
   double step = 1e-3;       // [s] the longest step
-  double rate_step = 0.5;   // [rad/s] |q̇| above which the step halves (and at each doubling)
+  double rate_step = 0.25;  // [rad/s] |q̇| above which the step halves (and at each doubling)
   int max_halvings = 3;     // 0 … 6
 };
 

@@ -13,6 +13,21 @@ namespace flexlab {
 
 namespace {
 
+EtdMatrices etd_from(const Eigen::MatrixXd& L, double h, const Eigen::MatrixXd& ex, Eigen::MatrixXd phi1,
+                     Eigen::MatrixXd phi2) {
+  const Eigen::Index n = L.rows();
+  EtdMatrices e;
+  e.h = h;
+  e.L = L;
+  e.step.resize(2 * n, n);
+  e.step.topRows(n) = h * phi1;
+  e.step.bottomRows(n) = ex;
+  e.hphi2 = h * phi2;
+  e.phi1 = std::move(phi1);
+  e.phi2 = std::move(phi2);
+  return e;
+}
+
 // A diagonal d with D⁻¹ A D balanced (row and column norms alike; Parlett–Reinsch
 // sweeps in powers of two, so the scaling is exact in floating point).
 Eigen::VectorXd balancing(const Eigen::MatrixXd& A) {
@@ -69,11 +84,9 @@ std::vector<EtdMatrices> etd_matrices_halvings(const Eigen::MatrixXd& L, double 
   Eigen::MatrixXd ex = I + Y * p1;
   std::vector<EtdMatrices> out(static_cast<std::size_t>(halvings + 1));
   const auto keep = [&](int k) {  // the step h/2^k
-    EtdMatrices& e = out[static_cast<std::size_t>(k)];
-    e.h = h / std::ldexp(1.0, k);
-    e.L = L;
-    e.phi1 = d.asDiagonal() * p1 * d.cwiseInverse().asDiagonal();
-    e.phi2 = d.asDiagonal() * p2 * d.cwiseInverse().asDiagonal();
+    out[static_cast<std::size_t>(k)] =
+        etd_from(L, h / std::ldexp(1.0, k), d.asDiagonal() * ex * d.cwiseInverse().asDiagonal(),
+                 d.asDiagonal() * p1 * d.cwiseInverse().asDiagonal(), d.asDiagonal() * p2 * d.cwiseInverse().asDiagonal());
   };
   for (int level = s; level >= 0; --level) {  // Y = hB/2^level here
     if (level <= halvings) keep(level);
@@ -96,12 +109,7 @@ EtdMatrices etd_matrices(const Eigen::MatrixXd& L, double h) {
   B.block(0, n, n, n).setIdentity();
   B.block(n, 2 * n, n, n).setIdentity();
   const Eigen::MatrixXd E = B.exp();
-  EtdMatrices e;
-  e.h = h;
-  e.L = L;
-  e.phi1 = E.block(0, n, n, n);
-  e.phi2 = E.block(0, 2 * n, n, n);
-  return e;
+  return etd_from(L, h, E.topLeftCorner(n, n), E.block(0, n, n, n), E.block(0, 2 * n, n, n));
 }
 
 std::shared_ptr<const std::vector<EtdMatrices>> shared_etd_halvings(const Eigen::MatrixXd& L, double h, int halvings) {

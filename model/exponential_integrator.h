@@ -23,6 +23,8 @@ struct EtdMatrices {
   Eigen::MatrixXd L;     // the linear part
   Eigen::MatrixXd phi1;  // φ1(hL)
   Eigen::MatrixXd phi2;  // φ2(hL)
+  Eigen::MatrixXd step;  // [h φ1(hL); e^{hL}] stacked (2n × n): one product per step gives both
+  Eigen::MatrixXd hphi2; // h φ2(hL)
 };
 
 /// φ1(hL) and φ2(hL) for a step h > 0 (std::invalid_argument otherwise, or for L not square).
@@ -39,22 +41,23 @@ std::shared_ptr<const std::vector<EtdMatrices>> shared_etd_halvings(const Eigen:
 
 /// Scratch of one step (no allocation per step once sized).
 struct EtdWorkspace {
-  explicit EtdWorkspace(int n) : g0(n), g1(n), a(n), d(n) {}
+  explicit EtdWorkspace(int n) : g0(n), g1(n), a(n), d(2 * n) {}
   Eigen::VectorXd g0, g1, a, d;
 };
 
-/// One ETD2RK step of length e.h from z (in place): rhs(z, zdot) evaluates g.
+/// One ETD2RK step of length e.h from z (in place): rhs(z, zdot) evaluates g. With
+/// a − z = hφ1 g(z), L(a − z) = (e^{hL} − I) g(z), so N(a) − N(z) = g(a) − e^{hL} g(z):
+/// two evaluations of g and two matrix products (one of them stacked).
 template <class Rhs>
 void etd2_step(const EtdMatrices& e, Rhs&& rhs, Eigen::Ref<Eigen::VectorXd> z, EtdWorkspace& ws) {
+  const Eigen::Index n = z.size();
   rhs(z, ws.g0);
-  ws.a = z;
-  ws.a.noalias() += e.h * (e.phi1 * ws.g0);
+  ws.d.noalias() = e.step * ws.g0;  // [hφ1 g0; e^{hL} g0]
+  ws.a = z + ws.d.head(n);
   rhs(ws.a, ws.g1);
-  ws.d = ws.a - z;
-  ws.g1 -= ws.g0;
-  ws.g1.noalias() -= e.L * ws.d;  // N(a) − N(z)
+  ws.g1 -= ws.d.tail(n);            // N(a) − N(z)
   z = ws.a;
-  z.noalias() += e.h * (e.phi2 * ws.g1);
+  z.noalias() += e.hphi2 * ws.g1;
 }
 
 }  // namespace flexlab

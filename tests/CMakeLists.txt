@@ -59,6 +59,10 @@ if(FLEXLAB_BUILD_BENCHMARKS)
   add_executable(flexlab_sessions_per_core ${CMAKE_CURRENT_SOURCE_DIR}/bench/sessions_per_core/sessions_per_core.cpp)
   target_link_libraries(flexlab_sessions_per_core PRIVATE flexlab_app)
   target_compile_definitions(flexlab_sessions_per_core PRIVATE FLEXLAB_CONFIG_DIR="${FLEXLAB_SOURCE_DIR}/config")
+  # The nonlinear plant's integrators side by side on every shipped experiment (docs/performance.md).
+  add_executable(flexlab_integrators ${CMAKE_CURRENT_SOURCE_DIR}/bench/integrators/integrators.cpp)
+  target_link_libraries(flexlab_integrators PRIVATE flexlab_hardware)
+  target_compile_definitions(flexlab_integrators PRIVATE FLEXLAB_CONFIG_DIR="${FLEXLAB_SOURCE_DIR}/config")
   # Real-time jitter of RealTimeClock (10 s at 1 kHz, empty body): its own main.
   add_executable(flexlab_rt_jitter ${CMAKE_CURRENT_SOURCE_DIR}/bench/rt_jitter/rt_jitter.cpp)
   target_link_libraries(flexlab_rt_jitter PRIVATE flexlab_hardware)

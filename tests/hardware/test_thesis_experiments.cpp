@@ -45,6 +45,35 @@ TEST(ThesisFig2_4, LinearAndNonlinearImpulseResponsesAgreeAtPoint4Seconds) {
   EXPECT_GT(at04["abs_error"].get<double>(), at_time(q["at"], 0.1)["abs_error"].get<double>());
 }
 
+TEST(ThesisFig2_4, TheExponentialPlantReproducesItAsTightCvodeDoes) {
+  // The linear–nonlinear difference of q at 0.4 s (the thesis's figure) is 2.5e-6 of q:
+  // within 1 % of itself needs q to 4e-8 rad after the inverted arm has fallen for 0.35 s.
+  // The reference is CVODE at rtol 1e-12 (it and the exponential plant at 31 µs steps
+  // agree to 5e-5 of the difference; at rtol 1e-10 CVODE is still 0.4 % off). The
+  // experiment's own solver (exponential, 125 µs steps) must be within 1 %; the default
+  // 1 ms step and CVODE at the config's tolerances are printed: both are several % off.
+  nlohmann::json c = json_load_file(kConfig + "/experiments/fig2_4_impulse.json");
+  const auto diff_at = [&](const nlohmann::json& solver) {
+    nlohmann::json e = c;
+    e["solver"] = solver;
+    const ExperimentResult r = run_experiment(e, kConfig);
+    EXPECT_TRUE(r.ok()) << solver.dump();
+    return at_time(r.summary["compare"]["q"]["at"], 0.4)["abs_error"].get<double>();
+  };
+  const double tight = diff_at({{"method", "cvode"}, {"rtol", 1e-12}, {"atol_position", 1e-14}, {"atol_velocity", 1e-11}});
+  nlohmann::json own = c["solver"];
+  ASSERT_EQ(own.value("method", "auto"), "auto");  // the exponential plant: the L-shape's default
+  const double expo = diff_at(own);
+  const double expo_1ms = diff_at({{"method", "exponential"}});
+  own["method"] = "cvode";
+  const double cvode = diff_at(own);
+  const auto apart = [&](double v) { return 100 * std::abs(v - tight) / tight; };
+  std::printf("Fig. 2.4: q linear–nonlinear at 0.4 s: CVODE rtol 1e-12 %.6e; the experiment's solver %.6e (%.3f %% apart); "
+              "exponential at 1 ms %.6e (%.3f %%); CVODE at the config's tolerances %.6e (%.3f %%)\n",
+              tight, expo, apart(expo), expo_1ms, apart(expo_1ms), cvode, apart(cvode));
+  EXPECT_LT(apart(expo), 1.0);
+}
+
 TEST(ThesisFig2_6, KalmanObserverConvergesWithinPoint2Seconds) {
   const ExperimentResult r = run("fig2_6_observer");
   ASSERT_TRUE(r.ok()) << r.summary.dump(1);

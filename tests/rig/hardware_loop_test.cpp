@@ -53,13 +53,14 @@ HardwareRunOptions options(const Emulator& e) {
   return o;
 }
 
-// The tracking tests measure tracking, not the watchdogs (which have their own tests):
-// both watchdogs allow 200 silent periods, so one scheduling hiccup of a busy CI machine
-// (stalls of 21 ms and 51 ms were seen) does not end them.
+// The tracking tests run with both watchdogs at their defaults, 20 periods: the
+// emulator's plant (the exponential method) costs about 2 µs a period, so its loop
+// keeps 1 kHz. (With CVODE's ~2 ms a period through a transient, stalls of 21 ms and
+// 51 ms were seen on a busy CI machine and the watchdogs needed 200.)
 HardwareRunOptions tracking_options(const Emulator& e) {
   HardwareRunOptions o = options(e);
-  o.stale_periods = 200;
-  o.rig_watchdog_periods = 200;
+  o.stale_periods = 20;
+  o.rig_watchdog_periods = 20;
   return o;
 }
 
