@@ -36,11 +36,13 @@ namespace {
 using nlohmann::json;
 
 const char* kUsage = R"(usage:
-  flexlab run <experiment.json | name> [--out DIR]
+  flexlab run <experiment.json | name> [--out DIR] [--solver auto|exponential|cvode]
               [--rig udp://HOST:PORT --key-file PATH --arm [--run LABEL] [--stale-periods 20]
                [--rig-watchdog-periods 20] [--fifo] [--mlock]]
       Runs an experiment (config/experiments/<name>.json); writes one CSV per
       plant (every control-period sample, labelled columns) and a JSON summary.
+      --solver sets the nonlinear plant's integrator (the experiment's solver.method;
+      auto: the fixed-cost exponential one where the mechanism allows it, else CVODE).
       With --rig, one run of it drives a real rig (or flexlab-rig) over the rig
       protocol (docs/rig-protocol.md) in real time; --arm is required (it moves
       the rig); --key-file is the protocol's pre-shared key (flexlab-rig --gen-key
@@ -205,7 +207,12 @@ int cmd_run(const Args& a) {
   if (a.positional.size() != 1) throw UsageError("run: expected one experiment");
   const std::string dir = config_dir(a);
   const std::string file = resolve(dir, "experiments", a.positional[0]);
-  const json cfg = json_load_file(file);
+  json cfg = json_load_file(file);
+  if (a.options.count("solver")) {  // the experiment's solver.method (model/erls_solver.h checks it)
+    if (!cfg.contains("solver")) cfg["solver"] = json::object();
+    if (!cfg["solver"].is_object()) throw UsageError("--solver: the experiment's solver is not an object");
+    cfg["solver"]["method"] = a.options.at("solver");
+  }
   for (const char* k : {"arm", "run", "stale-periods", "rig-watchdog-periods", "fifo", "mlock", "key-file",
                         "insecure-no-key"}) {
     if (a.options.count(k) && !a.options.count("rig")) throw UsageError(std::string("--") + k + ": only with --rig");
@@ -430,7 +437,7 @@ int run_cli(int argc, char** argv) {
                                            "allow-origin", "max-sessions", "session-idle", "max-sessions-per-client",
                                            "max-connections-per-client", "compute-threads", "compute-deadline",
                                            "compute-share", "compute-per-client", "trusted-proxy",
-                                           "run-max-samples", "run-max-bytes", "results-max-bytes", "input", "w-min", "w-max",
+                                           "run-max-samples", "run-max-bytes", "results-max-bytes", "input", "w-min", "w-max", "solver",
                                            "points", "rig", "run", "stale-periods", "rig-watchdog-periods",
                                            "key-file", "insecure-no-key",
                                            "robot", "theta", "wrench", "grid", "E", "rho", "order", "variant"});

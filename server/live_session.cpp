@@ -28,18 +28,28 @@ using nlohmann::json;
 // deadlines, timing statistics over the whole session), re-anchored when the run
 // falls more than max_lag behind (a "slip": the session runs slower than asked
 // rather than racing to catch up), and free-running while paused steps are taken.
+// With wake_every > 0 it sleeps only for the first period due at or after the
+// previous wake-up + wake_every (wall): the periods before it run back to back, up to
+// wake_every ahead of the wall clock (a sleep and a cold cache cost more than a
+// period's step; docs/performance.md "Sessions per core").
 // Stepped on the session thread; timing() from any thread.
 class SessionClock : public Clock {
  public:
-  SessionClock(double speed, double max_lag) : max_lag_(max_lag), rt_(speed) {}
-  void start(double t) override { rt_.restart(t); }
+  SessionClock(double speed, double max_lag, double wake_every)
+      : max_lag_(max_lag), wake_every_(wake_every), rt_(speed) {}
+  void start(double t) override {
+    rt_.restart(t);
+    next_wake_ = t;
+  }
   void wait_until(double t) override {
     if (free_run) return;
+    if (t + 1e-9 < next_wake_) return;  // due within this wake-up's batch
     rt_.wait_until(t);
     if (rt_.behind() > max_lag_) {
       ++slips;
       rt_.restart(t);
     }
+    next_wake_ = t + wake_every_ * rt_.speed();
   }
   long overruns() const override { return rt_.overruns(); }
   void set_speed(double s) { rt_.set_speed(s); }
@@ -50,6 +60,8 @@ class SessionClock : public Clock {
 
  private:
   double max_lag_;
+  double wake_every_;       // [wall s]
+  double next_wake_ = 0.0;  // [simulated s] periods due before this run without sleeping
   RealTimeClock rt_;
 };
 
@@ -131,7 +143,8 @@ LiveSession::LiveSession(std::string id, SessionSource source, LiveSessionOption
     : id_(std::move(id)),
       control_key_(random_hex(16)),
       options_(std::move(options)),
-      clock_(std::make_shared<SessionClock>(options_.speed, options_.max_lag)),
+      clock_(std::make_shared<SessionClock>(options_.speed, options_.max_lag,
+                                            options_.rig_url.empty() ? options_.wake_every : 0.0)),
       speed_(options_.speed) {
   if (!(speed_ >= kMinSpeed && speed_ <= kMaxSpeed)) {
     throw std::invalid_argument("speed: expected " + std::to_string(kMinSpeed) + " … " + std::to_string(kMaxSpeed));

@@ -53,6 +53,9 @@ struct LiveSessionOptions {
   double speed = 1.0;              // ×, kMinSpeed … kMaxSpeed
   double telemetry_seconds = 10.0; // simulated time kept in the ring [s]
   double max_lag = 0.25;           // [wall s] further behind, the clock re-anchors (a "slip")
+  double wake_every = 0.004;       // [wall s] a simulated session sleeps once per this and runs the
+                                   // periods due until the next wake-up back to back (0: every
+                                   // period; a hardware session always wakes every period)
   std::string rig_url;             // non-empty: a hardware session on this rig (udp://host:port)
   int stale_periods = 20;          // a hardware session's watchdogs (hardware/network_rig.h)
   int rig_watchdog_periods = 20;

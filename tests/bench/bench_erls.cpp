@@ -11,6 +11,7 @@
 
 #include "model/equilibrium.h"
 #include "model/erls_dynamics.h"
+#include "model/erls_exponential_plant.h"
 #include "model/erls_plant.h"
 #include "model/erls_rotating_frame.h"
 #include "model/mechanism.h"
@@ -57,6 +58,29 @@ void BM_ErlsRhsRotatingFrame(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_ErlsRhsRotatingFrame);
+
+// One control period of the exponential plant (erls_exponential_plant.h): a 1 ms
+// interval from the vertical under a torque that flips ±8 N·m every period. The arg
+// is the number of halvings forced (rate_step tiny): 0 = one ETD2 step, 3 = eight.
+void BM_ErlsExponentialPeriod(benchmark::State& state) {
+  const Mechanism m = lshape();
+  const Equilibrium eq = static_equilibrium(m, Eigen::VectorXd::Constant(1, std::acos(0.0)));
+  ExponentialPlantOptions o;
+  o.max_halvings = static_cast<int>(state.range(0));
+  o.rate_step = 1e-3;
+  ExponentialErlsPlant p(m, o);
+  long k = 0;
+  for (auto _ : state) {
+    if (k % 400 == 0) {  // back to the vertical now and then: the arm must not run away
+      p.reset(1e-3 * static_cast<double>(k), eq.x);
+      p.set_input(eq.torque, {});
+      p.advance_to(1e-3 * static_cast<double>(++k));  // (the reset's L, ~0.2 µs a period amortised, is timed too)
+    }
+    p.set_input(Eigen::VectorXd::Constant(1, eq.torque[0] + (k % 2 ? 8.0 : -8.0)), {});
+    p.advance_to(1e-3 * static_cast<double>(++k));
+  }
+}
+BENCHMARK(BM_ErlsExponentialPeriod)->Arg(0)->Arg(3);
 
 void BM_ErlsJacobianRotatingFrame(benchmark::State& state) {
   BusyState b;

@@ -4,6 +4,7 @@
 //   reference    CVODE, tight (rtol 1e-10, atol 1e-12 m / 1e-9 m/s): the accuracy yardstick
 //   cvode        CVODE with the experiment's own tolerances (the landed default)
 //   exponential  the fixed-cost exponential method (model/erls_exponential_plant.h)
+//                with the experiment's own solver fields (step, rate_step, max_halvings)
 // and, per run: the plant's real-time factor (simulated time ÷ the wall time spent in
 // the plant's advance_to, median of --repeat), the whole run's, and the accuracy against
 // the reference: max |Δq| and the elastic error of u19 and u25 as % of their peak
@@ -12,7 +13,10 @@
 //
 //   build/tests/flexlab_integrators [--repeat 3] [--all-runs] [experiment …]
 //   (default: every config/experiments/*.json with a mechanism, each one's first
-//   nonlinear run; --all-runs: every nonlinear run)
+//   nonlinear run, then torque_jump_8Nm: the L-shape from the vertical under τ_e ± 8 N·m
+//   flipping every 1 ms, 0.2 s, plant only; --all-runs: every nonlinear run)
+// Environment, for studies: SKIP_CVODE=1 leaves out the cvode rows; EXPO='{"rate_step": 0.5}'
+// adds fields to the exponential rows' solver (model/erls_solver.h).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -24,7 +28,11 @@
 #include <vector>
 
 #include "hardware/experiment.h"
+#include "model/equilibrium.h"
+#include "model/erls_exponential_plant.h"
+#include "model/erls_plant.h"
 #include "model/json_fields.h"
+#include "model/mechanism.h"
 
 using namespace flexlab;
 using nlohmann::json;
@@ -145,6 +153,61 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// The worst case: the L-shape from the vertical under τ_e ± 8 N·m, the sign flipping
+// every 1 ms period, for `periods` periods; the plant's wall time and its q and u25.
+struct JumpOut {
+  double seconds = 0;
+  Eigen::MatrixXd x;  // (periods + 1) × states
+};
+
+JumpOut torque_jumps(Plant& p, const Equilibrium& eq, long periods) {
+  JumpOut o;
+  o.x.resize(periods + 1, p.num_states());
+  p.reset(0.0, eq.x);
+  o.x.row(0) = p.state().transpose();
+  const auto t0 = clk::now();
+  for (long k = 0; k < periods; ++k) {
+    p.set_input(Eigen::VectorXd::Constant(1, eq.torque[0] + (k % 2 ? 8.0 : -8.0)), {});
+    p.advance_to(1e-3 * static_cast<double>(k + 1));
+    o.x.row(k + 1) = p.state().transpose();
+  }
+  o.seconds = std::chrono::duration<double>(clk::now() - t0).count();
+  return o;
+}
+
+void torque_jump_rows(int repeat) {
+  const Mechanism m = load_mechanism(std::string(FLEXLAB_CONFIG_DIR) + "/mechanisms/lshape.json");
+  const Equilibrium eq = static_equilibrium(m, Eigen::VectorXd::Constant(1, std::acos(0.0)));
+  const long periods = 200;  // tight CVODE needs about 20 s of wall time per 0.1 s of this
+  ErlsPlantOptions tight;
+  tight.rtol = 1e-10;
+  tight.atol_position = 1e-12;
+  tight.atol_velocity = 1e-9;
+  ErlsPlant ref_plant(m, tight);
+  const JumpOut ref = torque_jumps(ref_plant, eq, periods);
+  const int iq = m.state_index("q"), i19 = m.state_index("u19"), i25 = m.state_index("u25");
+  const auto pct = [&](const JumpOut& a, int i) {
+    const Eigen::VectorXd r = ref.x.col(i);
+    return 100 * (a.x.col(i) - r).cwiseAbs().maxCoeff() / (r.array() - r[0]).abs().maxCoeff();
+  };
+  const auto row = [&](const char* method, const std::function<std::unique_ptr<Plant>()>& make) {
+    std::vector<double> rtf;
+    JumpOut first;
+    for (int r = 0; r < repeat; ++r) {
+      std::unique_ptr<Plant> p = make();
+      JumpOut o = torque_jumps(*p, eq, periods);
+      rtf.push_back(1e-3 * static_cast<double>(periods) / o.seconds);
+      if (r == 0) first = std::move(o);
+    }
+    std::printf("%-28s %-22s %11s %9.1f %9s %9.2e %7.3f %7.3f\n", "torque_jump_8Nm", "±8 N·m every 1 ms", method,
+                median(rtf), "—", (first.x.col(iq) - ref.x.col(iq)).cwiseAbs().maxCoeff(), pct(first, i19),
+                pct(first, i25));
+    std::fflush(stdout);
+  };
+  row("cvode", [&] { return std::make_unique<ErlsPlant>(m, ErlsPlantOptions{}); });
+  row("exponential", [&] { return std::make_unique<ExponentialErlsPlant>(m); });
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -168,16 +231,23 @@ int main(int argc, char** argv) {
       if (!c.contains("robot")) names.push_back(e.path().stem().string());
     }
     std::sort(names.begin(), names.end());
+    names.push_back("torque_jump_8Nm");
   }
   const json reference = {{"method", "cvode"}, {"rtol", 1e-10}, {"atol_position", 1e-12}, {"atol_velocity", 1e-9}};
   std::printf("%-28s %-22s %11s %9s %9s %9s %7s %7s  %s\n", "experiment", "run", "method", "plant RTF", "run RTF",
               "max|dq|", "u19 %", "u25 %", "worst DOF % (its peak)");
   const bool skip_cvode = std::getenv("SKIP_CVODE") != nullptr;
+  const auto jump = std::find(names.begin(), names.end(), "torque_jump_8Nm");
+  if (jump != names.end()) {
+    names.erase(jump);
+    torque_jump_rows(repeat);
+  }
   for (const std::string& name : names) {
     const json e = json_load_file(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/" + name + ".json");
     json cvode = e.value("solver", json::object());
     cvode["method"] = "cvode";
-    json expo = std::getenv("EXPO") ? json::parse(std::getenv("EXPO")) : json::object();
+    json expo = e.value("solver", json::object());  // the experiment's own (fig2_4: 125 µs steps)
+    if (std::getenv("EXPO")) expo.update(json::parse(std::getenv("EXPO")));
     expo["method"] = "exponential";
     const std::vector<RunOut> ref = run(e, reference, all_runs);
     for (const auto& [method, solver] : {std::pair<const char*, json>{"cvode", cvode}, {"exponential", expo}}) {

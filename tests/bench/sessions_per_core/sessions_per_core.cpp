@@ -8,8 +8,10 @@
 //
 //   build/tests/flexlab_sessions_per_core [--n 10,20,30,40,60] [--pull] [--warmup 2]
 //                                         [--measure 10] [--cpu 0] [--min-rtf 0.95]
+//                                         [--wake-every 0.004]
 // --pull: every session gets a constant spring pull on its tip (200 N/m towards a
 // point 2 cm off the tip along its direction of travel about the motor axis).
+// --wake-every: LiveSessionOptions::wake_every [wall s] (0: a sleep every period).
 // Stops after the first N whose min RTF < min-rtf.
 #include <sched.h>
 #include <sys/resource.h>
@@ -80,6 +82,7 @@ int main(int argc, char** argv) {
   std::vector<int> counts = {10, 20, 30, 40, 60};
   bool pull = false;
   double warmup = 2.0, measure = 10.0, min_rtf_target = 0.95;
+  double wake_every = LiveSessionOptions{}.wake_every;
   int cpu = 0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -96,8 +99,10 @@ int main(int argc, char** argv) {
     else if (a == "--measure") measure = std::atof(next());
     else if (a == "--cpu") cpu = std::atoi(next());
     else if (a == "--min-rtf") min_rtf_target = std::atof(next());
+    else if (a == "--wake-every") wake_every = std::atof(next());
     else {
-      std::fprintf(stderr, "usage: %s [--n 10,20,...] [--pull] [--warmup s] [--measure s] [--cpu k] [--min-rtf r]\n",
+      std::fprintf(stderr,
+                   "usage: %s [--n 10,20,...] [--pull] [--warmup s] [--measure s] [--cpu k] [--min-rtf r] [--wake-every s]\n",
                    argv[0]);
       return 2;
     }
@@ -112,8 +117,9 @@ int main(int argc, char** argv) {
   } else {
     std::printf("pinned to CPU %d (of %ld online)\n", cpu, sysconf(_SC_NPROCESSORS_ONLN));
   }
-  std::printf("preset live_lshape, speed 1, %s, warm-up %.1f s, window %.1f s\n",
-              pull ? "spring pull on the tip (200 N/m, 2 cm)" : "plant at rest (no input)", warmup, measure);
+  std::printf("preset live_lshape, speed 1, %s, warm-up %.1f s, window %.1f s, a wake-up every %g ms\n",
+              pull ? "spring pull on the tip (200 N/m, 2 cm)" : "plant at rest (no input)", warmup, measure,
+              wake_every * 1e3);
   std::printf("%4s %8s %8s %8s %8s %8s %14s %8s %9s\n", "N", "min_rtf", "med_rtf", "max_rtf", "cpu%", "sys%",
               "us_cpu/period", "slips", "overruns");
   std::fflush(stdout);
@@ -122,6 +128,7 @@ int main(int argc, char** argv) {
   LiveSessionOptions o;
   o.config_dir = FLEXLAB_CONFIG_DIR;
   o.speed = 1.0;
+  o.wake_every = wake_every;
 
   for (const int n : counts) {
     std::vector<std::unique_ptr<LiveSession>> sessions;
