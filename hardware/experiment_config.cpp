@@ -12,8 +12,11 @@ std::vector<SensorSpec> sensors_from_json(const nlohmann::json& s, const std::ve
                                           const std::string& path, const std::string& hint) {
   if (!s.is_array()) json_error(path, "expected an array");
   std::vector<SensorSpec> out;
+  std::vector<std::string> measured;  // each sensor's measurement label, as SimRig names it
   for (size_t i = 0; i < s.size(); ++i) {
     const std::string p = path + "[" + std::to_string(i) + "]";
+    if (!s[i].is_object()) json_error(p, "expected an object such as {\"state\": \"q\"}");
+    json_check_keys(s[i], p, {"state", "noise_std", "quantum", "delay_samples", "derivative"});
     const std::string label = json_string(s[i], "state", p);
     const auto it = std::find(labels.begin(), labels.end(), label);
     if (it == labels.end()) json_error(p + ".state", "unknown state \"" + label + "\" (" + hint + ")");
@@ -23,6 +26,13 @@ std::vector<SensorSpec> sensors_from_json(const nlohmann::json& s, const std::ve
     spec.model.quantum = json_number(s[i], "quantum", p, 0.0, 0.0);
     spec.model.delay_samples = static_cast<int>(json_integer(s[i], "delay_samples", p, 0, 0, 10000));
     spec.derivative = json_bool(s[i], "derivative", p, false);
+    const std::string m = (spec.derivative ? "d" : "") + label;
+    const auto twice = std::find(measured.begin(), measured.end(), m);
+    if (twice != measured.end()) {
+      json_error(p, "measures \"" + m + "\" again (as " + path + "[" + std::to_string(twice - measured.begin()) +
+                        "] does): a measurement label must be unique");
+    }
+    measured.push_back(m);
     out.push_back(spec);
   }
   return out;

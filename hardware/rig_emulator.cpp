@@ -307,6 +307,7 @@ void RigEmulator::run() {
             send(*socket_, from, st.reply, st.stats);
           }
         }
+        if (st.session.stats.estops > 0 && st.stats.estop_period < 0) st.stats.estop_period = st.stats.periods;
         // 2. The watchdog; a silent owner's session lapses.
         rig_end_period(st.session, session_config_, accepted, monotonic_ns());
       }

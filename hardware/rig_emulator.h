@@ -121,6 +121,7 @@ struct RigEmulatorConfig {
 /// and the state at the last period.
 struct RigEmulatorStats : RigSessionStats {
   long periods = 0;
+  long estop_period = -1;       // the period whose drain latched the first e-stop (-1: none)
   long sensor_sent = 0;         // SENSOR packets handed to the socket
   long sensor_dropped = 0;      // SENSOR packets dropped by the loss fault
   long send_errors = 0;         // sendto failures the OS reported (the packet is lost)

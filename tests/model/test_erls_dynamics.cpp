@@ -76,18 +76,7 @@ TEST(ErlsDynamics, FreeVibrationConservesEnergyWithoutDampingAndGravity) {
   o.zero_damping = true;
   o.zero_gravity = true;
   const Mechanism m = test::load("lshape", o);
-  // Initial elastic deflection: the first two elastic mode shapes (one
-  // in-plane, one out-of-plane), tip deflections of a few millimetres.
-  const LinearModel lm = linearize(m, Eigen::VectorXd::Zero(1));
-  const std::vector<Mode> modes = modal_analysis(lm);
-  Eigen::VectorXd x0 = Eigen::VectorXd::Zero(50);
-  int used = 0;
-  for (const Mode& md : modes) {
-    if (!md.oscillatory || used == 2) continue;
-    x0.segment(25, 25) += 5e-3 * md.shape;
-    ++used;
-  }
-  ASSERT_EQ(used, 2);
+  const Eigen::VectorXd x0 = test::two_mode_deflection(m);
   ErlsPlantOptions opt;
   opt.rtol = 1e-8;
   opt.atol_position = 1e-10;

@@ -204,28 +204,27 @@ TEST(HardwareLoop, EstopStopsTheMotorWithinOnePeriod) {
   const json c = experiment(5.0);
   Emulator emu(c);
   HardwareRunOptions o = options(emu);
-  std::atomic<long> pressed_at{-1}, latched_at{-1};
+  // The rig names the period whose drain latched the e-stop (estop_period); the press
+  // is the period the rig had published when estop() returned (the packet is in the
+  // rig's socket then). That published count lags the rig by up to one period, so
+  // "the next drain" is at most 2 on from it; a poller's own delays do not count.
+  std::atomic<long> pressed_at{-1};
   std::thread button;
   o.on_connected = [&](NetworkRig& rig) {
     button = std::thread([&] {
       std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // in the step's transient
-      pressed_at = emu.rig.stats().periods;
       rig.estop();  // e.g. the REST thread
-      for (int i = 0; i < 1000 && latched_at < 0; ++i) {
-        const RigEmulatorStats s = emu.rig.stats();
-        if (s.estops > 0) latched_at = s.periods;
-        std::this_thread::sleep_for(std::chrono::microseconds(100));
-      }
+      pressed_at = emu.rig.stats().periods;
     });
   };
   const ExperimentResult hw = run_experiment_on_rig(c, FLEXLAB_CONFIG_DIR, o);
   button.join();
   ASSERT_FALSE(hw.ok());
   EXPECT_NE(hw.runs[0].result.error.find("e-stop"), std::string::npos) << hw.runs[0].result.error;
-  ASSERT_GE(latched_at.load(), 0);
-  std::printf("e-stop pressed at rig period %ld, latched at %ld\n", pressed_at.load(), latched_at.load());
-  EXPECT_LE(latched_at - pressed_at, 1);
   const RigEmulatorStats s = emu.rig.stats();
+  ASSERT_GE(s.estop_period, 0);
+  std::printf("e-stop pressed at rig period %ld, latched at %ld\n", pressed_at.load(), s.estop_period);
+  EXPECT_LE(s.estop_period - pressed_at, 2);
   EXPECT_FALSE(s.armed);
   EXPECT_NE(s.status & rigproto::kStatusEstop, 0u);
   EXPECT_EQ(s.last_torque[0], 0.0);

@@ -139,6 +139,14 @@ TEST(SecuritySmallOnes, OneRuleForUnknownFieldsAndErrorsNameTheirField) {
   e = fig3_2(1);
   e["variants"] = {{{"label", "../x"}}};
   EXPECT_EQ(refused(e), "experiment.variants[0].label");
+  // A sensor: its keys are checked and one state measured twice is refused there (the
+  // fuzzer found the second one answering with SimRig's own "sim_rig.sensors[1].label").
+  e = fig3_2(1);
+  e["sensors"] = {{{"state", "q"}}, {{"state", "u19"}, {"quantntum", 1e-3}}};
+  EXPECT_EQ(refused(e), "experiment.sensors[1].quantntum");
+  e = fig3_2(1);
+  e["sensors"] = {{{"state", "q"}}, {{"state", "q"}, {"quantum", 1e-3}}};
+  EXPECT_EQ(refused(e), "experiment.sensors[1]");
   fs::remove_all(dir);
 }
 

@@ -51,6 +51,34 @@ std::vector<double> rows_from(const LiveSession& s, std::uint64_t from, std::siz
 
 }  // namespace
 
+TEST(LiveSession, ASimulatedSessionRunsAWakeUpsPeriodsBackToBackAndKeepsPace) {
+  // wake_every = 20 ms: the session sleeps once per 20 ms of wall time and then runs
+  // the 20 periods due until the next wake-up at once. Seen from outside: the ring's
+  // lead over the wall clock saws by about 20 ms (not by one period), while the pace
+  // over the second stays 1×.
+  LiveSessionOptions o = options();
+  o.wake_every = 0.02;
+  LiveSession s("tw", live_preset(), o);
+  const auto ring = s.current()->ring;
+  std::this_thread::sleep_for(200ms);  // past the start
+  const auto w0 = std::chrono::steady_clock::now();
+  const std::uint64_t n0 = ring->next_seq();
+  double lo = 1e9, hi = -1e9, wall = 0;
+  std::uint64_t n = n0;
+  while (wall < 1.0) {
+    std::this_thread::sleep_for(500us);
+    n = ring->next_seq();
+    wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+    const double lead = 1e-3 * static_cast<double>(n - n0) - wall;  // [s], up to a constant
+    lo = std::min(lo, lead);
+    hi = std::max(hi, lead);
+  }
+  std::printf("wake-up every 20 ms: the lead over the wall clock spans %.1f ms; pace %.3f\n", 1e3 * (hi - lo),
+              1e-3 * static_cast<double>(n - n0) / wall);
+  EXPECT_GT(hi - lo, 0.015);
+  EXPECT_NEAR(1e-3 * static_cast<double>(n - n0) / wall, 1.0, 0.05);
+}
+
 TEST(LiveSession, KeepsWallClockPaceAndEveryPeriodReachesTheRing) {
   LiveSession s("t1", live_preset(), options());
   const auto ring = s.current()->ring;
