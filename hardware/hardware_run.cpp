@@ -19,7 +19,8 @@ json rig_stats_json(const NetworkRigStats& s) {
 }
 
 json timing_json(const TimingStats& t) {
-  return {{"periods", t.periods},         {"overruns", t.overruns},       {"jitter_p50_s", t.jitter_p50},
+  return {{"periods", t.periods},         {"wakeups", t.wakeups},         {"overruns", t.overruns},
+          {"jitter_p50_s", t.jitter_p50},
           {"jitter_p99_s", t.jitter_p99}, {"jitter_max_s", t.jitter_max}, {"compute_p50_s", t.compute_p50},
           {"compute_p99_s", t.compute_p99}, {"compute_max_s", t.compute_max}};
 }

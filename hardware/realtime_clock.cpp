@@ -185,6 +185,7 @@ void RealTimeClock::wait_until(double t) {
 TimingStats RealTimeClock::timing() const {
   TimingStats s;
   s.periods = periods_.load(std::memory_order_relaxed);
+  s.wakeups = s.periods;
   s.overruns = overruns_.load(std::memory_order_relaxed);
   s.jitter_p50 = jitter_.percentile(0.50);
   s.jitter_p99 = jitter_.percentile(0.99);

@@ -74,6 +74,7 @@ class LogHistogram {
 /// One run's timing since start(); durations [s].
 struct TimingStats {
   long periods = 0;   // wait_until calls
+  long wakeups = 0;   // of them, the ones that slept or overran (periods, unless a caller batches them)
   long overruns = 0;  // deadlines already passed at the call (no sleep)
   double jitter_p50 = 0.0, jitter_p99 = 0.0, jitter_max = 0.0;
   double compute_p50 = 0.0, compute_p99 = 0.0, compute_max = 0.0;

@@ -43,6 +43,7 @@ class SessionClock : public Clock {
   }
   void wait_until(double t) override {
     if (free_run) return;
+    periods_.fetch_add(1, std::memory_order_relaxed);
     if (t + 1e-9 < next_wake_) return;  // due within this wake-up's batch
     rt_.wait_until(t);
     if (rt_.behind() > max_lag_) {
@@ -54,7 +55,12 @@ class SessionClock : public Clock {
   long overruns() const override { return rt_.overruns(); }
   void set_speed(double s) { rt_.set_speed(s); }
   void interrupt() { rt_.interrupt(); }  // the session stops: no more waiting
-  TimingStats timing() const { return rt_.timing(); }
+  /// RealTimeClock's statistics of the wake-ups; periods counts every period paced.
+  TimingStats timing() const {
+    TimingStats s = rt_.timing();
+    s.periods = periods_.load(std::memory_order_relaxed);
+    return s;
+  }
   bool free_run = false;
   long slips = 0;
 
@@ -62,6 +68,7 @@ class SessionClock : public Clock {
   double max_lag_;
   double wake_every_;       // [wall s]
   double next_wake_ = 0.0;  // [simulated s] periods due before this run without sleeping
+  std::atomic<long> periods_{0};
   RealTimeClock rt_;
 };
 

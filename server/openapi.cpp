@@ -234,11 +234,12 @@ json status_schema() {
             {"plant_overrides", ref("PlantOverrides")},
             {"clients", {{"type", "integer"}, {"description", "WebSocket connections attached"}}},
             {"slips", {{"type", "integer"}, {"description", "times the clock re-anchored (> 0.25 wall s late)"}}},
-            {"overruns", {{"type", "integer"}, {"description", "periods that missed their wall-clock deadline"}}},
+            {"overruns", {{"type", "integer"}, {"description", "wake-ups that missed their wall-clock deadline"}}},
             {"timing", {{"type", "object"},
-                        {"description", "the session clock's statistics [s]: periods, overruns, jitter_p50_s, jitter_p99_s, "
+                        {"description", "the session clock's statistics [s]: periods, wakeups (a simulated session "
+                                        "runs 4 ms of periods per wake-up), overruns, jitter_p50_s, jitter_p99_s, "
                                         "jitter_max_s (wake-up lateness), compute_p50_s, compute_p99_s, compute_max_s "
-                                        "(a period's work); percentiles to ±6 %"}}},
+                                        "(the work between wake-ups); percentiles to ±6 %"}}},
             {"rig", {{"type", "object"}, {"nullable", true},
                      {"description", "a hardware session's rig (null when simulated): url, armed, estopped, faulted, "
                                      "fault, rig_status (bits: armed, e-stop, watchdog, fault, saturated), "

@@ -77,6 +77,12 @@ TEST(LiveSession, ASimulatedSessionRunsAWakeUpsPeriodsBackToBackAndKeepsPace) {
               1e-3 * static_cast<double>(n - n0) / wall);
   EXPECT_GT(hi - lo, 0.015);
   EXPECT_NEAR(1e-3 * static_cast<double>(n - n0) / wall, 1.0, 0.05);
+  // The status counts both: every period paced, and the sleeps (about one per 20).
+  const nlohmann::json timing = s.status()["timing"];
+  const double periods = timing["periods"].get<double>(), wakeups = timing["wakeups"].get<double>();
+  EXPECT_GT(periods, 1000);
+  EXPECT_LT(wakeups, periods / 10);
+  EXPECT_GT(wakeups, periods / 40);
 }
 
 TEST(LiveSession, KeepsWallClockPaceAndEveryPeriodReachesTheRing) {

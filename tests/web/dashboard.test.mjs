@@ -99,7 +99,8 @@ try {
   assert.ok(drawn > 0.005, `3D view drawn: ${(100 * drawn).toFixed(2)} % of pixels`);
   // No rig on this server: no rig panel, no E-STOP; the session clock's timing in the header.
   assert.deepEqual(await page.evaluate(() => [document.getElementById("rig").hidden, document.getElementById("estop").hidden]), [true, true]);
-  await until(() => /\d+ periods · \d+ overruns · jitter p50 \d+ \/ p99 \d+ \/ max \d+ µs · compute p99 \d+ µs/.test(document.getElementById("timing").textContent));
+  // (A simulated session wakes once per 4 ms: its periods and its wake-ups both show.)
+  await until(() => /\d+ periods · \d+ wake-ups · \d+ overruns · jitter p50 \d+ \/ p99 \d+ \/ max \d+ µs · compute p99 \d+ µs/.test(document.getElementById("timing").textContent));
   // The charts advance.
   const points0 = await page.evaluate(() => window.__flexlab.chartPoints);
   await new Promise((r) => setTimeout(r, 500));

@@ -17,10 +17,14 @@ const DEFAULT_PRESET = "rig_lshape_lqr";
 const us = (s) => `${Math.round(s * 1e6)}`;
 const age = (s) => (s < 1e-3 ? `${Math.round(s * 1e6)} µs` : s < 1 ? `${(s * 1e3).toFixed(1)} ms` : `${s.toFixed(1)} s`);
 
-/** One line of a status.timing (§3.3): periods, overruns, jitter p50/p99/max and compute p99 in µs. */
+/**
+ * One line of a status.timing (§3.3): periods, wake-ups (when a simulated session runs
+ * several periods per wake-up), overruns, jitter p50/p99/max and compute p99 in µs.
+ */
 export function timingText(t) {
   if (!t) return "";
-  return `${t.periods} periods · ${t.overruns} overruns · jitter p50 ${us(t.jitter_p50_s)} / p99 ${us(t.jitter_p99_s)} / ` +
+  const wakeups = t.wakeups !== undefined && t.wakeups !== t.periods ? ` · ${t.wakeups} wake-ups` : "";
+  return `${t.periods} periods${wakeups} · ${t.overruns} overruns · jitter p50 ${us(t.jitter_p50_s)} / p99 ${us(t.jitter_p99_s)} / ` +
     `max ${us(t.jitter_max_s)} µs · compute p99 ${us(t.compute_p99_s)} µs`;
 }
 
