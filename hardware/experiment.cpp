@@ -124,7 +124,12 @@ std::shared_ptr<Estimator> observer_from_json(const json& c, const Mechanism& m,
     }
   }
   const Eigen::MatrixXd Qn = Eigen::MatrixXd::Identity(nq, nq) * qn;
-  const KalmanGain kg = kalman_gain(lm.F, Gtau, H, Qn, Rn);
+  KalmanGain kg;
+  try {
+    kg = kalman_gain(lm.F, Gtau, H, Qn, Rn);
+  } catch (const std::runtime_error& e) {  // e.g. sensors that cannot see every unstable mode
+    json_error(p, std::string("design failed: ") + e.what());
+  }
   KalmanObserverParams kp;
   kp.F = lm.F;
   kp.G = Gtau;

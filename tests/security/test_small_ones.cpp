@@ -106,14 +106,14 @@ TEST(SecuritySmallOnes, OneRuleForUnknownFieldsAndErrorsNameTheirField) {
   const fs::path dir = fs::temp_directory_path() / ("flexlab_fields_" + std::to_string(::getpid()));
   ServerProcess srv({"--results", dir.string()});
   const unsigned short port = srv.port();
-  const auto refused = [&](const json& experiment) {
+  const auto refused = [&](const json& experiment, std::size_t longest = 400) {
     const RawReply runs = http_raw(port, "POST", "/api/runs", experiment.dump());
     const RawReply sessions = http_raw(port, "POST", "/api/sessions", json{{"experiment", experiment}}.dump());
     EXPECT_EQ(runs.status, 400) << runs.body;
     EXPECT_EQ(sessions.status, 400) << sessions.body;
     const std::string a = json::parse(runs.body)["field"], b = json::parse(sessions.body)["field"];
     EXPECT_EQ("body." + a, b);  // the same field, as each route names its body
-    EXPECT_LT(runs.body.size(), 400u) << runs.body;  // no 300-digit numbers
+    EXPECT_LT(runs.body.size(), longest) << runs.body;  // no 300-digit numbers
     return a;
   };
   json e = fig3_2(1);
@@ -147,6 +147,12 @@ TEST(SecuritySmallOnes, OneRuleForUnknownFieldsAndErrorsNameTheirField) {
   e = fig3_2(1);
   e["sensors"] = {{{"state", "q"}}, {{"state", "q"}, {"quantum", 1e-3}}};
   EXPECT_EQ(refused(e), "experiment.sensors[1]");
+  // An observer whose Riccati equation has no acceptable solution (found by the fuzzer:
+  // fig2_6's process_noise 100 → 101) is refused at the observer, not as a 500.
+  std::ifstream in(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/fig2_6_observer.json");
+  e = json::parse(in);
+  e["observer"]["process_noise"] = 101.0;
+  EXPECT_EQ(refused(e, 1000), "experiment.observer");  // (the solver's whole diagnosis)
   fs::remove_all(dir);
 }
 
