@@ -1,6 +1,7 @@
 #include "control/matrix_checks.h"
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -28,6 +29,9 @@ void fail_argument(const char* where, const std::string& what) {
 }
 
 void require_finite(const char* where, const char* name, const Eigen::MatrixXd& M) {
+  // Fast path: a sum with a NaN or ±inf term is not finite (a sum that overflows is a
+  // false alarm the loop then clears); the loop names the entry.
+  if (std::isfinite(M.sum())) return;
   for (Eigen::Index j = 0; j < M.cols(); ++j)
     for (Eigen::Index i = 0; i < M.rows(); ++i)
       if (!std::isfinite(M(i, j)))
@@ -56,8 +60,12 @@ void require_square(const char* where, const char* name, const Eigen::MatrixXd& 
 
 bool is_symmetric(const Eigen::MatrixXd& M) {
   if (M.rows() != M.cols()) return false;
+  if (M.size() == 0) return true;
   const double scale = M.cwiseAbs().maxCoeff();
-  return (M - M.transpose()).cwiseAbs().maxCoeff() <= 1e-10 * scale;
+  double worst = 0;  // max |M(i,j) − M(j,i)|, without forming M − Mᵀ
+  for (Eigen::Index j = 0; j < M.cols(); ++j)
+    for (Eigen::Index i = j + 1; i < M.rows(); ++i) worst = std::max(worst, std::abs(M(i, j) - M(j, i)));
+  return worst <= 1e-10 * scale;
 }
 
 void require_symmetric_psd(const char* where, const char* name, const Eigen::MatrixXd& M) {

@@ -26,6 +26,10 @@ constexpr double kCoefficient = 1e-12;
 // only very far away) ends the solve as infeasible within that bound; ‖z‖ in the
 // feasibility tolerance is capped at it.
 constexpr double kGrowth = 1e6;
+// A row whose norm is below this fraction of the typical row norm (the median over the
+// nonzero rows of A_eq and A_in) is numerically zero: its entries are rounding of the
+// others' size, so its tolerance is measured in the typical row's units.
+constexpr double kNegligibleRow = 64 * std::numeric_limits<double>::epsilon();
 
 // Columns (x, y) ← (c x + s y, c y − s x) over n entries.
 inline void rotate(double* x, double* y, Eigen::Index n, double c, double s) {
@@ -34,6 +38,37 @@ inline void rotate(double* x, double* y, Eigen::Index n, double c, double s) {
     x[i] = c * xi + s * yi;
     y[i] = c * yi - s * xi;
   }
+}
+
+using ConstBlock = Eigen::Ref<const MatrixXd, 0, Eigen::OuterStride<>>;
+using Block = Eigen::Ref<MatrixXd, 0, Eigen::OuterStride<>>;
+
+// X = U⁻¹ for upper triangular U (X upper triangular, same size), by halves:
+// U⁻¹ = [U₁₁⁻¹, −U₁₁⁻¹U₁₂U₂₂⁻¹; 0, U₂₂⁻¹], so two thirds of the n³/3 flops are
+// triangular matrix products (blocked) instead of n triangular solves on the identity's
+// columns (n³/2, each a vector operation): 6.5 µs instead of 11.7 µs at n = 50.
+// tmp: at least n²/4 doubles.
+void invert_upper(ConstBlock U, Block X, double* tmp) {
+  const Eigen::Index n = U.rows();
+  if (n <= 12) {
+    X.setZero();
+    for (Eigen::Index j = 0; j < n; ++j) {  // back substitution U x = e_j, by columns of U
+      X(j, j) = 1.0;
+      for (Eigen::Index k = j; k >= 0; --k) {
+        X(k, j) /= U(k, k);
+        const double xk = X(k, j);
+        for (Eigen::Index i = 0; i < k; ++i) X(i, j) -= xk * U(i, k);
+      }
+    }
+    return;
+  }
+  const Eigen::Index k = n / 2, m = n - k;
+  invert_upper(U.topLeftCorner(k, k), X.topLeftCorner(k, k), tmp);
+  invert_upper(U.bottomRightCorner(m, m), X.bottomRightCorner(m, m), tmp);
+  X.bottomLeftCorner(m, k).setZero();
+  Eigen::Map<MatrixXd> T(tmp, k, m);
+  T.noalias() = U.topRightCorner(k, m) * X.bottomRightCorner(m, m).triangularView<Eigen::Upper>();
+  X.topRightCorner(k, m).noalias() = -(X.topLeftCorner(k, k).triangularView<Eigen::Upper>() * T);
 }
 
 [[noreturn]] void bad(const char* where, const std::string& what) {
@@ -74,7 +109,7 @@ QpSolver::QpSolver(MatrixXd H, MatrixXd A_eq, MatrixXd A_in, QpOptions options)
   };
   check_rows("A_eq", A_eq);
   check_rows("A_in", A_in);
-  require_symmetric_pd(where, "H", H);
+  if (!is_symmetric(H)) require_symmetric_pd(where, "H", H);  // throws: not symmetric
   if (!std::isfinite(options.feasibility_tolerance) || options.feasibility_tolerance < 0)
     bad(where, "options.feasibility_tolerance must be finite and >= 0, is " +
                    num(options.feasibility_tolerance));
@@ -92,18 +127,46 @@ QpSolver::QpSolver(MatrixXd H, MatrixXd A_eq, MatrixXd A_in, QpOptions options)
                                                       : std::max(1000L, 4L * n_ * n_);
   A_eq_t_ = A_eq.transpose();
   A_in_t_ = A_in.transpose();
-  A_in_ = std::move(A_in);
   eq_norm_ = A_eq_t_.colwise().norm().transpose();
   in_norm_ = A_in_t_.colwise().norm().transpose();
-  in_inv_norm_ = in_norm_;
-  for (Eigen::Index i = 0; i < in_inv_norm_.size(); ++i)
-    in_inv_norm_[i] = in_norm_[i] > 0 ? 1.0 / in_norm_[i] : 1.0;
+  // Tolerance scales: a row's own norm, or the typical row norm for a numerically zero row.
+  std::vector<double> nonzero;
+  nonzero.reserve(static_cast<std::size_t>(m_eq_ + m_in_));
+  for (double v : eq_norm_) if (v > 0) nonzero.push_back(v);
+  for (double v : in_norm_) if (v > 0) nonzero.push_back(v);
+  if (!nonzero.empty()) {
+    const auto mid = nonzero.begin() + static_cast<std::ptrdiff_t>(nonzero.size() / 2);
+    std::nth_element(nonzero.begin(), mid, nonzero.end());
+    typical_row_ = *mid;
+  }
+  auto scales = [&](const VectorXd& norm) {
+    VectorXd scale = norm;
+    for (double& v : scale) v = v > kNegligibleRow * typical_row_ ? v : typical_row_;
+    return scale;
+  };
+  eq_scale_ = scales(eq_norm_);
+  in_scale_ = scales(in_norm_);
+  in_inv_scale_ = in_scale_.cwiseInverse();
 
-  // J = L⁻ᵀ, H = LLᵀ.
-  const Eigen::LLT<MatrixXd> llt(0.5 * (H + H.transpose()));
-  if (llt.info() != Eigen::Success) bad(where, "H must be positive definite (Cholesky failed)");
-  J_ = MatrixXd::Identity(n_, n_);
-  llt.matrixU().solveInPlace(J_);
+  // J = L⁻ᵀ, H = LLᵀ. Positive definiteness as require_symmetric_pd judges it
+  // (λ_min > n ε λ_max), from the factorisation: λ_min ≥ 1/‖J‖_F² (‖H⁻¹‖₂ = ‖J‖₂²) and
+  // λ_max ≤ ‖H‖_F, so 1/‖J‖_F² > n ε ‖H‖_F suffices. Only when that bound is
+  // inconclusive (cond(H) within a factor n^1.5 of 1/(n ε)) or the Cholesky fails are
+  // the eigenvalues computed, to decide or to name them in the error.
+  const Eigen::LLT<MatrixXd> llt(H);  // reads H's lower triangle (H is symmetric to 1e-10)
+  bool certain = false;
+  if (llt.info() == Eigen::Success) {
+    J_.resize(n_, n_);
+    const MatrixXd U = llt.matrixU();
+    std::vector<double> tmp(static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_) / 4 + 1);
+    invert_upper(U, J_, tmp.data());
+    const double eps = std::numeric_limits<double>::epsilon();
+    certain = J_.squaredNorm() * (static_cast<double>(n_) * eps * H.norm()) < 1.0;
+  }
+  if (!certain) {
+    require_symmetric_pd(where, "H", H);  // throws unless λ_min > n ε λ_max
+    if (llt.info() != Eigen::Success) bad(where, "H must be positive definite (Cholesky failed)");
+  }
   R_ = MatrixXd::Zero(n_, n_);
   ws_.assign(static_cast<std::size_t>(n_), -1);
   in_ws_.assign(static_cast<std::size_t>(m_in_), 0);
@@ -117,6 +180,8 @@ QpSolver::QpSolver(MatrixXd H, MatrixXd A_eq, MatrixXd A_in, QpOptions options)
   g_ = VectorXd::Zero(n_);
   y_ = VectorXd::Zero(n_);
   dz_ = VectorXd::Zero(n_);
+  hv_ = VectorXd::Zero(n_);
+  hw_ = VectorXd::Zero(n_);
   Az_ = VectorXd::Zero(m_in_);
 
   // The equalities: factorised once, in order, dependent rows left out.
@@ -150,18 +215,28 @@ bool QpSolver::row_is_dependent() const {
   return outside <= kDependent * d_.norm();
 }
 
-// d_ = Jᵀa for the new row a. Rotations J ← J G (columns q…n−1) turn d_ into
-// [d₁; ‖d₂‖; 0], which becomes the new last column of R.
+// d_ = Jᵀa for the new row a = [d₁; d₂] (d₂ the n − q free entries). One Householder
+// reflection P = I − βvvᵀ of the free columns, J₂ ← J₂P with P d₂ = αe₁, turns d_ into
+// [d₁; α; 0], which becomes the new last column of R (|α| = ‖d₂‖; R's diagonal may be
+// negative: only its triangular solves are used). Two matrix–vector products of n × (n − q),
+// about 4n(n − q) flops.
 void QpSolver::add_row(int index) {
-  for (int j = n_ - 1; j > q_; --j) {
-    const double b = d_[j];
-    if (b == 0) continue;
-    const double a = d_[j - 1];
-    const double h = std::sqrt(a * a + b * b);
-    const double c = a / h, s = b / h;
-    d_[j - 1] = h;
-    d_[j] = 0;
-    rotate(J_.col(j - 1).data(), J_.col(j).data(), n_, c, s);
+  const int free = n_ - q_;
+  auto d2 = d_.segment(q_, free);
+  const double tail = free > 1 ? d2.tail(free - 1).squaredNorm() : 0.0;
+  if (tail > 0) {
+    const double x0 = d2[0];
+    const double norm = std::sqrt(x0 * x0 + tail);
+    const double alpha = x0 > 0 ? -norm : norm;
+    auto v = hv_.head(free);
+    v = d2;
+    v[0] -= alpha;  // |v₀| = |x₀| + ‖d₂‖: no cancellation
+    const double beta = 2.0 / (v[0] * v[0] + tail);
+    auto J2 = J_.rightCols(free);
+    hw_.noalias() = J2 * v;
+    J2.noalias() -= (beta * hw_) * v.transpose();
+    d2.setZero();
+    d2[0] = alpha;
   }
   R_.col(q_).head(q_ + 1) = d_.head(q_ + 1);
   ws_[static_cast<std::size_t>(q_)] = index;
@@ -245,16 +320,16 @@ void QpSolver::settle(const VectorXd& f, const VectorXd& b_eq, const VectorXd& b
 
 int QpSolver::most_violated(const VectorXd& b_in) {
   if (m_in_ == 0) return -1;
-  Az_.noalias() = A_in_ * z_;
+  Az_.noalias() = A_in_t_.transpose() * z_;
   const double tol = options_.feasibility_tolerance;
-  const double znorm = std::min(z_.norm(), z_cap_);
+  const double znorm = z_size();
   int best = -1;
   double best_value = 0;
   for (int i = 0; i < m_in_; ++i) {
     if (in_ws_[static_cast<std::size_t>(i)] || skip_[static_cast<std::size_t>(i)]) continue;
     const double v = Az_[i] - b_in[i];
-    if (!(v > tol * (std::abs(b_in[i]) + in_norm_[i] * znorm))) continue;
-    const double scaled = v * in_inv_norm_[i];
+    if (!(v > tol * (std::abs(b_in[i]) + in_scale_[i] * znorm))) continue;
+    const double scaled = v * in_inv_scale_[i];
     if (scaled > best_value) {
       best_value = scaled;
       best = i;
@@ -264,9 +339,10 @@ int QpSolver::most_violated(const VectorXd& b_in) {
 }
 
 std::string QpSolver::combination_text(int p, const VectorXd& b_in, bool sentence) const {
-  if (sentence && in_norm_[p] == 0)
-    return "inequality " + std::to_string(p) + " has a zero row and b_in[" + std::to_string(p) +
-           "] = " + num(b_in[p]) + " < 0";
+  if (sentence && in_norm_[p] <= kNegligibleRow * typical_row_)
+    return "inequality " + std::to_string(p) + " has a zero row (norm " + num(in_norm_[p]) +
+           ") and b_in[" + std::to_string(p) + "] = " + num(b_in[p]) + " < 0, beyond its tolerance " +
+           num(options_.feasibility_tolerance * (std::abs(b_in[p]) + in_scale_[p] * z_size()));
   std::string list;
   int shown = 0, count = 0;
   for (int pos = 0; pos < q_; ++pos) {
@@ -345,15 +421,15 @@ void QpSolver::solve(const VectorXd& f, const VectorXd& b_eq, const VectorXd& b_
   settle(f, b_eq, b_in, out);
   double b_size = 0;
   for (int i = 0; i < m_in_; ++i)
-    if (in_norm_[i] > 0) b_size = std::max(b_size, std::abs(b_in[i]) / in_norm_[i]);
+    b_size = std::max(b_size, std::abs(b_in[i]) * in_inv_scale_[i]);
   for (int k = 0; k < m_eq_; ++k)
-    if (eq_norm_[k] > 0) b_size = std::max(b_size, std::abs(b_eq[k]) / eq_norm_[k]);
+    if (eq_scale_[k] > 0) b_size = std::max(b_size, std::abs(b_eq[k]) / eq_scale_[k]);
   z_cap_ = kGrowth * std::max(z_.norm(), b_size);
   if (!eq_dependent_.empty()) {
-    const double znorm = z_.norm();
+    const double znorm = z_size();
     for (int k : eq_dependent_) {
       const double res = A_eq_t_.col(k).dot(z_) - b_eq[k];
-      if (std::abs(res) > options_.feasibility_tolerance * (std::abs(b_eq[k]) + eq_norm_[k] * znorm))
+      if (std::abs(res) > options_.feasibility_tolerance * (std::abs(b_eq[k]) + eq_scale_[k] * znorm))
         return finish(QpStatus::infeasible,
                       "equality " + std::to_string(k) +
                           " is inconsistent with the other equalities: its row is a combination "
@@ -402,7 +478,7 @@ void QpSolver::solve(const VectorXd& f, const VectorXd& b_eq, const VectorXd& b_
         // Σ r_j b_j − b_p. Within rounding of that, p holds wherever W does (its
         // apparent violation is rounding in z): skip it until W changes. Otherwise
         // with no positive inequality r_j, no z satisfies W and p: infeasible.
-        double margin = -b_in[p], size = std::abs(b_in[p]) + in_norm_[p] * std::min(z_.norm(), z_cap_);
+        double margin = -b_in[p], size = std::abs(b_in[p]) + in_scale_[p] * z_size();
         for (int pos = 0; pos < q_; ++pos) {
           const int i = ws_[static_cast<std::size_t>(pos)];
           const double b = pos < q_eq_ ? b_eq[i] : b_in[i];

@@ -33,6 +33,8 @@
 // leave W; a row that depends on earlier rows (relative tolerance 1e-10 in the
 // H⁻¹-metric) is left out and must then be satisfied by the others' solution, else
 // the problem is infeasible ("equality k is inconsistent ...").
+// Factorisation: H = LLᵀ (Eigen's LLT), J = L⁻ᵀ by a blocked triangular inverse; the
+// Householder reflection of J's free columns that brings a row into W costs 4n(n − q).
 //
 // Warm start: the factorisation of the last working set is kept in the solver. A warm
 // set is turned into the start by dropping the kept rows it does not contain and
@@ -48,7 +50,12 @@
 // very out.active being written (it is read before out is touched).
 //
 // Tolerances (τ = feasibility_tolerance): inequality i counts as violated when
-// a_iᵀz − b_i > τ(|b_i| + ‖a_i‖‖z‖); rows are linearly dependent on W when the part of
+// a_iᵀz − b_i > τ(|b_i| + s_i‖z‖), s_i = ‖a_i‖ — or, for a numerically zero row
+// (‖a_i‖ ≤ 64ε times the median norm of the nonzero rows), s_i = that median: its
+// entries and b_i are rounding of the other rows' size, so a zero row with b_i = −3e-17
+// holds and one with b_i = −1e-6 is infeasible ("inequality i has a zero row ...").
+// The same s_i (for equalities too) scales every other comparison: the margin of a
+// dependent row, the consistency of a dependent equality, the problem's size. Rows are linearly dependent on W when the part of
 // L⁻¹a outside span(L⁻¹N) is below 1e-10 of ‖L⁻¹a‖. The problem's size S is the larger
 // of ‖z‖ at the start and max |b_i|/‖a_i‖; ‖z‖ in the tolerance is capped at 1e6·S, and
 // a step longer than 1e6·S (a row so nearly parallel to W's rows that it is met only
@@ -59,7 +66,10 @@
 // optimum lies beyond 1e6·S (nearly parallel rows) is reported infeasible.
 //
 // Inputs are checked (std::invalid_argument naming the argument, as matrix_checks.h):
-// shapes, finite entries, H symmetric positive definite. A_eq / A_in may have zero rows
+// shapes, finite entries, H symmetric positive definite as require_symmetric_pd judges
+// it (λ_min > n ε λ_max), read off the factorisation: λ_min ≥ 1/‖J‖_F², λ_max ≤ ‖H‖_F;
+// the eigenvalues are computed only when that bound cannot decide (cond(H) within
+// n^1.5 of 1/(n ε)) or the Cholesky fails. A_eq / A_in may have zero rows
 // (0×n or 0×0). Cost: constructor O(n³ + m_eq n²); solve O(n² + m_in n) per working-set
 // change. solve() allocates nothing once warmed (the QpResult passed in is reused; its
 // first use sizes it) except to build the message of a non-optimal result. A QpSolver
@@ -131,8 +141,11 @@ class QpSolver {
   int n_ = 0, m_eq_ = 0, m_in_ = 0;
   QpOptions options_;
   int max_iterations_ = 0;
-  Eigen::MatrixXd A_eq_t_, A_in_, A_in_t_;      // A_eqᵀ, A_in, A_inᵀ (columns = rows a_i)
-  Eigen::VectorXd eq_norm_, in_norm_, in_inv_norm_;  // ‖a_i‖₂; 1/‖a_i‖₂ (1 for a zero row)
+  Eigen::MatrixXd A_eq_t_, A_in_t_;      // A_eqᵀ, A_inᵀ (columns = rows a_i)
+  Eigen::VectorXd eq_norm_, in_norm_;  // ‖a_i‖₂
+  // The norm a row's tolerance uses: ‖a_i‖₂, or typical_row_ for a numerically zero row.
+  Eigen::VectorXd eq_scale_, in_scale_, in_inv_scale_;
+  double typical_row_ = 1.0;        // median ‖a_i‖ over the nonzero rows (1 if none)
   std::vector<int> eq_independent_, eq_dependent_;
   Eigen::MatrixXd J_eq_, R_eq_;  // factorisation of W = the independent equalities
   // The working set and its factorisation, kept between solves (the warm start).
@@ -144,8 +157,10 @@ class QpSolver {
   Eigen::MatrixXd J_, R_;
   long updates_ = 0, updates_since_refresh_ = 0, refresh_limit_ = 0;
   double z_cap_ = 0;                // 1e6·S: cap on ‖z‖ in the tolerances and on a step
+  double z_size() const { return std::min(z_.norm(), z_cap_); }  // ‖z‖ in the tolerances
   // Workspace.
   Eigen::VectorXd z_, lambda_, d_, r_, g_, y_, dz_, Az_;
+  Eigen::VectorXd hv_, hw_;  // the Householder vector of add_row and J₂v
 };
 
 // One-shot solve (cold start). A_eq / A_in may be 0×n or 0×0 for none.

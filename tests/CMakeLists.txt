@@ -11,7 +11,8 @@ foreach(layer model control hardware server)
     add_executable(test_${layer} ${layer_tests})
     target_link_libraries(test_${layer} PRIVATE ${lib_${layer}} GTest::gtest_main)
     target_compile_definitions(test_${layer} PRIVATE FLEXLAB_CONFIG_DIR="${FLEXLAB_SOURCE_DIR}/config"
-      FLEXLAB_WEB_DIR="${FLEXLAB_SOURCE_DIR}/web")
+      FLEXLAB_WEB_DIR="${FLEXLAB_SOURCE_DIR}/web" FLEXLAB_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+    target_include_directories(test_${layer} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     # The server's tests pace live sessions to the wall clock: they run alone.
     set(serial FALSE)
     if(layer STREQUAL "server")
@@ -63,6 +64,10 @@ if(FLEXLAB_BUILD_BENCHMARKS)
   add_executable(flexlab_integrators ${CMAKE_CURRENT_SOURCE_DIR}/bench/integrators/integrators.cpp)
   target_link_libraries(flexlab_integrators PRIVATE flexlab_hardware)
   target_compile_definitions(flexlab_integrators PRIVATE FLEXLAB_CONFIG_DIR="${FLEXLAB_SOURCE_DIR}/config")
+  # The QP solver on problems in the benchmark text format (tests/data/qp/README.md).
+  add_executable(flexlab_qp_problems ${CMAKE_CURRENT_SOURCE_DIR}/bench/qp_problems/qp_problems.cpp)
+  target_link_libraries(flexlab_qp_problems PRIVATE flexlab_control)
+  target_include_directories(flexlab_qp_problems PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   # Real-time jitter of RealTimeClock (10 s at 1 kHz, empty body): its own main.
   add_executable(flexlab_rt_jitter ${CMAKE_CURRENT_SOURCE_DIR}/bench/rt_jitter/rt_jitter.cpp)
   target_link_libraries(flexlab_rt_jitter PRIVATE flexlab_hardware)

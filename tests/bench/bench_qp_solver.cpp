@@ -11,6 +11,9 @@
 // solve, and per solve on average iterations, factor_updates and active rows.
 //   BM_QpMpcWarm   — warm-started from the previous period's result.active (the use)
 //   BM_QpMpcCold   — the same QPs from an empty warm set
+//   BM_QpMpcConstruct — the constructor alone (checks, H = LLᵀ, J = L⁻ᵀ, row norms)
+//   BM_QpMpcConstructAndSolve — a solver constructed and solved once per QP (a one-shot
+//                    caller: the cold start including the constructor's factorisation)
 //   BM_QpMpcSteady — one operating point, f perturbed by 1e-6 relative noise each solve
 //                    (the active set never changes: the one-KKT-solve path)
 #include <benchmark/benchmark.h>
@@ -173,6 +176,51 @@ BENCHMARK(BM_QpMpcWarm)->UseManualTime()->Iterations(30000)->Unit(benchmark::kMi
 
 void BM_QpMpcCold(benchmark::State& state) { run_sequence(state, false, 5, 20); }
 BENCHMARK(BM_QpMpcCold)->UseManualTime()->Iterations(10000)->Unit(benchmark::kMicrosecond);
+
+// The same periods, each with a solver constructed for it (H, A_in copied in, checked and
+// factorised) and solved cold: what solve_qp costs.
+void BM_QpMpcConstructAndSolve(benchmark::State& state) {
+  const MpcQps& q = mpc_qps();
+  std::vector<std::size_t> periods;
+  for (std::size_t i = 0; i < q.f.size(); ++i)
+    if (q.active[i] >= 5 && q.active[i] <= 20) periods.push_back(i);
+  QpResult r;
+  std::vector<double> us;
+  us.reserve(1 << 16);
+  const std::vector<int> none;
+  const VectorXd b_eq;
+  const MatrixXd A_eq;
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const std::size_t i = periods[k++ % periods.size()];
+    const auto t0 = std::chrono::steady_clock::now();
+    QpSolver solver(q.H, A_eq, q.A_in);
+    solver.solve(q.f[i], b_eq, q.b_in[i], none, r);
+    const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    state.SetIterationTime(sec);
+    if (r.status != QpStatus::optimal) state.SkipWithError("QP not optimal");
+    us.push_back(sec * 1e6);
+  }
+  bench::report_latency(state, us);
+}
+BENCHMARK(BM_QpMpcConstructAndSolve)->UseManualTime()->Iterations(5000)->Unit(benchmark::kMicrosecond);
+
+void BM_QpMpcConstruct(benchmark::State& state) {
+  const MpcQps& q = mpc_qps();
+  const MatrixXd A_eq;
+  std::vector<double> us;
+  us.reserve(1 << 16);
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    QpSolver solver(q.H, A_eq, q.A_in);
+    benchmark::DoNotOptimize(solver);
+    const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    state.SetIterationTime(sec);
+    us.push_back(sec * 1e6);
+  }
+  bench::report_latency(state, us);
+}
+BENCHMARK(BM_QpMpcConstruct)->UseManualTime()->Iterations(5000)->Unit(benchmark::kMicrosecond);
 
 // Every period of the closed loop (0…50 active bounds), warm.
 void BM_QpMpcWarmAllPeriods(benchmark::State& state) { run_sequence(state, true, 0, 1000); }

@@ -7,7 +7,10 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <string>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "../server/test_client.h"
 #include "server_process.h"
@@ -147,6 +150,18 @@ TEST(SecuritySmallOnes, OneRuleForUnknownFieldsAndErrorsNameTheirField) {
   e = fig3_2(1);
   e["sensors"] = {{{"state", "q"}}, {{"state", "q"}, {"quantum", 1e-3}}};
   EXPECT_EQ(refused(e), "experiment.sensors[1]");
+  // The integrator's fields: each out-of-range value is refused at its own field.
+  const std::vector<std::pair<json, std::string>> solvers = {
+      {{{"method", "rk4"}}, "method"},       {{{"step", 1e300}}, "step"},
+      {{{"step", 0.0}}, "step"},             {{{"rate_step", -1.0}}, "rate_step"},
+      {{{"max_halvings", 7}}, "max_halvings"}, {{{"max_halvings", 1.5}}, "max_halvings"},
+      {{{"rtol", 1.0}}, "rtol"},             {{{"atol_position", "x"}}, "atol_position"},
+      {{{"max_step", -1.0}}, "max_step"},    {{{"stepp", 1e-3}}, "stepp"}};
+  for (const auto& [solver, field] : solvers) {
+    e = fig3_2(1);
+    e["solver"] = solver;
+    EXPECT_EQ(refused(e), "experiment.solver." + field) << solver.dump();
+  }
   // An observer whose Riccati equation has no acceptable solution (found by the fuzzer:
   // fig2_6's process_noise 100 → 101) is refused at the observer, not as a 500.
   std::ifstream in(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/fig2_6_observer.json");
