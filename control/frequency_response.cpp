@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <complex>
 #include <cstddef>
 #include <numbers>
@@ -140,15 +141,33 @@ Bode bode(const StateSpace& sys, int output, int input, const VectorXd& omegas) 
   b.magnitude_db.resize(omegas.size());
   b.phase_deg.resize(omegas.size());
   constexpr double deg = 180.0 / std::numbers::pi;
+  // The phase at w1 continued from ph0 (unwrapped, at w0 < w1): the nearest branch when
+  // it changes by less than 90°, else the interval is bisected (in log ω) until every
+  // piece does — a pole or zero pair of ζ ≈ 1e-5 turns the phase by ±180° within
+  // ~2ζω, which the grid steps over; which way it turns (a pole pair −180°, a
+  // minimum-phase zero pair +180°, a non-minimum-phase one −180°) shows only inside.
+  // At most 60 halvings (where G is infinite or zero, the nearest branch).
+  const std::function<double(double, double, double, std::complex<double>, int)> continue_phase =
+      [&](double w0, double ph0, double w1, std::complex<double> g1, int depth) -> double {
+    double d = std::arg(g1) * deg - ph0;
+    d -= 360.0 * std::round(d / 360.0);
+    if (std::abs(d) < 90.0 || depth >= 60 || g1 == 0.0) return ph0 + d;
+    const double wm = std::sqrt(w0 * w1);
+    if (!(wm > w0 && wm < w1)) return ph0 + d;
+    std::complex<double> gm;
+    try {
+      gm = response(where, siso, VectorXd::Constant(1, wm), true).front()(0, 0);
+    } catch (const std::invalid_argument&) {  // wm is (numerically) a pole
+      return ph0 + d;
+    }
+    const double phm = continue_phase(w0, ph0, wm, gm, depth + 1);
+    return continue_phase(wm, phm, w1, g1, depth + 1);
+  };
   for (Index k = 0; k < omegas.size(); ++k) {
     const std::complex<double> z = G[static_cast<std::size_t>(k)](0, 0);
     b.magnitude_db(k) = 20.0 * std::log10(std::abs(z));
-    double ph = std::arg(z) * deg;  // (−180, 180]
-    if (k > 0) {
-      const double prev = b.phase_deg(k - 1);
-      ph += 360.0 * std::round((prev - ph) / 360.0);  // nearest branch to the previous point
-    }
-    b.phase_deg(k) = ph;
+    b.phase_deg(k) = k == 0 ? std::arg(z) * deg  // (−180, 180]
+                            : continue_phase(omegas(k - 1), b.phase_deg(k - 1), omegas(k), z, 0);
   }
   return b;
 }

@@ -40,8 +40,11 @@ std::vector<Eigen::MatrixXcd> frequency_response(const StateSpace& sys,
 struct Bode {
   Eigen::VectorXd omega;         // [rad/s]
   Eigen::VectorXd magnitude_db;  // 20·log10|G_{output,input}(jω)| [dB] (−inf where G = 0)
-  Eigen::VectorXd phase_deg;     // arg G [deg], unwrapped along omega: it starts in
-                                 // (−180, 180] at omegas(0) and never jumps by ≥ 180
+  Eigen::VectorXd phase_deg;     // arg G [deg], continuous along omega: it starts in
+                                 // (−180, 180] at omegas(0); between grid points it is
+                                 // followed by bisection wherever it turns by ≥ 90°, so
+                                 // a lightly damped pole pair stepped over counts −180°,
+                                 // a minimum-phase zero pair +180° (not a guess of ±180°)
 };
 
 /// Bode data of G(output, input) over omegas (> 0, strictly increasing). output and

@@ -189,7 +189,7 @@ std::string bode_text(const Mechanism& m, const Eigen::VectorXd& q, const std::v
   }
   json j_out = {{"mechanism", m.name}, {"q_rad", vec(q)}, {"input", *in}, {"outputs", json::array()},
                 {"omega_rad_s", vec(w)}, {"poles", json::array()},
-                {"units", "omega rad/s; magnitude dB of [output unit]/[input unit]; phase deg, unwrapped"}};
+                {"units", "omega rad/s; magnitude dB of [output unit]/[input unit]; phase deg, continuous along omega"}};
   for (std::size_t i = 0; i < outputs.size(); ++i) {
     j_out["outputs"].push_back({{"label", outputs[i]}, {"magnitude_db", vec(curves[i].magnitude_db)},
                                 {"phase_deg", vec(curves[i].phase_deg)}});

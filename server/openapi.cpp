@@ -460,6 +460,7 @@ json openapi_document() {
                                              w_min, w_max, points,
                                              format})},
                  {"responses", compute_errors(responses("JSON {input, omega_rad_s, outputs: [{label, magnitude_db, phase_deg}], poles: [[re, im]]} "
+                                         "(phase_deg continuous along omega: a lightly damped pole pair -180, a minimum-phase zero pair +180, followed by bisection between grid points) "
                                          "or CSV omega_rad_s, <output>_mag_db, <output>_phase_deg"))}}}}},
       {"/api/family",
        {{"get", {{"summary", "Bode data of the uncertain plant family: the model at q for every E and rho scale (thesis Figs. 5.1-5.6)"},

@@ -5,6 +5,7 @@
 // frequency axis and argument errors.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <complex>
 #include <limits>
@@ -15,6 +16,7 @@
 #include <vector>
 
 #include "control/frequency_response.h"
+#include "control/interconnect.h"
 #include "lti_fixtures.h"
 
 namespace flexlab {
@@ -154,6 +156,52 @@ TEST(LtiFrequencyResponse, BodePhaseIsUnwrapped) {
                        MatrixXd::Zero(2, 1), 0};
   const Bode b1 = bode(two, 1, 0, w);
   for (int i = 0; i < w.size(); i += 37) EXPECT_NEAR(b1.phase_deg(i), -std::atan(w(i)) * kDeg, 1e-9);
+}
+
+// (s² + 2ζ_n w_n s + w_n²)/(s² + 2ζ_d w_d s + w_d²), one second-order section
+// (controllable form of the strictly proper part, D = 1); ζ_n < 0 is a zero pair in
+// the right half plane.
+StateSpace section(double wn, double zn, double wd, double zd) {
+  const double a1 = 2 * zd * wd, a0 = wd * wd, b1 = 2 * zn * wn - a1, b0 = wn * wn - a0;
+  return StateSpace{(MatrixXd(2, 2) << 0, 1, -a0, -a1).finished(), (MatrixXd(2, 1) << 0, 1).finished(),
+                    (MatrixXd(1, 2) << b0, b1).finished(), M1(1), 0};
+}
+// arg of (w0² − ω² + j2ζw0ω), continuous in ω from 0 (ω ≪ w0) to ±180° (ω ≫ w0).
+double pair_phase_deg(double w0, double zeta, double w) {
+  return std::atan2(2 * zeta * w0 * w, w0 * w0 - w * w) * kDeg;
+}
+
+TEST(LtiFrequencyResponse, BodePhaseFollowsLightlyDampedPairsTheGridStepsOver) {
+  // Three cases of ζ = 1e-5 pairs between the points of a 600-point grid (a feature
+  // ~2ζω wide, the grid's step 1.5 %): each turns the phase by exactly ±180° from one
+  // point to the next, which the nearest branch cannot tell from ∓180°.
+  const double z = 1e-5;
+  const VectorXd w = logspace(0, 4, 600);
+  struct Case {
+    const char* what;
+    std::vector<std::array<double, 4>> sections;  // w_n, ζ_n, w_d, ζ_d
+  };
+  const std::vector<Case> cases = {
+      // collocated (interlacing zeros and poles): the phase must stay within 0…180°
+      {"collocated", {{30.3, z, 52.7, z}, {410.1, z, 733.3, z}}},
+      // two pole pairs, the zeros well damped and far away: −360° accumulates
+      {"lag", {{9000, 0.7, 52.7, z}, {8000, 0.7, 733.3, z}}},
+      // a right-half-plane zero pair: −180° at the zero, −180° at the pole
+      {"non-minimum-phase", {{123.4, -z, 733.3, z}}}};
+  for (const Case& c : cases) {
+    // With a first-order lag 50/(s + 50) in series: its smooth −0.3° per grid step near
+    // the pairs exceeds what a pair leaves at its neighbouring points (~0.08° each), so the
+    // step from one point to the next is just over 180° the wrong way round.
+    StateSpace sys{M1(-50), M1(50), M1(1), M1(0), 0};
+    for (std::size_t i = 0; i < c.sections.size(); ++i)
+      sys = series(sys, section(c.sections[i][0], c.sections[i][1], c.sections[i][2], c.sections[i][3]));
+    const Bode b = bode(sys, 0, 0, w);
+    for (int k = 0; k < w.size(); ++k) {
+      double exact = -std::atan(w(k) / 50) * kDeg;
+      for (const auto& q : c.sections) exact += pair_phase_deg(q[0], q[1], w(k)) - pair_phase_deg(q[2], q[3], w(k));
+      ASSERT_NEAR(b.phase_deg(k), exact, 1e-6) << c.what << " at " << w(k) << " rad/s";
+    }
+  }
 }
 
 TEST(LtiFrequencyResponse, StaticGain) {

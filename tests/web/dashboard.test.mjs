@@ -83,6 +83,27 @@ try {
   assert.ok(d1.rows > 500, `rows streamed: ${d1.rows}`);
   assert.ok(Math.abs(d1.q - Math.PI / 2) < 0.01, `holds 90°: q = ${d1.q}`);
   assert.match(await page.textContent("#connection"), /open/);
+  // The default tip pulse, as the form offers it (2 N along x on the tip for 1 s), is
+  // tangential at the start pose (90°): it visibly moves the arm held by LQR and
+  // bends the links (a force along the upright link, the old default, moved q 4e-7°).
+  {
+    assert.deepEqual(await page.evaluate(() => ["node", "fx", "fy", "fz", "duration"].map((id) => Number(document.getElementById(id).value))),
+      [5, 2, 0, 0, 1]);
+    const before = await page.evaluate(() => ({ q: window.__flexlab.q, t: window.__flexlab.t,
+      u: window.__flexlab.charts[2].views()[1].at(-1) }));
+    await page.click("#apply-force");
+    let dq = 0, du = 0;
+    while ((await page.evaluate(() => window.__flexlab.t)) < before.t + 2) {
+      const now = await page.evaluate(() => ({ q: window.__flexlab.q, u: Array.from(window.__flexlab.charts[2].views()[1].slice(-200)) }));
+      dq = Math.max(dq, Math.abs(now.q - before.q) * 180 / Math.PI);
+      du = Math.max(du, ...now.u.map((v) => Math.abs(v - before.u)));
+      await sleep(50);
+    }
+    assert.ok(dq > 0.2, `the default pulse moved q by ${dq.toFixed(3)}°`);
+    assert.ok(du > 0.1, `and u25 by ${du.toFixed(3)} mm`);
+    console.log(`dashboard: the default tip pulse moved q ${dq.toFixed(2)}°, u25 ${du.toFixed(2)} mm`);
+    await until((t) => window.__flexlab.t > t + 4 && Math.abs(window.__flexlab.q - Math.PI / 2) < 0.002, before.t, 30000);
+  }
 
   // The 3D view is drawn (not blank): many pixels differ from the background.
   const drawnFraction = (on) => on.evaluate(() => {
@@ -243,6 +264,25 @@ try {
   assert.equal(bode.points, 600);
   assert.equal(bode.poles, 50);
   assert.ok(bode.shown >= 4 && bode.shown < 50, `pole map within 1000 rad/s: ${bode.shown}`);
+  // The phase as drawn differs from the server's by whole turns only, never jumps by more
+  // than 180° between neighbouring frequencies, and starts in (−270°, 90°]. τ → q is
+  // collocated: its poles and zeros interlace, so its phase stays between −180° and 0°
+  // (the rigid mode's −180°, +180° past each antiresonance, −180° past each resonance;
+  // the server follows each ζ ≈ 1e-5 pair by bisection).
+  // (Before, each pair was guessed ±180° by the nearest branch: a square wave on 180…360°.)
+  const jumps = (p) => Math.max(...p.slice(1).map((v, i) => (Number.isFinite(v) && Number.isFinite(p[i]) ? Math.abs(v - p[i]) : 0)));
+  bode.phase.forEach((p, k) => {
+    assert.ok(jumps(p) <= 180.5, `output ${k}: unwrapped phase jumps ${jumps(p).toFixed(1)}°`);
+    p.forEach((v, i) => {
+      const raw = bode.raw_phase[k][i];
+      if (raw !== null) assert.ok(Math.abs((v - raw) / 360 - Math.round((v - raw) / 360)) < 1e-9, `output ${k} point ${i}: not whole turns`);
+    });
+    const first = p.find(Number.isFinite);
+    assert.ok(first > -270 && first <= 90, `output ${k} starts at ${first}°`);
+  });
+  const qPhase = bode.phase[0].filter(Number.isFinite);
+  assert.ok(Math.min(...qPhase) > -181 && Math.max(...qPhase) < 1,
+    `τ → q (collocated) within −180…0°: ${Math.min(...qPhase).toFixed(1)} … ${Math.max(...qPhase).toFixed(1)}`);
 
   // The robust-control panel (thesis ch. 5): the experiments' robust variants listed; the
   // loop-shaping design of fig5_14 (GET /api/robust, not the seconds-long D-K) drawn as the

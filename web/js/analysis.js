@@ -6,6 +6,18 @@ import uPlot from "/node_modules/uplot/dist/uPlot.esm.js";
 
 const COLOURS = ["#2060c0", "#8040a0", "#208040", "#c04040"];
 
+/**
+ * The phase as drawn [deg]: the server's (GET /api/bode: continuous along ω, a lightly
+ * damped pair counted ±180° the way it turns; control/frequency_response.h) shifted by
+ * whole turns to start in (−270°, 90°] — a rigid mode at −180°, a lag negative. null is NaN.
+ */
+export function displayPhase(phase) {
+  const out = phase.map((v) => (v === null ? NaN : v));
+  const first = out.find(Number.isFinite);
+  const shift = first === undefined ? 0 : -360 * Math.ceil((first - 90) / 360);
+  return out.map((v) => v + shift);
+}
+
 export class Analysis {
   /** magEl, phaseEl: chart containers; poleCanvas: a <canvas> for the pole map. */
   constructor(magEl, phaseEl, poleCanvas) {
@@ -32,7 +44,7 @@ export class Analysis {
       scales: { x: { time: false, distr: 3 } },
       axes: [{ label: "ω [rad/s]" }, { label: unit }],
       series: [{ label: "ω" }, ...j.outputs.map((o, i) => ({ label: `${j.input} → ${o.label}`, stroke: COLOURS[i % 4], width: 1.5 }))],
-    }, [w, ...j.outputs.map((o) => o[key].map((v) => (v === null ? NaN : v)))], el);
+    }, [w, ...j.outputs.map((o) => (key === "phase_deg" ? displayPhase(o[key]) : o[key].map((v) => (v === null ? NaN : v))))], el);
     this.plots = [make(this.magEl, "Bode magnitude", "magnitude_db", "dB"), make(this.phaseEl, "Bode phase", "phase_deg", "deg")];
     this.drawPoles();
     return j;
@@ -71,6 +83,9 @@ export class Analysis {
       (poles.some(([re]) => re > 0) ? "; unstable ones (Re > 0)" : ""), 6, 14);
     return poles.length;
   }
+
+  /** The phase curves as drawn [deg], one per output. */
+  phases() { return this.plots.length ? this.plots[1].data.slice(1) : []; }
 
   /** The chart canvases (for a PNG of the charts). */
   canvases() { return this.plots.map((p) => p.ctx.canvas); }

@@ -712,7 +712,8 @@ $("load-bode").addEventListener("click", async () => {
   $("bode-info").textContent = "…";
   try {
     const j = await analysis.load(layout.mechanism, q, ["q", $("u-pick").value]);
-    debug.bode = { points: j.omega_rad_s.length, poles: j.poles.length, shown: analysis.drawPoles(Number($("pole-radius").value)) };
+    debug.bode = { points: j.omega_rad_s.length, poles: j.poles.length, shown: analysis.drawPoles(Number($("pole-radius").value)),
+      raw_phase: j.outputs.map((o) => o.phase_deg), phase: analysis.phases() };
     $("bode-info").textContent = `at q = ${(q / DEG).toFixed(1)}°: ${j.poles.length} poles; input ${j.input}`;
   } catch (e) {
     $("bode-info").textContent = `Bode: ${e.message}`;
