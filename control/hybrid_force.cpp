@@ -68,8 +68,10 @@ const Eigen::VectorXd& HybridForceController::update(double t, const Eigen::Vect
   return u;
 }
 
+std::vector<std::string> HybridForceController::own_signal_names() { return {"force.raw", "force.estimate", "hybrid.delta"}; }
+
 std::vector<std::string> HybridForceController::signal_labels() const {
-  std::vector<std::string> out = {"force.raw", "force.estimate", "hybrid.delta"};
+  std::vector<std::string> out = own_signal_names();
   for (const auto& s : inner_->signal_labels()) out.push_back(s);
   return out;
 }

@@ -47,6 +47,8 @@ class HybridForceController : public Controller {
   void take_over(double t, const Eigen::VectorXd& u_prev, const Eigen::VectorXd& x_hat_prev) override;
   const Eigen::VectorXd& state_estimate() const override { return inner_->state_estimate(); }
   std::vector<std::string> signal_labels() const override;
+  /// Its own signals, before the inner controller's: force.raw, force.estimate [N], hybrid.delta.
+  static std::vector<std::string> own_signal_names();
   const Eigen::VectorXd& signals() const override;
 
   double delta() const { return delta_; }

@@ -316,7 +316,7 @@ const Eigen::VectorXd& MpcController::update(double t, const Eigen::VectorXd& y,
   return w_;
 }
 
-std::vector<std::string> MpcController::signal_labels() const {
+std::vector<std::string> MpcController::signal_names() {
   return {"mpc.status", "mpc.iterations", "mpc.active", "mpc.solve_us", "mpc.d_u", "mpc.slack"};
 }
 

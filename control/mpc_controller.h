@@ -75,7 +75,9 @@ class MpcController final : public Controller {
   /// Once warmed no heap allocation.
   const Eigen::VectorXd& update(double t, const Eigen::VectorXd& y,
                                 const Eigen::VectorXd& reference) override;
-  std::vector<std::string> signal_labels() const override;
+  std::vector<std::string> signal_labels() const override { return signal_names(); }
+  /// mpc.status, .iterations, .active, .solve_us [µs], .d_u, .slack: what signals() reports.
+  static std::vector<std::string> signal_names();
   const Eigen::VectorXd& signals() const override;
 
   MpcStatus status() const { return status_; }

@@ -562,6 +562,7 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
     setup.unbounded = opts.unbounded;
     setup.keep_samples = opts.keep_samples;
     setup.sink = opts.sink;
+    setup.extra_signals = opts.extra_signals;
     if (opts.live_inputs) {
       // The plant's own geometry locates the node (a longer plant is pulled where it is).
       auto ws = std::make_shared<NodePoseWorkspace>(m);  // used on the Loop's thread only

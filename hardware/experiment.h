@@ -80,6 +80,7 @@ struct RunOptions {
   bool keep_samples = true;            // LoopSetup::keep_samples
   std::shared_ptr<SampleSink> sink{};  // LoopSetup::sink
   bool live_inputs = false;            // give each Loop LiveInputs (spring pull through node_poses)
+  std::vector<std::string> extra_signals{};  // LoopSetup::extra_signals (mechanism runs)
   /// A hardware run: the Loop runs against the rig this returns instead of the simulated
   /// one, which it is given (the run's model twin, kept in PreparedRun::rig: its sensors
   /// and torque limit are the experiment's) with the period Ts. Called once, after the

@@ -23,7 +23,8 @@ Loop::Loop(LoopSetup setup)
       keep_samples_(setup.keep_samples),
       unbounded_(setup.unbounded),
       scenario_(std::move(setup.scenario)),
-      x0_hat_(std::move(setup.x0_hat)) {
+      x0_hat_(std::move(setup.x0_hat)),
+      extra_signals_(std::move(setup.extra_signals)) {
   bumpless_.T = setup.bumpless_time_constant;
   if (!(bumpless_.T >= 0) || !std::isfinite(bumpless_.T)) {
     throw std::invalid_argument("loop.bumpless_time_constant: must be a finite number >= 0");
@@ -78,6 +79,9 @@ RecorderLayout Loop::make_layout() const {
   layout.num_actuators = num_actuators_;
   layout.live_load = live_ != nullptr;
   layout.controller_signals = controller_->signal_labels();
+  for (const std::string& s : extra_signals_)
+    if (std::find(layout.controller_signals.begin(), layout.controller_signals.end(), s) == layout.controller_signals.end())
+      layout.controller_signals.push_back(s);
   if (estimator_) layout.estimate = estimator_->labels();
   return layout;
 }
@@ -93,10 +97,8 @@ void Loop::start() {
   has_true_state_ = !recorder_.layout().true_state.empty();
   row_.assign(recorder_.column_names().size(), 0.0);
   signal_map_.clear();
-  for (std::size_t i = 0; i < recorder_.layout().controller_signals.size(); ++i) {
-    signal_map_.push_back(static_cast<int>(i));
-  }
-  signals_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(signal_map_.size()));
+  for (std::size_t i = 0; i < controller_->signal_labels().size(); ++i) signal_map_.push_back(static_cast<int>(i));
+  signals_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(recorder_.layout().controller_signals.size()));
   // Room for every load at once (scenario pulses, live pulses and the spring), so a
   // pulse starting mid-run does not allocate.
   loads_.reserve(scenario_.load_pulses.size() + (live_ ? kMaxLivePulses + 1 : 0));

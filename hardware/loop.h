@@ -25,7 +25,8 @@
 // and its commands are blended in by BumplessTransfer (control/bumpless.h), so the
 // command at the switch equals the previous one. Its
 // signals are recorded under the run's original ctrl.* columns by label (NaN where
-// it has no such signal). A controller with the wrong actuator count is refused at
+// it has no such signal; LoopSetup::extra_signals reserves columns for signals the
+// first controller does not have). A controller with the wrong actuator count is refused at
 // once (std::invalid_argument) and the old one keeps running.
 // Live runs (the server): `unbounded` runs until the caller stops stepping (the
 // scenario's schedule ends at its duration and its last reference then holds);
@@ -80,6 +81,10 @@ struct LoopSetup {
   bool keep_samples = true;              // false: the Recorder stores no rows
   std::shared_ptr<SampleSink> sink{};    // optional: sees every row
   std::shared_ptr<LiveInputs> live{};    // optional: live reference and loads
+  // ctrl.* columns reserved beyond the first controller's own signals (those it lacks,
+  // in order): NaN until a controller switched in reports them (a live session's MPC
+  // solve time after a switch from LQR).
+  std::vector<std::string> extra_signals{};
 };
 
 struct LoopResult {
@@ -164,6 +169,7 @@ class Loop {
   long switches_ = 0;
   std::string last_switch_error_;
   Eigen::VectorXd last_command_;
+  std::vector<std::string> extra_signals_;  // LoopSetup::extra_signals
   std::vector<int> signal_map_;  // controller signal i → recorded ctrl column (−1: none)
   Eigen::VectorXd signals_;      // recorded ctrl.* values, in the run's layout
   int num_actuators_ = 0;

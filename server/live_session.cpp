@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <regex>
 
+#include "control/hybrid_force.h"
+#include "control/mpc_controller.h"
 #include "hardware/cable_experiment.h"
 #include "hardware/clock.h"
 #include "hardware/realtime_clock.h"
@@ -197,6 +199,10 @@ std::shared_ptr<SessionRun> LiveSession::build(const SessionSource& source, std:
   ro.sink = relay;
   ro.live_inputs = true;
   ro.check = check;
+  // Columns for the signals a controller switched in live reports and the dashboard
+  // charts: the MPC's (solve time) and the hybrid force estimate, NaN until then.
+  ro.extra_signals = MpcController::signal_names();
+  for (const std::string& s : HybridForceController::own_signal_names()) ro.extra_signals.push_back(s);
   auto r = std::make_shared<SessionRun>();
   if (!options_.rig_url.empty()) {
     // The run this one replaces (a reset, a preset) still owns the rig's session: it

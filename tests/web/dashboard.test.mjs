@@ -104,6 +104,22 @@ try {
     console.log(`dashboard: the default tip pulse moved q ${dq.toFixed(2)}°, u25 ${du.toFixed(2)} mm`);
     await until((t) => window.__flexlab.t > t + 4 && Math.abs(window.__flexlab.q - Math.PI / 2) < 0.002, before.t, 30000);
   }
+  // A live switch to MPC: its solve time is charted (the session reserves the column)
+  // and the chart says so; back on LQR it says none is reported again.
+  {
+    const title = () => document.querySelector("#chart-solve .u-title").textContent;
+    assert.match(await page.evaluate(title), /none reported \(lqr/);
+    await page.selectOption("#controller select", "mpc");
+    await page.click("#controller button.apply");
+    await until(() => window.__flexlab.status?.controller?.type === "mpc", null, 30000);
+    await until(() => /MPC QP/.test(document.querySelector("#chart-solve .u-title").textContent) &&
+      Array.from(window.__flexlab.charts[3].views()[1].slice(-100)).filter((v) => Number.isFinite(v) && v > 0).length > 50, null, 15000);
+    await page.selectOption("#controller select", "lqr");
+    await page.click("#controller button.apply");
+    await until(() => window.__flexlab.status?.controller?.type === "lqr", null, 30000);
+    await until(() => /none reported \(lqr/.test(document.querySelector("#chart-solve .u-title").textContent));
+    console.log("dashboard: a live switch to MPC charts its solve time and titles the chart so; back on LQR, none");
+  }
 
   // The 3D view is drawn (not blank): many pixels differ from the background.
   const drawnFraction = (on) => on.evaluate(() => {

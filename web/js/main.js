@@ -219,7 +219,6 @@ function onMechanismLayout(l) {
   charts[0].setSeries(0, `q${sourceOf(qc)} [deg]`, qc);
   charts[2].setSeries(0, `${$("u-pick").value}${sourceOf(uc)}`, uc);
   charts.forEach((c) => c.setLayout(l));
-  charts[3].setTitle(charts[3].complete() ? "controller solve time (MPC QP)" : "solve time: none reported (LQR, PID)");
   charts[4].setTitle(charts[4].complete() ? "tip force: applied (tangential) and estimated"
     : "tip force applied (estimate: run the preset live_lshape_compliant)");
   $("node").max = l.scene.nodes.length;
@@ -412,6 +411,15 @@ function onStatus(s) {
   if (document.activeElement !== $("spec")) $("spec").value = JSON.stringify(s.controller, null, 1);
   form?.show(s.controller);
   showPlant(s.plant_overrides);
+  showSolveTitle(s.controller?.type);
+}
+// Only the MPC reports a solve time (ctrl.mpc.solve_us: a live session reserves the
+// column, NaN under any other controller; docs/protocol.md): the title says which runs.
+function showSolveTitle(type) {
+  if (system !== "mechanism" || !charts[3]) return;
+  const title = type === "mpc" && charts[3].complete() ? "controller solve time (MPC QP)"
+    : `solve time: none reported (${type ?? "this controller"}: only the MPC reports one)`;
+  charts[3].setTitle(title);  // (a no-op when unchanged)
 }
 
 function onFrame(f, l) {
