@@ -213,7 +213,32 @@ try {
   await page.fill('#controller input[data-path="R"]', "-1");
   await page.click("#controller button.apply");
   await until(() => document.querySelector('#controller input[data-path="R"]').parentElement.querySelector(".reply").textContent.includes("must be > 0"));
+  const fieldState = (path) => page.evaluate((p) => {
+    const i = document.querySelector(`#controller input[data-path="${p}"]`);
+    return { note: i.parentElement.querySelector(".reply").textContent, invalid: i.getAttribute("aria-invalid"),
+             reply: document.querySelector("#controller > .reply").textContent };
+  }, path);
+  let fs = await fieldState("R");
+  assert.ok(fs.invalid === "true" && /refused/.test(fs.reply), `the refused field is highlighted: ${JSON.stringify(fs)}`);
   await page.fill('#controller input[data-path="R"]', "1");
+  fs = await fieldState("R");  // fixing the value clears its error at once, before any apply
+  assert.ok(fs.note === "" && fs.invalid === null && fs.reply === "", `a fixed field loses its error: ${JSON.stringify(fs)}`);
+  // "abc" typed in a weight leaves the number field empty: refused beside it, nothing sent.
+  const specBefore = await page.evaluate(() => JSON.stringify(window.__flexlab.status.controller));
+  await page.click('#controller input[data-path="weights.u"]');
+  await page.keyboard.press("Control+A");
+  await page.keyboard.type("abc");
+  await page.click("#controller button.apply");
+  fs = await fieldState("weights.u");
+  assert.ok(/enter a number/.test(fs.note) && fs.invalid === "true" && !/running/.test(fs.reply),
+    `"abc" is refused beside its field, not "✓ running": ${JSON.stringify(fs)}`);
+  await sleep(300);
+  assert.equal(await page.evaluate(() => JSON.stringify(window.__flexlab.status.controller)), specBefore, "and nothing was sent");
+  await page.fill('#controller input[data-path="weights.u"]', "1e7");
+  await page.click("#controller button.apply");
+  await until(() => document.querySelector("#controller > .reply").textContent.includes("running"));
+  fs = await fieldState("weights.u");
+  assert.ok(fs.note === "" && fs.invalid === null, `fixed and applied: ${JSON.stringify(fs)}`);
 
   // A tip drag: a spring pull while the mouse is down, the tip bends (u25), released after.
   // Under load the press can land where the tip was a frame ago and miss it: a missed
@@ -465,9 +490,17 @@ try {
   await until(() => window.__flexlab.status?.state === "running");
   const feriba = await page.evaluate(() => window.__flexlab.presets.find((p) => p.name === "live_feriba3"));
   assert.ok(feriba && feriba.runs.length, `GET /api/experiments lists live_feriba3: ${JSON.stringify(feriba)}`);
+  // A refused weight on screen when the session moves to the cable robot: gone with the
+  // mechanism's form (it was left standing).
+  await page.selectOption("#controller select", "lqr");
+  await page.fill('#controller input[data-path="R"]', "-1");
+  await page.click("#controller button.apply");
+  await until(() => document.querySelectorAll("#controller .reply.error").length === 2);
   await page.selectOption("#preset", JSON.stringify(["live_feriba3", feriba.runs[0]]));
   await until(() => window.__flexlab.system === "cable_robot" && window.__flexlab.layout?.preset === "live_feriba3" &&
     window.__flexlab.cable?.drawn > 5 && window.__flexlab.cableCharts.length === 3);
+  assert.equal(await page.evaluate(() => document.querySelectorAll("#controller .reply.error, #controller .invalid").length), 0,
+    "no error of the mechanism's form stays on the cable robot's");
   assert.deepEqual(await page.evaluate(() => ["chart-q", "chart-cable-tension", "plant", "cable-legend"].map((id) =>
     document.getElementById(id).offsetParent !== null)), [false, true, false, true], "the preset switched the page to the cable robot");
   await page.close();  // its drawing would load the CPU the rig's loops need

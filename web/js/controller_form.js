@@ -120,11 +120,15 @@ export class ControllerForm {
     this.sensors = [];
     this.system = "";
     this.setSystem("mechanism");
-    this.type.addEventListener("change", () => { this.editing = true; this.render(); });
+    this.type.addEventListener("change", () => { this.editing = true; this.clearReply(); this.render(); });
     // Being edited (typing, a slider, another law picked): the running controller's
     // status does not overwrite the form until it is applied.
     this.editing = false;
-    this.fields.addEventListener("input", () => { this.editing = true; });
+    // A field being fixed loses its error (and the form its "refused") as it is typed.
+    this.fields.addEventListener("input", (e) => {
+      this.editing = true;
+      if (e.target.dataset?.path) this.clearError(e.target);
+    });
     root.querySelector("button.apply").addEventListener("click", () => this.apply());
     this.render();
   }
@@ -136,6 +140,7 @@ export class ControllerForm {
     this.system = system;
     this.type.replaceChildren(...laws.map((t) => new Option(NAMES[t] ?? t, t)));
     this.editing = false;
+    this.clearReply();  // the last answer was about the other system's fields
     this.render();
   }
 
@@ -203,19 +208,54 @@ export class ControllerForm {
   /** The reply span of a field's row. */
   note(input) { return input.parentElement.querySelector(".reply"); }
 
+  /** Marks a field refused: the message beside it, the field highlighted (aria-invalid). */
+  markError(input, message) {
+    const note = this.note(input);
+    note.textContent = message;
+    note.className = "reply error";
+    input.classList.add("invalid");
+    input.setAttribute("aria-invalid", "true");
+    this.reply.textContent = "refused: see the highlighted field";
+    this.reply.className = "reply error";
+  }
+
+  clearReply() {
+    this.seq = (this.seq ?? 0) + 1;  // an answer still on its way is not shown
+    this.reply.textContent = "";
+    this.reply.className = "reply";
+  }
+
+  clearError(input) {
+    const note = this.note(input);
+    if (note) {
+      note.textContent = "";
+      note.className = "reply";
+    }
+    input.classList.remove("invalid");
+    input.removeAttribute("aria-invalid");
+    if (!this.fields.querySelector(".invalid") && this.reply.classList.contains("error")) {
+      this.reply.textContent = "";
+      this.reply.className = "reply";
+    }
+  }
+
   apply() {
     const t = this.type.value;
     const spec = structuredClone(this.specs[t]);
-    for (const input of this.fields.querySelectorAll("input[type=number]")) {
-      this.note(input).textContent = "";
-      if (input.value !== "") set(spec, input.dataset.path, Number(input.value));
+    for (const input of this.fields.querySelectorAll("[data-path]")) this.clearError(input);
+    // A number field that is empty or holds no number ("abc": the browser reports
+    // badInput and an empty value) is refused here, beside it; nothing is sent.
+    const bad = [...this.fields.querySelectorAll("input[type=number]")].filter((i) => i.value === "" || i.validity.badInput);
+    if (bad.length) {
+      for (const input of bad) {
+        const was = get(spec, input.dataset.path);
+        this.markError(input, `enter a number${was !== undefined ? ` (it was ${was})` : ""}`);
+      }
+      return;
     }
-    for (const select of this.fields.querySelectorAll("select[data-path]")) {
-      this.note(select).textContent = "";
-      set(spec, select.dataset.path, select.value);
-    }
+    for (const input of this.fields.querySelectorAll("input[type=number]")) set(spec, input.dataset.path, Number(input.value));
+    for (const select of this.fields.querySelectorAll("select[data-path]")) set(spec, select.dataset.path, select.value);
     for (const input of this.fields.querySelectorAll("input[data-list]")) {
-      this.note(input).textContent = "";
       set(spec, input.dataset.path, input.value.split(",").map((s) => s.trim()).filter(Boolean));
     }
     // Only the newest apply's answer (and progress) shows: a μ design answers seconds later.
@@ -239,11 +279,10 @@ export class ControllerForm {
         inputs.find((i) => i.dataset.list && path.startsWith(`${i.dataset.path}.`)) ??  // "outputs.1": the labels field
         inputs.find((i) => i.dataset.path.endsWith(".*") && path.startsWith(i.dataset.path.slice(0, -2))) ??
         (path ? inputs.find((i) => i.dataset.path.startsWith(`${path}.`)) : undefined);  // "Q" (the whole array): its first field
-      const target = input ? this.note(input) : this.reply;
-      target.textContent = e.detail;
-      target.className = "reply error";
       if (input) {
-        this.reply.textContent = "refused";
+        this.markError(input, e.detail);
+      } else {
+        this.reply.textContent = e.detail;
         this.reply.className = "reply error";
       }
     });
