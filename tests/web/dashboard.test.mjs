@@ -321,6 +321,32 @@ try {
     const first = p.find(Number.isFinite);
     assert.ok(first > -270 && first <= 90, `output ${k} starts at ${first}°`);
   });
+  // The window made narrower (1400 → 800 px, as a laptop beside a projector): one
+  // column, no sideways scrolling, every chart as wide as its cell, the preset menu
+  // inside its panel; back at 1400 px the charts widen again.
+  {
+    const fit = () => page.evaluate(() => ({ scroll: document.documentElement.scrollWidth, width: window.innerWidth,
+      charts: [...document.querySelectorAll(".charts canvas, .analysis canvas")].filter((c) => c.offsetParent)
+        .map((c) => [Math.round(c.getBoundingClientRect().width), Math.round(c.parentElement.closest("div, section").getBoundingClientRect().width)]),
+      preset: document.getElementById("preset").getBoundingClientRect().right,
+      panel: document.getElementById("preset").closest("fieldset").getBoundingClientRect().right,
+      spill: document.querySelector(".controls").getBoundingClientRect().bottom - document.querySelector("main").getBoundingClientRect().bottom }));
+    await page.setViewportSize({ width: 800, height: 1000 });
+    await sleep(500);
+    const narrow = await fit();
+    assert.ok(narrow.scroll <= narrow.width, `800 px: the page scrolls sideways (${narrow.scroll} > ${narrow.width})`);
+    assert.ok(narrow.charts.length >= 7 && narrow.charts.every(([w, cell]) => w <= cell + 1 && w > 600),
+      `800 px: charts follow their cells: ${JSON.stringify(narrow.charts)}`);
+    assert.ok(narrow.preset <= narrow.panel, `800 px: the preset menu inside its panel (${narrow.preset} > ${narrow.panel})`);
+    await page.setViewportSize({ width: 1400, height: 900 });
+    await sleep(500);
+    const wide = await fit();
+    assert.ok(wide.scroll <= wide.width && wide.charts.every(([w, cell]) => w <= cell + 1 && w > 300 && w < 600),
+      `1400 px again: ${JSON.stringify(wide)}`);
+    assert.ok(wide.preset <= wide.panel, `1400 px: the preset menu inside its panel (${wide.preset} > ${wide.panel})`);
+    // (The 3D canvas sized for the stacked layout once stretched the row: the controls hung over the charts.)
+    assert.ok(wide.spill <= 1, `1400 px again: the controls stay inside the main row (${wide.spill} px over)`);
+  }
   const qPhase = bode.phase[0].filter(Number.isFinite);
   assert.ok(Math.min(...qPhase) > -181 && Math.max(...qPhase) < 1,
     `τ → q (collocated) within −180…0°: ${Math.min(...qPhase).toFixed(1)} … ${Math.max(...qPhase).toFixed(1)}`);

@@ -3,6 +3,7 @@
 // each output, and the pole map (the eigenvalues of F, × in the complex plane,
 // within a chosen radius [rad/s]).
 import uPlot from "/node_modules/uplot/dist/uPlot.esm.js";
+import { followWidth } from "./chart_width.js";
 
 const COLOURS = ["#2060c0", "#8040a0", "#208040", "#c04040"];
 
@@ -39,12 +40,12 @@ export class Analysis {
     this.data = j;
     this.plots.forEach((p) => p.destroy());
     const w = j.omega_rad_s;
-    const make = (el, title, key, unit) => new uPlot({
+    const make = (el, title, key, unit) => followWidth(new uPlot({
       title, width: el.clientWidth || 500, height: 200,
       scales: { x: { time: false, distr: 3 } },
       axes: [{ label: "ω [rad/s]" }, { label: unit }],
       series: [{ label: "ω" }, ...j.outputs.map((o, i) => ({ label: `${j.input} → ${o.label}`, stroke: COLOURS[i % 4], width: 1.5 }))],
-    }, [w, ...j.outputs.map((o) => (key === "phase_deg" ? displayPhase(o[key]) : o[key].map((v) => (v === null ? NaN : v))))], el);
+    }, [w, ...j.outputs.map((o) => (key === "phase_deg" ? displayPhase(o[key]) : o[key].map((v) => (v === null ? NaN : v))))], el), el);
     this.plots = [make(this.magEl, "Bode magnitude", "magnitude_db", "dB"), make(this.phaseEl, "Bode phase", "phase_deg", "deg")];
     this.drawPoles();
     return j;

@@ -4,6 +4,7 @@
 // scrolling on a copy of the window (zoom by dragging; double-click resets).
 // Optional dashed limit lines (a torque's saturation).
 import uPlot from "/node_modules/uplot/dist/uPlot.esm.js";
+import { followWidth } from "./chart_width.js";
 
 export class LiveChart {
   /**
@@ -31,6 +32,7 @@ export class LiveChart {
       series: [{ label: "t" }, ...series.map((s) => ({ label: s.label, stroke: s.stroke, width: 1.5 }))],
       hooks: { draw: [(u) => this.drawLimits(u)] },
     }, this.views(), el);
+    followWidth(this.plot, el);
   }
 
   /** Buffers for `window` seconds at period Ts (twice that: one copy per capacity rows). */

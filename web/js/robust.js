@@ -11,6 +11,7 @@
 // Fetches are async; a click while the same request is in flight is ignored, another
 // request of that kind aborts it (AbortController). Errors show the server's field.
 import uPlot from "/node_modules/uplot/dist/uPlot.esm.js";
+import { followWidth } from "./chart_width.js";
 
 const COLOURS = ["#2060c0", "#c04040", "#208040", "#8040a0", "#c08020", "#20a0a0", "#a02060", "#606060", "#80a020"];
 // The experiments with robust designs (config/experiments/); their variants from GET /api/experiments.
@@ -41,7 +42,7 @@ async function getJson(url, signal) {
 
 /** One uPlot chart in el: x (log ω or linear), series [{label, data, dash}], y log or linear. */
 function chart(el, title, x, series, { xLabel = "ω [rad/s]", yLabel = "", xLog = true, yLog = false, points = false } = {}) {
-  return new uPlot({
+  return followWidth(new uPlot({
     title, width: el.clientWidth || 450, height: 220, legend: { live: false },
     scales: { x: { time: false, distr: xLog ? 3 : 1 }, y: yLog ? { distr: 3 } : {} },
     axes: [{ label: xLabel, ...(xLog ? { values: logTicks } : {}) }, { label: yLabel, size: 60, ...(yLog ? { values: logTicks } : {}) }],
@@ -49,7 +50,7 @@ function chart(el, title, x, series, { xLabel = "ω [rad/s]", yLabel = "", xLog 
       label: s.label, stroke: s.stroke ?? COLOURS[i % COLOURS.length], width: 1.5, dash: s.dash, spanGaps: true,
       points: { show: points, size: 5 },
     }))],
-  }, [x, ...series.map((s) => s.data)], el);
+  }, [x, ...series.map((s) => s.data)], el), el);
 }
 
 export class RobustPanel {
