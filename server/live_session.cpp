@@ -116,17 +116,23 @@ CommandError command_error(const std::string& msg, const std::string& fallback_f
 // The state drawn is the Loop's (true, or the controller's estimate); where it has none
 // but the rig measures every state (a y.<label> column per state label, a full-state
 // controller on a real rig), the measured state from the row.
+// A mechanism run's rows also go to its StateEnvelope (the state drawn, the references).
 struct RingRelay : SampleSink {
   std::shared_ptr<TelemetryRing> ring;
   std::vector<std::size_t> state_columns;  // row index of y.<label> per state label; empty: not all measured
   Eigen::VectorXd measured;
+  std::shared_ptr<StateEnvelope> envelope;
+  std::size_t ref_column = 0, refs = 0;    // ref.0 … in the row
   void on_sample(const double* row, std::size_t n, const Eigen::VectorXd& x) override {
     if (!ring) return;
-    if (x.size() == 0 && !state_columns.empty()) {
+    const bool from_row = x.size() == 0 && !state_columns.empty();
+    if (from_row) {
       for (std::size_t i = 0; i < state_columns.size(); ++i) measured[static_cast<Eigen::Index>(i)] = row[state_columns[i]];
-      ring->on_sample(row, n, measured);
-    } else {
-      ring->on_sample(row, n, x);
+    }
+    const Eigen::VectorXd& state = from_row ? measured : x;
+    ring->on_sample(row, n, state);
+    if (envelope && state.size() > 0) {
+      envelope->on_sample(row[0], state.data(), static_cast<std::size_t>(state.size()), row + ref_column, refs);
     }
   }
 };
@@ -252,6 +258,16 @@ std::shared_ptr<SessionRun> LiveSession::build(const SessionSource& source, std:
     relay->state_columns.push_back(static_cast<std::size_t>(c - columns.begin()));
   }
   relay->measured.resize(static_cast<Eigen::Index>(relay->state_columns.size()));
+  if (!cable) {
+    r->envelope = std::make_shared<StateEnvelope>(state_labels);
+    relay->envelope = r->envelope;
+    const auto ref0 = std::find(columns.begin(), columns.end(), "ref.0");
+    relay->ref_column = static_cast<std::size_t>(ref0 - columns.begin());
+    while (ref0 != columns.end() && relay->ref_column + relay->refs < columns.size() &&
+           columns[relay->ref_column + relay->refs] == "ref." + std::to_string(relay->refs))
+      ++relay->refs;
+    if (columns.front() != "t") relay->envelope.reset();  // (the recorder's first column is t)
+  }
   r->ring->set_state(r->run.rig->true_state(), r->run.rig->time());  // the 3D view before the first period
   r->epoch = epoch;
   r->layout = {{"type", "layout"},
@@ -680,6 +696,10 @@ void LiveSession::run_thread() {
     t_ = loop.next_time();
     samples_ = loop.samples_done();
     overruns_ = clock_->overruns();
+    if (run->envelope && run->envelope->out() && !run->envelope_reported) {  // a status message says so
+      run->envelope_reported = true;
+      changed();
+    }
     if (!ok) {
       std::lock_guard<std::mutex> lock(mu_);
       if (run == run_) {
@@ -722,6 +742,7 @@ json LiveSession::status() const {
     long slips, overruns;
     std::shared_ptr<NetworkRig> hardware;
     std::string realtime_note;
+    std::shared_ptr<StateEnvelope> envelope;
   };
   const Snapshot s = [this] {
     std::lock_guard<std::mutex> lock(mu_);
@@ -742,7 +763,8 @@ json LiveSession::status() const {
                     slips_,
                     overruns_.load(),
                     run_->hardware,
-                    realtime_note_};
+                    realtime_note_,
+                    run_->envelope};
   }();
   json rig = nullptr;
   if (s.hardware) {
@@ -767,6 +789,7 @@ json LiveSession::status() const {
           {"slips", s.slips},
           {"overruns", s.overruns},
           {"timing", timing_json(clock_->timing())},
+          {"envelope", s.envelope ? s.envelope->status() : json(nullptr)},
           {"rig", rig}};
 }
 

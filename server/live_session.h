@@ -37,6 +37,7 @@
 #include "server/model_export.h"
 #include "server/rate_limit.h"
 #include "server/session_command.h"
+#include "server/state_envelope.h"
 #include "server/telemetry_ring.h"
 
 namespace flexlab {
@@ -79,6 +80,8 @@ struct SessionRun {
   std::uint32_t epoch = 0;
   nlohmann::json layout;  // the protocol's "layout" message
   std::shared_ptr<NetworkRig> hardware;  // the rig the Loop drives; null: the simulated rig
+  std::shared_ptr<StateEnvelope> envelope;  // a mechanism run's sanity check (status.envelope); null: cable robot
+  bool envelope_reported = false;           // (the session thread's: a status was sent for it)
 };
 
 class LiveSession {

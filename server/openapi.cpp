@@ -240,6 +240,10 @@ json status_schema() {
                                         "runs 4 ms of periods per wake-up), overruns, jitter_p50_s, jitter_p99_s, "
                                         "jitter_max_s (wake-up lateness), compute_p50_s, compute_p99_s, compute_max_s "
                                         "(the work between wake-ups); percentiles to ±6 %"}}},
+            {"envelope", {{"type", "object"}, {"nullable", true},
+                          {"description", "null while the mechanism's state is sane; else {what, t [s]}: a joint more "
+                                          "than 30 deg from its reference for 2 s, or an elastic translation beyond 25 mm "
+                                          "or rotation beyond 0.1 rad (server/state_envelope.h); latched until a reset"}}},
             {"rig", {{"type", "object"}, {"nullable", true},
                      {"description", "a hardware session's rig (null when simulated): url, armed, estopped, faulted, "
                                      "fault, rig_status (bits: armed, e-stop, watchdog, fault, saturated), "

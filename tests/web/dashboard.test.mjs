@@ -104,6 +104,24 @@ try {
     console.log(`dashboard: the default tip pulse moved q ${dq.toFixed(2)}°, u25 ${du.toFixed(2)} mm`);
     await until((t) => window.__flexlab.t > t + 4 && Math.abs(window.__flexlab.q - Math.PI / 2) < 0.002, before.t, 30000);
   }
+  // A controller that does not hold the upright arm (open loop at the equilibrium torque:
+  // pushed, it falls): the session leaves its envelope, the page says so over the view and its
+  // button resets the run, which holds 90° again.
+  {
+    assert.equal(await page.evaluate(() => document.getElementById("envelope").hidden), true);
+    await page.selectOption("#controller select", "open_loop");
+    await page.click("#controller button.apply");
+    await until(() => window.__flexlab.status?.controller?.type === "open_loop");
+    await page.click("#apply-force");  // the default tip pulse tips it over (the upright arm at rest stays put)
+    await until(() => !document.getElementById("envelope").hidden, null, 30000);
+    const what = await page.evaluate(() => ({ text: document.getElementById("envelope-what").textContent, e: window.__flexlab.status.envelope }));
+    assert.match(what.text, /from its reference|beyond/, `the banner says why: ${JSON.stringify(what)}`);
+    assert.equal(await page.evaluate(() => window.__flexlab.status.state), "running", "the simulation goes on");
+    await page.click("#envelope-reset");
+    await until(() => document.getElementById("envelope").hidden && window.__flexlab.status?.envelope === null &&
+      window.__flexlab.t > 0.5 && Math.abs(window.__flexlab.q - Math.PI / 2) < 0.01, null, 30000);
+    console.log(`dashboard: open loop left the envelope (${what.e.what}); the banner's reset holds 90° again`);
+  }
   // A live switch to MPC: its solve time is charted (the session reserves the column)
   // and the chart says so; back on LQR it says none is reported again.
   {

@@ -412,6 +412,15 @@ function onStatus(s) {
   form?.show(s.controller);
   showPlant(s.plant_overrides);
   showSolveTitle(s.controller?.type);
+  showEnvelope(s.envelope);
+}
+// status.envelope (server/state_envelope.h): the arm far from its reference for seconds, or
+// the structure bent beyond what it survives. The simulation goes on; the banner offers a reset.
+function showEnvelope(e) {
+  $("envelope").hidden = !e;
+  if (e) $("envelope-what").textContent = `${e.what} (since t = ${e.t.toFixed(2)} s). The controller does not hold the arm: ` +
+    (lastStatus?.preset ? `restart ${lastStatus.preset} (its own controller), then try other gains.` : "reset, then try other gains.");
+  $("envelope-reset").textContent = lastStatus?.preset ? "restart the preset" : "reset the run";
 }
 // Only the MPC reports a solve time (ctrl.mpc.solve_us: a live session reserves the
 // column, NaN under any other controller; docs/protocol.md): the title says which runs.
@@ -579,6 +588,10 @@ $("preset").addEventListener("change", () => {
 });
 $("pause").addEventListener("click", () => command("run-reply", { cmd: lastStatus?.state === "paused" ? "resume" : "pause" }));
 $("reset").addEventListener("click", () => command("run-reply", { cmd: "reset" }));
+// A reset keeps the controller that lost the arm: the banner restarts the preset (its own
+// controller and plant), or resets an experiment given whole.
+$("envelope-reset").addEventListener("click", () => command("run-reply", lastStatus?.preset
+  ? { cmd: "preset", name: lastStatus.preset, run: lastStatus.run } : { cmd: "reset" }));
 $("step").addEventListener("click", () => command("run-reply", { cmd: "step", count: 10 }));
 $("speed").addEventListener("change", () => command("run-reply", { cmd: "speed", value: Number($("speed").value) }));
 $("apply-spec").addEventListener("click", () => {
