@@ -14,6 +14,7 @@
 #include <string>
 
 #include "control/qp_solver.h"
+#include "lti_fixtures.h"
 #include "qp_text_problem.h"
 
 namespace flexlab {
@@ -21,14 +22,6 @@ namespace {
 
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
-
-MatrixXd gaussian(Eigen::Index r, Eigen::Index c, std::mt19937& rng) {
-  std::normal_distribution<double> d(0.0, 1.0);
-  MatrixXd M(r, c);
-  for (Eigen::Index j = 0; j < c; ++j)
-    for (Eigen::Index i = 0; i < r; ++i) M(i, j) = d(rng);
-  return M;
-}
 
 // A problem whose solution is z* with the first k inequalities active at multipliers
 // in [0.5, 2] and the others slack by [0.1, 1]·‖a_i‖; one equality row, consistent.
@@ -39,11 +32,11 @@ struct Known {
 
 Known known_problem(int n, int m, int k, double row_scale, std::mt19937& rng) {
   Known p;
-  const MatrixXd X = gaussian(n, n, rng);
+  const MatrixXd X = test::randn(n, n, rng);
   p.H = X * X.transpose() + MatrixXd::Identity(n, n);
-  p.A_in = row_scale * gaussian(m, n, rng);
-  p.A_eq = row_scale * gaussian(1, n, rng);
-  p.z_star = gaussian(n, 1, rng);
+  p.A_in = row_scale * test::randn(m, n, rng);
+  p.A_eq = row_scale * test::randn(1, n, rng);
+  p.z_star = test::randn(n, 1, rng);
   std::uniform_real_distribution<double> lam(0.5, 2.0), slack(0.1, 1.0);
   p.b_in = p.A_in * p.z_star;
   VectorXd g = p.H * p.z_star;
@@ -90,7 +83,7 @@ TEST(QpZeroRows, RoundingNoiseOnAZeroRowHoldsAndTheSolutionIsUnchanged) {
         const int at = static_cast<int>(rng() % static_cast<unsigned>(p.A_in.rows()));
         insert_inequality(p, at, Eigen::RowVectorXd::Zero(n), b);
         // A numerically zero row too: entries at rounding of the others' size.
-        insert_inequality(p, 0, 1e-3 * eps * scale * gaussian(1, n, rng), -b);
+        insert_inequality(p, 0, 1e-3 * eps * scale * test::randn(1, n, rng), -b);
         const QpResult r = solve(p);
         ASSERT_EQ(r.status, QpStatus::optimal) << "n " << n << " scale " << scale << " b " << b << ": " << r.message;
         EXPECT_LE((r.z - p.z_star).norm(), 1e-8 * (1 + p.z_star.norm())) << n << " " << scale;
