@@ -507,6 +507,14 @@ try {
   console.log(`dashboard: compliant push moved the arm ${moved.toFixed(2)}° (Θ·F_t·T = ${expected.toFixed(2)}°); ` +
               `1.5 s later ${((q2 - q1) * 180 / Math.PI).toFixed(3)}° more`);
 
+  // The preset menu: titles (not file names) grouped by thesis chapter, then the live
+  // sessions; the hardware-loop presets only on a server with a rig (this one has none).
+  const menu = await page.evaluate(() => [...document.querySelectorAll("#preset optgroup")].map((g) =>
+    ({ label: g.label, options: [...g.querySelectorAll("option")].map((o) => o.textContent) })));
+  assert.deepEqual(menu.map((g) => g.label), ["Ch. 2 · the flexible model", "Ch. 3 · LQR", "Ch. 4 · model predictive control",
+    "Ch. 5 · robust control (H∞, μ)", "Ch. 6 · hybrid force control", "Ch. 7 · the cable robot", "Live sessions"]);
+  assert.ok(menu[1].options.some((o) => /^Thesis Figs\. 3\.2-3\.4: LQR/.test(o)), `titles in the menu: ${JSON.stringify(menu[1])}`);
+  assert.ok(!menu.flatMap((g) => g.options).some((o) => /Hardware loop/.test(o)), "no rig presets without a rig");
   // An experiment preset runs live: the session reports it.
   await page.selectOption("#preset", JSON.stringify(["fig3_2_lqr_step", "nonlinear"]));
   await until(() => window.__flexlab.status?.preset === "fig3_2_lqr_step");
@@ -775,6 +783,8 @@ try {
   const panel = await hw.evaluate(() => ({ hidden: document.getElementById("rig").hidden, url: document.querySelector("#rig .rig-url").textContent,
     preset: document.querySelector("#rig .rig-preset").value, estop: document.getElementById("estop").hidden }));
   assert.deepEqual(panel, { hidden: false, url: rigUrl, preset: JSON.stringify(["rig_lshape_lqr", "nonlinear"]), estop: true });
+  await on(() => [...document.querySelectorAll("#preset optgroup")].some((g) => g.label === "Hardware loop (the rig)" &&
+    g.querySelectorAll("option").length === 2));  // with a rig, its presets are in the menu
   const simId = await hw.evaluate(() => window.__flexlab.session);
 
   // Run on the rig: a hardware session, disarmed; the simulated one deleted; refused controls disabled.

@@ -16,6 +16,7 @@ import { ControllerForm } from "./controller_form.js";
 import { ModeAnimator } from "./modes.js";
 import { SessionClient, createSession, deleteSession, frameState, progressText, robotWorkspace, sessionStatus, setAccessToken } from "./protocol.js";
 import { RigPanel, timingText } from "./rig_panel.js";
+import { fillPresetMenu } from "./preset_menu.js";
 import { Analysis } from "./analysis.js";
 import { RobustPanel } from "./robust.js";
 import { Recording, download } from "./recording.js";
@@ -554,7 +555,7 @@ setInterval(async () => {
 
 async function start() {
   form = new ControllerForm($("controller"), (c, opts) => client.send(c, opts));
-  rig.refresh().catch((e) => debug.errors.push(`GET /api/rig: ${e.message}`));
+  const rigKnown = rig.refresh().catch((e) => debug.errors.push(`GET /api/rig: ${e.message}`));
   if (params.get("watch")) {
     attach(params.get("watch"), null);
   } else {
@@ -564,8 +565,8 @@ async function start() {
   }
   // The thesis experiments, each runnable live (GET /api/experiments).
   const presets = (debug.presets = await (await fetch("/api/experiments")).json());
-  $("preset").append(...presets.filter((p) => !p.error).flatMap((p) =>
-    p.runs.map((r) => new Option(`${p.name} · ${r}`, JSON.stringify([p.name, r])))));
+  await rigKnown;
+  fillPresetMenu($("preset"), presets, Boolean(rig.url));
   rig.setPresets(presets);
   robust.setExperiments(presets);
 }
