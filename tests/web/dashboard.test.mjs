@@ -253,8 +253,12 @@ try {
   await sleep(300);
   assert.equal(await page.evaluate(() => JSON.stringify(window.__flexlab.status.controller)), specBefore, "and nothing was sent");
   await page.fill('#controller input[data-path="weights.u"]', "1e7");
-  await page.click("#controller button.apply");
+  await page.press('#controller input[data-path="weights.u"]', "Enter");  // Enter applies, as the button does
   await until(() => document.querySelector("#controller > .reply").textContent.includes("running"));
+  // Every weight says its unit.
+  const unitless = await page.evaluate(() => [...document.querySelectorAll("#controller .fields label")]
+    .map((l) => l.firstChild.textContent.trim()).filter((t) => !/\[.+\]/.test(t)));
+  assert.deepEqual(unitless, [], "LQR fields without a unit");
   fs = await fieldState("weights.u");
   assert.ok(fs.note === "" && fs.invalid === null, `fixed and applied: ${JSON.stringify(fs)}`);
 

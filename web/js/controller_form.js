@@ -54,26 +54,29 @@ const lin = (min, max, step) => ({ min, max, step });
 const choice = (...choices) => ({ choices });
 const labels = () => ({ list: true });  // state labels, comma-separated ("q,u25")
 const ROBUST = [["outputs", "fed-back outputs (state labels)", labels()], ["reduce.order", "reduced model order", lin(1, 50, 1)]];
+// The unit of a state label: q (a joint) rad; u<k> a translation (k−1 mod 6 < 3) m, else rad.
+const unitOf = (label) => (/^u\d+$/.test(label ?? "") && (Number(label.slice(1)) - 1) % 6 < 3 ? "m" : "rad");
 const FIELDS = {
-  lqr: [["weights.u", "Q on u (elastic) [1/m²]", log(1e3, 1e11)], ["weights.du", "Q on u̇", log(1e-3, 1e5)],
-        ["weights.q", "Q on q [1/rad²]", log(10, 1e9)], ["weights.dq", "Q on q̇", log(1e-3, 1e5)],
+  lqr: [["weights.u", "Q on u (elastic) [1/m²]", log(1e3, 1e11)], ["weights.du", "Q on u̇ [s²/m²]", log(1e-3, 1e5)],
+        ["weights.q", "Q on q [1/rad²]", log(10, 1e9)], ["weights.dq", "Q on q̇ [s²/rad²]", log(1e-3, 1e5)],
         ["R", "R [1/(N·m)²]", log(1e-4, 1e3)], ["torque_limit", "torque limit [N·m]", lin(0.5, 40, 0.5)]],
   lqg: [["weights.u", "Q on u (elastic) [1/m²]", log(1e3, 1e11)], ["weights.q", "Q on q [1/rad²]", log(10, 1e9)],
-        ["weights.dq", "Q on q̇", log(1e-3, 1e5)], ["R", "R [1/(N·m)²]", log(1e-4, 1e3)],
+        ["weights.dq", "Q on q̇ [s²/rad²]", log(1e-3, 1e5)], ["R", "R [1/(N·m)²]", log(1e-4, 1e3)],
         ["torque_limit", "torque limit [N·m]", lin(0.5, 40, 0.5)],
         ["estimator.process_noise", "process noise [N²·m²·s]", log(1e-4, 1e4)]],  // + the sensors' (fields())
   pid: [["kp", "kp [N·m/rad]", lin(0, 200, 0.5)], ["ki", "ki [N·m/(rad·s)]", lin(0, 200, 0.5)],
         ["kd", "kd [N·m·s/rad]", lin(0, 20, 0.05)], ["n", "derivative filter N", lin(1, 100, 1)],
         ["torque_limit", "torque limit [N·m]", lin(0.5, 40, 0.5)]],
   mpc: [["Hp", "Hp (periods)", lin(10, 1000, 10)], ["Hc", "Hc (periods)", lin(1, 200, 1)],
-        ["Q.0", (s) => `Q on ${s.outputs?.[0] ?? "output 1"}`, log(1, 1e7)],
-        ["Q.1", (s) => `Q on ${s.outputs?.[1] ?? "output 2"}`, log(1, 1e11)], ["R1", "R1 (torque)", log(1e-3, 1e4)],
-        ["R2", "R2 (torque − target)", lin(0, 100, 0.5)], ["torque_bounds.min", "τ min − τ_e [N·m]", lin(-20, 0, 0.5)],
+        ["Q.0", (s) => `Q on ${s.outputs?.[0] ?? "output 1"} [1/${unitOf(s.outputs?.[0])}²]`, log(1, 1e7)],
+        ["Q.1", (s) => `Q on ${s.outputs?.[1] ?? "output 2"} [1/${unitOf(s.outputs?.[1])}²]`, log(1, 1e11)],
+        ["R1", "R1 (torque) [1/(N·m)²]", log(1e-3, 1e4)],
+        ["R2", "R2 (torque − target) [1/(N·m)²]", lin(0, 100, 0.5)], ["torque_bounds.min", "τ min − τ_e [N·m]", lin(-20, 0, 0.5)],
         ["torque_bounds.max", "τ max − τ_e [N·m]", lin(0, 20, 0.5)]],
   hybrid: [["theta_deg", "Θ [deg/(N·s)]", lin(0, 50, 0.5)], ["band", "dead-band [N]", lin(0, 2, 0.01)],
            ["rate_limit_deg", "shift rate limit [deg/s]", lin(1, 360, 1)],
            ["estimator.cutoff", "estimate low-pass [rad/s]", log(1, 500)],
-           ["inner.weights.q", "inner LQR: Q on q [1/rad²]", log(10, 1e9)], ["inner.R", "inner LQR: R", log(1e-4, 1e3)],
+           ["inner.weights.q", "inner LQR: Q on q [1/rad²]", log(10, 1e9)], ["inner.R", "inner LQR: R [1/(N·m)²]", log(1e-4, 1e3)],
            ["inner.torque_limit", "torque limit [N·m]", lin(0.5, 40, 0.5)]],
   open_loop: [],
   cable_lqr: [["Q.0", "Q on x [1/m²]", log(1e2, 1e9)], ["Q.1", "Q on y [1/m²]", log(1e2, 1e9)],
@@ -130,6 +133,13 @@ export class ControllerForm {
       if (e.target.dataset?.path) this.clearError(e.target);
     });
     root.querySelector("button.apply").addEventListener("click", () => this.apply());
+    // Enter in a field applies the form (as the button does).
+    this.fields.addEventListener("keydown", (e) => {
+      if (e.key === "Enter" && e.target.dataset?.path) {
+        e.preventDefault();
+        this.apply();
+      }
+    });
     this.render();
   }
 
