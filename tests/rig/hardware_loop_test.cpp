@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
+#include <memory>
 #include <thread>
 
 #include "hardware/experiment.h"
@@ -74,8 +75,29 @@ TEST(HardwareLoop, LqrThroughTheEmulatorTracksLikeTheSimRig) {
   const json c = experiment(10.0);
   const ExperimentResult sim = run_experiment(c, FLEXLAB_CONFIG_DIR);
   ASSERT_TRUE(sim.ok());
-  Emulator emu(c);
-  const ExperimentResult hw = run_experiment_on_rig(c, FLEXLAB_CONFIG_DIR, tracking_options(emu));
+  // A run the machine starved is not the network loop's behaviour: the watchdog tripped
+  // (no sensor packet for 20 periods: a stalled VM, seen on this 2-core machine), the rig
+  // re-sent its last sensor frame in more than 1 % of the periods, or the host overran
+  // more than 10 wake-ups (CI saw 607 repeats and a 3.8 ms stall once, and the step then
+  // overshot 32 %). Such a run is tried again on a fresh rig, at most three times; the
+  // last one is judged as it is.
+  std::unique_ptr<Emulator> emu;
+  ExperimentResult hw;
+  for (int attempt = 1; attempt <= 3; ++attempt) {
+    emu = std::make_unique<Emulator>(c);
+    hw = run_experiment_on_rig(c, FLEXLAB_CONFIG_DIR, tracking_options(*emu));
+    std::string starved;
+    if (!hw.ok()) {
+      if (hw.runs[0].result.error.find("watchdog") == std::string::npos) break;  // a real failure: judged below
+      starved = hw.runs[0].result.error;
+    } else {
+      const long repeats = hw.summary["hardware"]["rig"]["repeats"].get<long>();
+      const long overruns = hw.summary["hardware"]["timing"]["overruns"].get<long>();
+      if (repeats <= 100 && overruns <= 10) break;
+      starved = std::to_string(repeats) + " repeats, " + std::to_string(overruns) + " overruns";
+    }
+    std::printf("attempt %d starved (%s)%s\n", attempt, starved.c_str(), attempt < 3 ? ": once more" : "");
+  }
   ASSERT_TRUE(hw.ok()) << hw.runs[0].result.error;
   ASSERT_EQ(hw.runs[0].result.samples, 10000);
 
@@ -221,6 +243,10 @@ TEST(HardwareLoop, EstopStopsTheMotorWithinOnePeriod) {
   button.join();
   ASSERT_FALSE(hw.ok());
   EXPECT_NE(hw.runs[0].result.error.find("e-stop"), std::string::npos) << hw.runs[0].result.error;
+  // The rig drains its socket on its own thread: on a loaded machine it may latch the
+  // e-stop after the host's run has returned (CI saw −1 here once). Which period it
+  // latched in is the rig's own count, whenever we look.
+  for (int i = 0; i < 500 && emu.rig.stats().estop_period < 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
   const RigEmulatorStats s = emu.rig.stats();
   ASSERT_GE(s.estop_period, 0);
   std::printf("e-stop pressed at rig period %ld, latched at %ld\n", pressed_at.load(), s.estop_period);
