@@ -8,6 +8,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <numbers>
 #include <memory>
 #include <thread>
@@ -54,15 +55,48 @@ HardwareRunOptions options(const Emulator& e) {
   return o;
 }
 
-// The tracking tests run with both watchdogs at their defaults, 20 periods: the
-// emulator's plant (the exponential method) costs about 2 µs a period, so its loop
-// keeps 1 kHz. (With CVODE's ~2 ms a period through a transient, stalls of 21 ms and
-// 51 ms were seen on a busy CI machine and the watchdogs needed 200.)
+// The tracking tests run with both watchdogs at 100 periods (the default is 20): the
+// emulator's plant costs about 2 µs a period and keeps 1 kHz, but this 2-core VM itself
+// stalls a sleeping thread by up to 18 ms (two threads waking every 1 ms for 10 s, idle
+// machine), and such a stall is not what these tests judge. The watchdogs' own timing
+// is tested below with 20 and 10 periods.
 HardwareRunOptions tracking_options(const Emulator& e) {
   HardwareRunOptions o = options(e);
-  o.stale_periods = 20;
-  o.rig_watchdog_periods = 20;
+  o.stale_periods = 100;
+  o.rig_watchdog_periods = 100;
   return o;
+}
+
+// A run the machine starved is not the network loop's behaviour: the watchdog tripped
+// (no packet for 100 periods: a stalled VM; with 20 periods this 2-core machine tripped
+// it under 5 % loss, where 20 losses in a row have odds of 1e-26), the host found no new sensor
+// frame in more than 1 % of the periods beyond the packets the faults dropped, or it
+// overran more than 10 wake-ups (CI saw 607 repeats and a 3.8 ms stall once, and the
+// step then overshot 32 %; another time a 21 ms stall under 5 % loss). Such a run is
+// tried again on a fresh rig if it also misses the test's bounds (`tracks`), at most
+// three times; the last one is judged as it is. A starved run within the bounds passes.
+ExperimentResult run_unless_starved(const json& c, const RigFaults& f, std::unique_ptr<Emulator>& emu,
+                                    const std::function<bool(const ExperimentResult&)>& tracks) {
+  ExperimentResult hw;
+  for (int attempt = 1; attempt <= 3; ++attempt) {
+    emu = std::make_unique<Emulator>(c, f);
+    hw = run_experiment_on_rig(c, FLEXLAB_CONFIG_DIR, tracking_options(*emu));
+    std::string starved;
+    if (!hw.ok()) {
+      if (hw.runs[0].result.error.find("watchdog") == std::string::npos) break;  // a real failure: judged by the test
+      starved = hw.runs[0].result.error;
+    } else {
+      const json& r = hw.summary["hardware"]["rig"];
+      const long periods = hw.summary["hardware"]["timing"]["periods"].get<long>();
+      const long unexplained = r["repeats"].get<long>() - r["lost"].get<long>();
+      const long overruns = hw.summary["hardware"]["timing"]["overruns"].get<long>();
+      if ((unexplained <= periods / 100 && overruns <= 10) || tracks(hw)) break;
+      starved = std::to_string(unexplained) + " repeats beyond the lost packets, " + std::to_string(overruns) +
+                " overruns";
+    }
+    std::printf("attempt %d starved (%s)%s\n", attempt, starved.c_str(), attempt < 3 ? ": once more" : "");
+  }
+  return hw;
 }
 
 // q [rad] of a run, sample by sample: the true angle on the SimRig, the encoder's on the rig.
@@ -75,36 +109,25 @@ TEST(HardwareLoop, LqrThroughTheEmulatorTracksLikeTheSimRig) {
   const json c = experiment(10.0);
   const ExperimentResult sim = run_experiment(c, FLEXLAB_CONFIG_DIR);
   ASSERT_TRUE(sim.ok());
-  // A run the machine starved is not the network loop's behaviour: the watchdog tripped
-  // (no sensor packet for 20 periods: a stalled VM, seen on this 2-core machine), the rig
-  // re-sent its last sensor frame in more than 1 % of the periods, or the host overran
-  // more than 10 wake-ups (CI saw 607 repeats and a 3.8 ms stall once, and the step then
-  // overshot 32 %). Such a run is tried again on a fresh rig, at most three times; the
-  // last one is judged as it is.
+  const Eigen::VectorXd qs = q_of(sim.runs[0]);
+  const json& ss = sim.summary["step"]["nonlinear"];
+  // The network adds about one period of delay: the step response stays the SimRig's
+  // within a fraction of the 5° step, and both end on the reference.
+  const auto tracks = [&](const ExperimentResult& hw) {
+    const json& sh = hw.summary["step"]["nonlinear"];
+    return (qs - q_of(hw.runs[0])).cwiseAbs().maxCoeff() * kDeg < 0.5 &&
+           std::abs(sh["rise_time_s"].get<double>() - ss["rise_time_s"].get<double>()) <= 0.02 &&
+           std::abs(sh["overshoot_percent"].get<double>() - ss["overshoot_percent"].get<double>()) <= 5.0 &&
+           std::abs(sh["final_error_deg"].get<double>()) < 0.05;
+  };
   std::unique_ptr<Emulator> emu;
-  ExperimentResult hw;
-  for (int attempt = 1; attempt <= 3; ++attempt) {
-    emu = std::make_unique<Emulator>(c);
-    hw = run_experiment_on_rig(c, FLEXLAB_CONFIG_DIR, tracking_options(*emu));
-    std::string starved;
-    if (!hw.ok()) {
-      if (hw.runs[0].result.error.find("watchdog") == std::string::npos) break;  // a real failure: judged below
-      starved = hw.runs[0].result.error;
-    } else {
-      const long repeats = hw.summary["hardware"]["rig"]["repeats"].get<long>();
-      const long overruns = hw.summary["hardware"]["timing"]["overruns"].get<long>();
-      if (repeats <= 100 && overruns <= 10) break;
-      starved = std::to_string(repeats) + " repeats, " + std::to_string(overruns) + " overruns";
-    }
-    std::printf("attempt %d starved (%s)%s\n", attempt, starved.c_str(), attempt < 3 ? ": once more" : "");
-  }
+  const ExperimentResult hw = run_unless_starved(c, {}, emu, tracks);
   ASSERT_TRUE(hw.ok()) << hw.runs[0].result.error;
   ASSERT_EQ(hw.runs[0].result.samples, 10000);
 
-  const Eigen::VectorXd qs = q_of(sim.runs[0]), qh = q_of(hw.runs[0]);
+  const Eigen::VectorXd qh = q_of(hw.runs[0]);
   const double max_diff = (qs - qh).cwiseAbs().maxCoeff() * kDeg;
   const double rms_diff = std::sqrt((qs - qh).squaredNorm() / qs.size()) * kDeg;
-  const json& ss = sim.summary["step"]["nonlinear"];
   const json& sh = hw.summary["step"]["nonlinear"];
   const json& t = hw.summary["hardware"]["timing"];
   const json& r = hw.summary["hardware"]["rig"];
@@ -120,8 +143,6 @@ TEST(HardwareLoop, LqrThroughTheEmulatorTracksLikeTheSimRig) {
               t["jitter_p99_s"].get<double>() * 1e6, t["jitter_max_s"].get<double>() * 1e6,
               t["compute_p99_s"].get<double>() * 1e6, r["sensor_accepted"].get<long>(), r["lost"].get<long>(),
               r["repeats"].get<long>());
-  // The network adds about one period of delay: the step response stays the SimRig's
-  // within a fraction of the 5° step, and both end on the reference.
   EXPECT_LT(max_diff, 0.5);
   EXPECT_NEAR(sh["rise_time_s"].get<double>(), ss["rise_time_s"].get<double>(), 0.02);
   EXPECT_NEAR(sh["overshoot_percent"].get<double>(), ss["overshoot_percent"].get<double>(), 5.0);
@@ -138,8 +159,12 @@ TEST(HardwareLoop, FivePercentSensorLossKeepsControl) {
   RigFaults f;
   f.loss = 0.05;
   f.seed = 7;
-  Emulator emu(c, f);
-  const ExperimentResult hw = run_experiment_on_rig(c, FLEXLAB_CONFIG_DIR, tracking_options(emu));
+  const auto tracks = [](const ExperimentResult& hw) {
+    const json& sh = hw.summary["step"]["nonlinear"];
+    return std::abs(sh["final_error_deg"].get<double>()) < 0.05 && sh["overshoot_percent"].get<double>() < 15.0;
+  };
+  std::unique_ptr<Emulator> emu;
+  const ExperimentResult hw = run_unless_starved(c, f, emu, tracks);
   ASSERT_TRUE(hw.ok()) << hw.runs[0].result.error;
   const json& r = hw.summary["hardware"]["rig"];
   const json& sh = hw.summary["step"]["nonlinear"];
