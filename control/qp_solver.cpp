@@ -43,31 +43,46 @@ inline void rotate(double* x, double* y, Eigen::Index n, double c, double s) {
 using ConstBlock = Eigen::Ref<const MatrixXd, 0, Eigen::OuterStride<>>;
 using Block = Eigen::Ref<MatrixXd, 0, Eigen::OuterStride<>>;
 
-// X = U⁻¹ for upper triangular U (X upper triangular, same size), by halves:
-// U⁻¹ = [U₁₁⁻¹, −U₁₁⁻¹U₁₂U₂₂⁻¹; 0, U₂₂⁻¹], so two thirds of the n³/3 flops are
-// triangular matrix products (blocked) instead of n triangular solves on the identity's
-// columns (n³/2, each a vector operation): 6.5 µs instead of 11.7 µs at n = 50.
-// tmp: at least n²/4 doubles.
-void invert_upper(ConstBlock U, Block X, double* tmp) {
-  const Eigen::Index n = U.rows();
+// H = LLᵀ in place: L in A's lower triangle (the strict upper one is left as it was).
+// Left-looking, one matrix–vector product per column: for the small H of a QP (n ≲ 200)
+// about twice as fast as Eigen::LLT's blocked variant (3.5 vs 7.9 µs at n = 50), the same
+// operations in a different order. False when a pivot is not positive (or is NaN).
+bool cholesky_lower(MatrixXd& A) {
+  const Eigen::Index n = A.rows();
+  for (Eigen::Index j = 0; j < n; ++j) {
+    if (j > 0) A.col(j).tail(n - j).noalias() -= A.bottomLeftCorner(n - j, j) * A.row(j).head(j).transpose();
+    const double pivot = A(j, j);
+    if (!(pivot > 0)) return false;
+    A.col(j).tail(n - j) /= std::sqrt(pivot);
+  }
+  return true;
+}
+
+// X = L⁻ᵀ = U⁻¹ (U = Lᵀ) for lower triangular L (X upper triangular, same size), by halves:
+// U⁻¹ = [U₁₁⁻¹, −U₁₁⁻¹U₁₂U₂₂⁻¹; 0, U₂₂⁻¹] with U₁₂ = L₂₁ᵀ, so two thirds of the n³/3
+// flops are triangular matrix products (blocked) instead of n triangular solves on the
+// identity's columns (n³/2, each a vector operation): 6.5 µs instead of 11.7 µs at n = 50.
+// Reads only L's lower triangle. tmp: at least n²/4 doubles.
+void invert_lower_transposed(ConstBlock L, Block X, double* tmp) {
+  const Eigen::Index n = L.rows();
   if (n <= 12) {
     X.setZero();
-    for (Eigen::Index j = 0; j < n; ++j) {  // back substitution U x = e_j, by columns of U
+    for (Eigen::Index j = 0; j < n; ++j) {  // back substitution Lᵀx = e_j
       X(j, j) = 1.0;
       for (Eigen::Index k = j; k >= 0; --k) {
-        X(k, j) /= U(k, k);
+        X(k, j) /= L(k, k);
         const double xk = X(k, j);
-        for (Eigen::Index i = 0; i < k; ++i) X(i, j) -= xk * U(i, k);
+        for (Eigen::Index i = 0; i < k; ++i) X(i, j) -= xk * L(k, i);
       }
     }
     return;
   }
   const Eigen::Index k = n / 2, m = n - k;
-  invert_upper(U.topLeftCorner(k, k), X.topLeftCorner(k, k), tmp);
-  invert_upper(U.bottomRightCorner(m, m), X.bottomRightCorner(m, m), tmp);
+  invert_lower_transposed(L.topLeftCorner(k, k), X.topLeftCorner(k, k), tmp);
+  invert_lower_transposed(L.bottomRightCorner(m, m), X.bottomRightCorner(m, m), tmp);
   X.bottomLeftCorner(m, k).setZero();
   Eigen::Map<MatrixXd> T(tmp, k, m);
-  T.noalias() = U.topRightCorner(k, m) * X.bottomRightCorner(m, m).triangularView<Eigen::Upper>();
+  T.noalias() = L.bottomLeftCorner(m, k).transpose() * X.bottomRightCorner(m, m).triangularView<Eigen::Upper>();
   X.topRightCorner(k, m).noalias() = -(X.topLeftCorner(k, k).triangularView<Eigen::Upper>() * T);
 }
 
@@ -126,9 +141,9 @@ QpSolver::QpSolver(MatrixXd H, MatrixXd A_eq, MatrixXd A_in, QpOptions options)
   refresh_limit_ = options.refactor_after_updates > 0 ? options.refactor_after_updates
                                                       : std::max(1000L, 4L * n_ * n_);
   A_eq_t_ = A_eq.transpose();
-  A_in_t_ = A_in.transpose();
+  A_in_ = std::move(A_in);
   eq_norm_ = A_eq_t_.colwise().norm().transpose();
-  in_norm_ = A_in_t_.colwise().norm().transpose();
+  in_norm_ = A_in_.rowwise().norm();
   // Tolerance scales: a row's own norm, or the typical row norm for a numerically zero row.
   std::vector<double> nonzero;
   nonzero.reserve(static_cast<std::size_t>(m_eq_ + m_in_));
@@ -153,21 +168,21 @@ QpSolver::QpSolver(MatrixXd H, MatrixXd A_eq, MatrixXd A_in, QpOptions options)
   // λ_max ≤ ‖H‖_F, so 1/‖J‖_F² > n ε ‖H‖_F suffices. Only when that bound is
   // inconclusive (cond(H) within a factor n^1.5 of 1/(n ε)) or the Cholesky fails are
   // the eigenvalues computed, to decide or to name them in the error.
-  const Eigen::LLT<MatrixXd> llt(H);  // reads H's lower triangle (H is symmetric to 1e-10)
+  R_ = H;  // R_ holds L until the inverse is formed
+  const bool factored = cholesky_lower(R_);
   bool certain = false;
-  if (llt.info() == Eigen::Success) {
+  if (factored) {
     J_.resize(n_, n_);
-    const MatrixXd U = llt.matrixU();
     std::vector<double> tmp(static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_) / 4 + 1);
-    invert_upper(U, J_, tmp.data());
+    invert_lower_transposed(R_, J_, tmp.data());
     const double eps = std::numeric_limits<double>::epsilon();
     certain = J_.squaredNorm() * (static_cast<double>(n_) * eps * H.norm()) < 1.0;
   }
   if (!certain) {
     require_symmetric_pd(where, "H", H);  // throws unless λ_min > n ε λ_max
-    if (llt.info() != Eigen::Success) bad(where, "H must be positive definite (Cholesky failed)");
+    if (!factored) bad(where, "H must be positive definite (Cholesky failed)");
   }
-  R_ = MatrixXd::Zero(n_, n_);
+  R_.setZero();
   ws_.assign(static_cast<std::size_t>(n_), -1);
   in_ws_.assign(static_cast<std::size_t>(m_in_), 0);
   mark_.assign(static_cast<std::size_t>(m_in_), 0);
@@ -202,6 +217,7 @@ QpSolver::QpSolver(MatrixXd H, MatrixXd A_eq, MatrixXd A_in, QpOptions options)
 }
 
 void QpSolver::restore_equality_factor() {
+  if (updates_since_refresh_ == 0) return;  // J_, R_ are still the equalities' factorisation
   for (int pos = q_eq_; pos < q_; ++pos) in_ws_[static_cast<std::size_t>(ws_[pos])] = 0;
   J_ = J_eq_;
   R_.leftCols(q_eq_) = R_eq_;
@@ -219,8 +235,9 @@ bool QpSolver::row_is_dependent() const {
 // reflection P = I − βvvᵀ of the free columns, J₂ ← J₂P with P d₂ = αe₁, turns d_ into
 // [d₁; α; 0], which becomes the new last column of R (|α| = ‖d₂‖; R's diagonal may be
 // negative: only its triangular solves are used). Two matrix–vector products of n × (n − q),
-// about 4n(n − q) flops.
-void QpSolver::add_row(int index) {
+// about 4n(n − q) flops; one if the caller has J₂d₂ (the step direction of the solve):
+// J₂v = J₂d₂ − αJ₂e₁.
+void QpSolver::add_row(int index, const VectorXd* J2d2) {
   const int free = n_ - q_;
   auto d2 = d_.segment(q_, free);
   const double tail = free > 1 ? d2.tail(free - 1).squaredNorm() : 0.0;
@@ -233,8 +250,12 @@ void QpSolver::add_row(int index) {
     v[0] -= alpha;  // |v₀| = |x₀| + ‖d₂‖: no cancellation
     const double beta = 2.0 / (v[0] * v[0] + tail);
     auto J2 = J_.rightCols(free);
-    hw_.noalias() = J2 * v;
-    J2.noalias() -= (beta * hw_) * v.transpose();
+    auto w = hw_.head(n_);
+    if (J2d2)
+      w = beta * (*J2d2 - alpha * J2.col(0));
+    else
+      w.noalias() = beta * (J2 * v);
+    J2.noalias() -= w * v.transpose();
     d2.setZero();
     d2[0] = alpha;
   }
@@ -320,7 +341,7 @@ void QpSolver::settle(const VectorXd& f, const VectorXd& b_eq, const VectorXd& b
 
 int QpSolver::most_violated(const VectorXd& b_in) {
   if (m_in_ == 0) return -1;
-  Az_.noalias() = A_in_t_.transpose() * z_;
+  Az_.noalias() = A_in_ * z_;
   const double tol = options_.feasibility_tolerance;
   const double znorm = z_size();
   int best = -1;
@@ -410,7 +431,7 @@ void QpSolver::solve(const VectorXd& f, const VectorXd& b_eq, const VectorXd& b_
     for (int i : warm_active) {
       mark_[static_cast<std::size_t>(i)] = 0;
       if (in_ws_[static_cast<std::size_t>(i)] || q_ >= n_) continue;
-      d_.noalias() = J_.transpose() * A_in_t_.col(i);
+      d_.noalias() = J_.transpose() * A_in_.row(i).transpose();
       if (row_is_dependent()) continue;
       add_row(i);
       in_ws_[static_cast<std::size_t>(i)] = 1;
@@ -456,7 +477,7 @@ void QpSolver::solve(const VectorXd& f, const VectorXd& b_eq, const VectorXd& b_
                       "iteration limit " + std::to_string(max_iterations_) +
                           " reached (working set of " + std::to_string(q_) + " rows)");
       ++out.iterations;
-      d_.noalias() = J_.transpose() * A_in_t_.col(p);
+      d_.noalias() = J_.transpose() * A_in_.row(p).transpose();
       const bool dependent = row_is_dependent();
       r_.head(q_) = d_.head(q_);
       R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>().solveInPlace(r_.head(q_));
@@ -502,7 +523,7 @@ void QpSolver::solve(const VectorXd& f, const VectorXd& b_eq, const VectorXd& b_
         continue;
       }
       const int free = n_ - q_;
-      const double t1 = std::max(A_in_t_.col(p).dot(z_) - b_in[p], 0.0) /
+      const double t1 = std::max(A_in_.row(p).dot(z_) - b_in[p], 0.0) /
                         d_.tail(free).squaredNorm();
       const double t = std::min(t1, t2);
       dz_.noalias() = J_.rightCols(free) * d_.tail(free);
@@ -517,7 +538,7 @@ void QpSolver::solve(const VectorXd& f, const VectorXd& b_eq, const VectorXd& b_
       lambda_.head(q_) -= t * r_.head(q_);
       lambda_p += t;
       if (t1 <= t2) {
-        add_row(p);
+        add_row(p, &dz_);
         in_ws_[static_cast<std::size_t>(p)] = 1;
         lambda_[q_ - 1] = lambda_p;
         break;

@@ -127,7 +127,8 @@ class QpSolver {
  private:
   void restore_equality_factor();
   bool row_is_dependent() const;  // for d_ = Jᵀa: is a (numerically) in span(N)?
-  void add_row(int index);        // appends the row whose Jᵀa is in d_; ws_[q_] = index
+  // Appends the row whose Jᵀa is in d_; ws_[q_] = index. J2d2: J₂d₂ if known (or null).
+  void add_row(int index, const Eigen::VectorXd* J2d2 = nullptr);
   void drop_row(int pos);         // removes working-set position pos
   void clear_skips();
   void kkt_solve(const Eigen::VectorXd& f, const Eigen::VectorXd& b_eq,
@@ -141,7 +142,8 @@ class QpSolver {
   int n_ = 0, m_eq_ = 0, m_in_ = 0;
   QpOptions options_;
   int max_iterations_ = 0;
-  Eigen::MatrixXd A_eq_t_, A_in_t_;      // A_eqᵀ, A_inᵀ (columns = rows a_i)
+  Eigen::MatrixXd A_eq_t_;  // A_eqᵀ (columns = rows a_i)
+  Eigen::MatrixXd A_in_;    // as given: A_in z is one product, a row's Jᵀa_i a strided read
   Eigen::VectorXd eq_norm_, in_norm_;  // ‖a_i‖₂
   // The norm a row's tolerance uses: ‖a_i‖₂, or typical_row_ for a numerically zero row.
   Eigen::VectorXd eq_scale_, in_scale_, in_inv_scale_;
