@@ -33,8 +33,8 @@
 // leave W; a row that depends on earlier rows (relative tolerance 1e-10 in the
 // H⁻¹-metric) is left out and must then be satisfied by the others' solution, else
 // the problem is infeasible ("equality k is inconsistent ...").
-// Factorisation: H = LLᵀ (Eigen's LLT), J = L⁻ᵀ by a blocked triangular inverse; the
-// Householder reflection of J's free columns that brings a row into W costs 4n(n − q).
+// Factorisation: H = LLᵀ (a left-looking Cholesky), J = L⁻ᵀ by a blocked triangular inverse; the
+// Householder reflection of J's free columns that brings a row into W costs 2–4n(n − q).
 //
 // Warm start: the factorisation of the last working set is kept in the solver. A warm
 // set is turned into the start by dropping the kept rows it does not contain and

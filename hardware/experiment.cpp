@@ -17,7 +17,7 @@
 #include "hardware/robust_design.h"
 #include "hardware/sim_rig.h"
 #include "model/node_poses.h"
-#include "hardware/step_metrics.h"
+#include "hardware/step_report.h"
 #include "model/equilibrium.h"
 #include "model/erls_plant.h"
 #include "model/erls_solver.h"
@@ -307,10 +307,9 @@ Eigen::VectorXd measured_or_true(const Recorder& rec, const std::string& label, 
 
 json step_report(const json& spec, const Mechanism& m, const LinearModel& lm, const ExperimentRun& r,
                  const Scenario& s) {
-  json out = json::object();
   const Recorder& rec = r.loop->recorder();
   const long n = rec.samples();
-  if (n < 2 || s.reference.empty()) return out;
+  if (n < 2 || s.reference.empty()) return json::object();
   const std::string rp = P + ".report.step";
   const std::string sig = json_string(spec, "signal", rp, "q");
   state_of(m, sig, rp + ".signal");
@@ -320,32 +319,23 @@ json step_report(const json& spec, const Mechanism& m, const LinearModel& lm, co
   // The value before the first change (a change at t = 0 is still a step from it).
   const double y0 = s.reference_initial.size() ? s.reference_initial[0] : 0.0;
   const double y1 = s.reference.back().value[0];
-  const Eigen::VectorXd t = rec.column("t");
-  const Eigen::VectorXd y = measured_or_true(rec, sig, rp);
-  const StepMetrics sm = step_metrics(t, y, t_step, y0, y1, tol);
-  out["signal"] = sig;
-  out["step_deg"] = (y1 - y0) * 180.0 / std::numbers::pi;
-  out["rise_time_s"] = sm.rise_time;
-  out["settling_time_s"] = sm.settling_time;
-  out["settling_tolerance"] = tol;
-  out["overshoot_percent"] = sm.overshoot_percent;
-  out["final_error_deg"] = sm.final_error * 180.0 / std::numbers::pi;
-  const Eigen::VectorXd tau = rec.column("tau.0");
-  const double te = lm.equilibrium.torque[0];
-  out["torque_min"] = tau.minCoeff();
-  out["torque_max"] = tau.maxCoeff();
-  out["peak_abs_torque"] = tau.cwiseAbs().maxCoeff();
-  out["peak_torque_deviation"] = (tau.array() - te).abs().maxCoeff();
+  StepSeries series;
+  series.t = rec.column("t");
+  series.y = measured_or_true(rec, sig, rp);
+  series.tau = rec.column("tau.0");
+  series.t_step = t_step;
+  series.y0 = y0;
+  series.y1 = y1;
+  series.torque_eq = lm.equilibrium.torque[0];
   const json vib = spec.value("vibration", json::array());
   if (!vib.is_array()) json_error(rp + ".vibration", "expected an array of state labels");
   for (const auto& v : vib) {
     if (!v.is_string()) json_error(rp + ".vibration", "expected state labels");
     const std::string l = v.get<std::string>();
     state_of(m, l, rp + ".vibration");
-    const DecayMetrics dm = decay_metrics(t, measured_or_true(rec, l, rp + ".vibration"), t_step, fraction);
-    out["vibration"][l] = {{"peak_m_or_rad", dm.peak}, {"decay_time_s", dm.decay_time},
-                           {"late_amplitude", dm.late_amplitude}};
+    series.vibration.emplace_back(l, measured_or_true(rec, l, rp + ".vibration"));
   }
+  json out = step_report_figures(series, {sig, tol, fraction});
   if (rec.has_column("ctrl.mpc.solve_us")) {
     const Eigen::VectorXd us = rec.column("ctrl.mpc.solve_us");
     Eigen::VectorXd sorted = us;

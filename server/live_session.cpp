@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <filesystem>
+#include <numbers>
 #include <regex>
 
 #include "control/hybrid_force.h"
@@ -122,6 +123,7 @@ struct RingRelay : SampleSink {
   std::vector<std::size_t> state_columns;  // row index of y.<label> per state label; empty: not all measured
   Eigen::VectorXd measured;
   std::shared_ptr<StateEnvelope> envelope;
+  std::shared_ptr<StepWatch> steps;
   std::size_t ref_column = 0, refs = 0;    // ref.0 … in the row
   void on_sample(const double* row, std::size_t n, const Eigen::VectorXd& x) override {
     if (!ring) return;
@@ -134,6 +136,7 @@ struct RingRelay : SampleSink {
     if (envelope && state.size() > 0) {
       envelope->on_sample(row[0], state.data(), static_cast<std::size_t>(state.size()), row + ref_column, refs);
     }
+    if (steps && state.size() > 0) steps->on_sample(row, state.data());
   }
 };
 
@@ -143,12 +146,45 @@ json single_run_config(const json& experiment, const PreparedRun& r, const json&
                        const MechanismOverrides& plant) {
   json c = experiment;
   c.erase("variants");
+  // The step report's options stay (the live step characteristics use them).
+  const json step = experiment.contains("report") && experiment["report"].is_object()
+                        ? experiment["report"].value("step", json(nullptr)) : json(nullptr);
   c.erase("report");
+  if (!step.is_null()) c["report"]["step"] = step;
   c["controller"] = controller;
   c["plants"] = json::array({r.plant_kind});
   c["plant_overrides"] = r.cable_robot ? r.cable_plant_overrides : mechanism_overrides_to_json(plant);
   c["scenario"]["Ts"] = r.design.Ts;
   return c;
+}
+
+// The step characteristics of a mechanism run: the first joint, stepped; the elastic DOFs
+// and options of the experiment's report.step (refused there as in `flexlab run`).
+std::shared_ptr<StepWatch> make_step_watch(const json& experiment, const Mechanism& m, const LinearModel& lm,
+                                           double Ts, double initial_reference, std::size_t ref_column,
+                                           std::size_t tau_column, StepReportOptions& options) {
+  const std::string rp = "experiment.report.step";
+  const json spec = experiment.contains("report") && experiment["report"].is_object()
+                        ? experiment["report"].value("step", json::object()) : json::object();
+  if (!spec.is_object()) json_error(rp, "expected an object");
+  StepWatchConfig c;
+  options.signal = m.joints.front().name;
+  c.joint_state = m.state_index(options.signal);
+  options.tolerance = json_number(spec, "tolerance", rp, 0.02, 1e-6, 1.0);
+  options.decay_fraction = json_number(spec, "decay_fraction", rp, 0.05, 1e-6, 1.0);
+  const json vib = spec.value("vibration", json::array());
+  if (!vib.is_array()) json_error(rp + ".vibration", "expected an array of state labels");
+  for (const auto& v : vib) {
+    const int i = v.is_string() ? m.state_index(v.get<std::string>()) : -1;
+    if (i < 0) json_error(rp + ".vibration", "expected the mechanism's state labels, got " + v.dump());
+    c.vibration.emplace_back(v.get<std::string>(), i);
+  }
+  c.ref_column = ref_column;
+  c.tau_column = tau_column;
+  c.Ts = Ts;
+  c.torque_eq = lm.equilibrium.torque[0];
+  c.initial_reference = initial_reference;
+  return std::make_shared<StepWatch>(std::move(c));
 }
 
 }  // namespace
@@ -267,6 +303,15 @@ std::shared_ptr<SessionRun> LiveSession::build(const SessionSource& source, std:
            columns[relay->ref_column + relay->refs] == "ref." + std::to_string(relay->refs))
       ++relay->refs;
     if (columns.front() != "t") relay->envelope.reset();  // (the recorder's first column is t)
+    const auto tau0 = std::find(columns.begin(), columns.end(), "tau.0");
+    if (relay->envelope && relay->refs > 0 && tau0 != columns.end()) {
+      const Scenario& sc = loop.scenario();
+      const double r0 = sc.reference_initial.size() > 0 ? sc.reference_initial[0]
+                                                        : std::numeric_limits<double>::quiet_NaN();
+      r->steps = make_step_watch(source.experiment, *r->run.mechanism, *r->run.design.model, Ts, r0, relay->ref_column,
+                                 static_cast<std::size_t>(tau0 - columns.begin()), r->step_options);
+      relay->steps = r->steps;
+    }
   }
   r->ring->set_state(r->run.rig->true_state(), r->run.rig->time());  // the 3D view before the first period
   r->epoch = epoch;
@@ -700,6 +745,7 @@ void LiveSession::run_thread() {
       run->envelope_reported = true;
       changed();
     }
+    if (run->steps) note_steps(*run);
     if (!ok) {
       std::lock_guard<std::mutex> lock(mu_);
       if (run == run_) {
@@ -716,6 +762,36 @@ void LiveSession::run_thread() {
       rtf_wall = now;
       rtf_t = loop.next_time();
     }
+  }
+}
+
+// After a period: the controller a new step starts with; a complete step's report
+// (hardware/step_report.h, as `flexlab run` writes it) into the history, and a status.
+void LiveSession::note_steps(SessionRun& run) {
+  StepWatch& w = *run.steps;
+  if (w.complete()) {  // first: a new step in the same period relabels step_controller
+    const StepSeries s = w.take();
+    json report = step_report_figures(s, run.step_options);
+    report["t_step_s"] = s.t_step;
+    report["duration_s"] = s.t.size() > 0 ? s.t[s.t.size() - 1] - s.t_step : 0.0;
+    report["from_deg"] = s.y0 * 180.0 / std::numbers::pi;
+    report["to_deg"] = s.y1 * 180.0 / std::numbers::pi;
+    report["epoch"] = run.epoch;
+    report["controller"] = run.step_controller;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      report["index"] = ++steps_done_;
+      steps_.push_back(std::move(report));
+      if (steps_.size() > kMaxSteps) steps_.erase(steps_.begin());
+    }
+    changed();
+  }
+  const double since = w.recording_since();
+  if (since != run.step_since) {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (since >= 0) run.step_controller = controller_spec_;
+    run.step_since = since;  // (read by status() under mu_)
+    changed();               // status.step_recording_since
   }
 }
 
@@ -743,6 +819,8 @@ json LiveSession::status() const {
     std::shared_ptr<NetworkRig> hardware;
     std::string realtime_note;
     std::shared_ptr<StateEnvelope> envelope;
+    json steps;
+    double step_since;
   };
   const Snapshot s = [this] {
     std::lock_guard<std::mutex> lock(mu_);
@@ -764,7 +842,9 @@ json LiveSession::status() const {
                     overruns_.load(),
                     run_->hardware,
                     realtime_note_,
-                    run_->envelope};
+                    run_->envelope,
+                    steps_,
+                    run_->step_since};
   }();
   json rig = nullptr;
   if (s.hardware) {
@@ -790,6 +870,8 @@ json LiveSession::status() const {
           {"overruns", s.overruns},
           {"timing", timing_json(clock_->timing())},
           {"envelope", s.envelope ? s.envelope->status() : json(nullptr)},
+          {"steps", s.steps},
+          {"step_recording_since", s.step_since >= 0 ? json(s.step_since) : json(nullptr)},
           {"rig", rig}};
 }
 

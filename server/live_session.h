@@ -38,6 +38,7 @@
 #include "server/rate_limit.h"
 #include "server/session_command.h"
 #include "server/state_envelope.h"
+#include "server/step_watch.h"
 #include "server/telemetry_ring.h"
 
 namespace flexlab {
@@ -45,6 +46,7 @@ namespace flexlab {
 /// A live session's shortest control period [s] (10 kHz): every period is a row of
 /// telemetry, paced to the wall clock.
 inline constexpr double kMinLiveTs = 1e-4;
+inline constexpr std::size_t kMaxSteps = 20;  // step reports a session keeps (status.steps)
 /// The telemetry ring's memory per session [bytes]: the window is telemetry_seconds or
 /// what fits in this, whichever is shorter.
 inline constexpr double kMaxRingBytes = 16e6;
@@ -82,6 +84,11 @@ struct SessionRun {
   std::shared_ptr<NetworkRig> hardware;  // the rig the Loop drives; null: the simulated rig
   std::shared_ptr<StateEnvelope> envelope;  // a mechanism run's sanity check (status.envelope); null: cable robot
   bool envelope_reported = false;           // (the session thread's: a status was sent for it)
+  std::shared_ptr<StepWatch> steps;         // a mechanism run's step characteristics (status.steps); null: none
+  StepReportOptions step_options;           // from the experiment's report.step
+  // The session thread's: when the step being recorded began, and the controller then.
+  double step_since = -1;
+  nlohmann::json step_controller;
 };
 
 class LiveSession {
@@ -122,7 +129,8 @@ class LiveSession {
   /// The current run (shared: it stays valid for the holder across a reset).
   std::shared_ptr<const SessionRun> current() const;
   /// {"id", "state", "error", "t", "speed", "real_time_factor", "samples", "epoch",
-  ///  "preset", "run", "plant", "controller", "plant_overrides", "clients", "slips", "overruns"};
+  ///  "preset", "run", "plant", "controller", "plant_overrides", "clients", "slips", "overruns",
+  ///  "envelope", "steps" (the last 20 step reports, oldest first), "step_recording_since"};
   /// state is running | paused | faulted | stopped
   nlohmann::json status() const;
   /// FrameFlags of the state now.
@@ -149,6 +157,7 @@ class LiveSession {
   std::shared_ptr<SessionRun> build(const SessionSource& source, std::uint64_t first_seq, std::uint32_t epoch,
                                     const std::function<void()>& check = {}) const;
   void run_thread();
+  void note_steps(SessionRun& run);  // the session thread's, after each period
   void touch();
   void changed() { ++status_version_; }
 
@@ -163,6 +172,8 @@ class LiveSession {
   SessionSource source_;
   std::shared_ptr<SessionRun> run_;
   nlohmann::json controller_spec_;
+  nlohmann::json steps_ = nlohmann::json::array();  // the last kMaxSteps step reports (status.steps)
+  long steps_done_ = 0;
   std::shared_ptr<SessionRun> pending_run_;
   std::shared_ptr<Plant> pending_plant_;
   std::shared_ptr<const Mechanism> pending_geometry_;  // pending_plant_'s mechanism

@@ -244,6 +244,14 @@ json status_schema() {
                           {"description", "null while the mechanism's state is sane; else {what, t [s]}: a joint more "
                                           "than 30 deg from its reference for 2 s, or an elastic translation beyond 25 mm "
                                           "or rotation beyond 0.1 rad (server/state_envelope.h); latched until a reset"}}},
+            {"steps", {{"type", "array"}, {"maxItems", 20}, {"items", {{"type", "object"}}},
+                       {"description", "the last 20 reference steps' characteristics, oldest first (docs/protocol.md "
+                                       "status): index, t_step_s, duration_s, from_deg, to_deg, step_deg, rise_time_s, "
+                                       "overshoot_percent, settling_time_s, final_error_deg, torque_min, torque_max, "
+                                       "peak_abs_torque, peak_torque_deviation [N.m], vibration.<label>, epoch, "
+                                       "controller; the figures of flexlab run's step report (hardware/step_report.h)"}}},
+            {"step_recording_since", {{"type", "number"}, {"nullable", true},
+                                      {"description", "start [s] of the step being recorded, null if none"}}},
             {"rig", {{"type", "object"}, {"nullable", true},
                      {"description", "a hardware session's rig (null when simulated): url, armed, estopped, faulted, "
                                      "fault, rig_status (bits: armed, e-stop, watchdog, fault, saturated), "

@@ -226,6 +226,29 @@ try {
   const riseSoft = await riseTime();                  // 95° → 100°
   assert.ok(riseSoft > 1.5 * riseStiff, `softer q weight, slower rise: ${riseStiff} s → ${riseSoft} s`);
   console.log(`dashboard: LQR rise time ${riseStiff.toFixed(3)} s with Q_q = 2e5, ${riseSoft.toFixed(3)} s with 2e3`);
+  // Step characteristics (status.steps, the server's step report): the steps completed so
+  // far — 90→95, 95→90 (cut short by the next), 90→95 — listed newest first, labelled with
+  // the controller they ran with; the first one's rise time is the chart's own.
+  await until(() => (window.__flexlab.status?.steps?.length ?? 0) >= 3);
+  const table = await page.evaluate(() => ({
+    steps: window.__flexlab.status.steps,
+    rows: [...document.querySelectorAll("#steps-table tbody tr[data-index]")].map((r) => [r.dataset.index, ...[...r.cells].map((c) => c.textContent)]),
+    labels: [...document.querySelectorAll("#steps-table tbody tr.step-label")].map((r) => r.textContent),
+    headers: [...document.querySelectorAll("#steps-table th")].map((h) => h.title),
+  }));
+  const first = table.steps.find((x) => x.index === 1);
+  assert.ok(first && Math.abs(first.step_deg - 5) < 1e-9 && first.controller.weights.q === 2e5, `step 1: ${JSON.stringify(first)}`);
+  assert.ok(Math.abs(first.rise_time_s - riseStiff) < 0.005, `the server's rise ${first.rise_time_s} s, the chart's ${riseStiff} s`);
+  assert.equal(table.rows.length, table.steps.length);
+  assert.equal(table.rows[0][0], String(Math.max(...table.steps.map((x) => x.index))), "newest first");
+  const row1 = table.rows.find((r) => r[0] === "1");
+  assert.equal(row1[3], String(Number(first.rise_time_s.toPrecision(3))), `rise cell ${row1[3]}`);
+  assert.equal(row1[4], String(Number(first.overshoot_percent.toPrecision(3))), `overshoot cell ${row1[4]}`);
+  assert.equal(row1[5], String(Number(first.settling_time_s.toPrecision(3))), `settling cell ${row1[5]}`);
+  assert.ok(table.labels.every((l) => /lqr: .*q 2e\+5/.test(l)), `labels: ${table.labels}`);
+  assert.ok(table.headers.every((h) => h.length > 3), "every column header has its full name");
+  console.log(`dashboard: step 1 (90 -> 95 deg): rise ${first.rise_time_s.toFixed(4)} s, overshoot ${first.overshoot_percent.toFixed(2)} %, ` +
+              `settling ${first.settling_time_s.toFixed(3)} s, peak torque ${first.peak_abs_torque.toFixed(2)} N.m`);
 
   // A bad weight: the server's error next to the field it names.
   await page.fill('#controller input[data-path="R"]', "-1");

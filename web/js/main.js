@@ -21,6 +21,7 @@ import { Analysis } from "./analysis.js";
 import { RobustPanel } from "./robust.js";
 import { Recording, download } from "./recording.js";
 import { attachSlider } from "./slider.js";
+import { StepTable } from "./step_table.js";
 
 const $ = (id) => document.getElementById(id);
 const DEG = Math.PI / 180;
@@ -414,6 +415,7 @@ function onStatus(s) {
   showPlant(s.plant_overrides);
   showSolveTitle(s.controller?.type);
   showEnvelope(s.envelope);
+  if (system === "mechanism") stepTable.show(s);
 }
 // status.envelope (server/state_envelope.h): the arm far from its reference for seconds, or
 // the structure bent beyond what it survives. The simulation goes on; the banner offers a reset.
@@ -530,6 +532,7 @@ async function onHardwareSession(created) {
   if (old) await deleteSession(old.id, old.key).catch(() => {});
 }
 const rig = (debug.rigPanel = new RigPanel($("rig"), $("estop"), { send: (c) => client.send(c), onSession: onHardwareSession }));
+const stepTable = (debug.stepTable = new StepTable($("steps-table"), $("steps-note")));
 
 // The session's timing (status.timing) in the header, for every session.
 function showTiming(s) {

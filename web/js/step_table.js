@@ -1,0 +1,75 @@
+// Step characteristics of the live session, as sisotool lists them: one row per reference
+// step, newest first, from status.steps (docs/protocol.md; computed on the server by the
+// code of `flexlab run`'s step report, hardware/step_report.h). Each row names the
+// controller and the weights the step ran with.
+
+const fmt = (v, digits = 3) => (typeof v === "number" && Number.isFinite(v) ? Number(v.toPrecision(digits)).toString() : "—");
+// A weight: 2e+5 rather than 200000.
+const weight = (v) => (v !== 0 && (Math.abs(v) >= 1e4 || Math.abs(v) < 1e-3) ? v.toExponential(2).replace(/\.?0+e/, "e") : fmt(v));
+
+// "lqr: u 1e7, du 1, q 2e5, dq 10; R 1" — the spec's weights and scalar gains, briefly.
+export function controllerSummary(spec) {
+  if (!spec || typeof spec !== "object") return "—";
+  const parts = [];
+  const scalars = (obj) => Object.entries(obj).filter(([k, v]) => typeof v === "number" && k !== "torque_limit")
+    .map(([k, v]) => `${k} ${weight(v)}`);
+  if (spec.weights && typeof spec.weights === "object") parts.push(scalars(spec.weights).join(", "));
+  const top = scalars(spec);
+  if (top.length) parts.push(top.join(", "));
+  return `${spec.type ?? "?"}${parts.length ? ": " + parts.filter(Boolean).join("; ") : ""}`;
+}
+
+// [header, its full name (the header's title), cell]
+const COLUMNS = [
+  ["#", "step number", (s) => String(s.index)],
+  ["step [°]", "the reference before → after [°]", (s) => `${fmt(s.from_deg, 4)}→${fmt(s.to_deg, 4)}`],
+  ["rise [s]", "rise time, 10–90 % of the step [s]", (s) => (s.rise_time_s < 0 ? "not reached" : fmt(s.rise_time_s))],
+  ["OS [%]", "overshoot [% of the step]", (s) => fmt(s.overshoot_percent)],
+  ["settle [s]", "settling time into ±2 % of the step [s]", (s) => (s.settling_time_s < 0 ? "not settled" : fmt(s.settling_time_s))],
+  ["e∞ [°]", "steady-state error at the record's end [°]", (s) => fmt(s.final_error_deg, 2)],
+  ["|τ| [N·m]", "peak |motor torque| [N·m]", (s) => fmt(s.peak_abs_torque)],
+  ["u25 [mm]", "largest tip deflection u25 after the step [mm]",
+    (s) => fmt(s.vibration?.u25 ? s.vibration.u25.peak_m_or_rad * 1e3 : NaN)],
+];
+
+export class StepTable {
+  /// table: a <table> element; note: an element for "measuring since …".
+  constructor(table, note) {
+    this.table = table;
+    this.note = note;
+    this.shown = "";
+    const head = table.createTHead().insertRow();
+    for (const [header, title] of COLUMNS) {
+      const th = document.createElement("th");
+      th.scope = "col";
+      th.textContent = header;
+      th.title = title;
+      head.appendChild(th);
+    }
+    table.createTBody();
+  }
+
+  /// status: the session's status message (steps, step_recording_since).
+  show(status) {
+    const since = status.step_recording_since;
+    this.note.textContent = typeof since === "number"
+      ? `measuring the step from t = ${since.toFixed(3)} s (complete at the next step or after 5 s)…`
+      : (status.steps?.length ? "" : "Change the reference (e.g. +5°): each step's characteristics appear here.");
+    const steps = status.steps ?? [];
+    const key = steps.length ? `${steps[steps.length - 1].index}/${steps.length}` : "";
+    if (key === this.shown) return;
+    this.shown = key;
+    const body = this.table.tBodies[0];
+    body.replaceChildren();
+    for (const s of [...steps].reverse()) {  // two rows a step: the figures, then what ran
+      const row = body.insertRow();
+      row.dataset.index = String(s.index);
+      for (const [, , cell] of COLUMNS) row.insertCell().textContent = cell(s);
+      const label = body.insertRow();
+      label.className = "step-label";
+      const cell = label.insertCell();
+      cell.colSpan = COLUMNS.length;
+      cell.textContent = `t = ${fmt(s.t_step_s, 5)} s · ${controllerSummary(s.controller)}`;
+    }
+  }
+}
