@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "control/dense_kernels.h"
 #include "control/matrix_checks.h"
 
 namespace flexlab {
@@ -251,11 +252,13 @@ void QpSolver::add_row(int index, const VectorXd* J2d2) {
     const double beta = 2.0 / (v[0] * v[0] + tail);
     auto J2 = J_.rightCols(free);
     auto w = hw_.head(n_);
-    if (J2d2)
+    if (J2d2) {
       w = beta * (*J2d2 - alpha * J2.col(0));
-    else
-      w.noalias() = beta * (J2 * v);
-    J2.noalias() -= w * v.transpose();
+    } else {
+      multiply(J2, v.data(), w.data());
+      w *= beta;
+    }
+    subtract_outer(J2, w.data(), v.data());
     d2.setZero();
     d2[0] = alpha;
   }
@@ -313,7 +316,7 @@ void QpSolver::kkt_solve(const VectorXd& f, const VectorXd& b_eq, const VectorXd
   const auto R = R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>();
   R.transpose().solveInPlace(y_.head(q_));
   y_.tail(n_ - q_) = -g_.tail(n_ - q_);
-  z_.noalias() = J_ * y_;
+  multiply(J_, y_.data(), z_.data());
   lambda_.head(q_) = -(y_.head(q_) + g_.head(q_));
   R.solveInPlace(lambda_.head(q_));
 }
@@ -341,7 +344,7 @@ void QpSolver::settle(const VectorXd& f, const VectorXd& b_eq, const VectorXd& b
 
 int QpSolver::most_violated(const VectorXd& b_in) {
   if (m_in_ == 0) return -1;
-  Az_.noalias() = A_in_ * z_;
+  multiply(A_in_, z_.data(), Az_.data());
   const double tol = options_.feasibility_tolerance;
   const double znorm = z_size();
   int best = -1;
@@ -526,7 +529,7 @@ void QpSolver::solve(const VectorXd& f, const VectorXd& b_eq, const VectorXd& b_
       const double t1 = std::max(A_in_.row(p).dot(z_) - b_in[p], 0.0) /
                         d_.tail(free).squaredNorm();
       const double t = std::min(t1, t2);
-      dz_.noalias() = J_.rightCols(free) * d_.tail(free);
+      multiply(J_.rightCols(free), d_.data() + q_, dz_.data());
       const double step = t * dz_.norm();
       if (step > z_cap_)  // p is so nearly dependent on W that meeting it needs a huge z
         return finish(QpStatus::infeasible,
