@@ -19,6 +19,28 @@ import { randomBytes } from "node:crypto";
 import { existsSync, mkdirSync, readFileSync, rmSync } from "node:fs";
 import { createRequire } from "node:module";
 import { dirname, resolve } from "node:path";
+
+// The interactive elements (buttons, fields, sliders, menus, links …) that the page shows
+// without an accessible name, as "role tag#id.class", from Chromium's accessibility tree.
+async function unnamedControls(page) {
+  const cdp = await page.context().newCDPSession(page);
+  const roles = new Set(["button", "textbox", "combobox", "slider", "checkbox", "spinbutton", "link", "listbox",
+                         "radio", "switch", "searchbox", "menuitem", "tab"]);
+  const { nodes } = await cdp.send("Accessibility.getFullAXTree");
+  const out = [];
+  for (const n of nodes) {
+    if (n.ignored || !roles.has(n.role?.value) || (n.name?.value ?? "").trim()) continue;
+    let what = n.role.value;
+    if (n.backendDOMNodeId) {
+      const { node } = await cdp.send("DOM.describeNode", { backendNodeId: n.backendDOMNodeId });
+      const a = node.attributes ?? [], attr = (k) => (a.indexOf(k) >= 0 ? a[a.indexOf(k) + 1] : "");
+      what += ` ${node.nodeName.toLowerCase()}${attr("id") ? "#" + attr("id") : ""}${attr("class") ? "." + attr("class") : ""}`;
+    }
+    out.push(what);
+  }
+  await cdp.detach();
+  return out;
+}
 import assert from "node:assert/strict";
 
 const [flexlab, webDir, outDir] = process.argv.slice(2);
@@ -83,6 +105,18 @@ try {
   assert.ok(d1.rows > 500, `rows streamed: ${d1.rows}`);
   assert.ok(Math.abs(d1.q - Math.PI / 2) < 0.01, `holds 90°: q = ${d1.q}`);
   assert.match(await page.textContent("#connection"), /open/);
+  // First visit: the orientation panel says what this is; "got it" hides it and is
+  // remembered; the header's "?" brings it back.
+  const orientation = () => page.evaluate(() => ({ hidden: document.getElementById("orientation").hidden,
+    seen: localStorage.getItem("flexlab.orientation.seen"), text: document.getElementById("orientation").textContent }));
+  let o = await orientation();
+  assert.ok(!o.hidden && o.seen === null && /held upright/.test(o.text) && /\+5°/.test(o.text), `first visit: ${JSON.stringify(o)}`);
+  await page.click("#orientation-close");
+  o = await orientation();
+  assert.ok(o.hidden && o.seen === "1", `dismissed and remembered: ${JSON.stringify({ hidden: o.hidden, seen: o.seen })}`);
+  await page.click("#help");
+  assert.equal((await orientation()).hidden, false, "the ? button shows it again");
+  await page.click("#orientation-close");
   // The default tip pulse, as the form offers it (2 N along x on the tip for 1 s), is
   // tangential at the start pose (90°): it visibly moves the arm held by LQR and
   // bends the links (a force along the upright link, the old default, moved q 4e-7°).
@@ -160,6 +194,10 @@ try {
   const points0 = await page.evaluate(() => window.__flexlab.chartPoints);
   await new Promise((r) => setTimeout(r, 500));
   assert.ok((await page.evaluate(() => window.__flexlab.chartPoints)) > points0 + 300, "charts advance");
+  // Every interactive element has an accessible name (Chromium's own computation, the
+  // accessibility tree over CDP): a screen reader says what each slider and field is.
+  const unnamed = await unnamedControls(page);
+  assert.deepEqual(unnamed, [], `controls without an accessible name: ${unnamed.join(", ")}`);
 
   // Frame timing over 10 s, one page, the session at 1 kHz (docs/performance.md): the
   // page's animation frames and the 3D view's redraws (one per server frame, 30 Hz).
@@ -578,6 +616,8 @@ try {
   await page.selectOption("#preset", JSON.stringify(["live_feriba3", feriba.runs[0]]));
   await until(() => window.__flexlab.system === "cable_robot" && window.__flexlab.layout?.preset === "live_feriba3" &&
     window.__flexlab.cable?.drawn > 5 && window.__flexlab.cableCharts.length === 3);
+  const unnamedCable = await unnamedControls(page);
+  assert.deepEqual(unnamedCable, [], `the cable robot's controls without an accessible name: ${unnamedCable.join(", ")}`);
   assert.equal(await page.evaluate(() => document.querySelectorAll("#controller .reply.error, #controller .invalid").length), 0,
     "no error of the mechanism's form stays on the cable robot's");
   assert.deepEqual(await page.evaluate(() => ["chart-q", "chart-cable-tension", "plant", "cable-legend"].map((id) =>

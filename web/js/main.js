@@ -22,6 +22,7 @@ import { RobustPanel } from "./robust.js";
 import { Recording, download } from "./recording.js";
 import { attachSlider } from "./slider.js";
 import { StepTable } from "./step_table.js";
+import { setUpOrientation } from "./orientation.js";
 
 const $ = (id) => document.getElementById(id);
 const DEG = Math.PI / 180;
@@ -533,6 +534,7 @@ async function onHardwareSession(created) {
 }
 const rig = (debug.rigPanel = new RigPanel($("rig"), $("estop"), { send: (c) => client.send(c), onSession: onHardwareSession }));
 const stepTable = (debug.stepTable = new StepTable($("steps-table"), $("steps-note")));
+setUpOrientation($("orientation"), $("orientation-close"), $("help"));
 
 // The session's timing (status.timing) in the header, for every session.
 function showTiming(s) {

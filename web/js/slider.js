@@ -13,6 +13,9 @@ export function attachSlider(number, { min, max, step = "any", log = false, onRe
   range.max = String(log ? Math.log10(max) : max);
   range.step = log ? "0.01" : String(step);
   range.className = "slider";
+  // Named after its field (a <label> names only its first control): "Q on q [1/rad²] (slider)".
+  const field = number.getAttribute("aria-label") || number.closest("label")?.firstChild?.textContent?.trim() || number.id;
+  range.setAttribute("aria-label", `${field} (slider)`);
   const toRange = () => {
     const v = Number(number.value);
     if (number.value === "" || !Number.isFinite(v) || (log && v <= 0)) return;
