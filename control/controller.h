@@ -15,8 +15,11 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include "control/state_space.h"
 
 namespace flexlab {
 
@@ -49,6 +52,16 @@ class Controller {
   virtual std::vector<std::string> signal_labels() const { return {}; }
   /// Their values now, in signal_labels() order (a member this call refreshes).
   virtual const Eigen::VectorXd& signals() const { return empty(); }
+  /// The law about its operating point as a discrete LTI system from the Loop's
+  /// measurement y (num_measurements entries) to the command u, at the period Ts [s]:
+  ///   x_c⁺ = A x_c + B y,  u = C x_c + D y   (deviations; the reference held; limits and
+  ///   anti-windup inactive), for the loop analysis (control/loop_analysis.h). Empty when
+  ///   the law is not linear there (MPC's constraints) or not provided (the default).
+  virtual std::optional<StateSpace> linear_law(double Ts, int num_measurements) const {
+    (void)Ts;
+    (void)num_measurements;
+    return std::nullopt;
+  }
 
  protected:
   /// An empty vector to return a reference to.

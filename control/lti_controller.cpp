@@ -92,4 +92,17 @@ std::vector<std::string> LtiController::signal_labels() const {
   return l;
 }
 
+std::optional<StateSpace> LtiController::linear_law(double Ts, int num_measurements) const {
+  if (std::abs(Ts - c_.K.Ts) > 1e-9 * Ts) return std::nullopt;  // designed for another period
+  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(c_.measurement.size()), num_measurements);
+  for (std::size_t i = 0; i < c_.measurement.size(); ++i) {
+    if (c_.measurement[i] < 0 || c_.measurement[i] >= num_measurements) return std::nullopt;
+    S(static_cast<Eigen::Index>(i), c_.measurement[i]) = 1;
+  }
+  StateSpace k = c_.K;
+  k.B = -c_.K.B * S;
+  k.D = -c_.K.D * S;
+  return k;
+}
+
 }  // namespace flexlab

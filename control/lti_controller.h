@@ -49,6 +49,8 @@ class LtiController : public Controller {
   const Eigen::VectorXd& signals() const override { return e_; }
 
   const LtiControllerConfig& config() const { return c_; }
+  /// K on e = −y[measurement] (the reference held): A_K, −B_K S, C_K, −D_K S.
+  std::optional<StateSpace> linear_law(double Ts, int num_measurements) const override;
 
  private:
   LtiControllerConfig c_;

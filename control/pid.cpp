@@ -189,4 +189,38 @@ void PidController::set_params(const PidParams& params) {
   tt_ = tt;
 }
 
+// With r held (a deviation of 0), e = x = −y_m, and at constant h = Ts
+//   I⁺ = I + ki·h·p,   D⁺ = a·D + b·(−y_m − p),   p⁺ = −y_m,
+//   u = I⁺ + D⁺ + kp·(−y_m) = I + a·D + (ki·h − b)·p − (kp + b)·y_m
+// (a, b of the discretization as in update(); no derivative when Tf = 0: a = b = 0).
+std::optional<StateSpace> PidController::linear_law(double Ts, int num_measurements) const {
+  if (!(Ts > 0) || p_.measurement_index >= num_measurements) return std::nullopt;
+  const double h = Ts;
+  double a = 0, b = 0;
+  if (tf_ > 0) {
+    if (p_.discretization == PidDiscretization::tustin) {
+      a = (2 * tf_ - h) / (2 * tf_ + h);
+      b = 2 * p_.kd / (2 * tf_ + h);
+    } else {
+      a = tf_ / (tf_ + h);
+      b = p_.kd / (tf_ + h);
+    }
+  }
+  StateSpace k;
+  k.Ts = Ts;
+  k.A = Eigen::MatrixXd::Zero(3, 3);
+  k.A(0, 0) = 1;
+  k.A(0, 2) = p_.ki * h;
+  k.A(1, 1) = a;
+  k.A(1, 2) = -b;
+  k.B = Eigen::MatrixXd::Zero(3, num_measurements);
+  k.B(1, p_.measurement_index) = -b;
+  k.B(2, p_.measurement_index) = -1;
+  k.C = Eigen::MatrixXd(1, 3);
+  k.C << 1, a, p_.ki * h - b;
+  k.D = Eigen::MatrixXd::Zero(1, num_measurements);
+  k.D(0, p_.measurement_index) = -(p_.kp + b);
+  return k;
+}
+
 }  // namespace flexlab

@@ -97,6 +97,9 @@ class PidController final : public Controller {
   /// last one instead of jumping by (kp_new − kp_old)·e.
   void set_params(const PidParams& params);
   const PidParams& params() const { return p_; }
+  /// The unsaturated law at a constant period Ts (r held, so x = −y_m either way):
+  /// state [I, D, −y_m of the last period]; see the .cpp for the matrices.
+  std::optional<StateSpace> linear_law(double Ts, int num_measurements) const override;
 
   double error() const { return e_; }            // last e
   double p_term() const { return kp_e_; }        // last P [N·m]

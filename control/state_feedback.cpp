@@ -124,4 +124,15 @@ const Eigen::VectorXd& StateFeedbackController::update(double t, const Eigen::Ve
   return u_;
 }
 
+std::optional<StateSpace> StateFeedbackController::linear_law(double Ts, int num_measurements) const {
+  if (p_.estimator || p_.input_delay > 0 || num_measurements != p_.K.cols()) return std::nullopt;
+  StateSpace k;
+  k.Ts = Ts;
+  k.A = Eigen::MatrixXd::Zero(0, 0);
+  k.B = Eigen::MatrixXd::Zero(0, num_measurements);
+  k.C = Eigen::MatrixXd::Zero(p_.K.rows(), 0);
+  k.D = -p_.K;
+  return k;
+}
+
 }  // namespace flexlab
