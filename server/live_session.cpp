@@ -21,6 +21,7 @@
 #include "server/access.h"
 #include "server/http_reply.h"
 #include "server/protocol.h"
+#include "server/loop_report.h"
 #include "server/scene_export.h"
 
 namespace flexlab {
@@ -793,6 +794,21 @@ void LiveSession::note_steps(SessionRun& run) {
     run.step_since = since;  // (read by status() under mu_)
     changed();               // status.step_recording_since
   }
+}
+
+json LiveSession::loop_analysis(const std::function<void()>& check) const {
+  std::shared_ptr<SessionRun> run;
+  json spec;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    run = run_;
+    spec = controller_spec_;
+  }
+  std::vector<double> rows;
+  Eigen::VectorXd x;
+  const std::uint64_t next = run->ring->next_seq();
+  run->ring->read(next > 0 ? next - 1 : 0, 1, rows, x);
+  return loop_report(*run, spec, x, check);
 }
 
 std::uint32_t LiveSession::flags() const {

@@ -133,6 +133,9 @@ class LiveSession {
   ///  "envelope", "steps" (the last 20 step reports, oldest first), "step_recording_since"};
   /// state is running | paused | faulted | stopped
   nlohmann::json status() const;
+  /// The loop analysis of the running design at the present angle (server/loop_report.h);
+  /// std::invalid_argument naming the field when it cannot be made. `check` may throw (a deadline).
+  nlohmann::json loop_analysis(const std::function<void()>& check = {}) const;
   /// FrameFlags of the state now.
   std::uint32_t flags() const;
   double real_time_factor() const { return rtf_.load(); }

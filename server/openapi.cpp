@@ -363,6 +363,27 @@ json sessions_paths() {
            access_errors(session_errors({{"200", json_response("e-stopped", ref("Ack"))},
                                          {"400", error_response("the session runs a simulated rig")}},
                                         true))}}}}},
+      {"/api/sessions/{id}/loop",
+       {{"get",
+         {{"summary", "loop analysis of the running design at the present angle: closed-loop poles, loop gain, margins"},
+          {"description", "The session's controller, designed from its current spec on the run's design context, on "
+                          "the design mechanism linearised at the present joint angles (zero-order hold at Ts, the "
+                          "rig's measurements; limits, saturation and live plant overrides left out): {controller, "
+                          "q_deg, Ts, poles [{re, im, abs, omega_rad_s, zeta}] (z-plane; omega and zeta of ln(z)/Ts), "
+                          "unstable (|z| > 1 + 1e-9), gain_margin_db, phase_crossover_rad_s, phase_margin_deg, "
+                          "gain_crossover_rad_s (null where the loop gain never crosses), loop {omega_rad_s, "
+                          "magnitude_db, phase_deg}: L = -K P at the plant input, 800 log-spaced points from 0.1 "
+                          "rad/s to 0.999 pi/Ts plus the lightly damped modes' frequencies} (server/loop_report.h). "
+                          "Costs one design of the controller (as a retune: bounded by the compute deadline)."},
+          {"parameters", json::array({id})},
+          {"responses",
+           session_errors({{"200", {{"description", "the analysis"}, {"content", {{"application/json", json::object()}}}}},
+                           {"400", error_response("a query parameter other than control")},
+                           {"422", error_response("not analysed: field controller.type (a law that is not linear "
+                                                  "about its operating point: MPC, hybrid, LQG for now; open loop), "
+                                                  "system (a cable robot) or sensors")},
+                           {"504", error_response("the design ran past the compute deadline")}},
+                          true)}}}}},
       {"/api/sessions/{id}/telemetry",
        {{"get",
          {{"summary", "the telemetry window the current run keeps (up to telemetry_capacity rows)"},

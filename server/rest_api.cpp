@@ -304,7 +304,7 @@ HttpReply sessions_api(const std::string& method, const std::string& path, const
     if (method != "GET" && method != "HEAD") return error_reply(405, "method not allowed", "method", "use GET or POST");
     return json_reply(200, ctx.sessions->list());
   }
-  static const std::regex route("/api/sessions/([A-Za-z0-9_-]{1,64})(/commands|/telemetry|/estop)?");
+  static const std::regex route("/api/sessions/([A-Za-z0-9_-]{1,64})(/commands|/telemetry|/estop|/loop)?");
   std::smatch m;
   if (!std::regex_match(path, m, route)) return error_reply(404, "not found", "path", path);
   const std::string id = m[1].str(), sub = m[2].str();
@@ -353,6 +353,17 @@ HttpReply sessions_api(const std::string& method, const std::string& path, const
     }
     if (c.id) reply["id"] = *c.id;
     return json_reply(200, reply);
+  }
+  if (sub == "/loop") {
+    if (method != "GET" && method != "HEAD") return error_reply(405, "method not allowed", "method", "use GET");
+    allow_only(q, {"control"});
+    try {
+      return json_reply(200, s->loop_analysis(check_of(ctx)));
+    } catch (const std::invalid_argument& e) {
+      const std::string msg = e.what();
+      const auto colon = msg.find(':');
+      return error_reply(422, "not analysed", colon == std::string::npos ? "controller" : msg.substr(0, colon), msg);
+    }
   }
   if (sub == "/telemetry") {
     if (method != "GET" && method != "HEAD") return error_reply(405, "method not allowed", "method", "use GET");
