@@ -10,7 +10,8 @@
 //    "gain_crossover_rad_s" (null where |L| or arg L never crosses), "loop": {omega_rad_s,
 //    magnitude_db, phase_deg}, "model"}
 // A law that is not linear (MPC, hybrid, LQG for now) or a cable-robot session:
-// std::invalid_argument "controller.type: …" / "system: …".
+// std::invalid_argument "controller.type: …" / "system: …" (the route answers
+// {"analysed": false, field, detail}).
 #pragma once
 
 #include <Eigen/Dense>

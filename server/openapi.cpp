@@ -377,11 +377,13 @@ json sessions_paths() {
                           "Costs one design of the controller (as a retune: bounded by the compute deadline)."},
           {"parameters", json::array({id})},
           {"responses",
-           session_errors({{"200", {{"description", "the analysis"}, {"content", {{"application/json", json::object()}}}}},
+           session_errors({{"200", {{"description", "the analysis with analysed true; or {analysed: false, field, "
+                                                   "detail} when it cannot be made: field controller.type (a law "
+                                                   "that is not linear about its operating point: MPC, hybrid; LQG "
+                                                   "and open loop not provided yet), system (a cable robot) or "
+                                                   "sensors"},
+                                   {"content", {{"application/json", json::object()}}}}},
                            {"400", error_response("a query parameter other than control")},
-                           {"422", error_response("not analysed: field controller.type (a law that is not linear "
-                                                  "about its operating point: MPC, hybrid, LQG for now; open loop), "
-                                                  "system (a cable robot) or sensors")},
                            {"504", error_response("the design ran past the compute deadline")}},
                           true)}}}}},
       {"/api/sessions/{id}/telemetry",

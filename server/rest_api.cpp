@@ -357,12 +357,18 @@ HttpReply sessions_api(const std::string& method, const std::string& path, const
   if (sub == "/loop") {
     if (method != "GET" && method != "HEAD") return error_reply(405, "method not allowed", "method", "use GET");
     allow_only(q, {"control"});
+    // A law without a linear form is an answer about the session, not a bad request:
+    // 200 with analysed false and why (the page asks after every retune).
     try {
-      return json_reply(200, s->loop_analysis(check_of(ctx)));
+      json a = s->loop_analysis(check_of(ctx));
+      a["analysed"] = true;
+      return json_reply(200, a);
     } catch (const std::invalid_argument& e) {
       const std::string msg = e.what();
       const auto colon = msg.find(':');
-      return error_reply(422, "not analysed", colon == std::string::npos ? "controller" : msg.substr(0, colon), msg);
+      return json_reply(200, {{"analysed", false},
+                              {"field", colon == std::string::npos ? "controller" : msg.substr(0, colon)},
+                              {"detail", msg}});
     }
   }
   if (sub == "/telemetry") {

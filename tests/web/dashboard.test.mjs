@@ -404,6 +404,36 @@ try {
     const first = p.find(Number.isFinite);
     assert.ok(first > -270 && first <= 90, `output ${k} starts at ${first}°`);
   });
+  // The closed loop of the running controller (GET /api/sessions/{id}/loop): the page's
+  // line says what the route says; the poles join the pole map; a retune analyses again
+  // (the form's PID on q alone destabilises two lightly damped modes at 1 kHz: it says so).
+  const p3 = (v) => String(Number(v.toPrecision(3)));
+  // (route: the answer the page drew; again: the route asked once more — the arm has moved
+  // a little since, so its margins agree to a degree, not to the digit.)
+  const loopOnPage = async () => {
+    const text = await page.textContent("#loop-info");
+    const route = await page.evaluate(() => window.__flexlab.loopPanel.last);
+    const again = await page.evaluate(async () => (await fetch(`/api/sessions/${window.__flexlab.session}/loop`)).json());
+    assert.ok(Math.abs(again.phase_margin_deg - route.phase_margin_deg) < 1 && again.poles.length === route.poles.length &&
+              again.unstable === route.unstable, `the route again: ${again.phase_margin_deg} vs ${route.phase_margin_deg}`);
+    return { text, route };
+  };
+  await page.click("#load-loop");
+  await until(() => /^closed loop \(/.test(document.querySelector("#loop-info").textContent));
+  let lp = await loopOnPage();
+  assert.ok(lp.text.includes(`phase margin ${p3(lp.route.phase_margin_deg)}° at ${p3(lp.route.gain_crossover_rad_s)} rad/s`) &&
+            lp.text.includes(`gain margin ${p3(lp.route.gain_margin_db)} dB`) && lp.route.unstable === 0 && lp.text.includes("all stable"),
+            `the page's loop line: ${lp.text} vs ${JSON.stringify({ pm: lp.route.phase_margin_deg, gm: lp.route.gain_margin_db })}`);
+  assert.equal(lp.route.poles.length, 50);
+  await page.selectOption("#controller select", "pid");
+  await page.click("#controller button.apply");
+  await until(() => /closed loop \(pid\).*UNSTABLE/.test(document.querySelector("#loop-info").textContent));
+  lp = await loopOnPage();
+  assert.ok(lp.route.unstable > 0 && lp.text.includes(`${lp.route.unstable} UNSTABLE`), `PID: ${lp.text}`);
+  console.log(`dashboard: loop analysis — ${lp.text}`);
+  await page.selectOption("#controller select", "lqr");
+  await page.click("#controller button.apply");
+  await until(() => /closed loop \(lqr\).*all stable/.test(document.querySelector("#loop-info").textContent));
   // The window made narrower (1400 → 800 px, as a laptop beside a projector): one
   // column, no sideways scrolling, every chart as wide as its cell, the preset menu
   // inside its panel; back at 1400 px the charts widen again.

@@ -1,7 +1,7 @@
 // Analysis of the linear model at the present angle (GET /api/bode, server/model_export.h):
 // Bode plots (magnitude [dB], phase [deg] over ω [rad/s], log axis) of the torque to
 // each output, and the pole map (the eigenvalues of F, × in the complex plane,
-// within a chosen radius [rad/s]).
+// within a chosen radius [rad/s]; the running design's closed loop, ○, from loop_panel.js).
 import uPlot from "/node_modules/uplot/dist/uPlot.esm.js";
 import { followWidth } from "./chart_width.js";
 
@@ -28,6 +28,13 @@ export class Analysis {
     this.plots = [];
     this.data = null;
     this.radius = 1000;
+    this.closed = [];  // the running design's closed-loop poles (s-plane) [[re, im], …]
+  }
+
+  /** Draws these closed-loop poles [[re, im], …] [1/s] too (circles; [] for none). */
+  setClosedLoop(poles) {
+    this.closed = poles;
+    this.drawPoles();
   }
 
   /** Fetches and draws: mechanism name, q [rad], outputs (state labels). */
@@ -57,10 +64,12 @@ export class Analysis {
     const c = this.canvas, ctx = c.getContext("2d");
     const W = (c.width = c.clientWidth || 300), H = (c.height = c.clientHeight || 240);
     ctx.clearRect(0, 0, W, H);
-    if (!this.data) return 0;
-    const poles = this.data.poles.filter(([re, im]) => Math.hypot(re, im) <= radius);
-    const reMin = Math.min(-1, ...poles.map((p) => p[0])), reMax = Math.max(1, ...poles.map((p) => p[0]));
-    const imMax = Math.max(1, ...poles.map((p) => Math.abs(p[1])));
+    if (!this.data && !this.closed.length) return 0;
+    const poles = (this.data?.poles ?? []).filter(([re, im]) => Math.hypot(re, im) <= radius);
+    const closed = this.closed.filter(([re, im]) => Math.hypot(re, im) <= radius);
+    const all = [...poles, ...closed];
+    const reMin = Math.min(-1, ...all.map((p) => p[0])), reMax = Math.max(1, ...all.map((p) => p[0]));
+    const imMax = Math.max(1, ...all.map((p) => Math.abs(p[1])));
     const m = 40, sx = (W - 2 * m) / (reMax - reMin) / 1.1, sy = (H - 2 * m) / (2 * imMax) / 1.1;
     const X = (re) => m + (re - reMin * 1.05) * sx, Y = (im) => H / 2 - im * sy;
     ctx.strokeStyle = "#bbb";
@@ -80,8 +89,21 @@ export class Analysis {
       ctx.moveTo(x - 4, y + 4); ctx.lineTo(x + 4, y - 4);
       ctx.stroke();
     }
-    ctx.fillText(`${poles.length} of ${this.data.poles.length} poles with |λ| ≤ ${radius} rad/s` +
-      (poles.some(([re]) => re > 0) ? "; unstable ones (Re > 0)" : ""), 6, 14);
+    ctx.strokeStyle = "#2060c0";
+    for (const [re, im] of closed) {
+      ctx.beginPath();
+      ctx.arc(X(re), Y(im), 4, 0, 2 * Math.PI);
+      ctx.stroke();
+    }
+    if (this.data) {
+      ctx.fillText(`× open loop: ${poles.length} of ${this.data.poles.length} poles with |λ| ≤ ${radius} rad/s` +
+        (poles.some(([re]) => re > 0) ? "; unstable ones (Re > 0)" : ""), 6, 14);
+    }
+    if (this.closed.length) {
+      ctx.fillStyle = "#2060c0";
+      ctx.fillText(`○ closed loop: ${closed.length} of ${this.closed.length}` +
+        (closed.some(([re]) => re > 1e-9) ? "; unstable ones (Re > 0)" : ""), 6, 28);
+    }
     return poles.length;
   }
 

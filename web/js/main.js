@@ -23,6 +23,7 @@ import { Recording, download } from "./recording.js";
 import { attachSlider } from "./slider.js";
 import { StepTable } from "./step_table.js";
 import { setUpOrientation } from "./orientation.js";
+import { LoopPanel } from "./loop_panel.js";
 
 const $ = (id) => document.getElementById(id);
 const DEG = Math.PI / 180;
@@ -100,6 +101,7 @@ const systemOf = (l) => l.system ?? "mechanism";
 const activeCharts = () => (system === "cable_robot" ? cableCharts : charts);
 const recording = (debug.recording = new Recording());
 const analysis = new Analysis($("bode-mag"), $("bode-phase"), $("poles"));
+const loopPanel = (debug.loopPanel = new LoopPanel($("loop-info"), analysis));
 // The robust-control panel: designs of the ch. 5 experiments, and the family and Hankel
 // plots of the session's mechanism at its present angle (as the Bode analysis).
 const robust = (debug.robustPanel = new RobustPanel($("robust"),
@@ -416,7 +418,10 @@ function onStatus(s) {
   showPlant(s.plant_overrides);
   showSolveTitle(s.controller?.type);
   showEnvelope(s.envelope);
-  if (system === "mechanism") stepTable.show(s);
+  if (system === "mechanism") {
+    stepTable.show(s);
+    loopPanel.controllerChanged(s.controller, sessionId);
+  }
 }
 // status.envelope (server/state_envelope.h): the arm far from its reference for seconds, or
 // the structure bent beyond what it survives. The simulation goes on; the banner offers a reset.
@@ -746,7 +751,11 @@ $("load-bode").addEventListener("click", async () => {
     $("bode-info").textContent = `Bode: ${e.message}`;
   }
 });
-$("pole-radius").addEventListener("change", () => { if (debug.bode) debug.bode.shown = analysis.drawPoles(Number($("pole-radius").value)); });
+$("load-loop").addEventListener("click", () => loopPanel.load(sessionId));
+$("pole-radius").addEventListener("change", () => {
+  const shown = analysis.drawPoles(Number($("pole-radius").value));
+  if (debug.bode) debug.bode.shown = shown;
+});
 $("csv").addEventListener("click", async () => {
   const res = await fetch(`/api/sessions/${encodeURIComponent(sessionId)}/telemetry?format=csv`);
   if (!res.ok) {

@@ -77,6 +77,8 @@ async function rest(method, path, body, key) {
 export const createSession = (body = {}) => rest("POST", "/api/sessions", body);
 /** GET /api/sessions/{id}: its status and layout. */
 export const sessionStatus = (id) => rest("GET", `/api/sessions/${encodeURIComponent(id)}`);
+/** GET /api/sessions/{id}/loop: the running design's closed-loop poles, loop gain and margins (server/loop_report.h). */
+export const sessionLoop = (id) => rest("GET", `/api/sessions/${encodeURIComponent(id)}/loop`);
 /** DELETE /api/sessions/{id} (the control key needed): {deleted: id}. */
 export const deleteSession = (id, key) => rest("DELETE", `/api/sessions/${encodeURIComponent(id)}`, undefined, key);
 /** GET /api/robots/{name}/workspace: the wrench-feasible workspace map (theta [deg], wrench [Fx, Fy, M], grid). */
