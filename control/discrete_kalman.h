@@ -42,6 +42,7 @@ class DiscreteKalmanFilter final : public Estimator {
   std::vector<std::string> labels() const override;
 
   const Eigen::MatrixXd& gain() const { return M_; }   // M, n×p
+  std::optional<LinearFilter> linear_filter() const override { return LinearFilter{p_.A, p_.B, p_.C, M_, p_.Ts}; }
   const Eigen::MatrixXd& covariance() const { return P_; }
 
  private:

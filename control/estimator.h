@@ -8,6 +8,7 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,15 @@ class Estimator {
     (void)y;
     return estimate();
   }
+  /// The estimator as a linear predictor–corrector filter about its operating point at
+  /// period Ts, where it is one (deviations):
+  ///   filtered = x̂ + M (y − C x̂),   x̂⁺ = A · filtered + B u;
+  /// empty otherwise (the default). For the loop analysis (Controller::linear_law).
+  struct LinearFilter {
+    Eigen::MatrixXd A, B, C, M;
+    double Ts = 0;
+  };
+  virtual std::optional<LinearFilter> linear_filter() const { return std::nullopt; }
   /// Names of the estimated states; default "x_hat[0]", "x_hat[1]", ...
   virtual std::vector<std::string> labels() const {
     std::vector<std::string> out;

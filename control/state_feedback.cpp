@@ -1,5 +1,6 @@
 #include "control/state_feedback.h"
 
+#include <cmath>
 #include <stdexcept>
 
 #include "control/matrix_checks.h"
@@ -124,8 +125,26 @@ const Eigen::VectorXd& StateFeedbackController::update(double t, const Eigen::Ve
   return u_;
 }
 
+// With a linear filter (filtered = x̂ + M(y − Cx̂), x̂⁺ = A·filtered + B u, u = −K·filtered):
+//   x̂⁺ = (A − BK)(I − MC) x̂ + (A − BK) M y,   u = −K(I − MC) x̂ − K M y.
 std::optional<StateSpace> StateFeedbackController::linear_law(double Ts, int num_measurements) const {
-  if (p_.estimator || p_.input_delay > 0 || num_measurements != p_.K.cols()) return std::nullopt;
+  if (p_.input_delay > 0) return std::nullopt;
+  if (p_.estimator) {
+    const std::optional<Estimator::LinearFilter> f = p_.estimator->linear_filter();
+    if (!f || std::abs(f->Ts - Ts) > 1e-9 * Ts || f->C.rows() != num_measurements || f->A.rows() != p_.K.cols())
+      return std::nullopt;
+    const Eigen::Index n = f->A.rows();
+    const Eigen::MatrixXd ImMC = Eigen::MatrixXd::Identity(n, n) - f->M * f->C;
+    const Eigen::MatrixXd AmBK = f->A - f->B * p_.K;
+    StateSpace k;
+    k.Ts = Ts;
+    k.A = AmBK * ImMC;
+    k.B = AmBK * f->M;
+    k.C = -p_.K * ImMC;
+    k.D = -p_.K * f->M;
+    return k;
+  }
+  if (num_measurements != p_.K.cols()) return std::nullopt;
   StateSpace k;
   k.Ts = Ts;
   k.A = Eigen::MatrixXd::Zero(0, 0);

@@ -56,8 +56,9 @@ class StateFeedbackController final : public Controller {
   /// KalmanObserver allocate nothing).
   const Eigen::VectorXd& update(double t, const Eigen::VectorXd& y,
                                 const Eigen::VectorXd& reference) override;
-  /// u = −K y for a full state measured without delay (y = x); empty with an
-  /// estimator or an input delay (not provided yet).
+  /// u = −K y for a full state measured without delay (y = x); with an estimator that
+  /// is a linear filter (Estimator::linear_filter) the LQG's compensator; empty with an
+  /// input delay (not provided yet).
   std::optional<StateSpace> linear_law(double Ts, int num_measurements) const override;
   std::vector<std::string> signal_labels() const override { return {p_.name + ".saturated"}; }
   const Eigen::VectorXd& signals() const override {

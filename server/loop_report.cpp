@@ -48,7 +48,7 @@ nlohmann::json loop_report(const SessionRun& run, const nlohmann::json& controll
   if (!law)
     throw std::invalid_argument("controller.type: the loop of a " + type +
                                 " law is not analysed (not linear about its operating point, or not provided: "
-                                "state feedback without an estimator, PID and the robust LTI laws are)");
+                                "LQR, LQG with its Kalman filter, PID and the robust LTI laws are)");
   if (check) check();
   // The plant at q: τ → the rig's measurements, zero-order hold at Ts.
   const LinearModel lm = linearize(m, q);

@@ -9,7 +9,8 @@
 //    "unstable", "gain_margin_db", "phase_crossover_rad_s", "phase_margin_deg",
 //    "gain_crossover_rad_s" (null where |L| or arg L never crosses), "loop": {omega_rad_s,
 //    magnitude_db, phase_deg}, "model"}
-// A law that is not linear (MPC, hybrid, LQG for now) or a cable-robot session:
+// A law that is not linear (MPC, hybrid; open loop and delayed state feedback are not
+// provided yet) or a cable-robot session:
 // std::invalid_argument "controller.type: …" / "system: …" (the route answers
 // {"analysed": false, field, detail}).
 #pragma once

@@ -379,9 +379,9 @@ json sessions_paths() {
           {"responses",
            session_errors({{"200", {{"description", "the analysis with analysed true; or {analysed: false, field, "
                                                    "detail} when it cannot be made: field controller.type (a law "
-                                                   "that is not linear about its operating point: MPC, hybrid; LQG "
-                                                   "and open loop not provided yet), system (a cable robot) or "
-                                                   "sensors"},
+                                                   "that is not linear about its operating point: MPC, hybrid; open "
+                                                   "loop and delayed state feedback not provided yet), system (a "
+                                                   "cable robot) or sensors"},
                                    {"content", {{"application/json", json::object()}}}}},
                            {"400", error_response("a query parameter other than control")},
                            {"504", error_response("the design ran past the compute deadline")}},

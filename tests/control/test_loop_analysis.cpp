@@ -10,7 +10,9 @@
 #include "control/frequency_response.h"
 #include "control/loop_analysis.h"
 #include "control/lti_controller.h"
+#include "control/discrete_kalman.h"
 #include "control/pid.h"
+#include "control/state_feedback.h"
 
 namespace flexlab {
 namespace {
@@ -152,6 +154,49 @@ TEST(LoopAnalysis, AnLtiControllersLawIsWhatItsUpdateDoes) {
   expect_same_commands(c, *law, 4, 1, Ts, VectorXd::Zero(1));
   expect_same_commands(c, *law, 4, 3, Ts, VectorXd::Zero(1));
   EXPECT_FALSE(c.linear_law(2e-3, 4).has_value());  // designed for another period
+}
+
+TEST(LoopAnalysis, AnLqgsLawIsWhatItsUpdateDoes) {
+  // A random stable 4-state plant, two measurements, a Kalman filter and a gain.
+  const double Ts = 1e-3;
+  std::mt19937 g(8);
+  std::normal_distribution<double> d;
+  DiscreteKalmanParams kp;
+  kp.A = 0.9 * MatrixXd::Identity(4, 4) + 0.05 * MatrixXd::NullaryExpr(4, 4, [&] { return d(g); });
+  kp.B = MatrixXd::NullaryExpr(4, 1, [&] { return d(g); });
+  kp.C = MatrixXd::NullaryExpr(2, 4, [&] { return d(g); });
+  kp.Qd = MatrixXd::Identity(4, 4);
+  kp.Rd = 0.1 * MatrixXd::Identity(2, 2);
+  kp.x_e = VectorXd::Zero(4);
+  kp.u_e = VectorXd::Zero(1);
+  kp.y_e = VectorXd::Zero(2);
+  kp.Ts = Ts;
+  StateFeedbackParams p;
+  p.K = MatrixXd::NullaryExpr(1, 4, [&] { return 0.3 * d(g); });
+  p.x_e = VectorXd::Zero(4);
+  p.u_e = VectorXd::Zero(1);
+  p.r_e = VectorXd::Zero(1);
+  p.Nx = MatrixXd::Zero(4, 1);
+  p.Nu = MatrixXd::Zero(1, 1);
+  p.estimator = std::make_shared<DiscreteKalmanFilter>(kp);
+  StateFeedbackController c(p);
+  const auto law = c.linear_law(Ts, 2);
+  ASSERT_TRUE(law.has_value());
+  EXPECT_EQ(law->A.rows(), 4);
+  // the controller's update() runs filtered → u → the filter's time update with that u
+  std::mt19937 gy(12);
+  VectorXd xk = VectorXd::Zero(4), y = VectorXd::Zero(2);
+  c.reset(0.0);
+  double worst = 0;
+  for (int k = 0; k < 300; ++k) {
+    const VectorXd& u = c.update(k * Ts, y, VectorXd::Zero(1));
+    const double u_law = (law->C * xk + law->D * y)(0);
+    worst = std::max(worst, std::abs(u[0] - u_law));
+    xk = law->A * xk + law->B * y;
+    y = VectorXd::NullaryExpr(2, [&] { return 0.01 * d(gy); });
+  }
+  EXPECT_LT(worst, 1e-12);
+  EXPECT_FALSE(c.linear_law(2e-3, 2).has_value());  // the filter's period is not 2 ms
 }
 
 }  // namespace

@@ -99,5 +99,19 @@ TEST(LoopRoute, APidLoopIsAnalysedAndAnMpcIsRefusedByName) {
   }
 }
 
+TEST(LoopRoute, TheLqgPresetsLoopHasThePlantsAndTheFiltersPoles) {
+  LiveSession s("loop3", live("live_lshape_lqg"), options(1.0));
+  std::this_thread::sleep_for(50ms);
+  const json a = s.loop_analysis();
+  // 50 plant states and the Kalman filter's 50: the separation principle says the
+  // closed loop's poles are the LQR's and the filter's, all inside the unit circle.
+  EXPECT_EQ(a["poles"].size(), 100u);
+  EXPECT_EQ(a["unstable"], 0);
+  EXPECT_TRUE(a["phase_margin_deg"].is_number());
+  std::printf("LQG at %.2f deg: PM %s deg at %s rad/s, GM %s dB\n", a["q_deg"][0].get<double>(),
+              a["phase_margin_deg"].dump().c_str(), a["gain_crossover_rad_s"].dump().c_str(),
+              a["gain_margin_db"].dump().c_str());
+}
+
 }  // namespace
 }  // namespace flexlab
