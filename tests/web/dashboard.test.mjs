@@ -287,6 +287,23 @@ try {
   assert.ok(table.headers.every((h) => h.length > 3), "every column header has its full name");
   console.log(`dashboard: step 1 (90 -> 95 deg): rise ${first.rise_time_s.toFixed(4)} s, overshoot ${first.overshoot_percent.toFixed(2)} %, ` +
               `settling ${first.settling_time_s.toFixed(3)} s, peak torque ${first.peak_abs_torque.toFixed(2)} N.m`);
+  // Compare designs: step 1 (the stiff LQR) held as the baseline is drawn under the next
+  // step (100° → 95°, the soft weights), aligned to it and scaled to its −5°.
+  await page.click('#steps-table button.hold[aria-label="hold step 1 as the baseline"]');
+  assert.equal(await page.evaluate(() => window.__flexlab.baseline.held), 1);
+  assert.equal(await page.getAttribute('#steps-table button.hold[aria-label="hold step 1 as the baseline"]', "aria-pressed"), "true");
+  await page.click("#ref-minus");
+  await until(() => { const c = window.__flexlab.baseline.chart.lastChange(1); return c && Math.abs(c.to - 95) < 0.01 && window.__flexlab.baseline.points > 100; });
+  const overlay = await page.evaluate(() => {
+    const b = window.__flexlab.baseline, o = b.chart.overlay, c = b.chart.lastChange(1);
+    return { t0: o.t[0], y0: o.y[0], yEnd: o.y[o.y.length - 1], yMin: Math.min(...o.y), change: c, n: o.t.length };
+  });
+  assert.ok(Math.abs(overlay.t0 - overlay.change.t) < 1.5e-3 && Math.abs(overlay.y0 - 100) < 0.05 && Math.abs(overlay.yEnd - 95) < 0.05 &&
+            overlay.yMin < 95 - 0.1, `the baseline at the new step: ${JSON.stringify(overlay)}`);  // (the stiff design overshoots)
+  console.log(`dashboard: baseline (step 1) drawn at the step at t = ${overlay.change.t.toFixed(3)} s: ${overlay.n} points, ` +
+              `100 -> ${overlay.yEnd.toFixed(3)} deg, undershoot to ${overlay.yMin.toFixed(3)} deg`);
+  await page.click("#ref-plus");  // back at 100°, where the rest of this test expects the arm
+  await until(() => Math.abs(window.__flexlab.q - 100 * Math.PI / 180) < 0.005, null, 10000);
 
   // A bad weight: the server's error next to the field it names.
   await page.fill('#controller input[data-path="R"]', "-1");

@@ -2,7 +2,8 @@
 // chart keeps the last `window` seconds of rows in preallocated buffers and
 // redraws when rows came (at most once per animation frame). Freeze stops the
 // scrolling on a copy of the window (zoom by dragging; double-click resets).
-// Optional dashed limit lines (a torque's saturation).
+// Optional dashed limit lines (a torque's saturation) and a faint overlay (a held
+// step response to compare with).
 import uPlot from "/node_modules/uplot/dist/uPlot.esm.js";
 import { followWidth } from "./chart_width.js";
 
@@ -30,7 +31,7 @@ export class LiveChart {
       scales: { x: { time: false }, y: { range: (u, min, max) => this.yRange(min, max) } },
       axes: [{ label: "t [s]" }, { label: yLabel }],
       series: [{ label: "t" }, ...series.map((s) => ({ label: s.label, stroke: s.stroke, width: 1.5 }))],
-      hooks: { draw: [(u) => this.drawLimits(u)] },
+      hooks: { draw: [(u) => this.drawLimits(u), (u) => this.drawOverlay(u)] },
     }, this.views(), el);
     followWidth(this.plot, el);
   }
@@ -107,6 +108,60 @@ export class LiveChart {
       ctx.stroke();
     }
     ctx.restore();
+  }
+
+  /**
+   * A faint line under the live traces (a held step response, baseline.js): {t, y}
+   * arrays in the chart's units, or null for none.
+   */
+  setOverlay(overlay) {
+    this.overlay = overlay;
+    this.version++;
+  }
+
+  drawOverlay(u) {
+    const o = this.overlay;
+    if (!o || o.t.length < 2) return;
+    const { ctx, bbox } = u;
+    ctx.save();
+    ctx.beginPath();
+    ctx.rect(bbox.left, bbox.top, bbox.width, bbox.height);
+    ctx.clip();
+    ctx.strokeStyle = "rgba(32, 96, 192, 0.3)";
+    ctx.lineWidth = 4;
+    ctx.beginPath();
+    for (let i = 0; i < o.t.length; i++) {
+      const x = u.valToPos(o.t[i], "x", true), y = u.valToPos(o.y[i], "y", true);
+      if (i === 0) ctx.moveTo(x, y); else ctx.lineTo(x, y);
+    }
+    ctx.stroke();
+    ctx.restore();
+  }
+
+  /** Series i's samples (a copy) with t0 ≤ t < t1 among those kept: {t, y}. */
+  samples(i, t0, t1) {
+    const t = [], y = [];
+    const start = Math.max(0, this.n - 2 * this.capacity);
+    for (let k = start; k < this.n; k++) {
+      const tk = this.buffers[0][k];
+      if (tk >= t0 && tk < t1) { t.push(tk); y.push(this.buffers[i + 1][k]); }
+    }
+    return { t, y };
+  }
+
+  /** The latest change of series i (a reference): {t, from, to} or null. */
+  lastChange(i) {
+    const b = this.buffers[i + 1], tb = this.buffers[0];
+    const to = b[this.n - 1];
+    for (let k = this.n - 1; k > 0; k--) {
+      if (b[k - 1] !== b[k]) {
+        // the change's start: walk back over a ramp's period-by-period changes
+        let s = k;
+        while (s > 1 && b[s - 2] !== b[s - 1]) s--;
+        return { t: tb[s], from: b[s - 1], to };
+      }
+    }
+    return null;
   }
 
   /** True when every series' column is in the layout. */

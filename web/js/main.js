@@ -24,6 +24,7 @@ import { attachSlider } from "./slider.js";
 import { StepTable } from "./step_table.js";
 import { setUpOrientation } from "./orientation.js";
 import { LoopPanel } from "./loop_panel.js";
+import { Baseline } from "./baseline.js";
 
 const $ = (id) => document.getElementById(id);
 const DEG = Math.PI / 180;
@@ -418,7 +419,8 @@ function onStatus(s) {
   showPlant(s.plant_overrides);
   showSolveTitle(s.controller?.type);
   showEnvelope(s.envelope);
-  if (system === "mechanism") {
+  if (system === "mechanism" && charts[0]) {
+    stepTable ??= (debug.stepTable = new StepTable($("steps-table"), $("steps-note"), (debug.baseline = new Baseline(charts[0]))));
     stepTable.show(s);
     loopPanel.controllerChanged(s.controller, sessionId);
   }
@@ -538,7 +540,7 @@ async function onHardwareSession(created) {
   if (old) await deleteSession(old.id, old.key).catch(() => {});
 }
 const rig = (debug.rigPanel = new RigPanel($("rig"), $("estop"), { send: (c) => client.send(c), onSession: onHardwareSession }));
-const stepTable = (debug.stepTable = new StepTable($("steps-table"), $("steps-note")));
+let stepTable = null;  // made with the joint-angle chart (its baseline draws there)
 setUpOrientation($("orientation"), $("orientation-close"), $("help"));
 
 // The session's timing (status.timing) in the header, for every session.
@@ -877,6 +879,7 @@ function render(now) {
   }
   lastRender = now;
   const t0 = performance.now();
+  if (system === "mechanism") debug.baseline?.update();
   activeCharts().forEach((c) => c.draw());
   if (dirty3d) {
     renderer.render(scene3, camera);

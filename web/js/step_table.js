@@ -33,10 +33,12 @@ const COLUMNS = [
 ];
 
 export class StepTable {
-  /// table: a <table> element; note: an element for "measuring since …".
-  constructor(table, note) {
+  /// table: a <table> element; note: an element for "measuring since …"; baseline: the
+  /// Baseline whose held step a row's "hold" button sets (null: no buttons).
+  constructor(table, note, baseline = null) {
     this.table = table;
     this.note = note;
+    this.baseline = baseline;
     this.shown = "";
     const head = table.createTHead().insertRow();
     for (const [header, title] of COLUMNS) {
@@ -51,6 +53,7 @@ export class StepTable {
 
   /// status: the session's status message (steps, step_recording_since).
   show(status) {
+    this.baseline?.capture(status.steps);
     const since = status.step_recording_since;
     this.note.textContent = typeof since === "number"
       ? `measuring the step from t = ${since.toFixed(3)} s (complete at the next step or after 5 s)…`
@@ -70,6 +73,20 @@ export class StepTable {
       const cell = label.insertCell();
       cell.colSpan = COLUMNS.length;
       cell.textContent = `t = ${fmt(s.t_step_s, 5)} s · ${controllerSummary(s.controller)}`;
+      if (this.baseline?.has(s.index)) {  // hold this response under the next steps
+        const b = document.createElement("button");
+        b.className = "hold";
+        b.textContent = "hold";
+        b.title = "draw this response faintly under the next steps, scaled to their size";
+        b.setAttribute("aria-label", `hold step ${s.index} as the baseline`);
+        b.setAttribute("aria-pressed", String(this.baseline.held === s.index));
+        b.addEventListener("click", () => {
+          const held = this.baseline.hold(s.index);
+          for (const other of body.querySelectorAll("button.hold"))
+            other.setAttribute("aria-pressed", String(other === b && held === s.index));
+        });
+        cell.append(" ", b);
+      }
     }
   }
 }
