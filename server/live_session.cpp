@@ -21,6 +21,7 @@
 #include "server/access.h"
 #include "server/http_reply.h"
 #include "server/protocol.h"
+#include "server/lab_sheet.h"
 #include "server/loop_report.h"
 #include "server/scene_export.h"
 
@@ -666,6 +667,25 @@ json LiveSession::execute(const SessionCommand& c, const std::function<void(cons
     run->hardware->clear();
     changed();
     result["cleared"] = true;
+  } else if (const auto* lc = std::get_if<LabCommand>(&c.action)) {
+    std::shared_ptr<const LabSheet> sheet;
+    if (lc->name) {
+      if (run->run.cable_robot || !run->run.mechanism)
+        throw CommandError{"name", "a lab sheet checks the mechanism's steps; this session runs the cable robot",
+                           std::nullopt};
+      try {
+        sheet = std::make_shared<const LabSheet>(load_lab_sheet(options_.config_dir, *lc->name));
+      } catch (const std::invalid_argument& e) {
+        throw command_error(e.what(), "name");
+      }
+    }
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      lab_ = sheet;
+      lab_met_.assign(sheet ? sheet->tasks.size() : 0, json(nullptr));
+    }
+    changed();
+    result["lab"] = sheet ? json(sheet->name) : json(nullptr);
   } else {
     throw CommandError{"cmd", c.name + " is a setting of a WebSocket connection", std::nullopt};
   }
@@ -782,6 +802,12 @@ void LiveSession::note_steps(SessionRun& run) {
     {
       std::lock_guard<std::mutex> lock(mu_);
       report["index"] = ++steps_done_;
+      if (lab_) {  // the lab's tasks this step meets first
+        for (std::size_t i = 0; i < lab_->tasks.size(); ++i) {
+          if (lab_met_[i].is_null() && task_met(lab_->tasks[i], report))
+            lab_met_[i] = {{"step", report["index"]}, {"t_step_s", report["t_step_s"]}, {"controller", report["controller"]}};
+        }
+      }
       steps_.push_back(std::move(report));
       if (steps_.size() > kMaxSteps) steps_.erase(steps_.begin());
     }
@@ -794,6 +820,16 @@ void LiveSession::note_steps(SessionRun& run) {
     run.step_since = since;  // (read by status() under mu_)
     changed();               // status.step_recording_since
   }
+}
+
+// (mu_ held) status.lab: the sheet's tasks and which step met each.
+json LiveSession::lab_status() const {
+  if (!lab_) return nullptr;
+  json tasks = json::array();
+  for (std::size_t i = 0; i < lab_->tasks.size(); ++i)
+    tasks.push_back({{"id", lab_->tasks[i].id}, {"text", lab_->tasks[i].text}, {"met", !lab_met_[i].is_null()},
+                     {"by", lab_met_[i]}});
+  return {{"name", lab_->name}, {"title", lab_->title}, {"preset", lab_->preset}, {"tasks", tasks}};
 }
 
 json LiveSession::loop_analysis(const std::function<void()>& check) const {
@@ -837,6 +873,7 @@ json LiveSession::status() const {
     std::shared_ptr<StateEnvelope> envelope;
     json steps;
     double step_since;
+    json lab;
   };
   const Snapshot s = [this] {
     std::lock_guard<std::mutex> lock(mu_);
@@ -860,7 +897,8 @@ json LiveSession::status() const {
                     realtime_note_,
                     run_->envelope,
                     steps_,
-                    run_->step_since};
+                    run_->step_since,
+                    lab_status()};
   }();
   json rig = nullptr;
   if (s.hardware) {
@@ -888,6 +926,7 @@ json LiveSession::status() const {
           {"envelope", s.envelope ? s.envelope->status() : json(nullptr)},
           {"steps", s.steps},
           {"step_recording_since", s.step_since >= 0 ? json(s.step_since) : json(nullptr)},
+          {"lab", s.lab},
           {"rig", rig}};
 }
 

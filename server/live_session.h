@@ -38,6 +38,7 @@
 #include "server/rate_limit.h"
 #include "server/session_command.h"
 #include "server/state_envelope.h"
+#include "server/lab_sheet.h"
 #include "server/step_watch.h"
 #include "server/telemetry_ring.h"
 
@@ -130,7 +131,8 @@ class LiveSession {
   std::shared_ptr<const SessionRun> current() const;
   /// {"id", "state", "error", "t", "speed", "real_time_factor", "samples", "epoch",
   ///  "preset", "run", "plant", "controller", "plant_overrides", "clients", "slips", "overruns",
-  ///  "envelope", "steps" (the last 20 step reports, oldest first), "step_recording_since"};
+  ///  "envelope", "steps" (the last 20 step reports, oldest first), "step_recording_since",
+  ///  "lab" (null, or the sheet's name, title, preset and tasks [{id, text, met, by}])};
   /// state is running | paused | faulted | stopped
   nlohmann::json status() const;
   /// The loop analysis of the running design at the present angle (server/loop_report.h);
@@ -177,6 +179,9 @@ class LiveSession {
   nlohmann::json controller_spec_;
   nlohmann::json steps_ = nlohmann::json::array();  // the last kMaxSteps step reports (status.steps)
   long steps_done_ = 0;
+  std::shared_ptr<const LabSheet> lab_;  // the lab sheet checked on the steps (status.lab); null: none
+  std::vector<nlohmann::json> lab_met_;  // per task: null, or {step, t_step_s, controller} that met it
+  nlohmann::json lab_status() const;     // (mu_ held)
   std::shared_ptr<SessionRun> pending_run_;
   std::shared_ptr<Plant> pending_plant_;
   std::shared_ptr<const Mechanism> pending_geometry_;  // pending_plant_'s mechanism

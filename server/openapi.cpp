@@ -464,6 +464,19 @@ json openapi_document() {
                                     {"responses", responses("[{name, description, joints, states}]")}}}}},
       {"/api/experiments", {{"get", {{"summary", "the experiment presets in the config directory (each can run live: POST /api/sessions {preset})"},
                                       {"responses", responses("[{name, title, runs: [label]}]")}}}}},
+      {"/api/labs", {{"get", {{"summary", "the lab sheets in config/labs/ (a session checks one's tasks on its steps: "
+                                          "the lab command)"},
+                               {"responses", responses("[{name, title, preset, tasks (count)}]")}}}}},
+      {"/api/labs/{name}",
+       {{"get", {{"summary", "one lab sheet: its text (Markdown), preset and tasks with their conditions "
+                             "(server/lab_sheet.h)"},
+                 {"parameters", json::array({path_param("name", "lab sheet name, e.g. lqr_weights")})},
+                 {"responses", [] {
+                    json r = compute_errors(responses("{name, title, preset, text, tasks: [{id, text, conditions: "
+                                                      "[{of, pointer, min, max, abs, equals}]}]}"));
+                    r["404"] = error_response("no such lab sheet, or it does not load (detail says why)");
+                    return r;
+                  }()}}}}},
       {"/api/mechanisms/{name}",
        {{"get", {{"summary", "one mechanism's config and state labels"},
                  {"parameters", json::array({path_param("name", "mechanism name, e.g. lshape")})},

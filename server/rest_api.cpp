@@ -15,6 +15,7 @@
 #include "hardware/cable_workspace.h"
 #include "model/cable_robot.h"
 #include "model/mechanism.h"
+#include "server/lab_sheet.h"
 #include "server/model_export.h"
 #include "server/robust_export.h"
 #include "server/access.h"
@@ -410,6 +411,7 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
   const bool get = method == "GET" || method == "HEAD";
   static const std::regex mech_route("/api/mechanisms/([^/]+)");
   static const std::regex workspace_route("/api/robots/([^/]+)/workspace");
+  static const std::regex lab_route("/api/labs/([^/]+)");
   std::smatch mm;
 
   if (path == "/api/sessions" || path.rfind("/api/sessions/", 0) == 0) {
@@ -421,8 +423,9 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
   if (path == "/api/health" || path == "/api/version" || path == "/api/openapi.json" ||
       path == "/api/mechanisms" || path == "/api/experiments" || path == "/api/linearize" || path == "/api/modes" ||
       path == "/api/bode" || path == "/api/rig" || path == "/api/family" || path == "/api/hankel" ||
-      path == "/api/robust" ||
-      std::regex_match(path, mm, mech_route) || std::regex_match(path, mm, workspace_route)) {
+      path == "/api/robust" || path == "/api/labs" ||
+      std::regex_match(path, mm, mech_route) || std::regex_match(path, mm, workspace_route) ||
+      std::regex_match(path, mm, lab_route)) {
     if (!get) return error_reply(405, "method not allowed", "method", method + " " + path + ": use GET");
   } else {
     return error_reply(404, "not found", "path", path);
@@ -459,6 +462,29 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
       return json_reply(200, {{"name", name}, {"config", load_config(file, "mechanisms/" + name + ".json", "mechanism")},
                               {"state_labels", m.state_labels()},
                               {"joints", m.num_joints()}, {"tip_node", m.tip_node + 1}});
+    }
+    if (path == "/api/labs") {  // the lab sheets: config/labs/*.json (server/lab_sheet.h)
+      allow_only(q, {});
+      json out = json::array();
+      for (const std::string& n : lab_names(ctx.config_dir)) {
+        try {
+          const LabSheet l = load_lab_sheet(ctx.config_dir, n);
+          out.push_back({{"name", l.name}, {"title", l.title}, {"preset", l.preset}, {"tasks", l.tasks.size()}});
+        } catch (const std::invalid_argument&) {
+          // a sheet that does not load is not offered (GET /api/labs/{name} says why)
+        }
+      }
+      return json_reply(200, out);
+    }
+    if (std::regex_match(path, mm, lab_route)) {
+      allow_only(q, {});
+      std::string name;
+      if (!url_decode(mm[1].str(), name)) throw BadRequest{"name", "malformed name"};
+      try {
+        return json_reply(200, lab_sheet_json(load_lab_sheet(ctx.config_dir, name)));
+      } catch (const std::invalid_argument& e) {
+        return error_reply(404, "not found", "name", e.what());
+      }
     }
     if (std::regex_match(path, mm, workspace_route)) {
       allow_only(q, {"theta", "wrench", "grid"});

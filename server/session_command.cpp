@@ -96,6 +96,7 @@ const std::vector<CommandSpec>& command_specs() {
       {"disarm", {}},
       {"estop", {}},
       {"clear_fault", {}},
+      {"lab", {"name"}},
   };
   return specs;
 }
@@ -399,6 +400,9 @@ SessionCommand parse_object(const json& j, const CommandLimits& limits) {
     out.action = EstopCommand{};
   } else if (name == "clear_fault") {
     out.action = ClearFaultCommand{};
+  } else if (name == "lab") {
+    const json& n = r.require("name");
+    out.action = n.is_null() ? LabCommand{} : LabCommand{r.name(n, "name")};
   } else {  // display
     out.action = DisplayCommand{r.required_number("rate", kMinDisplayRate, kMaxDisplayRate)};
   }

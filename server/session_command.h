@@ -23,6 +23,8 @@
 //   estop           {}                           a hardware session: motors off at once, latched;
 //                                                allowed to every client of the session
 //   clear_fault     {}                           clears our and the rig's e-stop/watchdog latches
+//   lab             {"name": name | null}        the lab sheet (config/labs/<name>.json) whose tasks the
+//                                                session checks on its steps (status.lab); null: none
 //
 // Units SI; nodes 1-based as in the mechanism's DOF labels. Unknown commands and
 // unknown fields are errors. Every error names the field ("force[1]", "node",
@@ -111,12 +113,15 @@ struct ArmCommand {
 };
 struct EstopCommand {};
 struct ClearFaultCommand {};
+struct LabCommand {
+  std::optional<std::string> name;  // a sheet in config/labs/; empty: none (detach)
+};
 
 using CommandAction =
     std::variant<SetControllerCommand, SetReferenceCommand, ApplyForceCommand, SpringPullCommand,
                  ReleaseCommand, SetPlantCommand, PresetCommand, PauseCommand, ResumeCommand,
                  ResetCommand, StepCommand, SpeedCommand, DisplayCommand, ArmCommand, EstopCommand,
-                 ClearFaultCommand>;
+                 ClearFaultCommand, LabCommand>;
 
 struct SessionCommand {
   std::optional<long long> id;  // the client's id, echoed
