@@ -107,41 +107,38 @@ TEST(LabSheets, LqrWeightsTicksEachTaskWithAKnownGoodDesignAndNotWithABadOne) {
   EXPECT_EQ(s.status()["lab"]["name"], "lqr_weights");
   const double deg = std::numbers::pi / 180;
   // Step 1, the preset's stiff LQR (Q on q 2e5): fast, but at the torque limit and
-  // bending the tip 2.7 mm.
+  // bending the tip 2.7 mm. Step 2, Q on q 2e3: gentle, slow. Step 3, Q on q 2e4: the
+  // tip quiet and settled within 0.6 s. (Each retune 0.5 s before its step: a step in
+  // the very period of a switch is softened by the bumpless blend, control/bumpless.h.)
   run(s, json{{"cmd", "set_reference"}, {"value", {95 * deg}}}.dump());
   json st = wait_steps(s, 1);
-  // Step 2, Q on q 2e4: gentler and quieter, no longer within 0.3 s.
-  run(s, R"({"cmd": "set_controller", "patch": {"weights": {"q": 20000}}})");
-  run(s, json{{"cmd", "set_reference"}, {"value", {90 * deg}}}.dump());
-  st = wait_steps(s, 2);
+  double ref = 95;
+  for (int q : {2000, 20000}) {
+    run(s, json{{"cmd", "set_controller"}, {"patch", {{"weights", {{"q", q}}}}}}.dump());
+    std::this_thread::sleep_for(50ms);
+    ref = ref == 95 ? 90 : 95;
+    run(s, json{{"cmd", "set_reference"}, {"value", {ref * deg}}}.dump());
+    st = wait_steps(s, q == 2000 ? 2 : 3);
+  }
   const json& steps = st["steps"];
-  std::printf("step 1: settling %.3f s, overshoot %.2f %%, torque dev %.2f N.m, u25 %.3f mm; step 2: %.3f s, %.2f %%, "
-              "%.2f N.m, %.3f mm\n",
-              steps[0]["settling_time_s"].get<double>(), steps[0]["overshoot_percent"].get<double>(),
-              steps[0]["peak_torque_deviation"].get<double>(),
-              steps[0]["vibration"]["u25"]["peak_m_or_rad"].get<double>() * 1e3, steps[1]["settling_time_s"].get<double>(),
-              steps[1]["overshoot_percent"].get<double>(), steps[1]["peak_torque_deviation"].get<double>(),
-              steps[1]["vibration"]["u25"]["peak_m_or_rad"].get<double>() * 1e3);
+  for (const json& x : steps)
+    std::printf("step %d (Q on q %g): settling %.3f s, overshoot %.2f %%, torque dev %.2f N.m, u25 %.3f mm\n",
+                x["index"].get<int>(), x["controller"]["weights"]["q"].get<double>(), x["settling_time_s"].get<double>(),
+                x["overshoot_percent"].get<double>(), x["peak_torque_deviation"].get<double>(),
+                x["vibration"]["u25"]["peak_m_or_rad"].get<double>() * 1e3);
   const json& tasks = st["lab"]["tasks"];
   ASSERT_EQ(tasks.size(), 3u);
+  ASSERT_EQ(steps.size(), 3u);
   const LabSheet sheet = load_lab_sheet(FLEXLAB_CONFIG_DIR, "lqr_weights");
-  const auto by = [&](const char* id) {
-    for (const json& t : tasks)
-      if (t["id"] == id) return t;
-    return json();
-  };
-  // fast: met by the stiff design (step 1), not by the soft one
-  EXPECT_TRUE(by("fast")["met"].get<bool>());
-  EXPECT_EQ(by("fast")["by"]["step"], 1);
-  EXPECT_FALSE(task_met(sheet.tasks[0], steps[1]));
-  // gentle and quiet_tip: met by the soft design (step 2), not by the stiff one
-  for (const char* id : {"gentle", "quiet_tip"}) {
-    EXPECT_TRUE(by(id)["met"].get<bool>()) << id;
-    EXPECT_EQ(by(id)["by"]["step"], 2) << id;
-    EXPECT_EQ(by(id)["by"]["controller"]["weights"]["q"], 20000) << id;
+  // task i is met by step i + 1 (its known-good design), and by none of the other two
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(tasks[i]["id"], sheet.tasks[i].id);
+    EXPECT_TRUE(tasks[i]["met"].get<bool>()) << sheet.tasks[i].id;
+    EXPECT_EQ(tasks[i]["by"]["step"], static_cast<int>(i) + 1) << sheet.tasks[i].id;
+    for (std::size_t k = 0; k < 3; ++k)
+      if (k != i) EXPECT_FALSE(task_met(sheet.tasks[i], steps[k])) << sheet.tasks[i].id << " by step " << k + 1;
   }
-  EXPECT_FALSE(task_met(sheet.tasks[1], steps[0]));
-  EXPECT_FALSE(task_met(sheet.tasks[2], steps[0]));
+  EXPECT_EQ(tasks[1]["by"]["controller"]["weights"]["q"], 2000);
   // detached: no lab; an unknown sheet is refused naming the field
   run(s, R"({"cmd": "lab", "name": null})");
   EXPECT_TRUE(s.status()["lab"].is_null());

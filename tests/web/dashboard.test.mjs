@@ -304,6 +304,27 @@ try {
               `100 -> ${overlay.yEnd.toFixed(3)} deg, undershoot to ${overlay.yMin.toFixed(3)} deg`);
   await page.click("#ref-plus");  // back at 100°, where the rest of this test expects the arm
   await until(() => Math.abs(window.__flexlab.q - 100 * Math.PI / 180) < 0.005, null, 10000);
+  // A lab sheet (GET /api/labs): picked, its text and tasks shown; the next step's report
+  // is checked by the server (status.lab) and the page ticks what the server ticked.
+  await until(() => [...document.querySelectorAll("#lab select option")].some((o) => o.value === "lqr_weights"));
+  await page.selectOption("#lab select", "lqr_weights");
+  await until(() => window.__flexlab.status?.lab?.name === "lqr_weights" && document.querySelectorAll("#lab li").length === 3);
+  assert.match(await page.textContent("#lab .lab-text"), /Q on q/);
+  const stepsBefore = await page.evaluate(() => window.__flexlab.status.steps.at(-1).index);
+  await page.click("#ref-minus");  // 100° → 95°, the soft design still running
+  await until((n) => window.__flexlab.status.steps.at(-1).index > n, stepsBefore, 15000);
+  const lab = await page.evaluate(() => ({ tasks: window.__flexlab.status.lab.tasks,
+    items: [...document.querySelectorAll("#lab li")].map((l) => ({ id: l.dataset.task, met: l.classList.contains("met"), text: l.textContent })) }));
+  lab.tasks.forEach((t, i) => {
+    assert.equal(lab.items[i].id, t.id);
+    assert.equal(lab.items[i].met, t.met, `task ${t.id}: page ${lab.items[i].met}, server ${t.met}`);
+    if (t.met) assert.ok(lab.items[i].text.includes(`met by step ${t.by.step}`), lab.items[i].text);
+  });
+  console.log(`dashboard: lab lqr_weights after one step of the soft design: ${lab.tasks.map((t) => `${t.id} ${t.met ? "met" : "open"}`).join(", ")}`);
+  await page.selectOption("#lab select", "");
+  await until(() => window.__flexlab.status?.lab === null && document.querySelectorAll("#lab li").length === 0);
+  await page.click("#ref-plus");
+  await until(() => Math.abs(window.__flexlab.q - 100 * Math.PI / 180) < 0.005, null, 10000);
 
   // A bad weight: the server's error next to the field it names.
   await page.fill('#controller input[data-path="R"]', "-1");

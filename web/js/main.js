@@ -25,6 +25,7 @@ import { StepTable } from "./step_table.js";
 import { setUpOrientation } from "./orientation.js";
 import { LoopPanel } from "./loop_panel.js";
 import { Baseline } from "./baseline.js";
+import { LabPanel } from "./lab_panel.js";
 
 const $ = (id) => document.getElementById(id);
 const DEG = Math.PI / 180;
@@ -422,6 +423,7 @@ function onStatus(s) {
   if (system === "mechanism" && charts[0]) {
     stepTable ??= (debug.stepTable = new StepTable($("steps-table"), $("steps-note"), (debug.baseline = new Baseline(charts[0]))));
     stepTable.show(s);
+    labPanel.show(s.lab);
     loopPanel.controllerChanged(s.controller, sessionId);
   }
 }
@@ -541,6 +543,7 @@ async function onHardwareSession(created) {
 }
 const rig = (debug.rigPanel = new RigPanel($("rig"), $("estop"), { send: (c) => client.send(c), onSession: onHardwareSession }));
 let stepTable = null;  // made with the joint-angle chart (its baseline draws there)
+const labPanel = (debug.labPanel = new LabPanel($("lab"), (c) => client.send(c), () => lastStatus));
 setUpOrientation($("orientation"), $("orientation-close"), $("help"));
 
 // The session's timing (status.timing) in the header, for every session.
@@ -581,6 +584,7 @@ async function start() {
   fillPresetMenu($("preset"), presets, Boolean(rig.url));
   rig.setPresets(presets);
   robust.setExperiments(presets);
+  await labPanel.fill();
 }
 
 // ---- controls ----

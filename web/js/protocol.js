@@ -79,6 +79,10 @@ export const createSession = (body = {}) => rest("POST", "/api/sessions", body);
 export const sessionStatus = (id) => rest("GET", `/api/sessions/${encodeURIComponent(id)}`);
 /** GET /api/sessions/{id}/loop: the running design's closed-loop poles, loop gain and margins (server/loop_report.h). */
 export const sessionLoop = (id) => rest("GET", `/api/sessions/${encodeURIComponent(id)}/loop`);
+/** GET /api/labs: [{name, title, preset, tasks}] — the lab sheets (config/labs/). */
+export const labList = () => rest("GET", "/api/labs");
+/** GET /api/labs/{name}: {name, title, preset, text (Markdown), tasks: [{id, text, conditions}]}. */
+export const labSheet = (name) => rest("GET", `/api/labs/${encodeURIComponent(name)}`);
 /** DELETE /api/sessions/{id} (the control key needed): {deleted: id}. */
 export const deleteSession = (id, key) => rest("DELETE", `/api/sessions/${encodeURIComponent(id)}`, undefined, key);
 /** GET /api/robots/{name}/workspace: the wrench-feasible workspace map (theta [deg], wrench [Fx, Fy, M], grid). */
