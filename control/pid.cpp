@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "control/matrix_checks.h"
 
@@ -96,6 +97,12 @@ void PidController::reset(double t0) {
   v_ = u_ = 0;
 }
 
+// The filtered derivative's D_k = a·D_{k−1} + b·(x_k − x_{k−1}) over a period h (Tf > 0).
+std::pair<double, double> PidController::derivative_step(double h) const {
+  if (p_.discretization == PidDiscretization::tustin) return {(2 * tf_ - h) / (2 * tf_ + h), 2 * p_.kd / (2 * tf_ + h)};
+  return {tf_ / (tf_ + h), p_.kd / (tf_ + h)};
+}
+
 double PidController::step(double t, double y_m, double r) {
   if (!std::isfinite(t)) update_fail("t must be finite, is " + num(t));
   if (!std::isfinite(y_m)) update_fail("the measurement y_m is not finite (" + num(y_m) + ")");
@@ -121,14 +128,7 @@ double PidController::step(double t, double y_m, double r) {
     // Filtered derivative (h = 0 is fine: the filter's response to a jump in x).
     if (tf_ > 0) {
       const double x_prev = on_measurement ? -y_prev_ : e_;
-      double a, b;
-      if (p_.discretization == PidDiscretization::tustin) {
-        a = (2 * tf_ - h) / (2 * tf_ + h);
-        b = 2 * p_.kd / (2 * tf_ + h);
-      } else {
-        a = tf_ / (tf_ + h);
-        b = p_.kd / (tf_ + h);
-      }
+      const auto [a, b] = derivative_step(h);
       d_ = a * d_ + b * (x - x_prev);
     } else {
       d_ = 0;
@@ -196,16 +196,7 @@ void PidController::set_params(const PidParams& params) {
 std::optional<StateSpace> PidController::linear_law(double Ts, int num_measurements) const {
   if (!(Ts > 0) || p_.measurement_index >= num_measurements) return std::nullopt;
   const double h = Ts;
-  double a = 0, b = 0;
-  if (tf_ > 0) {
-    if (p_.discretization == PidDiscretization::tustin) {
-      a = (2 * tf_ - h) / (2 * tf_ + h);
-      b = 2 * p_.kd / (2 * tf_ + h);
-    } else {
-      a = tf_ / (tf_ + h);
-      b = p_.kd / (tf_ + h);
-    }
-  }
+  const auto [a, b] = tf_ > 0 ? derivative_step(h) : std::pair<double, double>{0.0, 0.0};
   StateSpace k;
   k.Ts = Ts;
   k.A = Eigen::MatrixXd::Zero(3, 3);

@@ -33,6 +33,7 @@
 #include <Eigen/Dense>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "control/controller.h"
@@ -112,6 +113,7 @@ class PidController final : public Controller {
  private:
   PidParams p_;
   double tf_ = 0, tt_ = 0;  // derived from p_
+  std::pair<double, double> derivative_step(double h) const;  // (a, b) of the filtered derivative
   bool first_ = true;
   double t_prev_ = 0;
   double y_prev_ = 0;  // previous measurement (the previous error is e_)
