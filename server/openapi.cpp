@@ -252,6 +252,11 @@ json status_schema() {
                                        "controller; the figures of flexlab run's step report (hardware/step_report.h)"}}},
             {"step_recording_since", {{"type", "number"}, {"nullable", true},
                                       {"description", "start [s] of the step being recorded, null if none"}}},
+            {"lab", {{"type", "object"}, {"nullable", true},
+                     {"description", "null, or the lab sheet the session checks on its steps (the lab command; "
+                                     "server/lab_sheet.h): {name, title, preset, tasks: [{id, text, met, by}]}, by "
+                                     "null until a step report meets every condition of the task, then {step, "
+                                     "t_step_s, controller}"}}},
             {"rig", {{"type", "object"}, {"nullable", true},
                      {"description", "a hardware session's rig (null when simulated): url, armed, estopped, faulted, "
                                      "fault, rig_status (bits: armed, e-stop, watchdog, fault, saturated), "
