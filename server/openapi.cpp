@@ -479,7 +479,8 @@ json openapi_document() {
                  {"responses", [] {
                     json r = compute_errors(responses("{name, title, preset, text, tasks: [{id, text, conditions: "
                                                       "[{of, pointer, min, max, abs, equals}]}]}"));
-                    r["404"] = error_response("no such lab sheet, or it does not load (detail says why)");
+                    r["400"] = error_response("a malformed name, or a sheet that does not load (field and detail say why)");
+                    r["404"] = error_response("no such lab sheet");
                     return r;
                   }()}}}}},
       {"/api/mechanisms/{name}",

@@ -480,9 +480,9 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
       allow_only(q, {});
       std::string name;
       if (!url_decode(mm[1].str(), name)) throw BadRequest{"name", "malformed name"};
-      try {
+      try {  // a well-formed name of nothing: 404; a malformed one or a bad sheet: 400 (guarded)
         return json_reply(200, lab_sheet_json(load_lab_sheet(ctx.config_dir, name)));
-      } catch (const std::invalid_argument& e) {
+      } catch (const ConfigNotFound& e) {
         return error_reply(404, "not found", "name", e.what());
       }
     }

@@ -88,6 +88,22 @@ TEST(SecurityPaths, NoClientNamedPathLeavesConfig) {
                                json{{"cmd", "preset"}, {"name", "..%2Fx"}}.dump(),
                                "X-Control-Key: " + sj["control_key"].get<std::string>() + "\r\n");
   EXPECT_EQ(pr.status, 400) << pr.body;
+  // Lab sheets: the route and the lab command go through the same gate; the loop route
+  // takes no query parameter but control.
+  EXPECT_EQ(http_raw(port, "GET", "/api/labs/..%2Fexperiments%2Flive_lshape").status, 400);
+  const RawReply nolab = http_raw(port, "GET", "/api/labs/nope");
+  EXPECT_EQ(nolab.status, 404);
+  EXPECT_EQ(nolab.body.find(abs), std::string::npos) << nolab.body;
+  for (const json& name : {json("../experiments/live_lshape"), json(std::string(5000, 'a')), json(7), json("a/b")}) {
+    const RawReply lr = http_raw(port, "POST", "/api/sessions/" + sj["id"].get<std::string>() + "/commands",
+                                 json{{"cmd", "lab"}, {"name", name}}.dump(),
+                                 "X-Control-Key: " + sj["control_key"].get<std::string>() + "\r\n");
+    EXPECT_EQ(lr.status, 400) << lr.body;
+    EXPECT_EQ(json::parse(lr.body)["field"], "name") << lr.body;
+    EXPECT_EQ(lr.body.find(abs), std::string::npos) << lr.body;
+  }
+  EXPECT_EQ(http_raw(port, "GET", "/api/sessions/" + sj["id"].get<std::string>() + "/loop?x=1").status, 400);
+  EXPECT_EQ(http_raw(port, "GET", "/api/sessions/" + sj["id"].get<std::string>() + "/loop").status, 200);
   EXPECT_TRUE(srv.alive());
   fs::remove_all(tmp);
 }
