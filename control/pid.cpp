@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 #include <utility>
 
+#include "control/interconnect.h"
 #include "control/matrix_checks.h"
 
 namespace flexlab {
@@ -61,6 +63,23 @@ void PidParams::validate() const {
                      "has no default)");
   if (kd > 0 && !(filter_time() > 0))
     field_fail("tf", "the derivative filter time Tf = kd/(kp*n) underflows to 0; give tf > 0");
+  if (filters.size() > static_cast<std::size_t>(kMaxFilters))
+    field_fail("filters", "at most " + std::to_string(kMaxFilters) + " sections, are " + std::to_string(filters.size()));
+  if (!filters.empty() && (!std::isfinite(Ts) || !(Ts > 0)))
+    field_fail("Ts", "the filters need the control period Ts > 0 [s], is " + num(Ts));
+  for (std::size_t i = 0; i < filters.size(); ++i) {
+    const PidFilter& f = filters[i];
+    const std::string at = "filters[" + std::to_string(i) + "]";
+    if (f.kind != PidFilter::Kind::low_pass && f.kind != PidFilter::Kind::notch)
+      field_fail((at + ".type").c_str(), "must be low_pass or notch");
+    if (!std::isfinite(f.omega) || !(f.omega > 0) || !(f.omega < std::numbers::pi / Ts))
+      field_fail((at + ".omega").c_str(), "must be > 0 and below the Nyquist frequency pi/Ts = " +
+                                              num(std::numbers::pi / Ts, 6) + " rad/s, is " + num(f.omega));
+    if (!std::isfinite(f.zeta) || !(f.zeta > 0) || f.zeta > 10)
+      field_fail((at + ".zeta").c_str(), "must be > 0 and <= 10, is " + num(f.zeta));
+    if (f.kind == PidFilter::Kind::notch && (!std::isfinite(f.depth) || f.depth < 0 || f.depth > 1))
+      field_fail((at + ".depth").c_str(), "must be in [0, 1] (the notch's gain at omega), is " + num(f.depth));
+  }
   if (ki > 0 && kp == 0 && tt == 0 && anti_windup == PidAntiWindup::back_calculation)
     field_fail("tt", "must be > 0 when ki > 0, kp = 0 and anti_windup = back_calculation "
                      "(Ti = kp/ki = 0, so Tt has no default)");
@@ -84,7 +103,23 @@ PidController::PidController(const PidParams& params) {
   p_ = params;
   tf_ = p_.filter_time();
   tt_ = p_.tracking_time();
+  build_filters(0.0);
   reset(0.0);
+}
+
+void PidController::build_filters(double y_start) {
+  sections_.clear();
+  for (const PidFilter& f : p_.filters) {
+    sections_.push_back(f.kind == PidFilter::Kind::notch ? SecondOrderSection::notch(f.omega, f.zeta, f.depth, p_.Ts)
+                                                         : SecondOrderSection::low_pass(f.omega, f.zeta, p_.Ts));
+    sections_.back().reset(y_start);  // unit DC gain: every section starts at y_start
+  }
+}
+
+double PidController::filter(double y_m) {
+  double y = y_m;
+  for (SecondOrderSection& s : sections_) y = s.step(y);
+  return y;
 }
 
 void PidController::reset(double t0) {
@@ -111,9 +146,12 @@ double PidController::step(double t, double y_m, double r) {
     update_fail("t = " + num(t, 9) + " s is before the " +
                 (first_ ? std::string("reset time t0 = ") : std::string("previous update at ")) +
                 num(t_prev_, 9) + " s");
-  const double e = r - y_m;
+  if (first_)
+    for (SecondOrderSection& s : sections_) s.reset(y_m);
+  const double y_f = sections_.empty() ? y_m : filter(y_m);
+  const double e = r - y_f;
   const bool on_measurement = p_.derivative_on == PidDerivativeOn::measurement;
-  const double x = on_measurement ? -y_m : e;
+  const double x = on_measurement ? -y_f : e;
   if (first_) {
     d_ = 0;
   } else {
@@ -136,7 +174,7 @@ double PidController::step(double t, double y_m, double r) {
   }
   first_ = false;
   t_prev_ = t;
-  y_prev_ = y_m;
+  y_prev_ = y_f;
   e_ = e;
   kp_e_ = p_.kp * e;
   v_ = p_.u_bias + kp_e_ + i_ + d_;
@@ -184,17 +222,31 @@ void PidController::set_params(const PidParams& params) {
     kp_e_ = p_new;
     u_ = std::clamp(v_, params.u_min, params.u_max);
   }
+  const bool new_filters = params.filters != p_.filters || params.Ts != p_.Ts;
   p_ = params;
   tf_ = tf;
   tt_ = tt;
+  if (new_filters) build_filters(first_ ? 0.0 : y_prev_);  // continue from the last filtered value
 }
 
-// With r held (a deviation of 0), e = x = −y_m, and at constant h = Ts
-//   I⁺ = I + ki·h·p,   D⁺ = a·D + b·(−y_m − p),   p⁺ = −y_m,
-//   u = I⁺ + D⁺ + kp·(−y_m) = I + a·D + (ki·h − b)·p − (kp + b)·y_m
-// (a, b of the discretization as in update(); no derivative when Tf = 0: a = b = 0).
+// With r held (a deviation of 0), e = x = −y_f, and at constant h = Ts
+//   I⁺ = I + ki·h·p,   D⁺ = a·D + b·(−y_f − p),   p⁺ = −y_f,
+//   u = I⁺ + D⁺ + kp·(−y_f) = I + a·D + (ki·h − b)·p − (kp + b)·y_f
+// (a, b of the discretization as in update(); no derivative when Tf = 0: a = b = 0),
+// y_f = y_m through the filter sections in series (their states first).
 std::optional<StateSpace> PidController::linear_law(double Ts, int num_measurements) const {
   if (!(Ts > 0) || p_.measurement_index >= num_measurements) return std::nullopt;
+  if (!sections_.empty()) {
+    if (std::abs(Ts - p_.Ts) > 1e-12 * p_.Ts) return std::nullopt;  // the filters run at their own period
+    StateSpace pick = static_gain(Eigen::MatrixXd::Zero(1, num_measurements), Ts);
+    pick.D(0, p_.measurement_index) = 1;
+    StateSpace path = pick;
+    for (const SecondOrderSection& s : sections_) path = series(path, s.state_space(Ts));
+    PidParams unfiltered = p_;
+    unfiltered.filters.clear();
+    unfiltered.measurement_index = 0;
+    return series(path, *PidController(unfiltered).linear_law(Ts, 1));
+  }
   const double h = Ts;
   const auto [a, b] = tf_ > 0 ? derivative_step(h) : std::pair<double, double>{0.0, 0.0};
   StateSpace k;

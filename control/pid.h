@@ -17,6 +17,11 @@
 //   (both give D_k → kd·ẋ for a ramp; Tustin tracks e^{−h/Tf} to O((h/Tf)³) per step
 //   but rings (a < 0) when h > 2Tf; backward Euler never rings).
 // The first update after reset() only initialises x_{k−1} (D = 0, no integration).
+// Measurement filters (loop shaping of a flexible plant): y_m may pass through a cascade
+// of second-order sections (control/second_order_section.h: low-pass, notch) designed
+// for the period Ts, one step per update, before e, P, I and D are formed; unit DC gain,
+// so the steady state is unchanged. They start (reset) at the steady state of the first
+// measurement, and set_params() restarts new filters at the last filtered value.
 // Anti-windup: back_calculation (tracking time Tt = tt, default √(Ti·Td) with
 // Ti = kp/ki, Td = kd/kp, or Ti when Td = 0), or conditional_integration (the ki·e
 // increment is skipped while the output is saturated and e drives it further in).
@@ -37,12 +42,23 @@
 #include <vector>
 
 #include "control/controller.h"
+#include "control/second_order_section.h"
 
 namespace flexlab {
 
 enum class PidDerivativeOn { measurement, error };
 enum class PidDiscretization { backward_euler, tustin };
 enum class PidAntiWindup { back_calculation, conditional_integration };
+
+/// A measurement filter section: low_pass (ω, ζ) or notch (ω, ζ, depth).
+struct PidFilter {
+  enum class Kind { low_pass, notch };
+  Kind kind = Kind::low_pass;
+  double omega = 0;  // cutoff / notch frequency [rad/s], > 0, below π/Ts
+  double zeta = 0;   // damping of the section's poles, > 0
+  double depth = 0;  // notch: gain at ω, in [0, 1]
+  bool operator==(const PidFilter&) const = default;
+};
 
 struct PidParams {
   double kp = 0;      // proportional gain [N·m/unit], ≥ 0
@@ -59,11 +75,15 @@ struct PidParams {
   PidAntiWindup anti_windup = PidAntiWindup::back_calculation;
   int measurement_index = 0;  // y_m = y[measurement_index], ≥ 0
   int reference_index = 0;    // r = reference[reference_index], ≥ 0
+  std::vector<PidFilter> filters;  // on y_m, in order; at most kMaxFilters
+  double Ts = 0;                   // the filters' period [s]; > 0 when filters are given
+  static constexpr int kMaxFilters = 8;
 
   /// Throws std::invalid_argument naming the field, e.g. "pid.kp: must be finite",
   /// "pid.ki: must be >= 0, is -1", "pid.u_min: must be < u_max", "pid.n: must be > 0".
   /// Every field must be finite. kd > 0 with kp = 0 needs tf > 0 (Td undefined);
-  /// ki > 0 with kp = 0 and back-calculation needs tt > 0 (Ti = 0).
+  /// ki > 0 with kp = 0 and back-calculation needs tt > 0 (Ti = 0). Filters need Ts > 0,
+  /// each ω below π/Ts ("pid.filters[1].omega: …").
   void validate() const;
   /// Tf [s] of the derivative filter (0 when kd = 0).
   double filter_time() const;
@@ -99,7 +119,8 @@ class PidController final : public Controller {
   void set_params(const PidParams& params);
   const PidParams& params() const { return p_; }
   /// The unsaturated law at a constant period Ts (r held, so x = −y_m either way):
-  /// state [I, D, −y_m of the last period]; see the .cpp for the matrices.
+  /// state [I, D, −y_f of the last period] after the filters' states (y_f: the filtered
+  /// measurement); see the .cpp for the matrices.
   std::optional<StateSpace> linear_law(double Ts, int num_measurements) const override;
 
   double error() const { return e_; }            // last e
@@ -114,6 +135,9 @@ class PidController final : public Controller {
   PidParams p_;
   double tf_ = 0, tt_ = 0;  // derived from p_
   std::pair<double, double> derivative_step(double h) const;  // (a, b) of the filtered derivative
+  void build_filters(double y_start);                          // sections_ from p_.filters
+  double filter(double y_m);                                   // y_f: y_m through sections_
+  std::vector<SecondOrderSection> sections_;
   bool first_ = true;
   double t_prev_ = 0;
   double y_prev_ = 0;  // previous measurement (the previous error is e_)

@@ -472,6 +472,27 @@ std::shared_ptr<Controller> design_pid(const json& s, const DesignContext& ctx, 
   const std::string don = json_string(s, "derivative_on", path, "measurement");
   if (don != "measurement" && don != "error") json_error(path + ".derivative_on", "expected \"measurement\" or \"error\"");
   p.derivative_on = don == "error" ? PidDerivativeOn::error : PidDerivativeOn::measurement;
+  if (const json* f = json_member(s, "filters")) {
+    const std::string at = path + ".filters";
+    if (!f->is_array()) json_error(at, "must be an array of {type: low_pass|notch, omega, zeta[, depth]}");
+    if (f->size() > static_cast<std::size_t>(PidParams::kMaxFilters))
+      json_error(at, "at most " + std::to_string(PidParams::kMaxFilters) + " sections");
+    for (std::size_t i = 0; i < f->size(); ++i) {
+      const json& e = (*f)[i];
+      const std::string ei = at + "[" + std::to_string(i) + "]";
+      json_check_keys(e, ei, {"type", "omega", "zeta", "depth"});
+      const std::string kind = json_string(e, "type", ei);
+      if (kind != "low_pass" && kind != "notch") json_error(ei + ".type", "expected \"low_pass\" or \"notch\"");
+      if (kind == "low_pass" && e.contains("depth")) json_error(ei + ".depth", "only a notch has a depth");
+      PidFilter pf;
+      pf.kind = kind == "notch" ? PidFilter::Kind::notch : PidFilter::Kind::low_pass;
+      pf.omega = json_number(e, "omega", ei, std::nan(""));
+      pf.zeta = json_number(e, "zeta", ei, std::nan(""));
+      pf.depth = kind == "notch" ? json_number(e, "depth", ei, 0.0) : 0.0;
+      p.filters.push_back(pf);
+    }
+    p.Ts = ctx.Ts;
+  }
   const std::string aw = json_string(s, "anti_windup", path, "back_calculation");
   if (aw != "back_calculation" && aw != "conditional_integration") {
     json_error(path + ".anti_windup", "expected \"back_calculation\" or \"conditional_integration\"");

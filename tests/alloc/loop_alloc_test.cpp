@@ -191,6 +191,7 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"lqg", "live_lshape_lqg", ""},              // Kalman filter, encoder, strain
                       Case{"lqg, input delay", "rig_lshape_lqg", ""},
                       Case{"pid", "fig4_9_mpc_vs_pid", "pid_linear"},
+                      Case{"pid with measurement filters", "fig4_9_mpc_vs_pid", "pid_shaped_nonlinear"},
                       Case{"mpc 100 Hz", "fig4_9_mpc_vs_pid", "mpc_nonlinear"},
                       Case{"mpc 1 kHz (Hp 200, Hc 50)", "fig4_3_mpc_rate", "1kHz_nonlinear"},
                       Case{"hybrid (lqr, load pulse)", "fig6_5_hybrid", ""},

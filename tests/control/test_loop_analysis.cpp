@@ -132,6 +132,40 @@ TEST(LoopAnalysis, APidsLawIsWhatItsUpdateDoes) {
   }
 }
 
+TEST(LoopAnalysis, APidWithMeasurementFiltersLawIsWhatItsUpdateDoes) {
+  const double Ts = 1e-3;
+  PidParams p;
+  p.kp = 39;
+  p.ki = 25;
+  p.kd = 3.5;
+  p.tf = 1e-3;
+  p.measurement_index = 1;
+  p.Ts = Ts;
+  p.filters = {{PidFilter::Kind::low_pass, 700, 0.5, 0}, {PidFilter::Kind::notch, 163, 0.3, 0.1}};
+  PidController c(p);
+  const auto law = c.linear_law(Ts, 3);
+  ASSERT_TRUE(law.has_value());
+  EXPECT_EQ(law->A.rows(), 3 + 2 * 2);
+  expect_same_commands(c, *law, 3, 1, Ts, VectorXd());
+  EXPECT_FALSE(c.linear_law(2e-3, 3).has_value());  // the filters' period is 1 ms
+  // Filters refused by name: above Nyquist, no period, a notch deeper than 0 … 1.
+  for (auto [bad, field] : {std::pair{PidFilter{PidFilter::Kind::low_pass, 4000, 0.5, 0}, "pid.filters[0].omega"},
+                            std::pair{PidFilter{PidFilter::Kind::notch, 100, 0.5, 2}, "pid.filters[0].depth"},
+                            std::pair{PidFilter{PidFilter::Kind::low_pass, 100, 0, 0}, "pid.filters[0].zeta"}}) {
+    PidParams q = p;
+    q.filters = {bad};
+    try {
+      PidController x(q);
+      ADD_FAILURE() << field;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()).rfind(field, 0), 0u) << e.what();
+    }
+  }
+  PidParams no_ts = p;
+  no_ts.Ts = 0;
+  EXPECT_THROW(PidController{no_ts}, std::invalid_argument);
+}
+
 TEST(LoopAnalysis, AnLtiControllersLawIsWhatItsUpdateDoes) {
   const double Ts = 1e-3;
   std::mt19937 g(5);

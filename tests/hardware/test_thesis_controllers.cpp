@@ -137,4 +137,12 @@ TEST(ThesisFig4_9, PidAtASimilarRiseTimeOvershootsAndVibratesMore) {
   EXPECT_LT(mpc["overshoot_percent"].get<double>(), 0.5 * pid["overshoot_percent"].get<double>());
   EXPECT_GT(pid["vibration"]["u12"]["late_amplitude"].get<double>(),
             3 * mpc["vibration"]["u12"]["late_amplitude"].get<double>());
+  // The same gains at 1 kHz with the flexible modes shaped (tests/hardware/test_pid_shaping.cpp):
+  // they settle, near the thesis's overshoot, inside the band (its vibration: test_pid_shaping).
+  const json& shaped = r.summary["step"]["pid_shaped_nonlinear"];
+  EXPECT_GT(shaped["settling_time_s"].get<double>(), 0.0);
+  EXPECT_LT(shaped["settling_time_s"].get<double>(), 2.0);
+  EXPECT_NEAR(shaped["overshoot_percent"].get<double>(), 30.0, 10.0);
+  EXPECT_GE(shaped["torque_min"].get<double>(), te - 8 - 1e-9);
+  EXPECT_LE(shaped["torque_max"].get<double>(), te + 8 + 1e-9);
 }

@@ -231,7 +231,7 @@ TEST(RestApi, ExperimentPresetsListRunsThatBuild) {
   }
   ASSERT_TRUE(by_name.count("live_lshape"));
   EXPECT_EQ(by_name["live_lshape"]["runs"], json::array({"nonlinear"}));
-  EXPECT_EQ(by_name["fig4_9_mpc_vs_pid"]["runs"].size(), 2u);
+  EXPECT_EQ(by_name["fig4_9_mpc_vs_pid"]["runs"].size(), 3u);
   for (const char* name : {"fig4_9_mpc_vs_pid", "fig4_8_mpc_modulus"}) {
     const json config = json_load_file(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/" + name + ".json");
     for (const auto& label : by_name[name]["runs"]) {
