@@ -1,7 +1,7 @@
 // Lab sheets (server/lab_sheet.h): every shipped sheet loads and names a preset; a bad
-// sheet is refused naming the field; a live session ticks each task of lqr_weights with
-// a design known to meet it, and not with one known to miss it (the figures of the
-// step reports, hardware/step_report.h).
+// sheet is refused naming the field; a live session ticks each task of lqr_weights and
+// of pid_vibration with a design known to meet it, and not with one known to miss it
+// (the figures of the step reports, hardware/step_report.h).
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -135,8 +135,9 @@ TEST(LabSheets, LqrWeightsTicksEachTaskWithAKnownGoodDesignAndNotWithABadOne) {
     EXPECT_EQ(tasks[i]["id"], sheet.tasks[i].id);
     EXPECT_TRUE(tasks[i]["met"].get<bool>()) << sheet.tasks[i].id;
     EXPECT_EQ(tasks[i]["by"]["step"], static_cast<int>(i) + 1) << sheet.tasks[i].id;
-    for (std::size_t k = 0; k < 3; ++k)
+    for (std::size_t k = 0; k < 3; ++k) {
       if (k != i) EXPECT_FALSE(task_met(sheet.tasks[i], steps[k])) << sheet.tasks[i].id << " by step " << k + 1;
+    }
   }
   EXPECT_EQ(tasks[1]["by"]["controller"]["weights"]["q"], 2000);
   // detached: no lab; an unknown sheet is refused naming the field
@@ -148,6 +149,57 @@ TEST(LabSheets, LqrWeightsTicksEachTaskWithAKnownGoodDesignAndNotWithABadOne) {
   } catch (const CommandError& e) {
     EXPECT_EQ(e.field, "name") << e.detail;
   }
+}
+
+TEST(LabSheets, PidVibrationTicksEachTaskWithAKnownGoodDesignAndNotWithABadOne) {
+  const SessionSource src{json_load_file(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/live_lshape_pid.json"),
+                          "live_lshape_pid", ""};
+  LiveSession s("lab2", src, options(10.0));
+  std::this_thread::sleep_for(300ms);
+  run(s, R"({"cmd": "lab", "name": "pid_vibration"})");
+  const double deg = std::numbers::pi / 180;
+  // Step 1: the preset's thesis PID (Tf 50 ms): the 26 Hz mode grows, it never settles.
+  // Step 2: the controller form's default (Tf 1 ms, roll-off 700 rad/s): settles, slowly.
+  // Step 3: kp 150, ki 400, kd 15: quick (batch: 0.99 s, 24 %), the tip bent 3.3 mm.
+  // Step 4: kp 60, ki 100, kd 10: the tip bent 1.4 mm, settled in 1.5 s.
+  const json shaped = {{"type", "pid"}, {"measurement", "q"}, {"kp", 39}, {"ki", 25}, {"kd", 3.5}, {"tf", 0.001},
+                       {"bias", "equilibrium"}, {"torque_limit", 20},
+                       {"filters", {{{"type", "low_pass"}, {"omega", 700}, {"zeta", 0.5}},
+                                    {{"type", "low_pass"}, {"omega", 700}, {"zeta", 0.5}}}}};
+  run(s, json{{"cmd", "set_reference"}, {"value", {95 * deg}}}.dump());
+  json st = wait_steps(s, 1);
+  double ref = 95;
+  std::size_t n = 1;
+  for (const json& gains : {json::object(), json{{"kp", 150}, {"ki", 400}, {"kd", 15}}, json{{"kp", 60}, {"ki", 100}, {"kd", 10}}}) {
+    json spec = shaped;
+    spec.merge_patch(gains);
+    run(s, json{{"cmd", "set_controller"}, {"spec", spec}}.dump());
+    std::this_thread::sleep_for(300ms);  // 3 s: the thesis PID's vibration, or the last step's tail, damped
+    ref = ref == 95 ? 90 : 95;
+    run(s, json{{"cmd", "set_reference"}, {"value", {ref * deg}}}.dump());
+    st = wait_steps(s, ++n);
+  }
+  const json& steps = st["steps"];
+  for (const json& x : steps)
+    std::printf("step %d (kp %g, tf %g): settling %.3f s, overshoot %.2f %%, |tau| %.2f N.m, u25 %.3f mm, late %.2e m\n",
+                x["index"].get<int>(), x["controller"]["kp"].get<double>(), x["controller"]["tf"].get<double>(),
+                x["settling_time_s"].get<double>(), x["overshoot_percent"].get<double>(), x["peak_abs_torque"].get<double>(),
+                x["vibration"]["u25"]["peak_m_or_rad"].get<double>() * 1e3,
+                x["vibration"]["u25"]["late_amplitude"].get<double>());
+  ASSERT_EQ(steps.size(), 4u);
+  const LabSheet sheet = load_lab_sheet(FLEXLAB_CONFIG_DIR, "pid_vibration");
+  ASSERT_EQ(sheet.tasks.size(), 3u);
+  // which steps meet which task: the thesis PID none; settle: 2, 3, 4; quick: 3; gentle_tip: 4
+  const std::vector<std::vector<bool>> expected = {{false, true, true, true}, {false, false, true, false},
+                                                   {false, false, false, true}};
+  for (std::size_t i = 0; i < 3; ++i) {
+    for (std::size_t k = 0; k < 4; ++k)
+      EXPECT_EQ(task_met(sheet.tasks[i], steps[k]), expected[i][k]) << sheet.tasks[i].id << " by step " << k + 1;
+  }
+  const json& tasks = st["lab"]["tasks"];
+  EXPECT_EQ(tasks[0]["by"]["step"], 2);
+  EXPECT_EQ(tasks[1]["by"]["step"], 3);
+  EXPECT_EQ(tasks[2]["by"]["step"], 4);
 }
 
 }  // namespace

@@ -18,7 +18,11 @@ const DEFAULTS = {
   lqr: { type: "lqr", discrete: true, weights: { u: 1e7, du: 1, q: 2e5, dq: 10 }, R: 1, torque_limit: 20 },
   lqg: { type: "lqr", discrete: true, weights: { u: 1e7, du: 1, q: 2e5, dq: 10 }, R: 1, torque_limit: 20,
          estimator: { process_noise: 1, measurement_noise: [] } },
-  pid: { type: "pid", measurement: "q", kp: 39, ki: 25, kd: 3.5, n: 10, tf: 0.05, bias: "equilibrium", torque_limit: 20 },
+  // The PID of config/experiments/pid_shaped_step.json (checked at 1 kHz on the ±20 % E, L
+  // plants, tests/hardware/test_pid_shaping.cpp): the thesis's gains, the derivative filtered at
+  // 1 ms so the collocated PD damps the 163 rad/s mode, a 4th-order roll-off at 700 rad/s.
+  pid: { type: "pid", measurement: "q", kp: 39, ki: 25, kd: 3.5, tf: 0.001, bias: "equilibrium", torque_limit: 20,
+         filters: [{ type: "low_pass", omega: 700, zeta: 0.5 }, { type: "low_pass", omega: 700, zeta: 0.5 }] },
   mpc: { type: "mpc", Hp: 200, Hc: 20, outputs: ["q", "u12"], Q: [1e3, 1e7], R1: 10, R2: 0,
          torque_bounds: { min: -8, max: 8, about: "equilibrium" }, estimator: "none" },
   // Compliant: hybrid position/force control (thesis ch. 6) around the LQR: a push on
@@ -52,7 +56,9 @@ const SLOW = new Set(["mu_synthesis"]);
 const log = (min, max) => ({ min, max, log: true });
 const lin = (min, max, step) => ({ min, max, step });
 const choice = (...choices) => ({ choices });
-const labels = () => ({ list: true });  // state labels, comma-separated ("q,u25")
+const labels = () => ({ list: true });
+// A field that may be left empty: an array's entries ("filters.*.omega") then removed.
+const optional = (range) => ({ ...range, optional: true });  // state labels, comma-separated ("q,u25")
 const ROBUST = [["outputs", "fed-back outputs (state labels)", labels()], ["reduce.order", "reduced model order", lin(1, 50, 1)]];
 // The unit of a state label: q (a joint) rad; u<k> a translation (k−1 mod 6 < 3) m, else rad.
 const unitOf = (label) => (/^u\d+$/.test(label ?? "") && (Number(label.slice(1)) - 1) % 6 < 3 ? "m" : "rad");
@@ -65,7 +71,8 @@ const FIELDS = {
         ["torque_limit", "torque limit [N·m]", lin(0.5, 40, 0.5)],
         ["estimator.process_noise", "process noise [N²·m²·s]", log(1e-4, 1e4)]],  // + the sensors' (fields())
   pid: [["kp", "kp [N·m/rad]", lin(0, 200, 0.5)], ["ki", "ki [N·m/(rad·s)]", lin(0, 200, 0.5)],
-        ["kd", "kd [N·m·s/rad]", lin(0, 20, 0.05)], ["n", "derivative filter N", lin(1, 100, 1)],
+        ["kd", "kd [N·m·s/rad]", lin(0, 20, 0.05)], ["tf", "derivative filter Tf [s]", log(1e-4, 0.1)],
+        ["filters.*.omega", "roll-off ω, 2 × 2nd order [rad/s] (empty: none)", optional(log(50, 3000))],
         ["torque_limit", "torque limit [N·m]", lin(0.5, 40, 0.5)]],
   mpc: [["Hp", "Hp (periods)", lin(10, 1000, 10)], ["Hc", "Hc (periods)", lin(1, 200, 1)],
         ["Q.0", (s) => `Q on ${s.outputs?.[0] ?? "output 1"} [1/${unitOf(s.outputs?.[0])}²]`, log(1, 1e7)],
@@ -95,10 +102,16 @@ const FIELDS = {
                  ["torque_limit", "torque limit [N·m]", lin(0.5, 40, 0.5)]],
 };
 
-// Paths: "a.b.0"; a last key "*" means every entry of the array (shows the first).
+// Paths: "a.b.0"; a key "*" means every entry of the array (shows the first; a "*"
+// before the last key sets that key of every entry: "filters.*.omega").
 const get = (o, path) => path.split(".").reduce((v, k) => (v == null ? v : k === "*" ? v[0] : v[k]), o);
 function set(o, path, value) {
   const keys = path.split(".");
+  const star = keys.indexOf("*");
+  if (star >= 0 && star < keys.length - 1) {
+    for (const entry of get(o, keys.slice(0, star).join(".")) ?? []) set(entry, keys.slice(star + 1).join("."), value);
+    return;
+  }
   let v = o;
   for (const [i, k] of keys.slice(0, -1).entries()) {
     if (v[k] == null) v[k] = /^\d+$/.test(keys[i + 1]) ? [] : {};  // a spec without the group yet
@@ -208,6 +221,7 @@ export class ControllerForm {
       }
       const input = Object.assign(document.createElement("input"), { type: "number", step: "any" });
       input.dataset.path = path;
+      if (range.optional) input.dataset.optional = "1";
       input.value = String(get(spec, path) ?? "");
       row.append(text, input, note);
       attachSlider(input, { ...range, onRelease: () => { if (!SLOW.has(t)) this.apply(); } });
@@ -255,7 +269,8 @@ export class ControllerForm {
     for (const input of this.fields.querySelectorAll("[data-path]")) this.clearError(input);
     // A number field that is empty or holds no number ("abc": the browser reports
     // badInput and an empty value) is refused here, beside it; nothing is sent.
-    const bad = [...this.fields.querySelectorAll("input[type=number]")].filter((i) => i.value === "" || i.validity.badInput);
+    const bad = [...this.fields.querySelectorAll("input[type=number]")]
+      .filter((i) => (i.value === "" && !i.dataset.optional) || i.validity.badInput);
     if (bad.length) {
       for (const input of bad) {
         const was = get(spec, input.dataset.path);
@@ -263,7 +278,16 @@ export class ControllerForm {
       }
       return;
     }
-    for (const input of this.fields.querySelectorAll("input[type=number]")) set(spec, input.dataset.path, Number(input.value));
+    for (const input of this.fields.querySelectorAll("input[type=number]")) {
+      const path = input.dataset.path, array = path.includes(".*.") ? path.slice(0, path.indexOf(".*.")) : null;
+      if (array && input.value === "") {  // optional, left empty: no entries
+        set(spec, array, []);
+        continue;
+      }
+      // entries to set: the law's default ones when the spec has none (a spec without filters)
+      if (array && !(get(spec, array)?.length)) set(spec, array, structuredClone(get(DEFAULTS[t], array)));
+      set(spec, path, Number(input.value));
+    }
     for (const select of this.fields.querySelectorAll("select[data-path]")) set(spec, select.dataset.path, select.value);
     for (const input of this.fields.querySelectorAll("input[data-list]")) {
       set(spec, input.dataset.path, input.value.split(",").map((s) => s.trim()).filter(Boolean));
@@ -288,6 +312,8 @@ export class ControllerForm {
       const input = inputs.find((i) => i.dataset.path === path) ??
         inputs.find((i) => i.dataset.list && path.startsWith(`${i.dataset.path}.`)) ??  // "outputs.1": the labels field
         inputs.find((i) => i.dataset.path.endsWith(".*") && path.startsWith(i.dataset.path.slice(0, -2))) ??
+        inputs.find((i) => i.dataset.path.includes(".*.") &&  // "filters.1.omega": the field of every entry's omega
+          path.replace(/\.\d+\./, ".*.") === i.dataset.path) ??
         (path ? inputs.find((i) => i.dataset.path.startsWith(`${path}.`)) : undefined);  // "Q" (the whole array): its first field
       if (input) {
         this.markError(input, e.detail);
