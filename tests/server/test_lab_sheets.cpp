@@ -136,7 +136,9 @@ TEST(LabSheets, LqrWeightsTicksEachTaskWithAKnownGoodDesignAndNotWithABadOne) {
     EXPECT_TRUE(tasks[i]["met"].get<bool>()) << sheet.tasks[i].id;
     EXPECT_EQ(tasks[i]["by"]["step"], static_cast<int>(i) + 1) << sheet.tasks[i].id;
     for (std::size_t k = 0; k < 3; ++k) {
-      if (k != i) EXPECT_FALSE(task_met(sheet.tasks[i], steps[k])) << sheet.tasks[i].id << " by step " << k + 1;
+      if (k != i) {
+        EXPECT_FALSE(task_met(sheet.tasks[i], steps[k])) << sheet.tasks[i].id << " by step " << k + 1;
+      }
     }
   }
   EXPECT_EQ(tasks[1]["by"]["controller"]["weights"]["q"], 2000);
