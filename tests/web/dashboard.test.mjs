@@ -444,7 +444,7 @@ try {
   });
   // The closed loop of the running controller (GET /api/sessions/{id}/loop): the page's
   // line says what the route says; the poles join the pole map; a retune analyses again
-  // (the form's PID on q alone destabilises two lightly damped modes at 1 kHz: it says so).
+  // (the thesis's PID, its derivative filtered at 50 ms, destabilises the 26 Hz mode at 1 kHz: it says so).
   const p3 = (v) => String(Number(v.toPrecision(3)));
   // (route: the answer the page drew; again: the route asked once more — the arm has moved
   // a little since, so its margins agree to a degree, not to the digit.)
@@ -463,12 +463,38 @@ try {
             lp.text.includes(`gain margin ${p3(lp.route.gain_margin_db)} dB`) && lp.route.unstable === 0 && lp.text.includes("all stable"),
             `the page's loop line: ${lp.text} vs ${JSON.stringify({ pm: lp.route.phase_margin_deg, gm: lp.route.gain_margin_db })}`);
   assert.equal(lp.route.poles.length, 50);
+  // The form's PID default (config/experiments/pid_shaped_step.json) holds the arm: its loop
+  // is stable and a 5° step under it settles; the thesis's PID (Tf 50 ms, no roll-off, typed
+  // into the form) is said to be unstable.
   await page.selectOption("#controller select", "pid");
+  await page.click("#controller button.apply");
+  await until(() => /closed loop \(pid\).*all stable/.test(document.querySelector("#loop-info").textContent));
+  lp = await loopOnPage();
+  assert.ok(lp.route.unstable === 0 && lp.route.controller.filters.length === 2 && lp.route.controller.tf === 0.001, `PID default: ${lp.text}`);
+  console.log(`dashboard: loop analysis, the form's PID — ${lp.text}`);
+  {
+    // (switched at 100°, the PID's bias is the 90° holding torque: its integral takes the rest, seconds.
+    // The tip's figures are not checked here: after this session's drag and plant changes u25 still
+    // moves by ~3 mm late in the step, 0.07 mm on a fresh session after the same switch; the lab
+    // test, tests/server/test_lab_sheets.cpp, checks them on a fresh session.)
+    await sleep(4000);
+    await until(() => Math.abs(window.__flexlab.q - 100 * Math.PI / 180) < 2e-4, null, 10000);
+    const before = await page.evaluate(() => Math.max(0, ...(window.__flexlab.status?.steps ?? []).map((x) => x.index)));
+    await page.click("#ref-plus");
+    await until((n) => (window.__flexlab.status?.steps ?? []).some((x) => x.index > n), before, 15000);  // complete after 5 s
+    const pidStep = await page.evaluate((n) => window.__flexlab.status.steps.find((x) => x.index > n), before);
+    assert.ok(pidStep.controller.type === "pid" && pidStep.settling_time_s > 0 && pidStep.settling_time_s < 5 && Math.abs(pidStep.final_error_deg) < 0.1,
+              `a 5° step under the form's PID settles: ${JSON.stringify(pidStep)}`);
+    console.log(`dashboard: a 5 deg step under the form's PID: settling ${pidStep.settling_time_s.toFixed(2)} s, overshoot ${pidStep.overshoot_percent.toFixed(1)} %`);
+  }
+  await page.fill('#controller input[data-path="tf"]', "0.05");
+  await page.fill('#controller input[data-path="filters.*.omega"]', "");
   await page.click("#controller button.apply");
   await until(() => /closed loop \(pid\).*UNSTABLE/.test(document.querySelector("#loop-info").textContent));
   lp = await loopOnPage();
-  assert.ok(lp.route.unstable > 0 && lp.text.includes(`${lp.route.unstable} UNSTABLE`), `PID: ${lp.text}`);
-  console.log(`dashboard: loop analysis — ${lp.text}`);
+  assert.ok(lp.route.unstable > 0 && lp.text.includes(`${lp.route.unstable} UNSTABLE`) && lp.route.controller.filters.length === 0,
+            `the thesis's PID: ${lp.text}`);
+  console.log(`dashboard: loop analysis, the thesis's PID — ${lp.text}`);
   await page.selectOption("#controller select", "lqr");
   await page.click("#controller button.apply");
   await until(() => /closed loop \(lqr\).*all stable/.test(document.querySelector("#loop-info").textContent));
