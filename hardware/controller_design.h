@@ -24,7 +24,10 @@
 //     sensors' variances [unit²].
 //   { "type": "pid", "measurement": "q", "kp", "ki", "kd", "n", "tf", "tt",
 //     "torque_limit": 20 | "torque_bounds": { as for mpc }, "bias": "equilibrium" | N·m,
-//     "derivative_on": "measurement" | "error", "anti_windup": "back_calculation" | "conditional_integration" }
+//     "derivative_on": "measurement" | "error", "anti_windup": "back_calculation" | "conditional_integration",
+//     "filters": [ { "type": "low_pass", "omega", "zeta" } | { "type": "notch", "omega", "zeta", "depth" } ] }
+//     filters: second-order sections on the measurement at the Loop's Ts (control/pid.h), ω [rad/s]
+//     below π/Ts, at most 8 (the shaped PID of config/experiments/pid_shaped_step.json)
 //   { "type": "hybrid", "inner": { a pid, lqr or mpc spec }, "theta_deg": 5, "band": 0,
 //     "rate_limit_deg": 60, "estimator": { "source": "encoder" | "accelerometer", "cutoff": 20, "damping": 0.707 } }
 //     ("accelerometer": the rig has a sensor { "state": "dq", "derivative": true })
