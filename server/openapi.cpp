@@ -163,7 +163,7 @@ json command_schema() {
   const json name = {{"type", "string"}, {"pattern", "^[A-Za-z0-9_-]{1,64}$"}};
   json commands = json::array({
       command("set_controller", "a new controller (designed now, switched bumplessly at the next period): give spec or patch",
-              {{"spec", {{"type", "object"}, {"description", "a whole controller spec, \"type\" required (open_loop, lqr, mpc, pid, hybrid)"}}},
+              {{"spec", {{"type", "object"}, {"description", "a whole controller spec, \"type\" required (open_loop, lqr, mpc, pid, hybrid; hardware/controller_design.h). A pid's \"filters\": at most 8 second-order sections, omega below pi/Ts"}}},
                {"patch", {{"type", "object"}, {"description", "a JSON merge patch on the current spec (RFC 7396)"}}}}),
       command("set_reference", "override the scenario's reference (null: back to the scenario's)",
               {{"value", {{"description", "[rad] per entry, |v| <= 100: an array of reference_size numbers, a bare number when "

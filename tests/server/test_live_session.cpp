@@ -194,6 +194,29 @@ TEST(LiveSession, ABadCommandIsRefusedAndTheRunGoesOn) {
   } catch (const CommandError& e) {
     EXPECT_EQ(e.field, "node");
   }
+  // A PID's measurement filters: above Nyquist, a deep notch, an unknown key, too many.
+  const std::string pid = R"({"cmd": "set_controller", "spec": {"type": "pid", "kp": 39, "kd": 3.5, "tf": 0.001, "filters": )";
+  for (auto [filters, field] : {std::pair{R"([{"type": "low_pass", "omega": 5000, "zeta": 0.5}])", "spec.filters[0].omega"},
+                                std::pair{R"([{"type": "notch", "omega": 163, "zeta": 0.3, "depth": 2}])", "spec.filters[0].depth"},
+                                std::pair{R"([{"type": "low_pass", "omega": 700, "zeta": 0.5, "depth": 0.1}])", "spec.filters[0].depth"},
+                                std::pair{R"([{"type": "band_pass", "omega": 700, "zeta": 0.5}])", "spec.filters[0].type"},
+                                std::pair{R"([{"type": "low_pass", "omega": 700, "zeta": 0.5, "x": 1}])", "spec.filters[0].x"},
+                                std::pair{R"({"type": "low_pass"})", "spec.filters"}}) {
+    try {
+      run(s, pid + filters + "}}");
+      ADD_FAILURE() << filters << " was accepted";
+    } catch (const CommandError& e) {
+      EXPECT_EQ(e.field, field) << e.detail;
+    }
+  }
+  std::string nine = "[";
+  for (int i = 0; i < 9; ++i) nine += std::string(i ? "," : "") + R"({"type": "low_pass", "omega": 700, "zeta": 0.5})";
+  try {
+    run(s, pid + nine + "]}}");
+    ADD_FAILURE() << "nine filters were accepted";
+  } catch (const CommandError& e) {
+    EXPECT_EQ(e.field, "spec.filters") << e.detail;
+  }
   const std::uint64_t n0 = s.current()->ring->next_seq();
   std::this_thread::sleep_for(200ms);
   EXPECT_GT(s.current()->ring->next_seq(), n0 + 150);
