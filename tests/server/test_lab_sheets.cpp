@@ -204,5 +204,42 @@ TEST(LabSheets, PidVibrationTicksEachTaskWithAKnownGoodDesignAndNotWithABadOne) 
   EXPECT_EQ(tasks[2]["by"]["step"], 4);
 }
 
+TEST(LabSheets, MpcHorizonsTicksEachTaskWithAKnownGoodDesignAndNotWithABadOne) {
+  const SessionSource src{json_load_file(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/live_lshape_mpc.json"),
+                          "live_lshape_mpc", ""};
+  LiveSession s("lab3", src, options(10.0));
+  std::this_thread::sleep_for(300ms);
+  run(s, R"({"cmd": "lab", "name": "mpc_horizons"})");
+  const double deg = std::numbers::pi / 180;
+  // Step 1: the preset (Hp 200, Hc 20): 3.5 % but Hp > 180 and 7.3 N·m. Step 2: Hp 100:
+  // quick (0.40 s, 12 %). Step 3: Hp 180: 4.6 %. Step 4 (down): Hp 500, Hc 3: 3.0 %, 2.25 N·m, 0.87 s.
+  run(s, json{{"cmd", "set_reference"}, {"value", {95 * deg}}}.dump());
+  json st = wait_steps(s, 1);
+  double ref = 95;
+  std::size_t n = 1;
+  for (const json& patch : {json{{"Hp", 100}}, json{{"Hp", 180}}, json{{"Hp", 500}, {"Hc", 3}}}) {
+    run(s, json{{"cmd", "set_controller"}, {"patch", patch}}.dump());
+    std::this_thread::sleep_for(300ms);  // 3 s: the last step's tail has settled under the new design
+    ref = ref == 95 ? 90 : 95;
+    run(s, json{{"cmd", "set_reference"}, {"value", {ref * deg}}}.dump());
+    st = wait_steps(s, ++n);
+  }
+  const json& steps = st["steps"];
+  for (const json& x : steps)
+    std::printf("step %d (Hp %d, Hc %d): settling %.3f s, overshoot %.2f %%, torque dev %.2f N.m\n", x["index"].get<int>(),
+                x["controller"]["Hp"].get<int>(), x["controller"]["Hc"].get<int>(), x["settling_time_s"].get<double>(),
+                x["overshoot_percent"].get<double>(), x["peak_torque_deviation"].get<double>());
+  ASSERT_EQ(steps.size(), 4u);
+  const LabSheet sheet = load_lab_sheet(FLEXLAB_CONFIG_DIR, "mpc_horizons");
+  ASSERT_EQ(sheet.tasks.size(), 3u);
+  // task i is met by step i + 2 (its known-good design) and by no other step
+  for (std::size_t i = 0; i < 3; ++i) {
+    for (std::size_t k = 0; k < 4; ++k) {
+      EXPECT_EQ(task_met(sheet.tasks[i], steps[k]), k == i + 1) << sheet.tasks[i].id << " by step " << k + 1;
+    }
+    EXPECT_EQ(st["lab"]["tasks"][i]["by"]["step"], static_cast<int>(i) + 2) << sheet.tasks[i].id;
+  }
+}
+
 }  // namespace
 }  // namespace flexlab
