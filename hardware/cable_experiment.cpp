@@ -1,5 +1,6 @@
 // Cable-robot experiments: config → plants, SimRigs, controllers, Loops; the tracking report.
 #include "hardware/cable_experiment.h"
+#include "hardware/tracking_report.h"
 
 #include <algorithm>
 #include <cmath>
@@ -266,39 +267,14 @@ PreparedCableRuns prepare_cable_runs(const json& c, const std::string& config_di
 
 json cable_tracking_report(const ExperimentRun& run) {
   const Recorder& rec = run.loop->recorder();
-  json out;
-  const char* axes[3] = {"x", "y", "theta"};
-  // The true pose where the rig knows it (simulation); on a real rig the controller's estimate.
-  const bool truth = rec.has_column("true.x");
-  out["pose_source"] = truth ? "true" : "estimate";
-  for (int a = 0; a < 3; ++a) {
-    const Eigen::VectorXd p = rec.column((truth ? std::string("true.") : std::string("ctrl.p_hat.")) + axes[a]);
-    const Eigen::VectorXd r = rec.column("ref." + std::to_string(a));
-    if (p.size() == 0) continue;
-    const Eigen::VectorXd e = p - r;
-    out[axes[a]] = {{"rms_error", std::sqrt(e.squaredNorm() / static_cast<double>(e.size()))},
-                    {"max_error", e.cwiseAbs().maxCoeff()}};
+  const TrackingColumns columns = tracking_columns(rec.column_names());
+  TrackingAccumulator acc(columns);
+  std::vector<double> row(rec.column_names().size());
+  for (long i = 0; i < rec.samples(); ++i) {
+    rec.copy_row(i, row.data());
+    acc.add(row.data());
   }
-  double t_lo = INFINITY, t_hi = -INFINITY, tau_peak = 0;
-  for (int i = 1;; ++i) {
-    const std::string c = "ctrl.T" + std::to_string(i);
-    if (!rec.has_column(c)) break;
-    const Eigen::VectorXd T = rec.column(c);
-    if (T.size() == 0) break;
-    t_lo = std::min(t_lo, T.minCoeff());
-    t_hi = std::max(t_hi, T.maxCoeff());
-    tau_peak = std::max(tau_peak, rec.column("tau." + std::to_string(i - 1)).cwiseAbs().maxCoeff());
-  }
-  if (std::isfinite(t_lo)) {
-    out["tension_min"] = t_lo;
-    out["tension_max"] = t_hi;
-    out["peak_torque"] = tau_peak;
-  }
-  if (rec.has_column("ctrl.feasible")) {
-    const Eigen::VectorXd f = rec.column("ctrl.feasible");
-    out["infeasible_periods"] = static_cast<long>((f.array() < 0.5).count());
-  }
-  return out;
+  return acc.report();
 }
 
 }  // namespace flexlab

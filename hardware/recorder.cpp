@@ -122,6 +122,11 @@ Eigen::VectorXd Recorder::column(std::string_view name) const {
   return Eigen::Map<const Eigen::VectorXd>(c.data(), static_cast<Eigen::Index>(c.size()));
 }
 
+void Recorder::copy_row(long row, double* out) const {
+  if (row < 0 || row >= rows_) throw std::out_of_range("Recorder::copy_row: row " + std::to_string(row) + " of " + std::to_string(rows_));
+  for (std::size_t c = 0; c < columns_.size(); ++c) out[c] = columns_[c][static_cast<std::size_t>(row)];
+}
+
 double Recorder::value(long row, std::string_view name) const {
   const std::vector<double>& c = columns_[index_of(name)];
   if (row < 0 || row >= rows_) {

@@ -71,6 +71,8 @@ class Recorder {
   Eigen::VectorXd column(std::string_view name) const;
   /// One value: row (0-based sample) and column name.
   double value(long row, std::string_view name) const;
+  /// Row `row` (0 … samples() − 1) into out[0 … column_names().size() − 1], as pack() wrote it.
+  void copy_row(long row, double* out) const;
 
   /// CSV: a header line of column names, then one line per sample, each number
   /// in its shortest exact (round-trip) decimal form. Throws std::runtime_error
