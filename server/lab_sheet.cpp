@@ -32,8 +32,9 @@ LabCondition condition(const json& c, const std::string& where) {
   }
   LabCondition out;
   const std::string of = json_string(c, "of", where);
-  if (of != "step" && of != "controller") json_error(where + ".of", "expected step or controller, got " + of);
-  out.of_controller = of == "controller";
+  if (of != "step" && of != "lap" && of != "controller")
+    json_error(where + ".of", "expected step, lap or controller, got " + of);
+  out.of = of == "controller" ? LabCondition::Of::controller : of == "lap" ? LabCondition::Of::lap : LabCondition::Of::step;
   out.pointer = json_string(c, "pointer", where);
   try {
     (void)json::json_pointer(out.pointer);
@@ -122,8 +123,10 @@ std::vector<std::string> lab_names(const std::string& config_dir) {
 
 bool task_met(const LabTask& t, const json& report) {
   const json& controller = report.contains("controller") ? report["controller"] : json();
+  const bool lap = report.is_object() && report.value("kind", std::string()) == "lap";
   for (const LabCondition& c : t.conditions) {
-    const json& src = c.of_controller ? controller : report;
+    if ((c.of == LabCondition::Of::step && lap) || (c.of == LabCondition::Of::lap && !lap)) return false;
+    const json& src = c.of == LabCondition::Of::controller ? controller : report;
     const json::json_pointer p(c.pointer);
     if (!src.is_object() || !src.contains(p) || !holds(c, src.at(p))) return false;
   }
@@ -135,7 +138,8 @@ json lab_sheet_json(const LabSheet& s) {
   for (const LabTask& t : s.tasks) {
     json cs = json::array();
     for (const LabCondition& c : t.conditions) {
-      json o = {{"of", c.of_controller ? "controller" : "step"}, {"pointer", c.pointer}};
+      json o = {{"of", c.of == LabCondition::Of::controller ? "controller" : c.of == LabCondition::Of::lap ? "lap" : "step"},
+                {"pointer", c.pointer}};
       if (!c.equals.is_null()) {
         o["equals"] = c.equals;
       } else {

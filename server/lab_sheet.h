@@ -1,11 +1,14 @@
 // Lab sheets (config/labs/<name>.json): a title, a Markdown text, the preset the lab
 // starts from, and tasks with measurable targets that a live session checks on every
-// step report it makes (status.steps, hardware/step_report.h) — a task is met by the
-// first step whose report and controller satisfy all its conditions:
-//   {"of": "step" | "controller", "pointer": JSON pointer into the report / the spec,
+// step report it makes (status.steps, hardware/step_report.h) and, for the cable robot,
+// every lap (status.laps, server/lap_watch.h) — a task is met by the first report whose
+// figures and controller satisfy all its conditions:
+//   {"of": "step" | "lap" | "controller", "pointer": JSON pointer into the report / the spec,
 //    "min", "max" (numbers, either or both; "abs": true compares |value|) or "equals"}
 // e.g. {"of": "step", "pointer": "/overshoot_percent", "max": 2},
 //      {"of": "controller", "pointer": "/type", "equals": "mpc"}.
+// A "step" condition is met only by a step report, a "lap" one only by a lap's
+// (its "kind": "lap").
 // A time figure of −1 (not reached, not settled) meets no condition; a missing value
 // meets none.
 #pragma once
@@ -18,7 +21,8 @@
 namespace flexlab {
 
 struct LabCondition {
-  bool of_controller = false;
+  enum class Of { step, lap, controller };
+  Of of = Of::step;
   std::string pointer;
   nlohmann::json equals;  // null: a range
   double min = -1e308, max = 1e308;

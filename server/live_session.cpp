@@ -126,6 +126,7 @@ struct RingRelay : SampleSink {
   Eigen::VectorXd measured;
   std::shared_ptr<StateEnvelope> envelope;
   std::shared_ptr<StepWatch> steps;
+  std::shared_ptr<LapWatch> laps;
   std::size_t ref_column = 0, refs = 0;    // ref.0 … in the row
   void on_sample(const double* row, std::size_t n, const Eigen::VectorXd& x) override {
     if (!ring) return;
@@ -139,6 +140,7 @@ struct RingRelay : SampleSink {
       envelope->on_sample(row[0], state.data(), static_cast<std::size_t>(state.size()), row + ref_column, refs);
     }
     if (steps && state.size() > 0) steps->on_sample(row, state.data());
+    if (laps) laps->on_sample(row);
   }
 };
 
@@ -314,6 +316,10 @@ std::shared_ptr<SessionRun> LiveSession::build(const SessionSource& source, std:
                                  static_cast<std::size_t>(tau0 - columns.begin()), r->step_options);
       relay->steps = r->steps;
     }
+  }
+  if (cable && loop.scenario().trajectory && loop.scenario().trajectory->repeat) {
+    r->laps = std::make_shared<LapWatch>(tracking_columns(columns), path_duration(*loop.scenario().trajectory));
+    relay->laps = r->laps;
   }
   r->ring->set_state(r->run.rig->true_state(), r->run.rig->time());  // the 3D view before the first period
   r->epoch = epoch;
@@ -670,9 +676,9 @@ json LiveSession::execute(const SessionCommand& c, const std::function<void(cons
   } else if (const auto* lc = std::get_if<LabCommand>(&c.action)) {
     std::shared_ptr<const LabSheet> sheet;
     if (lc->name) {
-      if (run->run.cable_robot || !run->run.mechanism)
-        throw CommandError{"name", "a lab sheet checks the mechanism's steps; this session runs the cable robot",
-                           std::nullopt};
+      if (!run->steps && !run->laps)
+        throw CommandError{"name", "a lab sheet checks a mechanism's steps or a cable robot's laps on a repeating path; "
+                                   "this session has neither", std::nullopt};
       try {
         sheet = std::make_shared<const LabSheet>(load_lab_sheet(options_.config_dir, *lc->name));
       } catch (const std::invalid_argument& e) {
@@ -767,6 +773,7 @@ void LiveSession::run_thread() {
       changed();
     }
     if (run->steps) note_steps(*run);
+    if (run->laps) note_laps(*run);
     if (!ok) {
       std::lock_guard<std::mutex> lock(mu_);
       if (run == run_) {
@@ -802,12 +809,7 @@ void LiveSession::note_steps(SessionRun& run) {
     {
       std::lock_guard<std::mutex> lock(mu_);
       report["index"] = ++steps_done_;
-      if (lab_) {  // the lab's tasks this step meets first
-        for (std::size_t i = 0; i < lab_->tasks.size(); ++i) {
-          if (lab_met_[i].is_null() && task_met(lab_->tasks[i], report))
-            lab_met_[i] = {{"step", report["index"]}, {"t_step_s", report["t_step_s"]}, {"controller", report["controller"]}};
-        }
-      }
+      note_lab(report, "step");
       steps_.push_back(std::move(report));
       if (steps_.size() > kMaxSteps) steps_.erase(steps_.begin());
     }
@@ -819,6 +821,43 @@ void LiveSession::note_steps(SessionRun& run) {
     if (since >= 0) run.step_controller = controller_spec_;
     run.step_since = since;  // (read by status() under mu_)
     changed();               // status.step_recording_since
+  }
+}
+
+// After a period: a complete lap's tracking figures (hardware/tracking_report.h, as
+// `flexlab run`'s summary.tracking) into the history, labelled with the controller the
+// lap started with ("retuned": another was set during it), and a status.
+void LiveSession::note_laps(SessionRun& run) {
+  LapWatch& w = *run.laps;
+  if (w.complete()) {
+    json report = w.take();
+    report["kind"] = "lap";
+    report["epoch"] = run.epoch;
+    std::lock_guard<std::mutex> lock(mu_);
+    report["controller"] = run.lap_controller;
+    report["retuned"] = run.lap_controller != controller_spec_;
+    report["index"] = ++laps_done_;
+    note_lab(report, "lap");
+    laps_.push_back(std::move(report));
+    if (laps_.size() > kMaxLaps) laps_.erase(laps_.begin());
+    changed();
+  }
+  if (w.recording() != run.lap_recording) {
+    std::lock_guard<std::mutex> lock(mu_);
+    run.lap_recording = w.recording();
+    run.lap_controller = controller_spec_;
+  }
+}
+
+// (mu_ held) A step's or a lap's report: the lab's tasks it meets first, with what met them.
+void LiveSession::note_lab(const json& report, const char* by) {
+  if (!lab_) return;
+  for (std::size_t i = 0; i < lab_->tasks.size(); ++i) {
+    if (lab_met_[i].is_null() && task_met(lab_->tasks[i], report)) {
+      lab_met_[i] = {{by, report["index"]}, {"controller", report["controller"]}};
+      if (report.contains("t_step_s")) lab_met_[i]["t_step_s"] = report["t_step_s"];
+      if (report.contains("t_start_s")) lab_met_[i]["t_start_s"] = report["t_start_s"];
+    }
   }
 }
 
@@ -873,6 +912,7 @@ json LiveSession::status() const {
     std::shared_ptr<StateEnvelope> envelope;
     json steps;
     double step_since;
+    json laps;
     json lab;
   };
   const Snapshot s = [this] {
@@ -898,6 +938,7 @@ json LiveSession::status() const {
                     run_->envelope,
                     steps_,
                     run_->step_since,
+                    laps_,
                     lab_status()};
   }();
   json rig = nullptr;
@@ -926,6 +967,7 @@ json LiveSession::status() const {
           {"envelope", s.envelope ? s.envelope->status() : json(nullptr)},
           {"steps", s.steps},
           {"step_recording_since", s.step_since >= 0 ? json(s.step_since) : json(nullptr)},
+          {"laps", s.laps},
           {"lab", s.lab},
           {"rig", rig}};
 }

@@ -39,6 +39,7 @@
 #include "server/session_command.h"
 #include "server/state_envelope.h"
 #include "server/lab_sheet.h"
+#include "server/lap_watch.h"
 #include "server/step_watch.h"
 #include "server/telemetry_ring.h"
 
@@ -48,6 +49,7 @@ namespace flexlab {
 /// telemetry, paced to the wall clock.
 inline constexpr double kMinLiveTs = 1e-4;
 inline constexpr std::size_t kMaxSteps = 20;  // step reports a session keeps (status.steps)
+inline constexpr std::size_t kMaxLaps = 20;   // lap reports a session keeps (status.laps)
 /// The telemetry ring's memory per session [bytes]: the window is telemetry_seconds or
 /// what fits in this, whichever is shorter.
 inline constexpr double kMaxRingBytes = 16e6;
@@ -90,6 +92,9 @@ struct SessionRun {
   // The session thread's: when the step being recorded began, and the controller then.
   double step_since = -1;
   nlohmann::json step_controller;
+  std::shared_ptr<LapWatch> laps;           // a cable-robot run on a repeating path (status.laps); null: none
+  long lap_recording = -1;                  // (the session thread's) the lap being recorded, and
+  nlohmann::json lap_controller;            // the controller it started with
 };
 
 class LiveSession {
@@ -163,6 +168,8 @@ class LiveSession {
                                     const std::function<void()>& check = {}) const;
   void run_thread();
   void note_steps(SessionRun& run);  // the session thread's, after each period
+  void note_laps(SessionRun& run);   // likewise for a cable robot's laps
+  void note_lab(const nlohmann::json& report, const char* by);  // (mu_ held) the tasks a report meets first
   void touch();
   void changed() { ++status_version_; }
 
@@ -179,6 +186,8 @@ class LiveSession {
   nlohmann::json controller_spec_;
   nlohmann::json steps_ = nlohmann::json::array();  // the last kMaxSteps step reports (status.steps)
   long steps_done_ = 0;
+  nlohmann::json laps_ = nlohmann::json::array();   // the last kMaxLaps lap reports (status.laps)
+  long laps_done_ = 0;
   std::shared_ptr<const LabSheet> lab_;  // the lab sheet checked on the steps (status.lab); null: none
   std::vector<nlohmann::json> lab_met_;  // per task: null, or {step, t_step_s, controller} that met it
   nlohmann::json lab_status() const;     // (mu_ held)

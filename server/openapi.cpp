@@ -252,11 +252,17 @@ json status_schema() {
                                        "controller; the figures of flexlab run's step report (hardware/step_report.h)"}}},
             {"step_recording_since", {{"type", "number"}, {"nullable", true},
                                       {"description", "start [s] of the step being recorded, null if none"}}},
+            {"laps", {{"type", "array"}, {"maxItems", 20}, {"items", {{"type", "object"}}},
+                      {"description", "a cable robot on a repeating path: the last 20 laps' tracking figures, oldest "
+                                      "first (docs/protocol.md status): index, kind (lap), lap, t_start_s, t_end_s, "
+                                      "samples, x/y/theta {rms_error, max_error}, pose_source, tension_min, tension_max "
+                                      "[N], peak_torque [N.m], infeasible_periods, epoch, controller, retuned; the "
+                                      "figures of flexlab run's summary.tracking (hardware/tracking_report.h)"}}},
             {"lab", {{"type", "object"}, {"nullable", true},
-                     {"description", "null, or the lab sheet the session checks on its steps (the lab command; "
+                     {"description", "null, or the lab sheet the session checks on its steps or laps (the lab command; "
                                      "server/lab_sheet.h): {name, title, preset, tasks: [{id, text, met, by}]}, by "
-                                     "null until a step report meets every condition of the task, then {step, "
-                                     "t_step_s, controller}"}}},
+                                     "null until a step (or lap) report meets every condition of the task, then {step, "
+                                     "t_step_s, controller} or {lap, t_start_s, controller}"}}},
             {"rig", {{"type", "object"}, {"nullable", true},
                      {"description", "a hardware session's rig (null when simulated): url, armed, estopped, faulted, "
                                      "fault, rig_status (bits: armed, e-stop, watchdog, fault, saturated), "

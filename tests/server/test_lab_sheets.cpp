@@ -241,5 +241,60 @@ TEST(LabSheets, MpcHorizonsTicksEachTaskWithAKnownGoodDesignAndNotWithABadOne) {
   }
 }
 
+json wait_laps(const LiveSession& s, std::size_t n) {
+  for (int i = 0; i < 1000; ++i) {
+    const json st = s.status();
+    if (st["laps"].size() >= n) return st;
+    std::this_thread::sleep_for(20ms);
+  }
+  ADD_FAILURE() << "fewer than " << n << " laps";
+  return s.status();
+}
+
+TEST(LabSheets, CableTrackingTicksEachTaskWithAKnownGoodDesignAndNotWithABadOne) {
+  const SessionSource src{json_load_file(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/live_feriba3.json"),
+                          "live_feriba3", ""};
+  LiveSession s("lab4", src, options(10.0));
+  run(s, R"({"cmd": "lab", "name": "cable_tracking"})");
+  // Lap 1: the preset's LQR (batch: x 9.6 µm, y 7.2 µm, T_min 0.5 N). During lap 2 the
+  // weights go 10× lighter (lap 2 retuned), lap 3 runs them (10.7 µm); during lap 4 the
+  // tension method becomes max_margin, lap 5 runs it (T >= 1.6 N, 29 µm).
+  json st = wait_laps(s, 1);
+  run(s, R"({"cmd": "set_controller", "patch": {"Q": [2.5e5, 2.5e5, 180, 160, 160, 0.3]}})");
+  st = wait_laps(s, 3);
+  run(s, R"({"cmd": "set_controller", "patch": {"tension": {"method": "max_margin"}}})");
+  st = wait_laps(s, 5);
+  const json& laps = st["laps"];
+  for (const json& x : laps)
+    std::printf("lap %d (%s Q on x %g, %s): x %.2f um, y %.2f um, T %.3f ... %.3f N%s\n", x["index"].get<int>(),
+                x["controller"]["type"].get<std::string>().c_str(), x["controller"]["Q"][0].get<double>(),
+                x["controller"]["tension"]["method"].get<std::string>().c_str(), x["x"]["rms_error"].get<double>() * 1e6,
+                x["y"]["rms_error"].get<double>() * 1e6, x["tension_min"].get<double>(), x["tension_max"].get<double>(),
+                x["retuned"].get<bool>() ? " (retuned)" : "");
+  ASSERT_EQ(laps.size(), 5u);
+  EXPECT_TRUE(laps[1]["retuned"].get<bool>());
+  EXPECT_TRUE(laps[3]["retuned"].get<bool>());
+  const LabSheet sheet = load_lab_sheet(FLEXLAB_CONFIG_DIR, "cable_tracking");
+  ASSERT_EQ(sheet.tasks.size(), 3u);
+  // track: laps 1 and 3; light: lap 3; taut: lap 5 (retuned laps: none)
+  const std::vector<std::vector<bool>> expected = {{true, false, true, false, false}, {false, false, true, false, false},
+                                                   {false, false, false, false, true}};
+  for (std::size_t i = 0; i < 3; ++i) {
+    for (std::size_t k = 0; k < 5; ++k) {
+      EXPECT_EQ(task_met(sheet.tasks[i], laps[k]), expected[i][k]) << sheet.tasks[i].id << " by lap " << k + 1;
+    }
+  }
+  const json& tasks = st["lab"]["tasks"];
+  EXPECT_EQ(tasks[0]["by"]["lap"], 1);
+  EXPECT_EQ(tasks[1]["by"]["lap"], 3);
+  EXPECT_EQ(tasks[2]["by"]["lap"], 5);
+  // a step task is never met by a lap, nor a lap task by a step
+  LabTask step_task{"s", "", {LabCondition{LabCondition::Of::step, "/x/rms_error", nullptr, -1e308, 1.0, false}}};
+  EXPECT_FALSE(task_met(step_task, laps[0]));
+  json step = laps[0];
+  step.erase("kind");
+  EXPECT_FALSE(task_met(sheet.tasks[0], step));
+}
+
 }  // namespace
 }  // namespace flexlab

@@ -497,7 +497,11 @@ try {
   console.log(`dashboard: loop analysis, the thesis's PID — ${lp.text}`);
   await page.selectOption("#controller select", "lqr");
   await page.click("#controller button.apply");
-  await until(() => /closed loop \(lqr\).*all stable/.test(document.querySelector("#loop-info").textContent));
+  try {
+    await until(() => /closed loop \(lqr\).*all stable/.test(document.querySelector("#loop-info").textContent));
+  } catch (e) {
+    throw new Error(`${e.message}: the loop line says "${await page.textContent("#loop-info")}", the form "${await page.textContent("#controller > .reply")}"`);
+  }
   // The window made narrower (1400 → 800 px, as a laptop beside a projector): one
   // column, no sideways scrolling, every chart as wide as its cell, the preset menu
   // inside its panel; back at 1400 px the charts widen again.
@@ -894,6 +898,27 @@ try {
   assert.equal(ws.cells, rest.feasible_cells, "the drawn map is the server's");
   assert.ok(ws.cells > 0 && ws.cells < ws.of, `a part of the frame is wrench-feasible: ${ws.cells} of ${ws.of}`);
   await cp.click("#ws-hide");
+  // Laps (status.laps, the tracking figures of each 12 s lap of the path, server/lap_watch.h) in
+  // the lap table, and the lab sheet cable_tracking: under the max-margin tensions the next
+  // whole lap keeps every cable above 1.5 N within 50 µm ("taut" ticked, by that lap), not 20 µm.
+  await cp.selectOption("#speed", "5");
+  await cp.selectOption("#lab select", "cable_tracking");
+  await onC(() => window.__flexlab.status?.lab?.name === "cable_tracking" && document.querySelectorAll("#lab li").length === 3);
+  await onC(() => document.querySelector('#lab li[data-task="taut"]')?.classList.contains("met"), null, 40000);
+  const laps = await cp.evaluate(() => ({ laps: window.__flexlab.status.laps, lab: window.__flexlab.status.lab,
+    rows: [...document.querySelectorAll("#laps-table tbody tr[data-index]")].map((r) => [...r.cells].map((c) => c.textContent)),
+    taut: document.querySelector('#lab li[data-task="taut"]').textContent }));
+  const tautBy = laps.lab.tasks.find((t) => t.id === "taut").by.lap, tautLap = laps.laps.find((l) => l.index === tautBy);
+  assert.ok(tautLap && !tautLap.retuned && tautLap.tension_min >= 1.5 && tautLap.x.rms_error < 5e-5 && tautLap.controller.tension.method === "max_margin" &&
+    laps.taut.includes(`met by lap ${tautBy}`), `the taut task: ${laps.taut} ${JSON.stringify(tautLap)}`);
+  assert.equal(laps.lab.tasks.find((t) => t.id === "track").met, false, "29 µm is not within 20 µm");
+  assert.equal(laps.rows.length, laps.laps.length);
+  const newest = laps.laps[laps.laps.length - 1];
+  assert.equal(laps.rows[0][0], String(newest.index), "newest lap first");
+  assert.equal(laps.rows[0][2], String(Number((newest.x.rms_error * 1e6).toPrecision(3))), `x RMS cell ${laps.rows[0][2]}`);
+  await cp.selectOption("#speed", "1");
+  console.log(`dashboard: cable robot lap ${tautBy}: x ${(tautLap.x.rms_error * 1e6).toFixed(2)} µm, y ${(tautLap.y.rms_error * 1e6).toFixed(2)} µm, ` +
+    `T ${tautLap.tension_min.toFixed(3)}…${tautLap.tension_max.toFixed(3)} N (max margin): the lab's "taut" ticked`);
   console.log(`dashboard: cable robot: ${k2.drawn} views drawn; tensions ${k1.tensions.map((T) => T.toFixed(3))} → ` +
     `${k2.tensions.map((T) => T.toFixed(3))} N (max margin: ${k4.tensions.map((T) => T.toFixed(3))}); colours ${k3.colours.join(" ")}; ` +
     `pull: error ${e0.toFixed(3)} → ${e1.toFixed(3)} mm at ${Math.hypot(...pulled.force).toFixed(2)} N; refused: "${refusal}"; ` +

@@ -1,6 +1,6 @@
 // The lab panel: pick a lab sheet (GET /api/labs), read its text, watch its tasks tick
-// as the session's steps meet them (status.lab: the server checks each step report
-// against the sheet's conditions, server/lab_sheet.h). Picking a sheet moves the session
+// as the session's steps (or the cable robot's laps) meet them (status.lab: the server
+// checks each step and lap report against the sheet's conditions, server/lab_sheet.h). Picking a sheet moves the session
 // to the sheet's preset first if it runs another one, then sends {"cmd": "lab"}.
 import { labList, labSheet } from "./protocol.js";
 import { controllerSummary } from "./step_table.js";
@@ -60,7 +60,7 @@ export class LabPanel {
       li.dataset.task = t.id;
       li.className = t.met ? "met" : "";
       li.textContent = `${t.met ? "✓" : "○"} ${t.text}` +
-        (t.met ? ` — met by step ${t.by.step} (${controllerSummary(t.by.controller)})` : "");
+        (t.met ? ` — met by ${t.by.lap !== undefined ? `lap ${t.by.lap}` : `step ${t.by.step}`} (${controllerSummary(t.by.controller)})` : "");
       return li;
     }));
   }

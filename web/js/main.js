@@ -26,6 +26,7 @@ import { setUpOrientation } from "./orientation.js";
 import { LoopPanel } from "./loop_panel.js";
 import { Baseline } from "./baseline.js";
 import { LabPanel } from "./lab_panel.js";
+import { LapTable } from "./lap_table.js";
 
 const $ = (id) => document.getElementById(id);
 const DEG = Math.PI / 180;
@@ -425,6 +426,9 @@ function onStatus(s) {
     stepTable.show(s);
     labPanel.show(s.lab);
     loopPanel.controllerChanged(s.controller, sessionId);
+  } else if (system === "cable_robot") {
+    lapTable.show(s);
+    labPanel.show(s.lab);
   }
 }
 // status.envelope (server/state_envelope.h): the arm far from its reference for seconds, or
@@ -543,6 +547,7 @@ async function onHardwareSession(created) {
 }
 const rig = (debug.rigPanel = new RigPanel($("rig"), $("estop"), { send: (c) => client.send(c), onSession: onHardwareSession }));
 let stepTable = null;  // made with the joint-angle chart (its baseline draws there)
+const lapTable = (debug.lapTable = new LapTable($("laps-table"), $("laps-note")));
 const labPanel = (debug.labPanel = new LabPanel($("lab"), (c) => client.send(c), () => lastStatus));
 setUpOrientation($("orientation"), $("orientation-close"), $("help"));
 

@@ -15,6 +15,10 @@ export function controllerSummary(spec) {
     .map(([k, v]) => `${k} ${weight(v)}`);
   if (spec.weights && typeof spec.weights === "object") parts.push(scalars(spec.weights).join(", "));
   const top = scalars(spec);
+  // arrays of numbers (the cable LQR's Q and L) by their first entry; the tension method
+  for (const [k, v] of Object.entries(spec))
+    if (Array.isArray(v) && v.length && v.every((x) => typeof x === "number")) top.push(`${k} ${weight(v[0])}${v.length > 1 ? "…" : ""}`);
+  if (typeof spec.tension?.method === "string") top.push(`tension ${spec.tension.method.replace(/_/g, " ")}`);
   if (top.length) parts.push(top.join(", "));
   return `${spec.type ?? "?"}${parts.length ? ": " + parts.filter(Boolean).join("; ") : ""}`;
 }
