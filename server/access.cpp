@@ -172,6 +172,12 @@ bool token_ok(const AccessPolicy& p, std::string_view authorization, std::string
   return secrets_equal(query_token, p.token);
 }
 
+bool instructor_ok(const AccessPolicy& p, std::string_view authorization) {
+  constexpr std::string_view bearer = "Bearer ";
+  return !p.instructor_token.empty() && authorization.substr(0, bearer.size()) == bearer &&
+         secrets_equal(authorization.substr(bearer.size()), p.instructor_token);
+}
+
 std::string query_value(std::string_view target, std::string_view key) {
   const auto q = target.find('?');
   if (q == std::string_view::npos) return "";

@@ -29,6 +29,7 @@ struct AccessPolicy {
   unsigned short port = 0;                   // the server's port
   bool loopback = true;                      // the server binds a loopback address
   std::vector<std::string> trusted_proxies;  // peers whose X-Forwarded-For names the client
+  std::string instructor_token;              // the instructor view's (GET /api/class…); empty: no such view
 };
 
 /// Hex of `bytes` bytes from std::random_device, 2 lowercase chars per byte.
@@ -46,6 +47,9 @@ bool origin_allowed(const AccessPolicy& p, std::string_view origin, std::string_
 /// The request carries the token (Authorization header, or query_token where the
 /// caller accepts one), or none is required.
 bool token_ok(const AccessPolicy& p, std::string_view authorization, std::string_view query_token);
+/// The request carries the instructor token as "Authorization: Bearer <token>" (false
+/// when the server has none).
+bool instructor_ok(const AccessPolicy& p, std::string_view authorization);
 /// The address a request counts against (its client's share of connections, sessions
 /// and compute): the peer's address, or — when the peer is one of `trusted_proxies` (a
 /// TLS proxy in front) — the last address of its X-Forwarded-For (the one the proxy

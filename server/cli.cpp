@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <map>
@@ -77,6 +78,7 @@ const char* kUsage = R"(usage:
                 [--max-connections-per-client 64] [--compute-threads 2] [--compute-deadline 60]
                 [--compute-share 1] [--compute-per-client 8] [--trusted-proxy ADDRESS,…]
                 [--run-max-samples 2000000] [--run-max-bytes 1G] [--results-max-bytes 10G]
+                [--instructor-token-file PATH]
                 [--rig udp://HOST:PORT --key-file PATH [--fifo] [--mlock] [--stale-periods 20]
                  [--rig-watchdog-periods 20]]
       HTTP and WebSocket server: live sessions (/api/sessions, /ws/sessions/{id};
@@ -86,6 +88,9 @@ const char* kUsage = R"(usage:
       state-changing requests need the access token (printed at start unless --token).
       With --rig, a session created with {"hardware": true} drives that rig (one at a
       time; nothing moves before "arm"), and the token is required even on loopback.
+      --instructor-token-file: a file (mode 0600 or 0400) holding the instructor's token
+      (16 … 256 printable characters): GET /api/class, /api/class.csv and the page
+      /instructor.html list every session's controller, steps and lab progress.
       Every limit (connections, compute share and deadline, run and results budgets)
       is described in docs/security.md.
   flexlab workspace --robot <name | file> [--theta DEG] [--wrench FX,FY,M] [--grid N]
@@ -370,6 +375,25 @@ int cmd_workspace(const Args& a) {
   return 0;
 }
 
+// The instructor's token from its file: not readable by group or others, 16 … 256
+// printable characters (a final line break allowed).
+std::string instructor_token(const std::string& path) {
+  namespace fs = std::filesystem;
+  const std::string what = "--instructor-token-file: " + path + ": ";
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (ec || !fs::is_regular_file(st)) throw UsageError(what + "not a readable file");
+  if ((st.permissions() & (fs::perms::group_all | fs::perms::others_all)) != fs::perms::none)
+    throw UsageError(what + "readable by others: chmod 600 it");
+  std::ifstream in(path, std::ios::binary);
+  std::string t((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  while (!t.empty() && (t.back() == '\n' || t.back() == '\r')) t.pop_back();
+  if (t.size() < 16 || t.size() > 256) throw UsageError(what + "the token must be 16 … 256 characters");
+  for (char c : t)
+    if (c < 0x21 || c > 0x7e) throw UsageError(what + "the token must be printable ASCII without spaces");
+  return t;
+}
+
 int cmd_serve(const Args& a) {
   ServerOptions o;
   if (a.options.count("host")) o.host = a.options.at("host");
@@ -383,6 +407,7 @@ int cmd_serve(const Args& a) {
   o.config_dir = config_dir(a);
   o.results_dir = a.options.count("results") ? a.options.at("results") : "results";
   if (a.options.count("token")) o.token = a.options.at("token");
+  if (a.options.count("instructor-token-file")) o.instructor_token = instructor_token(a.options.at("instructor-token-file"));
   if (a.options.count("rig")) o.rig_url = a.options.at("rig");
   rig_options(a, o.stale_periods, o.rig_watchdog_periods, o.realtime, o.rig_key, o.rig_insecure_no_key);
   if ((o.realtime.sched_fifo || o.realtime.lock_memory) && o.rig_url.empty()) {
@@ -437,7 +462,7 @@ int run_cli(int argc, char** argv) {
                                            "allow-origin", "max-sessions", "session-idle", "max-sessions-per-client",
                                            "max-connections-per-client", "compute-threads", "compute-deadline",
                                            "compute-share", "compute-per-client", "trusted-proxy",
-                                           "run-max-samples", "run-max-bytes", "results-max-bytes", "input", "w-min", "w-max", "solver",
+                                           "run-max-samples", "run-max-bytes", "results-max-bytes", "instructor-token-file", "input", "w-min", "w-max", "solver",
                                            "points", "rig", "run", "stale-periods", "rig-watchdog-periods",
                                            "key-file", "insecure-no-key",
                                            "robot", "theta", "wrench", "grid", "E", "rho", "order", "variant"});

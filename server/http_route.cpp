@@ -116,6 +116,7 @@ std::optional<HttpReply> too_long(const HttpRequest& req) {
   return error_reply(414, "URI too long", "path", "the request target is over " + std::to_string(kMaxTargetBytes) + " bytes");
 }
 
+
 HttpReply route_request(const HttpRequest& req, const RouteContext& ctx) {
   if (auto r = too_long(req)) return *r;
   try {
@@ -134,6 +135,10 @@ HttpReply route_request(const HttpRequest& req, const RouteContext& ctx) {
       ApiContext a{ctx.config_dir, ctx.runs, ctx.sessions, "", ctx.cancel, ctx.client};
       const auto key = req.find("X-Control-Key");
       a.control_key = key != req.end() ? std::string(key->value()) : query_value(target, "control");
+      const auto auth = req.find(http::field::authorization);
+      a.instructor_view = !ctx.policy->instructor_token.empty();
+      a.instructor = instructor_ok(*ctx.policy, auth != req.end() ? std::string_view(auth->value().data(), auth->value().size())
+                                                                  : std::string_view());
       return handle_api(method, target, req.body(), a);
     }
     if (req.method() != http::verb::get && req.method() != http::verb::head) {

@@ -410,6 +410,7 @@ HttpServer::HttpServer(ServerOptions options) : impl_(std::make_unique<Impl>()) 
   Impl& s = *impl_;
   s.sh.o = std::move(options);
   s.sh.policy.token = s.sh.o.token;
+  s.sh.policy.instructor_token = s.sh.o.instructor_token;
   s.sh.policy.allowed_hosts = s.sh.o.allowed_hosts;
   s.sh.policy.allowed_origins = s.sh.o.allowed_origins;
   s.sh.policy.loopback = addr.is_loopback();

@@ -38,6 +38,7 @@ struct ServerOptions {
   std::size_t body_limit = 1 << 20;                 // [bytes]
   std::chrono::seconds idle_timeout{30};
   std::string token;                        // "" on loopback: none; off loopback: generated if ""
+  std::string instructor_token;             // GET /api/class… (server/class_report.h); "": no instructor view
   std::vector<std::string> allowed_hosts;   // Host names besides IP literals and localhost
   std::vector<std::string> allowed_origins; // extra browser origins allowed to command
   int max_sessions = 32;                    // live sessions at once

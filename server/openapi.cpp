@@ -478,6 +478,30 @@ json openapi_document() {
       {"/api/labs", {{"get", {{"summary", "the lab sheets in config/labs/ (a session checks one's tasks on its steps: "
                                           "the lab command)"},
                                {"responses", responses("[{name, title, preset, tasks (count)}]")}}}}},
+      {"/api/class",
+       {{"get", {{"summary", "the instructor view: every live session's id, preset, state, t, clients, controller, "
+                             "last_step, last_lap, steps, laps (counts), lab {name, title, met, of, tasks} and watch link "
+                             "(server/class_report.h); needs the instructor token (flexlab serve --instructor-token-file) as "
+                             "a bearer header; no query"},
+                 {"security", json::array({{{"instructorAuth", json::array()}}})},
+                 {"responses", [] {
+                    json r = responses("[{id, preset, state, t, clients, controller, last_step, last_lap, steps, laps, lab, watch}]");
+                    r["400"] = error_response("a query (the token goes in the Authorization header only)");
+                    r["401"] = error_response("no or a wrong instructor token (field authorization)");
+                    r["403"] = error_response("the server has no instructor view (no --instructor-token-file)");
+                    return r;
+                  }()}}}}},
+      {"/api/class.csv",
+       {{"get", {{"summary", "the class's results: one CSV row per step and lap report the sessions keep (session, "
+                             "preset, kind, index, t_s, controller_type, controller, the figures, retuned, lab, tasks_met); "
+                             "the instructor token as for /api/class"},
+                 {"security", json::array({{{"instructorAuth", json::array()}}})},
+                 {"responses", [] {
+                    json r = responses("text/csv");
+                    r["401"] = error_response("no or a wrong instructor token");
+                    r["403"] = error_response("the server has no instructor view");
+                    return r;
+                  }()}}}}},
       {"/api/labs/{name}",
        {{"get", {{"summary", "one lab sheet: its text (Markdown), preset and tasks with their conditions "
                              "(server/lab_sheet.h)"},
@@ -592,7 +616,12 @@ json openapi_document() {
             {"description", "the server's access token: required on every state-changing request (POST, PUT, PATCH, "
                             "DELETE under /api/) when the server is bound off loopback (generated at start and printed "
                             "unless --token is given) or was started with --token; not needed on loopback otherwise. "
-                            "GET and HEAD never need it."}}},
+                            "GET and HEAD never need it (the instructor view needs instructorAuth)."}}},
+          {"instructorAuth",
+           {{"type", "http"},
+            {"scheme", "bearer"},
+            {"description", "the instructor token (flexlab serve --instructor-token-file PATH: a file of mode 0600 or "
+                            "0400, 16 ... 256 printable characters), for GET /api/class and /api/class.csv only"}}},
           {"controlKey", {{"type", "apiKey"}, {"in", "header"}, {"name", "X-Control-Key"},
                           {"description", "the session's control key (from POST /api/sessions)"}}},
           {"controlKeyQuery", {{"type", "apiKey"}, {"in", "query"}, {"name", "control"},

@@ -1,5 +1,7 @@
 #include "server/rest_api.h"
 
+#include "server/class_report.h"
+
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -15,6 +17,7 @@
 #include "hardware/cable_workspace.h"
 #include "model/cable_robot.h"
 #include "model/mechanism.h"
+#include "server/class_report.h"
 #include "server/lab_sheet.h"
 #include "server/model_export.h"
 #include "server/robust_export.h"
@@ -401,6 +404,25 @@ HttpReply sessions_api(const std::string& method, const std::string& path, const
   return json_reply(200, st);
 }
 
+// The instructor view (server/class_report.h): GET only, no query, the instructor token.
+HttpReply class_api(const std::string& method, const std::string& path, const std::string& query, const ApiContext& ctx) {
+  if (method != "GET" && method != "HEAD") return error_reply(405, "method not allowed", "method", method + " " + path + ": use GET");
+  if (!query.empty()) return error_reply(400, "bad request", "query", path + " takes no query (the token goes in a header)");
+  if (!ctx.instructor_view)
+    return error_reply(403, "forbidden", "authorization",
+                       "this server has no instructor view (flexlab serve --instructor-token-file PATH)");
+  if (!ctx.instructor)
+    return error_reply(401, "unauthorized", "authorization", "the instructor token is required: Authorization: Bearer <token>");
+  if (!ctx.sessions) return error_reply(503, "unavailable", "", "live sessions are off");
+  const json statuses = ctx.sessions->list();
+  if (path == "/api/class") return json_reply(200, class_overview(statuses));
+  HttpReply r;
+  r.content_type = "text/csv; charset=utf-8";
+  r.body = class_csv(statuses);
+  r.headers.emplace_back("Content-Disposition", "attachment; filename=\"flexlab-class-results.csv\"");
+  return r;
+}
+
 }  // namespace
 
 HttpReply handle_api(const std::string& method, const std::string& target, const std::string& body,
@@ -420,6 +442,7 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
   if (path == "/api/runs" || path.rfind("/api/runs/", 0) == 0) {
     return guarded("body", [&] { return runs_api(method, path, parse_query(query), body, ctx); });
   }
+  if (path == "/api/class" || path == "/api/class.csv") return class_api(method, path, query, ctx);
   if (path == "/api/health" || path == "/api/version" || path == "/api/openapi.json" ||
       path == "/api/mechanisms" || path == "/api/experiments" || path == "/api/linearize" || path == "/api/modes" ||
       path == "/api/bode" || path == "/api/rig" || path == "/api/family" || path == "/api/hankel" ||

@@ -18,6 +18,7 @@
 //   POST   /api/sessions/{id}/commands    one command (docs/protocol.md) → {"type": "ack", …}
 //   GET    /api/sessions/{id}/telemetry[?format=csv]   the telemetry window kept (JSON or CSV)
 //   DELETE /api/sessions/{id}             stops it
+//   GET    /api/class, /api/class.csv     the instructor view (server/class_report.h; the instructor token)
 //   Commands and DELETE need the session's control key: header X-Control-Key or ?control=.
 // Angles q in degrees (one per joint, comma-separated); results in SI units.
 // Errors: 400 {"error", "field", "detail"} naming the query parameter, 404 for an
@@ -42,6 +43,8 @@ struct ApiContext {
   std::string control_key{};           // the request's X-Control-Key header (or ?control=)
   const CancelToken* cancel = nullptr; // the compute job's deadline (null: none)
   std::string client{};                // the client's address (its share of sessions)
+  bool instructor_view = false;        // the server has an instructor token (GET /api/class…)
+  bool instructor = false;             // the request carries it (Authorization: Bearer)
 };
 
 /// Request bodies: JSON nested at most this deep.

@@ -16,7 +16,7 @@
 // (flexlab is <build>/server/flexlab; flexlab-rig is taken from <build>/hardware/).
 import { spawn, spawnSync } from "node:child_process";
 import { randomBytes } from "node:crypto";
-import { existsSync, mkdirSync, readFileSync, rmSync } from "node:fs";
+import { existsSync, mkdirSync, readFileSync, rmSync, writeFileSync } from "node:fs";
 import { createRequire } from "node:module";
 import { dirname, resolve } from "node:path";
 
@@ -70,8 +70,13 @@ function started(cmd, args, pattern, what) {
   return { proc, match };
 }
 const serving = /serving http:\/\/127\.0\.0\.1:(\d+)\//;
-const { proc: server, match: served } = started(flexlab, ["serve", "--port", "0", "--web", webDir, "--results", `${outDir}/results`],
-  serving, "flexlab serve");
+// The instructor view's token (flexlab serve --instructor-token-file: a file only its owner reads).
+const instructorToken = randomBytes(16).toString("hex");
+const instructorFile = `${outDir}/instructor.token`;
+rmSync(instructorFile, { force: true });
+writeFileSync(instructorFile, `${instructorToken}\n`, { mode: 0o600 });
+const { proc: server, match: served } = started(flexlab, ["serve", "--port", "0", "--web", webDir, "--results", `${outDir}/results`,
+  "--instructor-token-file", instructorFile], serving, "flexlab serve");
 const port = Number((await served)[1]);
 let rig = null, rigServer = null;  // the rig part's processes
 
@@ -321,6 +326,41 @@ try {
     if (t.met) assert.ok(lab.items[i].text.includes(`met by step ${t.by.step}`), lab.items[i].text);
   });
   console.log(`dashboard: lab lqr_weights after one step of the soft design: ${lab.tasks.map((t) => `${t.id} ${t.met ? "met" : "open"}`).join(", ")}`);
+  // The instructor view (instructor.html, GET /api/class with the instructor token): this
+  // session listed with its controller, its newest step's figures and its lab progress,
+  // a watch link; the class CSV holds a row per step the session keeps.
+  {
+    const ip = await browser.newPage({ viewport: { width: 1400, height: 700 }, acceptDownloads: true });
+    ip.on("pageerror", (e) => problems.push(`instructor page: ${e.message}`));
+    ip.on("console", (m) => {  // (the wrong token's 401, asked for below, is the browser's console error too)
+      if (m.type() === "error" && !/status of 401/.test(m.text())) problems.push(`instructor page console: ${m.text()}`);
+    });
+    await ip.goto(`http://127.0.0.1:${port}/instructor.html`);
+    await ip.fill("#class-token", "not-the-token-at-all");
+    await ip.click("#class-login button");
+    await until(() => /^401/.test(document.getElementById("class-state").textContent), null, 10000, ip);
+    await ip.fill("#class-token", instructorToken);
+    await ip.click("#class-login button");
+    const id = await page.evaluate(() => window.__flexlab.session);
+    await until((id) => document.querySelector(`#class-table tr[data-session="${id}"]`) !== null, id, 10000, ip);
+    const mine = await page.evaluate(() => ({ step: window.__flexlab.status.steps.at(-1), lab: window.__flexlab.status.lab }));
+    await until((n) => window.__flexlab.sessions.find((s) => s.last_step)?.last_step.index >= n, mine.step.index, 10000, ip);
+    const row = await ip.evaluate((id) => [...document.querySelector(`#class-table tr[data-session="${id}"]`).cells].map((c) => c.textContent), id);
+    const met = mine.lab.tasks.filter((t) => t.met).length;
+    assert.ok(row[1] === "live_lshape" && /^lqr: /.test(row[3]) && row[4].includes(`OS ${Number(mine.step.overshoot_percent.toPrecision(3))} %`) &&
+      row[5].startsWith(`lqr_weights: ${met}/3`) && row[6] === "watch", `the instructor's row: ${JSON.stringify(row)}`);
+    assert.equal(await ip.getAttribute(`#class-table tr[data-session="${id}"] a`, "href"), `/?watch=${id}`);
+    const [csv] = await Promise.all([ip.waitForEvent("download"), ip.click("#class-csv")]);
+    const lines = readFileSync(await csv.path(), "utf8").trim().split("\n");
+    const steps = await page.evaluate(() => window.__flexlab.status.steps.length);
+    const ours = lines.slice(1).filter((l) => l.startsWith(`${id},`));
+    assert.ok(lines[0].startsWith("session,preset,kind,index,") && ours.length >= steps && ours.every((l) => l.includes(",step,")),
+      `the class CSV: ${lines.length - 1} rows, ${ours.length} of this session (${steps} steps)`);
+    assert.deepEqual(await unnamedControls(ip), [], "the instructor page's controls all have a name");
+    await ip.screenshot({ path: `${outDir}/dashboard-instructor.png` });
+    console.log(`dashboard: instructor view: ${JSON.stringify(row)}; CSV ${lines.length - 1} rows`);
+    await ip.close();
+  }
   await page.selectOption("#lab select", "");
   await until(() => window.__flexlab.status?.lab === null && document.querySelectorAll("#lab li").length === 0);
   await page.click("#ref-plus");
