@@ -366,6 +366,25 @@ try {
   await page.click("#ref-plus");
   await until(() => Math.abs(window.__flexlab.q - 100 * Math.PI / 180) < 0.005, null, 10000);
 
+  // Keyboard shortcuts (outside the form fields): − and + move the reference 5°, Space pauses
+  // and resumes; "reset view" puts the camera back.
+  {
+    await page.click("header strong");  // focus off any field
+    await page.keyboard.press("-");
+    await until(() => document.querySelector("#ref-reply").textContent === "✓" && Math.abs(Number(document.getElementById("ref").value) - 95) < 1e-9);
+    await page.keyboard.press("+");
+    await until(() => document.querySelector("#ref-reply").textContent === "✓" && Math.abs(Number(document.getElementById("ref").value) - 100) < 1e-9);
+    await page.keyboard.press(" ");
+    await until(() => window.__flexlab.status?.state === "paused");
+    await page.keyboard.press(" ");
+    await until(() => window.__flexlab.status?.state === "running");
+    await page.focus('#controller input[data-path="R"]');
+    await page.keyboard.press("-");  // typed into the field, not a shortcut
+    await sleep(300);
+    assert.equal(Number(await page.inputValue("#ref")), 100, "a key typed in a field is not a shortcut");
+    await page.fill('#controller input[data-path="R"]', "1");
+    await until(() => Math.abs(window.__flexlab.q - 100 * Math.PI / 180) < 0.005, null, 10000);
+  }
   // A bad weight: the server's error next to the field it names.
   await page.fill('#controller input[data-path="R"]', "-1");
   await page.click("#controller button.apply");
@@ -428,6 +447,9 @@ try {
   await page.mouse.up();
   await until(() => window.__flexlab.liveForce === 0);
   assert.ok(Math.abs(u25during - u25before) > 1e-4, `the drag bends the arm: u25 ${u25before} → ${u25during} m`);
+  // The pull is capped (10 N): the target stays within 10 N / k of the node.
+  const pulledTip = await page.evaluate(() => ({ max: window.__flexlab.maxLiveForce ?? null, target: window.__flexlab.springTarget }));
+  assert.ok(pulledTip.target && pulledTip.max !== null && pulledTip.max < 12, `the tip pull is capped at 10 N: ${JSON.stringify(pulledTip)}`);
 
   // A plant change through the form: the arm 10 % longer (tip at z = 0.55 m), then back.
   await page.fill("#length", "1.1");

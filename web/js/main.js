@@ -152,7 +152,7 @@ function showDragHint() {
   const what = system === "cable_robot" ? "the disc" : "a node";
   canvas.title = hardware ? `turn: drag; pulling ${what}: ${NOT_ON_RIG}` : "";
   $("drag-hint").textContent = hardware ? `pulling ${what}: ${NOT_ON_RIG}`
-    : system === "cable_robot" ? `drag the disc to pull it (at most ${CABLE_PULL_MAX} N)` : `drag ${what} to pull it`;
+    : system === "cable_robot" ? `drag the disc to pull it (at most ${CABLE_PULL_MAX} N)` : `drag ${what} to pull it (at most ${TIP_PULL_MAX} N)`;
 }
 
 // The page shows one system: the other's controls, charts and view are hidden
@@ -497,6 +497,7 @@ function onFrame(f, l) {
     const fx = f.telemetry[last + cols.indexOf("live.fx")], fy = f.telemetry[last + cols.indexOf("live.fy")], fz = f.telemetry[last + cols.indexOf("live.fz")];
     view.showForce(node, fx, fy, fz);
     debug.liveForce = Math.hypot(fx, fy, fz);
+    if (Number.isFinite(debug.liveForce)) debug.maxLiveForce = Math.max(debug.maxLiveForce ?? 0, debug.liveForce);
     $("force-now").textContent = node ? `${Math.hypot(fx, fy, fz).toFixed(2)} N on node ${node}` : "no force";
   }
 }
@@ -704,7 +705,32 @@ function downloadCanvas(c, name) {
   a.download = name;
   a.click();
 }
-$("png").addEventListener("click", () => downloadCanvas(canvas, "flexlab-view.png"));
+$("png").addEventListener("click", () => downloadCanvas(canvas, `${exportName()}-view.png`));
+// The camera back to the system's default.
+$("reset-view").addEventListener("click", () => {
+  const o = ORBITS[system] ?? ORBITS.mechanism;
+  Object.assign(orbit, { az: o.az, el: o.el, r: o.r });
+  orbit.target.set(...o.target);
+  placeCamera();
+});
+// Keyboard shortcuts on a control connection, outside the form fields: Space pause /
+// resume, "." ten periods, R reset, + / − the reference ±5° (the buttons' titles say so).
+const SHORTCUTS = { " ": "pause", ".": "step", r: "reset", R: "reset", "+": "ref-plus", "=": "ref-plus", "-": "ref-minus" };
+document.addEventListener("keydown", (ev) => {
+  const t = ev.target;
+  if (ev.ctrlKey || ev.metaKey || ev.altKey || !control) return;
+  if (t instanceof HTMLElement && (t.isContentEditable || /^(INPUT|SELECT|TEXTAREA|BUTTON|SUMMARY|A)$/.test(t.tagName))) return;
+  const id = SHORTCUTS[ev.key];
+  if (!id || $(id).disabled || $(id).offsetParent === null) return;
+  ev.preventDefault();
+  $(id).click();
+});
+// What an export is, for its file name: "flexlab-live_lshape-lqr-20261224T120501".
+function exportName() {
+  const safe = (s) => String(s || "").replace(/[^A-Za-z0-9_+.-]/g, "_");
+  const when = new Date().toISOString().slice(0, 19).replace(/[-:]/g, "");
+  return ["flexlab", safe(layout?.preset || sessionId), safe(lastStatus?.controller?.type), when].filter(Boolean).join("-");
+}
 // The charts (live ones, then the Bode plots if loaded) stacked into one image, each under its title.
 $("png-charts").addEventListener("click", () => {
   const parts = [...activeCharts().map((c) => [c.plot.root.querySelector(".u-title")?.textContent ?? "", c.plot.ctx.canvas]),
@@ -724,7 +750,7 @@ $("png-charts").addEventListener("click", () => {
     ctx.drawImage(cv, 0, y + 24);
     y += cv.height + 24;
   }
-  downloadCanvas(out, "flexlab-charts.png");
+  downloadCanvas(out, `${exportName()}-charts.png`);
 });
 function stopRecording(why) {
   recording.stop();
@@ -736,14 +762,15 @@ function stopRecording(why) {
 $("record").addEventListener("click", () => {
   if (recording.active) return stopRecording("");
   if (!layout) return;
-  recording.start(layout, Number($("record-window").value), { session: sessionId, mechanism: layout.mechanism, started: new Date().toISOString() });
+  recording.start(layout, Number($("record-window").value), { session: sessionId, mechanism: layout.mechanism, started: new Date().toISOString(),
+    controller: lastStatus?.controller ?? null, plant_overrides: lastStatus?.plant_overrides ?? null });
   if (recording.shortened) $("record-state").textContent = `window shortened to ${(recording.maxRows * layout.Ts).toFixed(1)} s (memory)`;
   $("record").textContent = "stop";
   $("record-csv").disabled = $("record-json").disabled = true;
 });
 function exportRecording(ext, make) {
   try {
-    download(`flexlab-${sessionId}-recording.${ext}`, make());
+    download(`${exportName()}-recording.${ext}`, make());
   } catch (e) {
     $("record-state").textContent = `${ext.toUpperCase()} export failed: ${e.message}`;
   }
@@ -776,7 +803,7 @@ $("csv").addEventListener("click", async () => {
   }
   const a = document.createElement("a");
   a.href = URL.createObjectURL(await res.blob());
-  a.download = `flexlab-${sessionId}.csv`;
+  a.download = `${exportName()}-last-10s.csv`;
   a.click();
   setTimeout(() => URL.revokeObjectURL(a.href), 1000);
 });
@@ -794,6 +821,8 @@ function toMouse(ev) {
 // pull 3.5 N at most, and a pull they cannot hold spins the disc until the run faults:
 // the target is kept within CABLE_PULL_MAX / k of the disc, sent again as the disc moves.
 const CABLE_PULL_MAX = 2;  // [N]
+// The arm's: 10 N on the tip bends it ~3 mm (a 2 N pulse moves u25 0.5 mm); 38 N was reachable.
+const TIP_PULL_MAX = 10;  // [N]
 function sendCablePull() {
   if (!drag?.cable || !drag.wanted || !cableView) return;
   const k = Number($("stiffness").value), [px, py] = cableView.pose;
@@ -854,6 +883,11 @@ canvas.addEventListener("pointermove", (ev) => {
     toMouse(ev);
     if (ray.ray.intersectPlane(plane, hit)) {
       hit.sub(drag.offset);
+      // At most TIP_PULL_MAX: the target within TIP_PULL_MAX / k of the node's true position.
+      const node = view.truePosition(drag.node - 1), k = Number($("stiffness").value);
+      const reach = TIP_PULL_MAX / Math.max(k, 1e-9), d = hit.distanceTo(node);
+      if (d > reach) hit.sub(node).multiplyScalar(reach / d).add(node);
+      debug.springTarget = [hit.x, hit.y, hit.z];
       lastSent = performance.now();
       client.send({ cmd: "spring_pull", node: drag.node, target: [hit.x, hit.y, hit.z], stiffness: Number($("stiffness").value), damping: 2 })
         .catch((e) => { $("force-reply").textContent = `${e.field}: ${e.detail}`; });
