@@ -88,15 +88,18 @@ TEST(LabSheets, ConditionsReadTheReportAndTheController) {
   EXPECT_FALSE(task_met(t, r));
 }
 
-json wait_steps(const LiveSession& s, std::size_t n) {
-  for (int i = 0; i < 300; ++i) {
+// The session's status once status[key] ("steps" or "laps") holds n reports.
+json wait_reports(const LiveSession& s, const char* key, std::size_t n) {
+  for (int i = 0; i < 1000; ++i) {
     const json st = s.status();
-    if (st["steps"].size() >= n) return st;
+    if (st[key].size() >= n) return st;
     std::this_thread::sleep_for(20ms);
   }
-  ADD_FAILURE() << "fewer than " << n << " steps";
+  ADD_FAILURE() << "fewer than " << n << " " << key;
   return s.status();
 }
+json wait_steps(const LiveSession& s, std::size_t n) { return wait_reports(s, "steps", n); }
+json wait_laps(const LiveSession& s, std::size_t n) { return wait_reports(s, "laps", n); }
 
 TEST(LabSheets, LqrWeightsTicksEachTaskWithAKnownGoodDesignAndNotWithABadOne) {
   const SessionSource src{json_load_file(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/live_lshape.json"),
@@ -239,16 +242,6 @@ TEST(LabSheets, MpcHorizonsTicksEachTaskWithAKnownGoodDesignAndNotWithABadOne) {
     }
     EXPECT_EQ(st["lab"]["tasks"][i]["by"]["step"], static_cast<int>(i) + 2) << sheet.tasks[i].id;
   }
-}
-
-json wait_laps(const LiveSession& s, std::size_t n) {
-  for (int i = 0; i < 1000; ++i) {
-    const json st = s.status();
-    if (st["laps"].size() >= n) return st;
-    std::this_thread::sleep_for(20ms);
-  }
-  ADD_FAILURE() << "fewer than " << n << " laps";
-  return s.status();
 }
 
 TEST(LabSheets, CableTrackingTicksEachTaskWithAKnownGoodDesignAndNotWithABadOne) {

@@ -4,11 +4,10 @@
 // class's results as CSV (GET /api/class.csv). Both routes need the instructor token
 // (server/class_report.h, docs/protocol.md), sent as "Authorization: Bearer <token>";
 // the page keeps it in sessionStorage (this tab only).
-import { controllerSummary } from "./step_table.js";
+import { controllerSummary, fmt } from "./step_table.js";
 
 const $ = (id) => document.getElementById(id);
 const debug = (window.__flexlab = { polls: 0, sessions: null, error: "" });
-const fmt = (v, digits = 3) => (typeof v === "number" && Number.isFinite(v) ? Number(v.toPrecision(digits)).toString() : "—");
 let token = sessionStorage.getItem("flexlab-instructor") ?? "";
 let timer = null;
 

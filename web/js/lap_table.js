@@ -2,9 +2,8 @@
 // repeating path, newest first, from status.laps (docs/protocol.md; computed on the server
 // by the code of `flexlab run`'s summary.tracking, hardware/tracking_report.h). Each row
 // names the controller the lap ran with; a lap during which it was changed is "retuned".
-import { controllerSummary } from "./step_table.js";
+import { controllerSummary, fmt, makeTable, reportRows } from "./step_table.js";
 
-const fmt = (v, digits = 3) => (typeof v === "number" && Number.isFinite(v) ? Number(v.toPrecision(digits)).toString() : "—");
 const um = (axis) => (l) => fmt(l[axis]?.rms_error * 1e6);
 
 // [header, its full name (the header's title), cell]
@@ -24,35 +23,17 @@ export class LapTable {
     this.table = table;
     this.note = note;
     this.shown = "";
-    const head = table.createTHead().insertRow();
-    for (const [header, title] of COLUMNS) {
-      const th = document.createElement("th");
-      th.scope = "col";
-      th.textContent = header;
-      th.title = title;
-      head.appendChild(th);
-    }
-    table.createTBody();
+    makeTable(table, COLUMNS);
   }
 
   /// status: the session's status message (laps).
   show(status) {
     const laps = status.laps ?? [];
-    this.note.textContent = laps.length ? "" : "Each lap of the path (12 s) is measured as it ends: its figures appear here.";
+    this.note.textContent = laps.length ? "" : "Each lap of the repeating path is measured as it ends: its figures appear here.";
     const key = laps.length ? `${laps[laps.length - 1].index}/${laps.length}` : "";
     if (key === this.shown) return;
     this.shown = key;
-    const body = this.table.tBodies[0];
-    body.replaceChildren();
-    for (const l of [...laps].reverse()) {  // two rows a lap: the figures, then what ran
-      const row = body.insertRow();
-      row.dataset.index = String(l.index);
-      for (const [, , cell] of COLUMNS) row.insertCell().textContent = cell(l);
-      const label = body.insertRow();
-      label.className = "step-label";
-      const cell = label.insertCell();
-      cell.colSpan = COLUMNS.length;
-      cell.textContent = `${l.retuned ? "retuned during the lap · " : ""}${controllerSummary(l.controller)}`;
-    }
+    reportRows(this.table.tBodies[0], laps, COLUMNS,
+      (l) => `${l.retuned ? "retuned during the lap · " : ""}${controllerSummary(l.controller)}`);
   }
 }

@@ -3,7 +3,7 @@
 // code of `flexlab run`'s step report, hardware/step_report.h). Each row names the
 // controller and the weights the step ran with.
 
-const fmt = (v, digits = 3) => (typeof v === "number" && Number.isFinite(v) ? Number(v.toPrecision(digits)).toString() : "—");
+export const fmt = (v, digits = 3) => (typeof v === "number" && Number.isFinite(v) ? Number(v.toPrecision(digits)).toString() : "—");
 // A weight: 2e+5 rather than 200000.
 const weight = (v) => (v !== 0 && (Math.abs(v) >= 1e4 || Math.abs(v) < 1e-3) ? v.toExponential(2).replace(/\.?0+e/, "e") : fmt(v));
 
@@ -36,6 +36,36 @@ const COLUMNS = [
     (s) => fmt(s.vibration?.u25 ? s.vibration.u25.peak_m_or_rad * 1e3 : NaN)],
 ];
 
+// A table's header row from [header, its full name (title), cell] columns, and its body.
+export function makeTable(table, columns) {
+  const head = table.createTHead().insertRow();
+  for (const [header, title] of columns) {
+    const th = document.createElement("th");
+    th.scope = "col";
+    th.textContent = header;
+    th.title = title;
+    head.appendChild(th);
+  }
+  table.createTBody();
+}
+
+// Two rows per report, newest first: its figures (data-index), then a label row across
+// the columns (returned cells: the caller fills them).
+export function reportRows(body, reports, columns, label) {
+  body.replaceChildren();
+  return [...reports].reverse().map((r) => {
+    const row = body.insertRow();
+    row.dataset.index = String(r.index);
+    for (const [, , cell] of columns) row.insertCell().textContent = cell(r);
+    const under = body.insertRow();
+    under.className = "step-label";
+    const cell = under.insertCell();
+    cell.colSpan = columns.length;
+    cell.textContent = label(r);
+    return [r, cell];
+  });
+}
+
 export class StepTable {
   /// table: a <table> element; note: an element for "measuring since …"; baseline: the
   /// Baseline whose held step a row's "hold" button sets (null: no buttons).
@@ -44,15 +74,7 @@ export class StepTable {
     this.note = note;
     this.baseline = baseline;
     this.shown = "";
-    const head = table.createTHead().insertRow();
-    for (const [header, title] of COLUMNS) {
-      const th = document.createElement("th");
-      th.scope = "col";
-      th.textContent = header;
-      th.title = title;
-      head.appendChild(th);
-    }
-    table.createTBody();
+    makeTable(table, COLUMNS);
   }
 
   /// status: the session's status message (steps, step_recording_since).
@@ -67,16 +89,8 @@ export class StepTable {
     if (key === this.shown) return;
     this.shown = key;
     const body = this.table.tBodies[0];
-    body.replaceChildren();
-    for (const s of [...steps].reverse()) {  // two rows a step: the figures, then what ran
-      const row = body.insertRow();
-      row.dataset.index = String(s.index);
-      for (const [, , cell] of COLUMNS) row.insertCell().textContent = cell(s);
-      const label = body.insertRow();
-      label.className = "step-label";
-      const cell = label.insertCell();
-      cell.colSpan = COLUMNS.length;
-      cell.textContent = `t = ${fmt(s.t_step_s, 5)} s · ${controllerSummary(s.controller)}`;
+    const rows = reportRows(body, steps, COLUMNS, (s) => `t = ${fmt(s.t_step_s, 5)} s · ${controllerSummary(s.controller)}`);
+    for (const [s, cell] of rows) {
       if (this.baseline?.has(s.index)) {  // hold this response under the next steps
         const b = document.createElement("button");
         b.className = "hold";
