@@ -309,6 +309,34 @@ try {
               `100 -> ${overlay.yEnd.toFixed(3)} deg, undershoot to ${overlay.yMin.toFixed(3)} deg`);
   await page.click("#ref-plus");  // back at 100°, where the rest of this test expects the arm
   await until(() => Math.abs(window.__flexlab.q - 100 * Math.PI / 180) < 0.005, null, 10000);
+  // "freeze after a step": the next step's report freezes the charts; a zoom of one frozen time
+  // chart zooms the others to the same range; the cursor is one across them.
+  {
+    await page.check("#auto-freeze");
+    const before = await page.evaluate(() => window.__flexlab.status.steps.at(-1).index);
+    await page.click("#ref-minus");
+    await until((n) => window.__flexlab.autoFrozen > n && window.__flexlab.charts.every((c) => c.frozen), before, 15000);
+    assert.equal(await page.textContent("#freeze"), "scroll charts");
+    const zoom = await page.evaluate(() => {
+      const [a, b] = window.__flexlab.charts, t = a.plot.data[0], t1 = t[Math.floor(t.length / 3)], t2 = t[Math.floor(t.length / 2)];
+      a.plot.setScale("x", { min: t1, max: t2 });
+      return { t1, t2 };
+    });
+    await until((z) => { const b = window.__flexlab.charts[1].plot.scales.x; return Math.abs(b.min - z.t1) < 1e-9 && Math.abs(b.max - z.t2) < 1e-9; },
+      zoom, 5000).catch(() => {});
+    zoom.other = await page.evaluate(() => [window.__flexlab.charts[1].plot.scales.x.min, window.__flexlab.charts[1].plot.scales.x.max]);
+    assert.ok(Math.abs(zoom.other[0] - zoom.t1) < 1e-9 && Math.abs(zoom.other[1] - zoom.t2) < 1e-9,
+      `a zoom of the angle chart zooms the torque chart: ${JSON.stringify(zoom)}`);
+    const over = await page.locator("#chart-q .u-over").boundingBox();
+    await page.mouse.move(over.x + over.width / 2, over.y + over.height / 2);
+    await page.mouse.move(over.x + over.width / 2 + 5, over.y + over.height / 2);
+    await until(() => { const [a, b] = window.__flexlab.charts; return a.plot.cursor.idx != null && a.plot.cursor.idx === b.plot.cursor.idx; }, null, 5000);
+    await page.uncheck("#auto-freeze");
+    await page.click("#freeze");
+    await until(() => window.__flexlab.charts.every((c) => !c.frozen));
+    await page.click("#ref-plus");
+    await until(() => Math.abs(window.__flexlab.q - 100 * Math.PI / 180) < 0.005, null, 10000);
+  }
   // A lab sheet (GET /api/labs): picked, its text and tasks shown; the next step's report
   // is checked by the server (status.lab) and the page ticks what the server ticked.
   await until(() => [...document.querySelectorAll("#lab select option")].some((o) => o.value === "lqr_weights"));

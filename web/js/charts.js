@@ -3,9 +3,13 @@
 // redraws when rows came (at most once per animation frame). Freeze stops the
 // scrolling on a copy of the window (zoom by dragging; double-click resets).
 // Optional dashed limit lines (a torque's saturation) and a faint overlay (a held
-// step response to compare with).
+// step response to compare with). The time charts share one cursor (uPlot's sync), and
+// a zoom of one frozen chart zooms the others to the same time range.
 import uPlot from "/node_modules/uplot/dist/uPlot.esm.js";
 import { followWidth } from "./chart_width.js";
+
+const timeSync = uPlot.sync("flexlab-time");
+let zooming = false;  // (a zoom being passed on: not passed on again)
 
 export class LiveChart {
   /**
@@ -31,9 +35,24 @@ export class LiveChart {
       scales: { x: { time: false }, y: { range: (u, min, max) => this.yRange(min, max) } },
       axes: [{ label: "t [s]" }, { label: yLabel }],
       series: [{ label: "t" }, ...series.map((s) => ({ label: s.label, stroke: s.stroke, width: 1.5 }))],
-      hooks: { draw: [(u) => this.drawLimits(u), (u) => this.drawOverlay(u)] },
+      cursor: { sync: { key: timeSync.key } },
+      hooks: { draw: [(u) => this.drawLimits(u), (u) => this.drawOverlay(u)], setScale: [(u, key) => this.passZoom(u, key)] },
     }, this.views(), el);
+    this.plot.live = this;
+    timeSync.sub(this.plot);
     followWidth(this.plot, el);
+  }
+
+  // A frozen chart's new time range (a drag zoom, a double-click reset) on every other frozen one.
+  passZoom(u, key) {
+    if (key !== "x" || !this.frozen || zooming) return;
+    zooming = true;
+    try {
+      const { min, max } = u.scales.x;
+      for (const p of timeSync.plots) if (p !== u && p.live?.frozen && p.root.offsetParent !== null) p.setScale("x", { min, max });
+    } finally {
+      zooming = false;
+    }
   }
 
   /** Buffers for `window` seconds at period Ts (twice that: one copy per capacity rows). */

@@ -424,6 +424,7 @@ function onStatus(s) {
   if (system === "mechanism" && charts[0]) {
     stepTable ??= (debug.stepTable = new StepTable($("steps-table"), $("steps-note"), (debug.baseline = new Baseline(charts[0]))));
     stepTable.show(s);
+    freezeAfterStep(s.steps);
     labPanel.show(s.lab);
     loopPanel.controllerChanged(s.controller, sessionId);
   } else if (system === "cable_robot") {
@@ -689,11 +690,22 @@ $("mode").addEventListener("change", () => {
   $("mode-info").textContent = modes.mode ? `mode ${Number(v) + 1}: ${modes.mode.frequency.toFixed(3)} Hz (animated at 1 Hz)` : "";
   debug.mode = modes.mode ? modes.mode.frequency : null;
 });
-$("freeze").addEventListener("click", () => {
-  const on = !activeCharts()[0]?.frozen;
+function freezeCharts(on) {
   activeCharts().forEach((c) => c.freeze(on));
   $("freeze").textContent = on ? "scroll charts" : "freeze charts";
-});
+}
+$("freeze").addEventListener("click", () => freezeCharts(!activeCharts()[0]?.frozen));
+// "freeze after a step": when a new step report arrives (its record complete), the charts
+// stop on it; "scroll charts" goes on.
+let lastStepSeen = null;
+function freezeAfterStep(steps) {
+  const newest = steps?.length ? steps[steps.length - 1].index : 0;
+  if (lastStepSeen !== null && newest > lastStepSeen && $("auto-freeze").checked && !activeCharts()[0]?.frozen) {
+    freezeCharts(true);
+    debug.autoFrozen = newest;
+  }
+  lastStepSeen = newest;
+}
 $("u-pick").addEventListener("change", () => {
   if (!layout || system !== "mechanism" || !charts.length) return;
   const u = $("u-pick").value, c = pickColumn(layout, u);
