@@ -516,6 +516,23 @@ try {
   assert.equal(bode.points, 600);
   assert.equal(bode.poles, 50);
   assert.ok(bode.shown >= 4 && bode.shown < 50, `pole map within 1000 rad/s: ${bode.shown}`);
+  // The pole map has round ticks on both axes; the wheel zooms about the pointer (every box
+  // edge 2× nearer it), a double-click shows every pole again.
+  {
+    const map = () => page.evaluate(() => { const a = window.__flexlab.analysis; return { box: { ...a.box }, zoom: a.zoom, ticks: a.ticks }; });
+    const m0 = await map();
+    assert.ok(m0.ticks.re.length >= 3 && m0.ticks.im.length >= 3 && m0.zoom === null, `pole map ticks: ${JSON.stringify(m0.ticks)}`);
+    const r = await page.locator("#poles").boundingBox();
+    await page.mouse.move(r.x + r.width / 2, r.y + r.height / 2);
+    await page.mouse.wheel(0, -Math.log(2) / 0.002);  // factor e^(−0.693) = 1/2
+    await until(() => window.__flexlab.analysis.zoom !== null);
+    const m1 = await map();
+    const span = (b) => [b.re1 - b.re0, b.im1 - b.im0];
+    assert.ok(Math.abs(span(m1.box)[0] / span(m0.box)[0] - 0.5) < 0.01 && Math.abs(span(m1.box)[1] / span(m0.box)[1] - 0.5) < 0.01,
+      `the wheel halves the pole map's box: ${JSON.stringify([m0.box, m1.box])}`);
+    await page.dblclick("#poles");
+    await until(() => window.__flexlab.analysis.zoom === null);
+  }
   // The phase as drawn differs from the server's by whole turns only, never jumps by more
   // than 180° between neighbouring frequencies, and starts in (−270°, 90°]. τ → q is
   // collocated: its poles and zeros interlace, so its phase stays between −180° and 0°

@@ -103,7 +103,7 @@ let system = "";  // what the page shows: "mechanism" or "cable_robot" (layout.s
 const systemOf = (l) => l.system ?? "mechanism";
 const activeCharts = () => (system === "cable_robot" ? cableCharts : charts);
 const recording = (debug.recording = new Recording());
-const analysis = new Analysis($("bode-mag"), $("bode-phase"), $("poles"));
+const analysis = (debug.analysis = new Analysis($("bode-mag"), $("bode-phase"), $("poles")));
 const loopPanel = (debug.loopPanel = new LoopPanel($("loop-info"), analysis));
 // The robust-control panel: designs of the ch. 5 experiments, and the family and Hankel
 // plots of the session's mechanism at its present angle (as the Bode analysis).
