@@ -774,6 +774,10 @@ try {
   const moved = (q1 - q0) * 180 / Math.PI;
   assert.ok(Math.abs(moved - expected) < 1.0, `compliant: pushed ${moved.toFixed(2)}°, Θ·F_t·T = ${expected.toFixed(2)}°`);
   assert.ok(Math.abs(q2 - q1) * 180 / Math.PI < 0.3, `and it stays where it was pushed: q ${deg(q0)}° → ${deg(q1)}° → ${deg(q2)}°`);
+  // The joint-angle chart draws the compliant controller's shifted reference (ref + ctrl.hybrid.delta),
+  // where the arm now stays.
+  const shifted = await page.evaluate(() => { const v = window.__flexlab.charts[0].views()[3]; return v[v.length - 1]; });
+  assert.ok(Math.abs(shifted - q2 * 180 / Math.PI) < 0.3, `the compliant reference drawn at ${shifted}°, the arm at ${deg(q2)}°`);
   console.log(`dashboard: compliant push moved the arm ${moved.toFixed(2)}° (Θ·F_t·T = ${expected.toFixed(2)}°); ` +
               `1.5 s later ${((q2 - q1) * 180 / Math.PI).toFixed(3)}° more`);
 

@@ -210,7 +210,8 @@ function onMechanismLayout(l) {
   if (!charts.length) {
     charts.push(new LiveChart($("chart-q"), "joint angle", [
       { label: "q [deg]", column: "true.q", scale: 1 / DEG, stroke: "#2060c0" },
-      { label: "reference [deg]", column: "ref.0", scale: 1 / DEG, stroke: "#c04040" }], 10, Ts, "deg", 0.01));
+      { label: "reference [deg]", column: "ref.0", scale: 1 / DEG, stroke: "#c04040" },
+      { label: "compliant reference [deg]", derive: compliantReference, scale: 1 / DEG, stroke: "#e09020" }], 10, Ts, "deg", 0.01));
     charts.push(new LiveChart($("chart-tau"), "motor torque", [
       { label: "τ [N·m]", column: "tau.0", stroke: "#208040" },
       { label: "command [N·m]", column: "cmd.0", stroke: "#a0a0a0" }], 10, Ts, "N·m", 0.01));
@@ -362,6 +363,13 @@ function onCableFrame(f, l, x) {
     rimPoints: cableView.rimPoints.map((p) => [...p]), pulleyPoints: cableView.pulleyPoints.map((p) => [...p]),
   });
   showTensions({ tensions: cableView.tensions, colours: cableView.colours, atLimit: cableView.atLimit, feasible: cableView.feasible, margin: v.margin ?? NaN });
+}
+
+// The compliant controller's shifted reference, ref.0 + ctrl.hybrid.delta (control/hybrid_force.h;
+// a live session reserves the column, NaN under any other law: then nothing is drawn).
+function compliantReference(l) {
+  const ir = l.columns.indexOf("ref.0"), id = l.columns.indexOf("ctrl.hybrid.delta");
+  return ir < 0 || id < 0 ? null : (tel, o) => tel[o + ir] + tel[o + id];
 }
 
 // The live force's component along the direction of increasing q at the node it acts
