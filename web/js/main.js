@@ -459,6 +459,7 @@ function showSolveTitle(type) {
 
 function onFrame(f, l) {
   debug.frames++;
+  debug.firstFrameMs ??= performance.now();  // [ms] from the navigation's start (page load to first frame)
   debug.frame = f;
   debug.t = f.t;  // the session's simulated time [s]
   debug.rows += f.rows;
