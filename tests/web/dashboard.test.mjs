@@ -417,6 +417,9 @@ try {
   await page.fill('#controller input[data-path="R"]', "-1");
   await page.click("#controller button.apply");
   await until(() => document.querySelector('#controller input[data-path="R"]').parentElement.querySelector(".reply").textContent.includes("must be > 0"));
+  // in the field's words, with what was entered
+  assert.equal(await page.evaluate(() => document.querySelector('#controller input[data-path="R"]').parentElement.querySelector(".reply").textContent),
+    "R [1/(N·m)²] must be > 0 (you entered -1)");
   const fieldState = (path) => page.evaluate((p) => {
     const i = document.querySelector(`#controller input[data-path="${p}"]`);
     return { note: i.parentElement.querySelector(".reply").textContent, invalid: i.getAttribute("aria-invalid"),

@@ -121,6 +121,17 @@ function set(o, path, value) {
   if (last === "*") v.fill(value);
   else v[last] = value;
 }
+// The server's refusal in the field's words: "patch.weights.q: must be >= 0, got -200" →
+// "Q on q [1/rad²] must be ≥ 0 (you entered -200)"; other messages as they came.
+function plainError(input, e) {
+  let d = String(e.detail ?? "");
+  if (e.field && d.startsWith(`${e.field}: `)) d = d.slice(e.field.length + 2);
+  if (!/^must /.test(d)) return d;
+  const label = input.closest("label")?.firstChild?.textContent?.trim() ?? "";
+  const rule = d.replace(/, (got|is) [^,]*$/, "").replace(/>=/g, "≥").replace(/<=/g, "≤");
+  const entered = input.dataset.list ? "" : ` (you entered ${input.value})`;
+  return `${label} ${rule}${input.type === "number" ? entered : ""}`.trim();
+}
 const kind = (spec) => (spec.type === "lqr" && spec.estimator ? "lqg" : spec.type);
 const MAX_SENSOR_FIELDS = 4;
 
@@ -316,7 +327,7 @@ export class ControllerForm {
           path.replace(/\.\d+\./, ".*.") === i.dataset.path) ??
         (path ? inputs.find((i) => i.dataset.path.startsWith(`${path}.`)) : undefined);  // "Q" (the whole array): its first field
       if (input) {
-        this.markError(input, e.detail);
+        this.markError(input, plainError(input, e));
       } else {
         this.reply.textContent = e.detail;
         this.reply.className = "reply error";
