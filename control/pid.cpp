@@ -126,10 +126,17 @@ void PidController::reset(double t0) {
   if (!std::isfinite(t0))
     throw std::invalid_argument("PidController::reset: t0 must be finite, is " + num(t0));
   first_ = true;
+  seed_ = std::numeric_limits<double>::quiet_NaN();
   t_prev_ = t0;
   y_prev_ = 0;
   e_ = kp_e_ = i_ = d_ = 0;
   v_ = u_ = 0;
+}
+
+void PidController::take_over(double t, const Eigen::VectorXd& u_prev, const Eigen::VectorXd& x_hat_prev) {
+  (void)x_hat_prev;
+  reset(t);
+  if (u_prev.size() >= 1 && std::isfinite(u_prev[0])) seed_ = u_prev[0];
 }
 
 // The filtered derivative's D_k = a·D_{k−1} + b·(x_k − x_{k−1}) over a period h (Tf > 0).
@@ -177,6 +184,10 @@ double PidController::step(double t, double y_m, double r) {
   y_prev_ = y_f;
   e_ = e;
   kp_e_ = p_.kp * e;
+  if (std::isfinite(seed_)) {  // taking over: continue the loop's command
+    i_ = std::clamp(seed_, p_.u_min, p_.u_max) - p_.u_bias - kp_e_ - d_;
+    seed_ = std::numeric_limits<double>::quiet_NaN();
+  }
   v_ = p_.u_bias + kp_e_ + i_ + d_;
   u_ = std::clamp(v_, p_.u_min, p_.u_max);
   return u_;

@@ -100,6 +100,10 @@ class PidController final : public Controller {
   int num_actuators() const override { return 1; }
   /// Clears I, D and the previous sample; the next update() initialises the filter.
   void reset(double t0) override;
+  /// Taking over a running loop (bumpless, Åström & Hägglund §3.5): reset(t), and the
+  /// first update() sets I so that its output is u_prev[0] (clamped to the limits):
+  /// I = u_prev − u_bias − P − D (D = 0 then). Integration goes on from there.
+  void take_over(double t, const Eigen::VectorXd& u_prev, const Eigen::VectorXd& x_hat_prev) override;
   /// u (1 entry) from y[measurement_index] and reference[reference_index] (an empty
   /// reference means r = 0). Throws std::invalid_argument (state unchanged) if an index
   /// is out of range, a value is not finite, or t is before the previous update / t0.
@@ -139,6 +143,7 @@ class PidController final : public Controller {
   double filter(double y_m);                                   // y_f: y_m through sections_
   std::vector<SecondOrderSection> sections_;
   bool first_ = true;
+  double seed_ = std::numeric_limits<double>::quiet_NaN();  // take_over()'s u_prev: the first output
   double t_prev_ = 0;
   double y_prev_ = 0;  // previous measurement (the previous error is e_)
   double e_ = 0, kp_e_ = 0, i_ = 0, d_ = 0, v_ = 0, u_ = 0;

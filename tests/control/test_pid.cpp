@@ -389,5 +389,29 @@ TEST(PidController, ControllerInterfaceIndicesSignalsAndErrors) {
   expect_invalid([&] { c.update(4.0, y, r); }, "before the reset time");
 }
 
+
+// take_over() (a live switch to this PID): the first output is the loop's last command,
+// the integral set to make it so; from there the law integrates as usual — the second
+// output is that command plus ki·h·e (y and r held: P unchanged, D = 0).
+TEST(PidController, TakingOverContinuesTheLoopsCommand) {
+  PidParams p;
+  p.kp = 10;
+  p.ki = 5;
+  p.kd = 1;
+  p.tf = 0.01;
+  p.u_bias = 2;
+  p.u_min = -20;
+  p.u_max = 20;
+  PidController c(p);
+  c.take_over(1.0, Eigen::VectorXd::Constant(1, 7.0), Eigen::VectorXd());
+  EXPECT_DOUBLE_EQ(c.step(1.0, 0.3, 0.5), 7.0);
+  EXPECT_NEAR(c.step(1.001, 0.3, 0.5), 7.0 + 5 * 0.001 * 0.2, 1e-12);
+  // beyond the limits: the limit; a plain reset starts from I = 0
+  c.take_over(2.0, Eigen::VectorXd::Constant(1, 100.0), Eigen::VectorXd());
+  EXPECT_DOUBLE_EQ(c.step(2.0, 0.3, 0.5), 20.0);
+  c.reset(3.0);
+  EXPECT_NEAR(c.step(3.0, 0.3, 0.5), 2 + 10 * 0.2, 1e-12);
+}
+
 }  // namespace
 }  // namespace flexlab

@@ -583,7 +583,8 @@ try {
   assert.ok(lp.route.unstable === 0 && lp.route.controller.filters.length === 2 && lp.route.controller.tf === 0.001, `PID default: ${lp.text}`);
   console.log(`dashboard: loop analysis, the form's PID — ${lp.text}`);
   {
-    // (switched at 100°, the PID's bias is the 90° holding torque: its integral takes the rest, seconds.
+    // (switched at 100°: the PID takes over the LQR's torque — its integral set to it, bumpless — and
+    // its filters and integral settle for a few seconds.
     // The tip's figures are not checked here: after this session's drag and plant changes u25 still
     // moves by ~3 mm late in the step, 0.07 mm on a fresh session after the same switch; the lab
     // test, tests/server/test_lab_sheets.cpp, checks them on a fresh session.)
