@@ -163,19 +163,23 @@ std::string client_key(std::string_view peer, std::string_view forwarded_for,
   return forwarded.empty() ? key : forwarded;
 }
 
+namespace {
+
+// "Bearer <secret>" carries `secret` (compared in constant time).
+bool bearer_is(std::string_view authorization, std::string_view secret) {
+  constexpr std::string_view bearer = "Bearer ";
+  return authorization.substr(0, bearer.size()) == bearer && secrets_equal(authorization.substr(bearer.size()), secret);
+}
+
+}  // namespace
+
 bool token_ok(const AccessPolicy& p, std::string_view authorization, std::string_view query_token) {
   if (p.token.empty()) return true;
-  constexpr std::string_view bearer = "Bearer ";
-  if (authorization.substr(0, bearer.size()) == bearer && secrets_equal(authorization.substr(bearer.size()), p.token)) {
-    return true;
-  }
-  return secrets_equal(query_token, p.token);
+  return bearer_is(authorization, p.token) || secrets_equal(query_token, p.token);
 }
 
 bool instructor_ok(const AccessPolicy& p, std::string_view authorization) {
-  constexpr std::string_view bearer = "Bearer ";
-  return !p.instructor_token.empty() && authorization.substr(0, bearer.size()) == bearer &&
-         secrets_equal(authorization.substr(bearer.size()), p.instructor_token);
+  return !p.instructor_token.empty() && bearer_is(authorization, p.instructor_token);
 }
 
 std::string query_value(std::string_view target, std::string_view key) {

@@ -116,7 +116,6 @@ std::optional<HttpReply> too_long(const HttpRequest& req) {
   return error_reply(414, "URI too long", "path", "the request target is over " + std::to_string(kMaxTargetBytes) + " bytes");
 }
 
-
 HttpReply route_request(const HttpRequest& req, const RouteContext& ctx) {
   if (auto r = too_long(req)) return *r;
   try {

@@ -1,7 +1,5 @@
 #include "server/rest_api.h"
 
-#include "server/class_report.h"
-
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
