@@ -331,9 +331,45 @@ try {
     await page.mouse.move(over.x + over.width / 2, over.y + over.height / 2);
     await page.mouse.move(over.x + over.width / 2 + 5, over.y + over.height / 2);
     await until(() => { const [a, b] = window.__flexlab.charts; return a.plot.cursor.idx != null && a.plot.cursor.idx === b.plot.cursor.idx; }, null, 5000);
+    // The history (60 s): a frozen chart keeps all of it. Shown whole, it is each pixel
+    // column's min and max (the same extremes as the samples); zoomed to 0.5 s, every sample.
+    // (uPlot commits a scale change after the current task: each range is waited for.)
+    const shown = (t1, t2) => until(([a, b]) => {
+      const d = window.__flexlab.charts[0].plot.data[0];
+      return d.length > 1 && d[0] <= a + 2e-3 && d[0] >= a - 0.5 && d[d.length - 1] >= b - 2e-3 && d[d.length - 1] <= b + 0.5;
+    }, [t1, t2], 5000);
+    const span = await page.evaluate(() => { const t = window.__flexlab.charts[0].frozenData[0]; return [t[0], t[t.length - 1]]; });
+    await page.dblclick("#chart-q .u-over");  // all of the history
+    await shown(span[0], span[1]);
+    const history = await page.evaluate(() => {
+      const c = window.__flexlab.charts[0], raw = c.frozenData, t = raw[0], whole = c.plot.data;
+      const ext = (a) => { let lo = Infinity, hi = -Infinity; for (const v of a) if (Number.isFinite(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); } return [lo, hi]; };
+      return { kept: t[t.length - 1] - t[0], rows: t.length, drawn: whole[0].length, rawQ: ext(raw[1]), drawnQ: ext(whole[1]),
+        scale: [c.plot.scales.x.min, c.plot.scales.x.max] };
+    });
+    const t1 = span[1] - 1, t2 = t1 + 0.5;
+    await page.evaluate(([a, b]) => window.__flexlab.charts[0].plot.setScale("x", { min: a, max: b }), [t1, t2]);
+    await shown(t1, t2);
+    Object.assign(history, await page.evaluate(([t1, t2]) => {
+      const c = window.__flexlab.charts[0], raw = c.frozenData, t = raw[0], zoomed = c.plot.data, inRange = [];
+      for (let i = 0; i < t.length; i++) if (t[i] >= t1 && t[i] <= t2) inRange.push(i);
+      const z0 = zoomed[0].indexOf(t[inRange[0]]);
+      return { zoomRows: inRange.length,
+        zoomExact: z0 >= 0 && inRange.every((i, k) => zoomed[0][z0 + k] === t[i] && zoomed[1][z0 + k] === raw[1][i]) };
+    }, [t1, t2]));
+    assert.ok(history.kept > 12 && history.drawn < history.rows / 4 && history.drawnQ[0] === history.rawQ[0] && history.drawnQ[1] === history.rawQ[1],
+      `the frozen history, whole, keeps its extremes: ${JSON.stringify(history)}`);
+    assert.ok(history.zoomRows >= 490 && history.zoomExact, `zoomed to 0.5 s: every sample: ${JSON.stringify(history)}`);
+    console.log(`dashboard: frozen history ${history.kept.toFixed(1)} s (${history.rows} rows) drawn as ${history.drawn} points, ` +
+                `q extremes kept; 0.5 s zoom: ${history.zoomRows} samples, exact`);
     await page.uncheck("#auto-freeze");
     await page.click("#freeze");
     await until(() => window.__flexlab.charts.every((c) => !c.frozen));
+    // Scrolling over 60 s: the min/max per pixel column of the last 60 s, and back to 10 s.
+    await page.selectOption("#chart-span", "60");
+    await until(() => { const c = window.__flexlab.charts[0], t = c.plot.data[0]; return c.decimated && t[t.length - 1] - t[0] > 12; }, null, 5000);
+    await page.selectOption("#chart-span", "10");
+    await until(() => { const c = window.__flexlab.charts[0], t = c.plot.data[0]; return Math.abs(t[t.length - 1] - t[0] - 10) < 0.01; }, null, 5000);
     await page.click("#ref-plus");
     await until(() => Math.abs(window.__flexlab.q - 100 * Math.PI / 180) < 0.005, null, 10000);
   }

@@ -1,7 +1,11 @@
-// Live charts (uPlot) of every control-period sample, not a decimated guess: each
-// chart keeps the last `window` seconds of rows in preallocated buffers and
-// redraws when rows came (at most once per animation frame). Freeze stops the
-// scrolling on a copy of the window (zoom by dragging; double-click resets).
+// Live charts (uPlot) of every control-period sample: each chart keeps the last
+// `window` seconds of rows (60 s: its history) in preallocated buffers, shows the
+// last `span` seconds of them (setSpan) and redraws when rows came (at most once per
+// animation frame). What is drawn is every sample, or, where a span holds more than
+// DECIMATE_AT samples per pixel column, each column's min and max of every series
+// (decimate(): the envelope a full-rate trace would paint, its peaks kept). Freeze
+// stops the scrolling on a copy of the whole history, showing the span it had (zoom
+// by dragging: re-decimated for the range; double-click shows all of it).
 // Optional dashed limit lines (a torque's saturation) and a faint overlay (a held
 // step response to compare with). The time charts share one cursor (uPlot's sync), and
 // a zoom of one frozen chart zooms the others to the same time range.
@@ -10,6 +14,39 @@ import { followWidth } from "./chart_width.js";
 
 const timeSync = uPlot.sync("flexlab-time");
 let zooming = false;  // (a zoom being passed on: not passed on again)
+const DECIMATE_AT = 4;  // samples per pixel column beyond which a span is drawn as min/max
+
+/**
+ * The min/max envelope of columns [i0, i1) of data ([t, ...series], t ascending) in
+ * `buckets` equal runs of rows: two points per run, at its first and last time, each
+ * series' smaller and larger value in the order they occur (NaNs skipped; a run of
+ * NaNs gives NaN, a gap). Returns arrays of 2·buckets values (fewer rows: a copy).
+ */
+export function decimate(data, i0, i1, buckets) {
+  const rows = i1 - i0;
+  if (rows <= 2 * buckets) return data.map((b) => b.slice(i0, i1));
+  const out = data.map(() => new Float64Array(2 * buckets));
+  const t = data[0];
+  for (let k = 0; k < buckets; k++) {
+    const a = i0 + Math.floor((k * rows) / buckets), b = i0 + Math.floor(((k + 1) * rows) / buckets);
+    out[0][2 * k] = t[a];
+    out[0][2 * k + 1] = t[b - 1];
+    for (let s = 1; s < data.length; s++) {
+      const v = data[s];
+      let lo = Infinity, hi = -Infinity, ilo = -1, ihi = -1;
+      for (let i = a; i < b; i++) {
+        const x = v[i];
+        if (x < lo) { lo = x; ilo = i; }
+        if (x > hi) { hi = x; ihi = i; }
+      }
+      if (ilo < 0) { out[s][2 * k] = out[s][2 * k + 1] = NaN; continue; }
+      const [first, second] = ilo <= ihi ? [lo, hi] : [hi, lo];
+      out[s][2 * k] = first;
+      out[s][2 * k + 1] = second;
+    }
+  }
+  return out;
+}
 
 export class LiveChart {
   /**
@@ -23,6 +60,8 @@ export class LiveChart {
     this.minSpan = minSpan;
     this.series = series;
     this.window = window;
+    this.span = Math.min(10, window);  // [s] shown while scrolling (setSpan)
+    this.frozenData = null;            // the history a frozen chart was frozen on
     this.allocate(Ts);
     this.version = 0;     // bumped by every change to draw
     this.drawn = -1;      // the version drawn last
@@ -32,13 +71,15 @@ export class LiveChart {
     this.title = title;
     this.plot = new uPlot({
       title, width: el.clientWidth || 600, height: 180,
-      scales: { x: { time: false }, y: { range: (u, min, max) => this.yRange(min, max) } },
+      scales: { x: { time: false, auto: () => !this.frozen }, y: { range: (u, min, max) => this.yRange(min, max) } },
       axes: [{ label: "t [s]" }, { label: yLabel }],
       series: [{ label: "t" }, ...series.map((s) => ({ label: s.label, stroke: s.stroke, width: 1.5 }))],
       cursor: { sync: { key: timeSync.key } },
-      hooks: { draw: [(u) => this.drawLimits(u), (u) => this.drawOverlay(u)], setScale: [(u, key) => this.passZoom(u, key)] },
+      hooks: { draw: [(u) => this.drawLimits(u), (u) => this.drawOverlay(u)],
+        setScale: [(u, key) => this.passZoom(u, key), (u, key) => this.redecimate(u, key)] },
     }, this.views(), el);
     this.plot.live = this;
+    this.plot.over.addEventListener("dblclick", () => this.showAll());
     timeSync.sub(this.plot);
     followWidth(this.plot, el);
   }
@@ -53,6 +94,40 @@ export class LiveChart {
     } finally {
       zooming = false;
     }
+  }
+
+  // A frozen chart's new time range drawn from its history at the range's own resolution
+  // (after uPlot's commit; the x scale does not follow the data while frozen, so the new
+  // data keep the range, and the range's second setScale is recognised and ends here).
+  redecimate(u, key) {
+    if (key !== "x" || !this.frozen || !this.frozenData) return;
+    const { min, max } = u.scales.x, range = `${min}|${max}`;
+    if (range === this.decimatedRange) return;
+    this.decimatedRange = range;
+    const t = this.frozenData[0];
+    const i0 = Math.max(0, lowerBound(t, min) - 1), i1 = Math.min(t.length, lowerBound(t, max) + 1);
+    const data = decimate(this.frozenData, i0, i1, this.buckets());
+    queueMicrotask(() => { if (this.frozen) u.setData(data); });
+  }
+
+  // A double-click on a frozen chart: all of its history (uPlot's own reset would show the
+  // range's data, which are only the range).
+  showAll() {
+    const t = this.frozenData?.[0];
+    if (this.frozen && t.length > 1) this.plot.setScale("x", { min: t[0], max: t[t.length - 1] });
+  }
+
+  // Pixel columns of the plotting area (at least 100).
+  buckets() { return Math.max(100, Math.round(this.plot.bbox.width / (devicePixelRatio || 1))); }
+
+  /** Shows the last `seconds` (≤ the history `window`) while scrolling. */
+  setSpan(seconds) {
+    this.span = Math.min(Math.max(seconds, this.Ts), this.window);
+    if (this.frozen) {
+      const t = this.frozenData[0];
+      if (t.length > 1) this.plot.setScale("x", { min: Math.max(t[0], t[t.length - 1] - this.span), max: t[t.length - 1] });
+    }
+    this.version++;
   }
 
   /** Buffers for `window` seconds at period Ts (twice that: one copy per capacity rows). */
@@ -78,13 +153,21 @@ export class LiveChart {
     if (layout) this.setLayout(layout);
   }
 
-  /** Freezes (on a copy of the window, so zooming keeps working) or scrolls again. */
+  /**
+   * Freezes (on a copy of the history, so zooming keeps working: the span shown, the
+   * whole history after a double-click) or scrolls again.
+   */
   freeze(on) {
     this.frozen = on;
     if (on) {
       const start = Math.max(0, this.n - this.capacity);
-      this.plot.setData(this.buffers.map((b) => b.slice(start, this.n)));
+      this.frozenData = this.buffers.map((b) => b.slice(start, this.n));
+      this.decimatedRange = "";
+      this.plot.setData(decimate(this.frozenData, 0, this.n - start, this.buckets()));
+      const t = this.frozenData[0];
+      if (t.length > 1) this.plot.setScale("x", { min: Math.max(t[0], t[t.length - 1] - this.span), max: t[t.length - 1] });
     } else {
+      this.frozenData = null;
       this.version++;
     }
   }
@@ -221,11 +304,26 @@ export class LiveChart {
     if (frame.rows) this.version++;
   }
 
-  /** Redraws if rows came since the last draw (and not frozen). */
+  /**
+   * Redraws if rows came since the last draw (and not frozen): the last `span` seconds,
+   * every sample, or their min/max per pixel column when that is more than DECIMATE_AT.
+   */
   draw() {
     if (this.frozen || this.version === this.drawn) return;
     this.drawn = this.version;
-    const start = Math.max(0, this.n - this.capacity);
-    this.plot.setData(this.buffers.map((b) => b.subarray(start, this.n)));
+    const start = Math.max(0, this.n - Math.min(this.capacity, Math.ceil(this.span / this.Ts)));
+    const buckets = this.buckets();
+    this.decimated = this.n - start > DECIMATE_AT * buckets;
+    this.plot.setData(this.decimated ? decimate(this.buffers, start, this.n, buckets) : this.buffers.map((b) => b.subarray(start, this.n)));
   }
+}
+
+// The first index of the ascending array a with a[i] ≥ x (a.length if none).
+function lowerBound(a, x) {
+  let lo = 0, hi = a.length;
+  while (lo < hi) {
+    const mid = (lo + hi) >> 1;
+    if (a[mid] < x) lo = mid + 1; else hi = mid;
+  }
+  return lo;
 }

@@ -97,6 +97,7 @@ let hardware = false;     // the session drives the server's rig (layout.rig)
 let own = null;           // {id, key}: the session this page created (deleted when it moves to another)
 let poseSource = "";      // what the 3D view draws: "true", "estimate", "measured" or "none"
 const NOT_ON_RIG = "not on a real rig";
+const HISTORY_S = 60;  // [s] kept by every live chart (its span select shows the last 10, 30 or 60)
 const charts = (debug.charts = []);            // the mechanism's charts
 const cableCharts = (debug.cableCharts = []);  // the cable robot's charts
 let system = "";  // what the page shows: "mechanism" or "cable_robot" (layout.system)
@@ -211,19 +212,20 @@ function onMechanismLayout(l) {
     charts.push(new LiveChart($("chart-q"), "joint angle", [
       { label: "q [deg]", column: "true.q", scale: 1 / DEG, stroke: "#2060c0" },
       { label: "reference [deg]", column: "ref.0", scale: 1 / DEG, stroke: "#c04040" },
-      { label: "compliant reference [deg]", derive: compliantReference, scale: 1 / DEG, stroke: "#e09020" }], 10, Ts, "deg", 0.01));
+      { label: "compliant reference [deg]", derive: compliantReference, scale: 1 / DEG, stroke: "#e09020" }], HISTORY_S, Ts, "deg", 0.01));
     charts.push(new LiveChart($("chart-tau"), "motor torque", [
       { label: "τ [N·m]", column: "tau.0", stroke: "#208040" },
-      { label: "command [N·m]", column: "cmd.0", stroke: "#a0a0a0" }], 10, Ts, "N·m", 0.01));
+      { label: "command [N·m]", column: "cmd.0", stroke: "#a0a0a0" }], HISTORY_S, Ts, "N·m", 0.01));
     charts.push(new LiveChart($("chart-u"), "elastic DOF", [
-      { label: $("u-pick").value, column: "true." + $("u-pick").value, scale: 1000, stroke: "#8040a0" }], 10, Ts, "mm or mrad", 1e-3));
+      { label: $("u-pick").value, column: "true." + $("u-pick").value, scale: 1000, stroke: "#8040a0" }], HISTORY_S, Ts, "mm or mrad", 1e-3));
     charts.push(new LiveChart($("chart-solve"), "controller solve time", [
-      { label: "MPC QP [µs]", column: "ctrl.mpc.solve_us", stroke: "#c08020" }], 10, Ts, "µs", 10));
+      { label: "MPC QP [µs]", column: "ctrl.mpc.solve_us", stroke: "#c08020" }], HISTORY_S, Ts, "µs", 10));
     charts.push(new LiveChart($("chart-force"), "tip force", [
       { label: "applied, tangential [N]", derive: tangentialForce, stroke: "#c04040" },
       { label: "estimated [N]", column: "ctrl.force.estimate", stroke: "#2060c0" },
-      { label: "|applied| [N]", derive: forceMagnitude, stroke: "#bbbbbb" }], 10, Ts, "N", 0.1));
+      { label: "|applied| [N]", derive: forceMagnitude, stroke: "#bbbbbb" }], HISTORY_S, Ts, "N", 0.1));
   }
+  charts.forEach((c) => c.setSpan(Number($("chart-span").value)));
   const qc = pickColumn(l, "q"), uc = pickColumn(l, $("u-pick").value);
   charts[0].setSeries(0, `q${sourceOf(qc)} [deg]`, qc);
   charts[2].setSeries(0, `${$("u-pick").value}${sourceOf(uc)}`, uc);
@@ -267,13 +269,13 @@ function onCableLayout(l) {
     cableCharts.push(new LiveChart($("chart-cable-error"), "tracking error (pose − reference)", [
       { label: "x [mm]", derive: trackingError(0), scale: 1000, stroke: "#2060c0" },
       { label: "y [mm]", derive: trackingError(1), scale: 1000, stroke: "#c04040" },
-      { label: "θ [mrad]", derive: trackingError(2), scale: 1000, stroke: "#208040" }], 10, Ts, "mm, mrad", 1e-3));
+      { label: "θ [mrad]", derive: trackingError(2), scale: 1000, stroke: "#208040" }], HISTORY_S, Ts, "mm, mrad", 1e-3));
     cableCharts.push(new LiveChart($("chart-cable-tension"), "cable tensions", Array.from({ length: m }, (_, i) => (
-      { label: `T${i + 1} [N]`, column: `ctrl.T${i + 1}`, stroke: CABLE_COLOURS[i % CABLE_COLOURS.length] })), 10, Ts, "N", 0.01));
+      { label: `T${i + 1} [N]`, column: `ctrl.T${i + 1}`, stroke: CABLE_COLOURS[i % CABLE_COLOURS.length] })), HISTORY_S, Ts, "N", 0.01));
     cableCharts.push(new LiveChart($("chart-cable-tau"), "motor torques", Array.from({ length: m }, (_, i) => (
-      { label: `τ${i + 1} [N·m]`, column: `tau.${i}`, stroke: CABLE_COLOURS[i % CABLE_COLOURS.length] })), 10, Ts, "N·m", 1e-4));
+      { label: `τ${i + 1} [N·m]`, column: `tau.${i}`, stroke: CABLE_COLOURS[i % CABLE_COLOURS.length] })), HISTORY_S, Ts, "N·m", 1e-4));
   }
-  cableCharts.forEach((ch) => ch.setLayout(l));
+  cableCharts.forEach((ch) => { ch.setLayout(l); ch.setSpan(Number($("chart-span").value)); });
   cableCharts[1].setLimits([c.tension_min, c.tension_max]);
   cableCharts[1].setTitle(`commanded cable tensions (limits ${c.tension_min} and ${c.tension_max} N, dashed)`);
   cableCharts[0].setTitle(cableCharts[0].complete() ? `tracking error (${poseColumn(l, 0).startsWith("true.") ? "true" : "estimated"} pose − reference)`
@@ -704,6 +706,7 @@ function freezeCharts(on) {
   $("freeze").textContent = on ? "scroll charts" : "freeze charts";
 }
 $("freeze").addEventListener("click", () => freezeCharts(!activeCharts()[0]?.frozen));
+$("chart-span").addEventListener("change", () => [...charts, ...cableCharts].forEach((c) => c.setSpan(Number($("chart-span").value))));
 // "freeze after a step": when a new step report arrives (its record complete), the charts
 // stop on it; "scroll charts" goes on.
 let lastStepSeen = null;
