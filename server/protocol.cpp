@@ -42,11 +42,13 @@ FrameHeader frame_header(const TelemetryRing::ReadResult& r, std::size_t cols, s
   return h;
 }
 
-void encode_frame(const FrameHeader& h, const double* telemetry, const std::vector<NodePose>& poses,
-                  const std::vector<NodePose>& rigid_poses, const double* state, std::string& out) {
-  if (rigid_poses.size() != poses.size()) throw std::invalid_argument("encode_frame: rigid_poses and poses differ in size");
+void encode_frame(const FrameHeader& h, const double* telemetry, const FramePoses& sets, const double* state,
+                  std::string& out) {
+  const std::vector<NodePose>& poses = sets.poses;
+  if (sets.rigid.size() != poses.size() || sets.equilibrium.size() != poses.size())
+    throw std::invalid_argument("encode_frame: the rigid or equilibrium poses and the poses differ in size");
   const std::size_t nt = std::size_t{h.rows} * h.cols, np = poses.size() * 7, ns = h.state_size;
-  out.resize(kFrameHeaderBytes + 8 * (nt + 2 * np + ns));
+  out.resize(kFrameHeaderBytes + 8 * (nt + 3 * np + ns));
   char* p = out.data();
   put<std::uint32_t>(p, 0, kFrameMagic);
   put<std::uint16_t>(p, 4, static_cast<std::uint16_t>(kProtocolVersion));
@@ -64,7 +66,7 @@ void encode_frame(const FrameHeader& h, const double* telemetry, const std::vect
   std::size_t off = kFrameHeaderBytes;
   if (nt) std::memcpy(p + off, telemetry, 8 * nt);
   off += 8 * nt;
-  for (const auto* set : {&poses, &rigid_poses}) {
+  for (const auto* set : {&poses, &sets.rigid, &sets.equilibrium}) {
     for (const NodePose& n : *set) {
       const double v[7] = {n.position.x(), n.position.y(), n.position.z(), n.orientation.w(),
                            n.orientation.x(), n.orientation.y(), n.orientation.z()};
@@ -94,7 +96,7 @@ DecodedFrame decode_frame(const std::string& b) {
   h.state_size = get<std::uint32_t>(p, 56);
   h.epoch = get<std::uint32_t>(p, 60);
   const std::size_t nt = std::size_t{h.rows} * h.cols, np = std::size_t{h.nodes} * 7, ns = h.state_size;
-  if (b.size() != kFrameHeaderBytes + 8 * (nt + 2 * np + ns)) throw std::invalid_argument("frame: size does not match its header");
+  if (b.size() != kFrameHeaderBytes + 8 * (nt + 3 * np + ns)) throw std::invalid_argument("frame: size does not match its header");
   auto read = [&](std::size_t off, std::size_t n, std::vector<double>& v) {
     v.resize(n);
     if (n) std::memcpy(v.data(), p + off, 8 * n);
@@ -102,7 +104,8 @@ DecodedFrame decode_frame(const std::string& b) {
   read(kFrameHeaderBytes, nt, f.telemetry);
   read(kFrameHeaderBytes + 8 * nt, np, f.poses);
   read(kFrameHeaderBytes + 8 * (nt + np), np, f.rigid_poses);
-  read(kFrameHeaderBytes + 8 * (nt + 2 * np), ns, f.state);
+  read(kFrameHeaderBytes + 8 * (nt + 2 * np), np, f.equilibrium_poses);
+  read(kFrameHeaderBytes + 8 * (nt + 3 * np), ns, f.state);
   return f;
 }
 

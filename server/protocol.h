@@ -20,7 +20,10 @@
 //   64     f64[R·C]   telemetry, row-major
 //   …      f64[N·7]   node poses: position x, y, z [m], orientation quaternion w, x, y, z
 //   …      f64[N·7]   the same nodes' rigid (ERLS) poses: the state with u = 0 (the
-//                     undeformed ghost; deformation exaggerated ×k = rigid + k·(pose − rigid))
+//                     undeformed ghost)
+//   …      f64[N·7]   the same nodes' static-equilibrium poses: the same q with u = u_e(q),
+//                     the deflection under gravity of the plant drawn (model/equilibrium.h);
+//                     the page exaggerates about it: drawn = equilibrium + k·(pose − equilibrium)
 //   …      f64[S]     the true state x at t
 #pragma once
 
@@ -53,17 +56,25 @@ FrameHeader frame_header(const TelemetryRing::ReadResult& r, std::size_t cols, s
                          std::size_t state_size, std::uint32_t flags, double real_time_factor,
                          std::uint32_t epoch);
 
+/// A frame's node poses: the state's, the rigid (u = 0) and the static-equilibrium
+/// (u = u_e(q)) ones, as many of each (none for a system without nodes).
+struct FramePoses {
+  const std::vector<NodePose>& poses;
+  const std::vector<NodePose>& rigid;
+  const std::vector<NodePose>& equilibrium;
+};
+
 /// Writes one frame into `out` (resized; its capacity is reused between frames).
-/// telemetry: rows·cols values, row-major; state: state_size values; rigid_poses:
-/// as many as poses.
-void encode_frame(const FrameHeader& h, const double* telemetry, const std::vector<NodePose>& poses,
-                  const std::vector<NodePose>& rigid_poses, const double* state, std::string& out);
+/// telemetry: rows·cols values, row-major; state: state_size values. Throws
+/// std::invalid_argument when the pose sets differ in size.
+void encode_frame(const FrameHeader& h, const double* telemetry, const FramePoses& poses, const double* state,
+                  std::string& out);
 
 /// Reads a frame (the tests' client, and a check of the layout). Throws
 /// std::invalid_argument when the bytes are not a whole frame of this version.
 struct DecodedFrame {
   FrameHeader header;
-  std::vector<double> telemetry, poses, rigid_poses, state;
+  std::vector<double> telemetry, poses, rigid_poses, equilibrium_poses, state;
 };
 DecodedFrame decode_frame(const std::string& bytes);
 

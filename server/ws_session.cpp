@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "server/compute_pool.h"
+#include "server/frame_poses.h"
 #include "server/http_reply.h"
 #include "server/live_session.h"
 #include "server/protocol.h"
@@ -282,21 +283,10 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
         run_->run.geometry ? run_->run.geometry->get() : nullptr;  // the plant's, as drawn
     // A hardware run's state is the controller's estimate, possibly augmented: its head is the state.
     if (geometry && state_.size() > 2 * geometry->num_coords()) state_.conservativeResize(2 * geometry->num_coords());
-    if (geometry && state_.size() == 2 * geometry->num_coords()) {
-      const Mechanism& m = *geometry;
-      node_poses(m, state_, pose_ws_, poses_);
-      // The rigid (ERLS) pose: the same q and q̇ with every elastic DOF zero.
-      rigid_state_ = state_;
-      rigid_state_.head(m.num_free()).setZero();
-      rigid_state_.segment(m.num_coords(), m.num_free()).setZero();
-      node_poses(m, rigid_state_, pose_ws_, rigid_poses_);
-    } else {
-      poses_.clear();
-      rigid_poses_.clear();
-    }
-    const FrameHeader h = frame_header(r, run_->ring->cols(), poses_.size(), static_cast<std::size_t>(state_.size()),
+    frame_poses_.build(geometry, state_);
+    const FrameHeader h = frame_header(r, run_->ring->cols(), frame_poses_.sets().poses.size(), static_cast<std::size_t>(state_.size()),
                                        live_->flags(), live_->real_time_factor(), run_->epoch);
-    encode_frame(h, rows_.data(), poses_, rigid_poses_, state_.data(), frame_);
+    encode_frame(h, rows_.data(), frame_poses_.sets(), state_.data(), frame_);
     frame_ready_ = true;
   }
 
@@ -343,9 +333,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   std::uint64_t cursor_ = 0, status_sent_ = 0;
   std::vector<double> rows_;
   Eigen::VectorXd state_;
-  std::vector<NodePose> poses_, rigid_poses_;
-  Eigen::VectorXd rigid_state_;
-  NodePoseWorkspace pose_ws_;
+  FramePoseBuilder frame_poses_;  // the frame's node poses (server/frame_poses.h)
 };
 
 }  // namespace

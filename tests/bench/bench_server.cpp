@@ -204,7 +204,7 @@ void BM_ServerFrame(benchmark::State& state) {
     node_poses(m, x, ws, poses);
     const FrameHeader h = frame_header(r, ring.cols(), poses.size(), static_cast<std::size_t>(x.size()),
                                        kFrameRunning, 1.0, 1);
-    encode_frame(h, rows.data(), poses, poses, x.data(), frame);
+    encode_frame(h, rows.data(), {poses, poses, poses}, x.data(), frame);
     benchmark::DoNotOptimize(frame.data());
   }
   state.counters["bytes_per_frame"] = static_cast<double>(frame.size());
@@ -248,7 +248,7 @@ void BM_ServerFrameParts(benchmark::State& state) {
   const FrameHeader h = frame_header(r0, ring.cols(), poses.size(), static_cast<std::size_t>(x.size()), 0, 0.0, 0);
   for (auto _ : state) {
     if (encode) {
-      encode_frame(h, rows.data(), poses, poses, x.data(), frame);
+      encode_frame(h, rows.data(), {poses, poses, poses}, x.data(), frame);
       benchmark::DoNotOptimize(frame.data());
     } else {
       node_poses(m, x, ws, poses);

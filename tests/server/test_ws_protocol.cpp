@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "server/protocol.h"
+#include "server/rest_api.h"
 #include "test_client.h"
 
 using namespace flexlab;
@@ -37,7 +38,7 @@ TEST(WsProtocol, StreamsEveryPeriodAndACommandChangesTheResponse) {
   const json created = create_session(s.port);
   WsClient ws(s.port, created["ws"].get<std::string>());
   const json hello = ws.read_json("hello");
-  EXPECT_EQ(hello["protocol"], 1);
+  EXPECT_EQ(hello["protocol"], kProtocolVersion);
   EXPECT_EQ(hello["role"], "control");
   const json layout = ws.read_json("layout");
   const json& cols = layout["columns"];
@@ -89,6 +90,33 @@ TEST(WsProtocol, StreamsEveryPeriodAndACommandChangesTheResponse) {
   EXPECT_GT(rows, 1300);
   EXPECT_GT(frames, 30);  // ~30 Hz
   EXPECT_NEAR(q_before, std::numbers::pi / 2, 1e-3);
+
+  // The equilibrium pose (what the page exaggerates about): the rigid pose plus the
+  // static sag under gravity, against beam formulas at q = 90° (link 1 vertical, link 2
+  // along +z; both bend about x with I = 0.03·0.01³/12): link 2's weight w·L2 puts
+  // M = w·L2²/2 on link 1's top, turning the joint θ = M·L1/(EI) and moving it
+  // M·L1²/(2EI) along +z; the tip sags L2·θ + w·L2⁴/(8EI) (a cantilever under its
+  // own weight). Euler–Bernoulli: the FE model's cubic beams are exact for both.
+  // And the arm at rest stays near that pose: its deformation about it is small.
+  {
+    const double E = 2e11, EI = E * 0.03 * 1e-6 / 12, w = 7850 * 3e-4 * 9.81, L = 0.5, M = w * L * L / 2;
+    const double theta = M * L / EI, sag = L * theta + w * std::pow(L, 4) / (8 * EI), joint_z = M * L * L / (2 * EI);
+    DecodedFrame f;
+    do {
+      const std::string m = ws.read();
+      if (ws.text()) continue;
+      f = decode_frame(m);
+    } while (f.header.t < 3.0);
+    ASSERT_EQ(f.equilibrium_poses.size(), f.poses.size());
+    const double* tip = &f.poses[4 * 7];
+    const double* rigid = &f.rigid_poses[4 * 7];
+    const double* eq = &f.equilibrium_poses[4 * 7];
+    EXPECT_NEAR(eq[1] - rigid[1], -sag, 0.01 * sag) << "the tip's static sag along −y";
+    EXPECT_NEAR(eq[2] - rigid[2], joint_z, 0.02 * joint_z) << "the tip moved along +z with the joint";
+    EXPECT_NEAR(eq[0], rigid[0], 1e-3 * sag);
+    const double about_eq = std::hypot(tip[0] - eq[0], tip[1] - eq[1], tip[2] - eq[2]);
+    EXPECT_LT(about_eq, 0.05 * sag) << "at rest the tip is near its equilibrium pose";
+  }
 
   // A command: the reference goes to 100°; acked with its id; q follows.
   const double target = 100 * std::numbers::pi / 180;

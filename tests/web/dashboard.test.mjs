@@ -199,6 +199,33 @@ try {
   const points0 = await page.evaluate(() => window.__flexlab.chartPoints);
   await new Promise((r) => setTimeout(r, 500));
   assert.ok((await page.evaluate(() => window.__flexlab.chartPoints)) > points0 + 300, "charts advance");
+  // The deformation is exaggerated about the static sag: drawn = equilibrium + k·(pose −
+  // equilibrium), the frame's own poses; with "the sag too", about the rigid pose.
+  {
+    await page.fill("#exaggeration", "200");
+    await page.dispatchEvent("#exaggeration", "input");
+    const drawing = () => page.evaluate(() => {
+      const d = window.__flexlab, f = d.frame, n = d.layout.scene.tip_node, o = 7 * (n - 1);
+      const at = (a) => [a[o], a[o + 1], a[o + 2]];
+      return { drawn: d.drawnNode(n), pose: at(f.poses), rigid: at(f.rigidPoses), eq: at(f.equilibriumPoses) };
+    });
+    const check = (w, base, what) => {
+      const want = [0, 1, 2].map((i) => w[base][i] + 200 * (w.pose[i] - w[base][i]));
+      assert.ok([0, 1, 2].every((i) => Math.abs(w.drawn[i] - want[i]) < 1e-9), `${what}: ${JSON.stringify(w)}`);
+    };
+    await sleep(300);
+    const about = await drawing();
+    check(about, "eq", "the tip drawn ×200 about its equilibrium");
+    const sag = Math.hypot(...[0, 1, 2].map((i) => about.eq[i] - about.rigid[i]));
+    assert.ok(sag > 1.5e-3 && sag < 2.5e-3, `the tip's static sag ${sag} m`);
+    await page.check("#exaggerate-sag");
+    await sleep(300);
+    check(await drawing(), "rigid", "with the sag too: about the rigid pose");
+    await page.uncheck("#exaggerate-sag");
+    await page.fill("#exaggeration", "20");
+    await page.dispatchEvent("#exaggeration", "input");
+    console.log(`dashboard: the tip drawn ×200 about its static sag (${(1000 * sag).toFixed(3)} mm from the rigid pose)`);
+  }
   // Every interactive element has an accessible name (Chromium's own computation, the
   // accessibility tree over CDP): a screen reader says what each slider and field is.
   const unnamed = await unnamedControls(page);

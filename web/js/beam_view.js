@@ -4,7 +4,9 @@
 // Euler–Bernoulli element of model/beam_element.h — from the node poses of each
 // frame (docs/protocol.md §3.4, §6). Ghosts show the rigid (ERLS) pose and the
 // reference pose (the rigid pose turned about the motor axis to the reference
-// angle); the deformation is drawn exaggerated ×k: pose = rigid + k·(deformed − rigid).
+// angle); the deformation is drawn exaggerated ×k about a base pose, the static
+// equilibrium (the sag under gravity, at true scale) unless asked for the rigid one:
+// drawn = base + k·(deformed − base).
 // Geometry buffers are made once; updating them allocates nothing.
 import * as THREE from "/node_modules/three/build/three.module.js";
 
@@ -26,7 +28,7 @@ function readPose(poses, i, pos, quat) {
   quat.set(poses[o + 4], poses[o + 5], poses[o + 6], poses[o + 3]);
 }
 
-/** rigid + k·(deformed − rigid) for a position and a rotation (angle scaled by k). */
+/** base + k·(deformed − base) for a position and a rotation (angle scaled by k). */
 function exaggerate(posR, quatR, posD, quatD, k, pos, quat) {
   pos.copy(posD).sub(posR).multiplyScalar(k).add(posR);
   qr.copy(quatR).invert().premultiply(quatD);  // deformed = qr · rigid
@@ -140,6 +142,8 @@ export class BeamView {
     this.rquat = Array.from({ length: this.nodes }, () => new THREE.Quaternion());
     this.fpos = Array.from({ length: this.nodes }, () => new THREE.Vector3());
     this.fquat = Array.from({ length: this.nodes }, () => new THREE.Quaternion());
+    this.bpos = Array.from({ length: this.nodes }, () => new THREE.Vector3());  // the base of the exaggeration
+    this.bquat = Array.from({ length: this.nodes }, () => new THREE.Quaternion());
     // The motor: a cylinder on the first joint's axis (the reference ghost turns about it).
     const j = scene.joints[0];
     this.axisPoint = new THREE.Vector3(...(j ? j.point0 : [0, 0, 0]));
@@ -174,16 +178,17 @@ export class BeamView {
 
   /** Node (0-based) position as it is (the drawing's exaggeration undone), a new vector. */
   truePosition(i) {
-    return this.pos[i].clone().sub(this.rpos[i]).divideScalar(this.k).add(this.rpos[i]);
+    return this.pos[i].clone().sub(this.bpos[i]).divideScalar(this.k).add(this.bpos[i]);
   }
 
   /**
-   * Draws a frame: poses and rigid poses (7 per node), deformation ×k; the
+   * Draws a frame: poses and rigid poses (7 per node), deformation ×k about
+   * basePoses (the frame's equilibrium poses; the rigid ones when omitted); the
    * reference ghost is the rigid pose turned by refOffset = reference − q [rad]
    * about the first joint's axis (null hides it; hidden too while it lies on
    * the rigid ghost, |refOffset| < 0.05°).
    */
-  update(poses, rigidPoses, k = this.exaggeration, refOffset = null) {
+  update(poses, rigidPoses, k = this.exaggeration, refOffset = null, basePoses = rigidPoses) {
     if (poses.length !== 7 * this.nodes) return;
     this.k = k;
     const hasRef = this.showReference && refOffset !== null && Number.isFinite(refOffset);
@@ -191,8 +196,9 @@ export class BeamView {
     if (hasRef) qd.setFromAxisAngle(this.axis, refOffset);
     for (let i = 0; i < this.nodes; i++) {
       readPose(rigidPoses, i, this.rpos[i], this.rquat[i]);
+      readPose(basePoses, i, this.bpos[i], this.bquat[i]);
       readPose(poses, i, va, qa);
-      exaggerate(this.rpos[i], this.rquat[i], va, qa, k, this.pos[i], this.quat[i]);
+      exaggerate(this.bpos[i], this.bquat[i], va, qa, k, this.pos[i], this.quat[i]);
       if (hasRef) {
         this.fpos[i].copy(this.rpos[i]).sub(this.axisPoint).applyQuaternion(qd).add(this.axisPoint);
         this.fquat[i].copy(this.rquat[i]).premultiply(qd);

@@ -495,9 +495,9 @@ function onFrame(f, l) {
   }
   const modal = poses && modes ? modes.poses(rigid, performance.now() / 1000) : null;
   if (modal) view.update(modal, rigid, 1);  // a mode: drawn about the rigid pose, true scale
-  else if (poses) view.update(poses, rigid, view.exaggeration, refOffset);
+  else if (poses) view.update(poses, rigid, view.exaggeration, refOffset, $("exaggerate-sag").checked ? rigid : f.equilibriumPoses);
   // Redraw when the picture changed: new rows, a mode, another exaggeration or reference.
-  const look = `${f.t}|${view.exaggeration}|${refOffset}`;
+  const look = `${f.t}|${view.exaggeration}|${refOffset}|${$("exaggerate-sag").checked}`;
   if (modal || look !== lastLook) dirty3d = true;
   lastLook = look;
   debug.q_frame = x ? x[x.length - 1] : null;
@@ -682,6 +682,9 @@ $("ws-hide").addEventListener("click", () => { cableView?.showWorkspace(null); d
 $("exaggeration").addEventListener("input", () => {
   $("exaggeration-value").textContent = `×${$("exaggeration").value}`;
   if (view) view.exaggeration = Number($("exaggeration").value);  // drawn with the next frame
+});
+$("exaggerate-sag").addEventListener("change", () => {
+  $("exaggeration-base").textContent = $("exaggerate-sag").checked ? "about the undeformed pose" : "about the static sag";
 });
 $("load-modes").addEventListener("click", async () => {
   if (!modes) return;
@@ -964,6 +967,8 @@ debug.nodeOnScreen = (n) => {
   const p = view.nodePosition(n - 1).clone().project(camera), r = canvas.getBoundingClientRect();
   return { x: r.left + ((p.x + 1) / 2) * r.width, y: r.top + ((1 - p.y) / 2) * r.height };
 };
+/** Node n (1-based) as drawn (exaggerated), [x, y, z] m. */
+debug.drawnNode = (n) => view.nodePosition(n - 1).toArray();
 /** Node n (1-based) of the rigid (ERLS) pose and of the reference ghost, [x, y, z] m. */
 debug.rigidNode = (n) => view.rpos[n - 1].toArray();
 debug.referenceNode = (n) => view.referencePosition(n - 1).toArray();

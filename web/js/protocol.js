@@ -1,9 +1,9 @@
-// The live-session protocol, version 1, as docs/protocol.md states it: the binary
+// The live-session protocol, version 2, as docs/protocol.md states it: the binary
 // frame, the JSON messages, the REST calls that create, command and e-stop a
 // session, and the access token they carry.
 // Nothing here guesses: every offset and field is the document's.
 
-export const PROTOCOL = 1;
+export const PROTOCOL = 2;
 export const FRAME_MAGIC = 0x464c5846;
 const HEADER = 64;
 export const FLAG = { running: 1, paused: 2, faulted: 4, stopped: 8 };
@@ -28,11 +28,12 @@ export function decodeFrame(buf) {
     epoch: dv.getUint32(60, true),
   };
   const nt = f.rows * f.cols, np = f.nodes * 7;
-  if (buf.byteLength !== HEADER + 8 * (nt + 2 * np + f.stateSize)) throw new Error("frame size does not match its header");
+  if (buf.byteLength !== HEADER + 8 * (nt + 3 * np + f.stateSize)) throw new Error("frame size does not match its header");
   f.telemetry = new Float64Array(buf, HEADER, nt);
   f.poses = new Float64Array(buf, HEADER + 8 * nt, np);
   f.rigidPoses = new Float64Array(buf, HEADER + 8 * (nt + np), np);
-  f.state = new Float64Array(buf, HEADER + 8 * (nt + 2 * np), f.stateSize);
+  f.equilibriumPoses = new Float64Array(buf, HEADER + 8 * (nt + 2 * np), np);
+  f.state = new Float64Array(buf, HEADER + 8 * (nt + 3 * np), f.stateSize);
   return f;
 }
 
