@@ -87,6 +87,13 @@ std::vector<std::string> cable_state_labels(const CableRobot& robot) {
   return labels;
 }
 
+std::vector<std::string> cable_state_units(const CableRobot& robot) {
+  std::vector<std::string> units = {"m", "m", "rad", "m/s", "m/s", "rad/s"};
+  units.insert(units.end(), static_cast<std::size_t>(robot.num_cables()), "rad");
+  units.insert(units.end(), static_cast<std::size_t>(robot.num_cables()), "rad/s");
+  return units;
+}
+
 Eigen::VectorXd cable_rest_state(const CableRobot& robot, const Eigen::Vector3d& pose,
                                  const Eigen::VectorXd& tensions) {
   validate_robot(robot);

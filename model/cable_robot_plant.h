@@ -48,6 +48,8 @@ struct CablePlantOptions {
 
 /// The state labels of the shared layout.
 std::vector<std::string> cable_state_labels(const CableRobot& robot);
+/// Their units: m, m, rad, m/s, m/s, rad/s, then rad and rad/s per drum.
+std::vector<std::string> cable_state_units(const CableRobot& robot);
 
 /// The elastic plant's state at rest at `pose` with cable tensions T [N] (m entries,
 /// ≥ 0): φ_i so that each stretch carries T_i, velocities zero. For the rigid

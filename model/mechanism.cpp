@@ -20,6 +20,16 @@ std::vector<std::string> Mechanism::state_labels() const {
   return labels;
 }
 
+std::vector<std::string> Mechanism::state_units() const {
+  std::vector<std::string> units;
+  units.reserve(2 * num_coords());
+  for (int i = 0; i < num_free(); ++i) units.push_back(free_to_dof[i] % 6 < 3 ? "m/s" : "rad/s");
+  for (std::size_t j = 0; j < joints.size(); ++j) units.push_back("rad/s");
+  for (int i = 0; i < num_free(); ++i) units.push_back(free_to_dof[i] % 6 < 3 ? "m" : "rad");
+  for (std::size_t j = 0; j < joints.size(); ++j) units.push_back("rad");
+  return units;
+}
+
 int Mechanism::state_index(const std::string& label) const {
   const auto labels = state_labels();
   auto it = std::find(labels.begin(), labels.end(), label);

@@ -77,6 +77,10 @@ struct Mechanism {
   std::string free_label(int free_index) const;
   /// State labels in the order [u̇…, q̇…, u…, q…] ("du19", "dq", "u19", "q").
   std::vector<std::string> state_labels() const;
+  /// The units of state_labels(): a free DOF is a translation "m" or a rotation "rad"
+  /// by its place in its node's six (x, y, z, θx, θy, θz), a joint angle "rad", and
+  /// their rates "m/s", "rad/s".
+  std::vector<std::string> state_units() const;
   /// Index of a state label, or −1.
   int state_index(const std::string& label) const;
 };

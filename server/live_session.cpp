@@ -11,6 +11,7 @@
 #include "control/mpc_controller.h"
 #include "hardware/cable_experiment.h"
 #include "hardware/clock.h"
+#include "hardware/column_units.h"
 #include "hardware/realtime_clock.h"
 #include "hardware/hardware_run.h"
 #include "hardware/recorder.h"
@@ -323,10 +324,18 @@ std::shared_ptr<SessionRun> LiveSession::build(const SessionSource& source, std:
   }
   r->ring->set_state(r->run.rig->true_state(), r->run.rig->time());  // the 3D view before the first period
   r->epoch = epoch;
+  // Each column's unit (hardware/column_units.h): a mechanism's references are joint
+  // angles, the cable robot's a planar trajectory [x, y, θ, vx, vy, ω, ax, ay, α]
+  // (hardware/planar_trajectory.h).
+  const std::vector<std::string> state_units = cable ? cable_state_units(*cable) : r->run.mechanism->state_units();
+  const std::vector<std::string> reference_units =
+      cable ? std::vector<std::string>{"m", "m", "rad", "m/s", "m/s", "rad/s", "m/s²", "m/s²", "rad/s²"}
+            : std::vector<std::string>(static_cast<std::size_t>(reference_size(loop.scenario())), "rad");
   r->layout = {{"type", "layout"},
                {"epoch", epoch},
                {"system", cable ? "cable_robot" : "mechanism"},
                {"columns", loop.recorder().column_names()},
+               {"units", column_units(columns, state_labels, state_units, reference_units)},
                {"state_labels", state_labels},
                {"Ts", Ts},
                {"reference_size", reference_size(loop.scenario())},
@@ -372,7 +381,7 @@ bool LiveSession::allow_command() {
   return rest_limiter_.allow(std::chrono::steady_clock::now());
 }
 
-std::string telemetry_text(const SessionRun& run, ExportFormat format) {
+std::string telemetry_text(const SessionRun& run, ExportFormat format, bool units_row) {
   std::vector<double> rows;
   Eigen::VectorXd state;
   const TelemetryRing& ring = *run.ring;
@@ -393,7 +402,7 @@ std::string telemetry_text(const SessionRun& run, ExportFormat format) {
   const std::size_t nc = ring.cols();
   if (format == ExportFormat::json) {
     // Written directly (a DOM of every value would take several times the text's memory).
-    std::string out = "{\"columns\":" + json_text(columns) + ",\"first_seq\":" + std::to_string(r.first_seq) + ",\"rows\":[";
+    std::string out = "{\"columns\":" + json_text(columns) + ",\"units\":" + json_text(run.layout["units"]) + ",\"first_seq\":" + std::to_string(r.first_seq) + ",\"rows\":[";
     out.reserve(out.size() + static_cast<std::size_t>(r.rows) * nc * 12);
     char buf[64];
     for (std::uint32_t i = 0; i < r.rows; ++i) {
@@ -415,6 +424,11 @@ std::string telemetry_text(const SessionRun& run, ExportFormat format) {
   std::string csv;
   for (std::size_t c = 0; c < columns.size(); ++c) csv += (c ? "," : "") + columns[c].get<std::string>();
   csv += "\n";
+  if (units_row) {
+    const json& units = run.layout["units"];
+    for (std::size_t c = 0; c < units.size(); ++c) csv += (c ? "," : "") + units[c].get<std::string>();
+    csv += "\n";
+  }
   for (std::uint32_t i = 0; i < r.rows; ++i) append_csv_row(csv, rows.data() + i * nc, nc);
   return csv;
 }

@@ -219,8 +219,9 @@ class LiveSession {
   std::thread thread_;
 };
 
-/// The telemetry window a run's ring keeps, as CSV (a header of column names,
-/// then one row per period) or JSON {"columns", "first_seq", "rows"}.
-std::string telemetry_text(const SessionRun& run, ExportFormat format);
+/// The telemetry window a run's ring keeps, as CSV (a header of column names, with
+/// units_row a line of their units (layout.units), then one row per period) or JSON
+/// {"columns", "units", "first_seq", "rows"}.
+std::string telemetry_text(const SessionRun& run, ExportFormat format, bool units_row = false);
 
 }  // namespace flexlab

@@ -278,6 +278,8 @@ json layout_schema() {
            {{"type", {{"type", "string"}, {"enum", json::array({"layout"})}}},
             {"epoch", {{"type", "integer"}}},
             {"columns", {{"type", "array"}, {"items", {{"type", "string"}}}, {"description", "telemetry column names"}}},
+            {"units", {{"type", "array"}, {"items", {{"type", "string"}}},
+                       {"description", "each column's unit: s, m, rad, m/s, rad/s, N, N·m, µs; 1 for a flag or count; empty if not known"}}},
             {"state_labels", {{"type", "array"}, {"items", {{"type", "string"}}}}},
             {"Ts", {{"type", "number"}, {"description", "[s] control period"}}},
             {"reference_size", {{"type", "integer"}}},
@@ -400,13 +402,14 @@ json sessions_paths() {
       {"/api/sessions/{id}/telemetry",
        {{"get",
          {{"summary", "the telemetry window the current run keeps (up to telemetry_capacity rows)"},
-          {"parameters", json::array({id, query_param("format", "json (default) or csv", false)})},
+          {"parameters", json::array({id, query_param("format", "json (default) or csv", false),
+                                      query_param("units", "csv: header (default: column names only) or row (a second line of the columns' units)", false)})},
           {"responses",
            session_errors(
                {{"200",
-                 {{"description", "JSON {columns, first_seq, rows} or CSV (a header of column names, one line per period)"},
+                 {{"description", "JSON {columns, units, first_seq, rows} or CSV (a header of column names, with units=row a line of units, one line per period)"},
                   {"content", {{"application/json", {{"schema", ref("Telemetry")}}}, {"text/csv", json::object()}}}}},
-                {"400", error_response("format other than json or csv, or another query parameter")},
+                {"400", error_response("format other than json or csv, units other than header or row, or another query parameter")},
                 {"503", error_response("4 telemetry exports are being sent (x-limits telemetry_exports), or the compute queue is full")}},
                true)}}}}}};
 }
@@ -451,6 +454,7 @@ json schemas() {
       {"Telemetry", {{"type", "object"},
                      {"properties",
                       {{"columns", {{"type", "array"}, {"items", {{"type", "string"}}}}},
+                       {"units", {{"type", "array"}, {"items", {{"type", "string"}}}}},
                        {"first_seq", {{"type", "integer"}, {"description", "sequence number of rows[0]"}}},
                        {"rows", {{"type", "array"}, {"items", {{"type", "array"}, {"items", {{"type", "number"}}}}}}}}}}}};
 }

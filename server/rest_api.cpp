@@ -375,8 +375,10 @@ HttpReply sessions_api(const std::string& method, const std::string& path, const
   }
   if (sub == "/telemetry") {
     if (method != "GET" && method != "HEAD") return error_reply(405, "method not allowed", "method", "use GET");
-    allow_only(q, {"format"});
+    allow_only(q, {"format", "units"});
     const ExportFormat f = export_format(q.count("format") ? q.at("format") : "json", "format");
+    const std::string units = q.count("units") ? q.at("units") : "header";
+    if (units != "header" && units != "row") throw BadRequest{"units", "expected header or row"};
     // An export is up to a few tens of MB (the ring's window, kMaxRingBytes of values):
     // at most kMaxTelemetryExports are built or being written at once.
     std::shared_ptr<void> slot = telemetry_export_slot();
@@ -386,7 +388,7 @@ HttpReply sessions_api(const std::string& method, const std::string& path, const
       busy.headers.push_back({"Retry-After", "1"});
       return busy;
     }
-    HttpReply r = text_reply(telemetry_text(*s->current(), f), f);
+    HttpReply r = text_reply(telemetry_text(*s->current(), f, units == "row"), f);
     r.hold = std::move(slot);
     return r;
   }

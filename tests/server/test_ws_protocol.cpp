@@ -249,6 +249,13 @@ TEST(WsProtocol, SessionsOverRest) {
   const Reply csv = request(s.port, http::verb::get, "/api/sessions/" + id + "/telemetry?format=csv");
   EXPECT_EQ(csv.status, 200u);
   EXPECT_EQ(csv.body.rfind("t,true.du7", 0), 0u);
+  // With units=row the second line is the columns' units (t in s, u̇7 in m/s).
+  const Reply with_units = request(s.port, http::verb::get, "/api/sessions/" + id + "/telemetry?format=csv&units=row");
+  EXPECT_EQ(with_units.status, 200u);
+  EXPECT_EQ(with_units.body.substr(with_units.body.find('\n') + 1).rfind("s,m/s,", 0), 0u);
+  const Reply bad_units = request(s.port, http::verb::get, "/api/sessions/" + id + "/telemetry?format=csv&units=yes");
+  EXPECT_EQ(bad_units.status, 400u);
+  EXPECT_EQ(bad_units.json()["field"], "units");
   EXPECT_EQ(request(s.port, http::verb::get, "/api/sessions").json().size(), 1u);
   EXPECT_EQ(request(s.port, http::verb::post, "/api/sessions", R"({"preset": "nope"})").json()["field"], "body.preset");
   EXPECT_EQ(request(s.port, http::verb::post, "/api/sessions", R"({"speed": "fast"})").json()["field"], "body.speed");

@@ -560,14 +560,23 @@ try {
   await new Promise((r) => setTimeout(r, 1200));
   await page.click("#record");
   const [recCsv] = await Promise.all([page.waitForEvent("download"), page.click("#record-csv")]);
-  const rec = readFileSync(await recCsv.path(), "utf8").trim().split("\n");
-  const recCols = rec[0].split(","), ti = recCols.indexOf("t");
-  const ts = rec.slice(1).map((l) => Number(l.split(",")[ti]));
+  // (metadata lines "# key: value" first, then the names, then the units: SI, the server's layout.units)
+  const recLines = readFileSync(await recCsv.path(), "utf8").trim().split("\n");
+  const meta = Object.fromEntries(recLines.filter((l) => l.startsWith("# ")).map((l) => [l.slice(2, l.indexOf(":")), l.slice(l.indexOf(":") + 2)]));
+  assert.equal(meta.preset, "live_lshape");
+  assert.equal(JSON.parse(meta.controller).type, "lqr");
+  assert.equal(Number(meta.Ts), 0.001);
+  const rec = recLines.filter((l) => !l.startsWith("#"));
+  const recCols = rec[0].split(","), recUnits = rec[1].split(","), ti = recCols.indexOf("t");
+  const unitOf = (c) => recUnits[recCols.indexOf(c)];
+  assert.deepEqual(["t", "true.q", "true.u25", "true.u28", "tau.0", "live.fx"].map(unitOf), ["s", "rad", "m", "rad", "N·m", "N"], "the units row");
+  const ts = rec.slice(2).map((l) => Number(l.split(",")[ti]));
   assert.ok(ts.length > 900, `recorded ${ts.length} periods`);
   for (let i = 1; i < ts.length; i++) assert.ok(Math.abs(ts[i] - ts[i - 1] - 0.001) < 1e-9, `period ${i}: t ${ts[i - 1]} → ${ts[i]}`);
   const [recJson] = await Promise.all([page.waitForEvent("download"), page.click("#record-json")]);
   const rj = JSON.parse(readFileSync(await recJson.path(), "utf8"));
   assert.deepEqual(rj.columns, recCols);
+  assert.deepEqual(rj.units, recUnits);
   assert.equal(rj.rows.length, ts.length);
   assert.equal(rj.rows[0][ti], ts[0]);
 
@@ -784,11 +793,15 @@ try {
     `loop shaping live at q = ${(underLs.q * 180 / Math.PI).toFixed(2)}°; ${((Date.now() - robustStart) / 1000).toFixed(1)} s`);
   await page.screenshot({ path: `${outDir}/dashboard-full.png`, fullPage: true });
 
-  // CSV export: a file with the telemetry's columns.
+  // CSV export: a file with the telemetry's columns, their units and the run's metadata.
   const [download] = await Promise.all([page.waitForEvent("download"), page.click("#csv")]);
+  assert.match(download.suggestedFilename(), /^flexlab-live_lshape-[a-z_]+-\d{8}T\d{6}-last-10s\.csv$/);
   const csv = readFileSync(await download.path(), "utf8");
-  const header = csv.slice(0, csv.indexOf("\n")).split(",");
+  const csvLines = csv.split("\n").filter((l) => !l.startsWith("#"));
+  assert.ok(csv.startsWith("# recording: ") && /\n# controller: \{/.test(csv), "the CSV's metadata lines");
+  const header = csvLines[0].split(","), units = csvLines[1].split(",");
   for (const c of ["t", "true.q", "true.u25", "ref.0", "tau.0", "live.fx"]) assert.ok(header.includes(c), `CSV has ${c}`);
+  assert.equal(units[header.indexOf("tau.0")], "N·m", "the CSV's units row");
   assert.ok(csv.split("\n").length > 1000, "CSV has the window's rows");
 
   // Mode shapes: loaded at the present angle, one animated; its frequency is the server's.

@@ -19,7 +19,7 @@ import { RigPanel, timingText } from "./rig_panel.js";
 import { fillPresetMenu } from "./preset_menu.js";
 import { Analysis } from "./analysis.js";
 import { RobustPanel } from "./robust.js";
-import { Recording, download } from "./recording.js";
+import { Recording, download, metadataLines } from "./recording.js";
 import { attachSlider } from "./slider.js";
 import { StepTable } from "./step_table.js";
 import { setUpOrientation } from "./orientation.js";
@@ -821,18 +821,17 @@ $("pole-radius").addEventListener("change", () => {
   const shown = analysis.drawPoles(Number($("pole-radius").value));
   if (debug.bode) debug.bode.shown = shown;
 });
+// The server's last 10 s (every column, its units row), under the same metadata lines as a recording.
 $("csv").addEventListener("click", async () => {
-  const res = await fetch(`/api/sessions/${encodeURIComponent(sessionId)}/telemetry?format=csv`);
+  const res = await fetch(`/api/sessions/${encodeURIComponent(sessionId)}/telemetry?format=csv&units=row`);
   if (!res.ok) {
     const e = await res.json().catch(() => ({}));
     $("record-state").textContent = `CSV: ${res.status} ${e.detail ?? e.error ?? ""}`;
     return;
   }
-  const a = document.createElement("a");
-  a.href = URL.createObjectURL(await res.blob());
-  a.download = `${exportName()}-last-10s.csv`;
-  a.click();
-  setTimeout(() => URL.revokeObjectURL(a.href), 1000);
+  const meta = { session: sessionId, preset: layout?.preset, run: layout?.run, Ts: layout?.Ts, exported: new Date().toISOString(),
+    controller: lastStatus?.controller ?? null, plant_overrides: lastStatus?.plant_overrides ?? null };
+  download(`${exportName()}-last-10s.csv`, new Blob([metadataLines(meta), await res.blob()], { type: "text/csv" }));
 });
 
 // Drag a node: a spring pull towards the mouse (MuJoCo-style), released on mouse up.

@@ -1,7 +1,10 @@
 // Records a window of telemetry in the page: every row of every frame (all the
 // layout's columns, SI units as docs/protocol.md §3.2), from "record" until stop or
-// until the window [s] is full, then exports it as CSV (a header of column names,
-// one row per control period) or JSON {columns, rows, lost, ...}. Rows are kept in
+// until the window [s] is full, then exports it as CSV or JSON {columns, units,
+// rows, lost, ...}. The CSV: "# key: value" lines of metadata (preset, run, session,
+// start, Ts, the controller and plant overrides as JSON, rows lost), a header of
+// column names, a line of their units (layout.units: the server's), then one row per
+// control period — pandas reads it with read_csv(f, comment="#", header=[0, 1]). Rows are kept in
 // Float64Array chunks, at most MAX_VALUES numbers (the window is shortened to fit
 // and says so); rows the server could not deliver (a lag) are counted in `lost`;
 // a new layout (reset, preset) ends the recording. Exports are Blobs built chunk
@@ -23,6 +26,7 @@ export class Recording {
   /** Starts a recording of at most `seconds` of samples of a layout (Ts [s]). */
   start(layout, seconds, meta = {}) {
     this.columns = layout.columns.slice();
+    this.units = (layout.units ?? []).slice();
     this.cols = this.columns.length;
     this.chunks = [];
     this.rows = 0;
@@ -68,13 +72,25 @@ export class Recording {
   }
 
   csv() {
-    return new Blob([this.columns.join(",") + "\n", ...this.parts((r) => r.join(","), "\n"), "\n"], { type: "text/csv" });
+    const units = this.columns.map((_, i) => this.units[i] ?? "").join(",");
+    return new Blob([metadataLines(this.meta), this.columns.join(",") + "\n", units + "\n", ...this.parts((r) => r.join(","), "\n"), "\n"], { type: "text/csv" });
   }
 
   json() {
-    const head = JSON.stringify({ ...this.meta, columns: this.columns, units: "SI: m, rad, s, N, N·m" }).slice(0, -1);
+    const head = JSON.stringify({ ...this.meta, columns: this.columns, units: this.units }).slice(0, -1);
     return new Blob([head, ',"rows":[', ...this.parts((r) => `[${Array.from(r, (v) => (Number.isFinite(v) ? String(v) : "null")).join(",")}]`, ","), "]}"], { type: "application/json" });
   }
+}
+
+/**
+ * A CSV's metadata lines: "# key: value" per entry of meta (objects as JSON; empty
+ * values left out), after one saying what the file is.
+ */
+export function metadataLines(meta) {
+  const show = (v) => (v !== null && typeof v === "object" ? JSON.stringify(v) : String(v));
+  return Object.entries({ recording: "FlexLab live session, SI units (the second header line)", ...meta })
+    .filter(([, v]) => v !== undefined && v !== null && v !== "")
+    .map(([k, v]) => `# ${k}: ${show(v).replace(/[\r\n]+/g, " ")}\n`).join("");
 }
 
 /** Offers a Blob as a file download. */
