@@ -27,6 +27,7 @@
 #include "model/json_fields.h"
 #include "model/node_poses.h"
 #include "server/live_session.h"
+#include "server/frame_poses.h"
 #include "server/protocol.h"
 #include "server/telemetry_ring.h"
 
@@ -259,6 +260,33 @@ void BM_ServerFrameParts(benchmark::State& state) {
   state.SetLabel(encode ? "encode_frame(33 rows)" : "node_poses");
 }
 BENCHMARK(BM_ServerFrameParts)->Arg(0)->Arg(1);
+
+// A frame's three pose sets (server/frame_poses.h): q held (the equilibrium reused) or
+// moved past the re-solve tolerance every call (a static_equilibrium solve per frame).
+void BM_ServerFramePoses(benchmark::State& state) {
+  const bool moving = state.range(0) != 0;
+  SteppedRun r(false);
+  for (int k = 0; k < 1000; ++k) r.lr.loop().step();
+  const TelemetryRing& ring = *r.sink->ring;
+  const std::shared_ptr<const Mechanism> m = r.lr.run.geometry->get();  // the plant's, as a session draws it
+  std::vector<double> rows;
+  Eigen::VectorXd x;
+  ring.read(ring.next_seq() - 1, 1, rows, x);
+  FramePoseBuilder b;
+  b.build(m, x);
+  double step = 2 * kEquilibriumRetolerance;
+  for (auto _ : state) {
+    if (moving) {
+      x[x.size() - 1] += step;
+      step = -step;
+    }
+    b.build(m, x);
+    benchmark::DoNotOptimize(b.sets().equilibrium.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetLabel(moving ? "q moving: a solve per frame" : "q held");
+}
+BENCHMARK(BM_ServerFramePoses)->Arg(0)->Arg(1);
 
 // The status message (a running LiveSession: its thread runs at 1 kHz meanwhile).
 void BM_ServerStatusJson(benchmark::State& state) {
