@@ -5,11 +5,11 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "model/field_error.h"
+
 namespace flexlab {
 
-void json_error(const std::string& path, const std::string& what) {
-  throw std::invalid_argument(path + ": " + what);
-}
+void json_error(const std::string& path, const std::string& what) { throw FieldError(path, what); }
 
 const nlohmann::json& json_require(const nlohmann::json& j, const std::string& key,
                                    const std::string& path) {

@@ -1,6 +1,6 @@
-// Reading config JSON with errors that name the field: every failure throws
-// std::invalid_argument("<path>: <what is wrong>"), e.g.
-// "mechanism.joints[0].axis: expected 3 numbers".
+// Reading config JSON with errors that name the field: every failure throws a
+// FieldError (model/field_error.h; a std::invalid_argument) {path, what is wrong},
+// what() "<path>: <what is wrong>", e.g. "mechanism.joints[0].axis: expected 3 numbers".
 #pragma once
 
 #include <Eigen/Dense>
@@ -10,6 +10,7 @@
 
 namespace flexlab {
 
+/// Throws FieldError(path, what).
 [[noreturn]] void json_error(const std::string& path, const std::string& what);
 
 /// The member `key` of object `j` (at `path`); throws if j is not an object or

@@ -18,6 +18,7 @@
 #include "hardware/retune.h"
 #include "model/cable_robot_plant.h"
 #include "model/config_files.h"
+#include "model/field_error.h"
 #include "model/json_fields.h"
 #include "server/access.h"
 #include "server/http_reply.h"
@@ -109,11 +110,11 @@ const char* refused_on_hardware(const SessionCommand& c, bool hardware) {
   return nullptr;
 }
 
-// "patch.R: must be > 0" → {"patch.R", whole message}.
-CommandError command_error(const std::string& msg, const std::string& fallback_field) {
-  const auto colon = msg.find(": ");
-  const std::string field = colon == std::string::npos ? fallback_field : msg.substr(0, colon);
-  return CommandError{field.find(' ') == std::string::npos ? field : fallback_field, msg, std::nullopt};
+// A refusal of the command naming the field (model/field_error.h), the detail the whole
+// message: FieldError{"patch.R", "must be > 0"} → {"patch.R", "patch.R: must be > 0"}.
+CommandError command_error(const std::exception& e, const std::string& fallback_field) {
+  const FieldError f = as_field_error(e, fallback_field);
+  return CommandError{f.field, f.what(), std::nullopt};
 }
 
 // Forwards the Loop's rows to the run's ring (made once the Loop tells its columns).
@@ -478,7 +479,7 @@ json LiveSession::execute(const SessionCommand& c, const std::function<void(cons
       try {
         designed = design_controller(sc->spec, ctx, "spec");
       } catch (const std::invalid_argument& e) {
-        throw command_error(e.what(), "spec");
+        throw command_error(e, "spec");
       }
     }
   }
@@ -519,7 +520,7 @@ json LiveSession::execute(const SessionCommand& c, const std::function<void(cons
       }
       return build(src, run->ring->next_seq(), epoch, check);
     } catch (const std::invalid_argument& e) {
-      throw command_error(e.what(), "");
+      throw command_error(e, "");
     }
   };
 
@@ -538,12 +539,12 @@ json LiveSession::execute(const SessionCommand& c, const std::function<void(cons
         loop.replace_controller(design_cable_controller(next, *cable, run->run.design.Ts,
                                                         loop.rig().measurement_labels(), field));
       } catch (const std::invalid_argument& e) {
-        throw command_error(e.what(), field);
+        throw command_error(e, field);
       }
       spec = next;
     } else if (sc->is_patch) {
       const RetuneResult rr = retune(loop, spec, sc->spec, run->run.design, "patch");
-      if (!rr.ok) throw command_error(rr.error, "patch");
+      if (!rr.ok) throw command_error(std::invalid_argument(rr.error), "patch");
     } else {
       if (run != designed_for)
         throw CommandError{"spec", "the session was reset while the controller was designed; send it again",
@@ -592,7 +593,7 @@ json LiveSession::execute(const SessionCommand& c, const std::function<void(cons
       o = mechanism_overrides_from_json(json{{"overrides", pl->given}}, "overrides", "", o);
       plant = make_run_plant(*run->prepared, 0, o, &geometry);
     } catch (const std::invalid_argument& e) {
-      throw command_error(e.what(), "overrides");
+      throw command_error(e, "overrides");
     }
     {
       std::lock_guard<std::mutex> lock(mu_);
@@ -696,7 +697,7 @@ json LiveSession::execute(const SessionCommand& c, const std::function<void(cons
       try {
         sheet = std::make_shared<const LabSheet>(load_lab_sheet(options_.config_dir, *lc->name));
       } catch (const std::invalid_argument& e) {
-        throw command_error(e.what(), "name");
+        throw command_error(e, "name");
       }
     }
     {

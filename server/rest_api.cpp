@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "model/config_files.h"
+#include "model/field_error.h"
 #include "model/json_fields.h"
 #include "hardware/cable_workspace.h"
 #include "model/cable_robot.h"
@@ -92,14 +93,10 @@ HttpReply guarded(const std::string& field_on_model_error, F&& f) {
   } catch (const BadRequest& b) {
     return error_reply(400, "bad request", b.field, b.detail);
   } catch (const ConfigNotFound& e) {
-    const std::string msg = e.what();
     return error_reply(field_on_model_error == "query" ? 404 : 400, field_on_model_error == "query" ? "not found" : "bad request",
-                       msg.substr(0, msg.find(':')), msg);
+                       as_field_error(e, field_on_model_error).field, e.what());
   } catch (const std::invalid_argument& e) {
-    const std::string msg = e.what();
-    const auto colon = msg.find(':');
-    return error_reply(400, "bad request", colon == std::string::npos ? field_on_model_error : msg.substr(0, colon),
-                       msg);
+    return error_reply(400, "bad request", as_field_error(e, field_on_model_error).field, e.what());
   }
 }
 
@@ -256,8 +253,7 @@ HttpReply runs_api(const std::string& method, const std::string& path, const Que
       } catch (const std::overflow_error& e) {
         return error_reply(429, "too many runs", "", e.what());
       } catch (const std::length_error& e) {  // over a per-run budget: the message has the figures
-        const std::string msg = e.what();
-        return error_reply(413, "run too large", msg.substr(0, msg.find(':')), msg);
+        return error_reply(413, "run too large", as_field_error(e, "").field, e.what());
       } catch (const std::range_error& e) {
         return error_reply(507, "insufficient storage", "", e.what());
       }
@@ -366,11 +362,7 @@ HttpReply sessions_api(const std::string& method, const std::string& path, const
       a["analysed"] = true;
       return json_reply(200, a);
     } catch (const std::invalid_argument& e) {
-      const std::string msg = e.what();
-      const auto colon = msg.find(':');
-      return json_reply(200, {{"analysed", false},
-                              {"field", colon == std::string::npos ? "controller" : msg.substr(0, colon)},
-                              {"detail", msg}});
+      return json_reply(200, {{"analysed", false}, {"field", as_field_error(e, "controller").field}, {"detail", e.what()}});
     }
   }
   if (sub == "/telemetry") {

@@ -8,6 +8,8 @@
 #include <utility>
 #include <vector>
 
+#include "model/field_error.h"
+
 namespace flexlab {
 
 namespace {
@@ -301,13 +303,8 @@ SetPlantCommand parse_set_plant(const Reader& r, const json& j) {
   try {
     c.overrides = mechanism_overrides_from_json(j, "overrides", "", {});
   } catch (const std::invalid_argument& e) {
-    // "<path>: what", path ".overrides.E_scale"; every key is known here, so the
-    // path holds no ": ".
-    const std::string msg = e.what();
-    const auto colon = msg.find(": ");
-    std::string field = colon == std::string::npos ? "overrides" : msg.substr(0, colon);
-    if (!field.empty() && field[0] == '.') field.erase(0, 1);
-    r.fail(field, colon == std::string::npos ? msg : msg.substr(colon + 2));
+    const FieldError f = as_field_error(e, "overrides");  // the path from the root: "overrides.E_scale"
+    r.fail(f.field, f.detail);
   }
   return c;
 }
