@@ -162,7 +162,7 @@ PreparedCableRuns prepare_cable_runs(const json& c, const std::string& config_di
   out.summary["title"] = c.value("title", "");
   out.summary["robot"] = robot->name;
 
-  const std::vector<std::string> plants = plants_from_json(c, P + ".plants", {"rigid", "elastic"});
+  const std::vector<std::string> plants = experiment_plants(c, P);
   Scenario scenario;
   try {
     scenario = scenario_from_json(json_require(c, "scenario", P));
@@ -217,7 +217,7 @@ PreparedCableRuns prepare_cable_runs(const json& c, const std::string& config_di
     const std::string cpath =
         v.label.empty() ? P + ".controller" : P + ".variants[" + std::to_string(vi) + "].controller";
     for (const std::string& kind : plants) {
-      const std::string label = v.label.empty() ? kind : v.label + "_" + kind;
+      const std::string label = run_label(v.label, kind);
       if (!opts.only_run.empty() && label != opts.only_run) continue;
       if (opts.first_run_only && !out.runs.empty()) continue;
       SimRigConfig rc;

@@ -28,9 +28,7 @@ namespace {
 using nlohmann::json;
 
 int state_index(const Mechanism& m, const std::string& label, const std::string& path) {
-  const int k = m.state_index(label);
-  if (k < 0) json_error(path, "unknown state \"" + label + "\" (use u7 … u30, q, du7 …, dq)");
-  return k;
+  return m.require_state_index(label, path);
 }
 
 // A positive-definite scalar weight or a diagonal given as one number per input.

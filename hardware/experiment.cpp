@@ -60,14 +60,12 @@ Eigen::VectorXd q0_from_json(const json& c, int nq) {
 }
 
 int state_of(const Mechanism& m, const std::string& label, const std::string& path) {
-  const int k = m.state_index(label);
-  if (k < 0) json_error(path, "unknown state \"" + label + "\" (use u7 … u30, q, du7 …, dq)");
-  return k;
+  return m.require_state_index(label, path);
 }
 
 std::vector<SensorSpec> sensors_from_json(const json& c, const Mechanism& m) {
   if (c.contains("sensors")) {
-    return flexlab::sensors_from_json(c["sensors"], m.state_labels(), P + ".sensors", "use u7 … u30, q, du7 …, dq");
+    return flexlab::sensors_from_json(c["sensors"], m.state_labels(), P + ".sensors", "use " + m.state_label_hint());
   }
   std::vector<SensorSpec> out;
   if (c.contains("observer")) {
@@ -184,7 +182,7 @@ Built parse(const json& c, const std::string& config_dir) {
     throw std::invalid_argument(P + ".mechanism (" + mech_file + "): " + e.what());
   }
   b.q0 = q0_from_json(c, b.mech.num_joints());
-  b.plants = plants_from_json(c, P + ".plants", {"nonlinear", "linear"});
+  b.plants = experiment_plants(c, P);
   if (c.contains("solver")) b.solver = erls_solver_from_json(c["solver"], P + ".solver");
   try {
     b.scenario = scenario_from_json(json_require(c, "scenario", P));
@@ -513,7 +511,7 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
     if (!memo) memo = std::make_shared<DesignMemo>();
     ctx.memo = memo;
     for (const std::string& kind : b.plants) {
-      const std::string label = v.label.empty() ? kind : v.label + "_" + kind;
+      const std::string label = run_label(v.label, kind);
       if (!opts.only_run.empty() && label != opts.only_run) continue;
       if (opts.first_run_only && !plan.empty()) continue;
       // A fresh controller per run: controllers keep state.
@@ -562,7 +560,7 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
       });
     }
     ExperimentRun run;
-    run.plant = v.label.empty() ? kind : v.label + "_" + kind;
+    run.plant = run_label(v.label, kind);
     run.loop = std::make_shared<Loop>(setup);
     PreparedRun part;
     part.label = run.plant;

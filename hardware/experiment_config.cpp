@@ -85,6 +85,31 @@ std::string variant_label(const nlohmann::json& v, const std::string& vp, const 
   return label;
 }
 
+std::string run_label(const std::string& variant, const std::string& plant_kind) {
+  return variant.empty() ? plant_kind : variant + "_" + plant_kind;
+}
+
+std::vector<std::string> experiment_plants(const nlohmann::json& c, const std::string& path) {
+  const bool cable = c.is_object() && c.contains("robot");
+  return plants_from_json(c, path + ".plants", cable ? std::vector<std::string>{"rigid", "elastic"}
+                                                     : std::vector<std::string>{"nonlinear", "linear"});
+}
+
+std::vector<std::string> experiment_run_labels(const nlohmann::json& c, const std::string& path) {
+  std::vector<std::string> variants;
+  if (!c.contains("variants")) {
+    variants.push_back("");
+  } else {
+    const nlohmann::json& vs = variants_array(c, path);
+    for (std::size_t i = 0; i < vs.size(); ++i)
+      variants.push_back(variant_label(vs[i], path + ".variants[" + std::to_string(i) + "]", variants));
+  }
+  std::vector<std::string> out;
+  for (const std::string& v : variants)
+    for (const std::string& kind : experiment_plants(c, path)) out.push_back(run_label(v, kind));
+  return out;
+}
+
 nlohmann::json variant_controller(const nlohmann::json& base, const nlohmann::json& variant) {
   nlohmann::json c = base;
   if (!variant.contains("controller")) return c;

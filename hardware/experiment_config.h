@@ -30,7 +30,7 @@ std::string variant_label(const nlohmann::json& variant, const std::string& vp,
                           const std::vector<std::string>& earlier);
 
 /// The sensors listed in `sensors` (an array at `path`); `hint` ends the unknown-state
-/// error ("use u7 … u30, q, du7 …, dq").
+/// error (Mechanism::state_label_hint: "use u7 … u30, q, du7 … du30, dq").
 std::vector<SensorSpec> sensors_from_json(const nlohmann::json& sensors, const std::vector<std::string>& state_labels,
                                           const std::string& path, const std::string& hint);
 
@@ -39,6 +39,21 @@ std::vector<SensorSpec> sensors_from_json(const nlohmann::json& sensors, const s
 /// or \"b\"", "<path>[2]: \"a\" is listed twice".
 std::vector<std::string> plants_from_json(const nlohmann::json& config, const std::string& path,
                                           const std::vector<std::string>& kinds);
+
+/// A run's label: "<variant>_<plant kind>", or the plant kind alone for an experiment
+/// without variants (variant ""). The one rule: prepare_experiment, the cable robot's
+/// and GET /api/experiments all name runs by it.
+std::string run_label(const std::string& variant, const std::string& plant_kind);
+
+/// The plant kinds of an experiment config (its "plants", default: the first): a
+/// mechanism's among nonlinear, linear; a cable robot's (a config with "robot") among
+/// rigid, elastic.
+std::vector<std::string> experiment_plants(const nlohmann::json& config, const std::string& path);
+
+/// The labels of an experiment config's runs, variants × plants in run order, as the
+/// preparers name them (run_label); throws FieldError as they do for a bad "plants",
+/// "variants" or a variant's "label".
+std::vector<std::string> experiment_run_labels(const nlohmann::json& config, const std::string& path);
 
 /// A variant's controller: its "controller" patches the base one (JSON merge patch),
 /// or replaces it when it names another "type".

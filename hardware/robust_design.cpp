@@ -213,9 +213,8 @@ StateSpace torque_to_outputs(const LinearModel& lm, const Mechanism& m, const st
   s.C = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(outputs.size()), n);
   s.D = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(outputs.size()), 1);
   for (std::size_t i = 0; i < outputs.size(); ++i) {
-    const int k = m.state_index(outputs[i]);
-    if (k < 0 || k >= n)
-      json_error(path + "[" + std::to_string(i) + "]", "unknown state \"" + outputs[i] + "\" (use u7 … u30, q, du7 …, dq)");
+    const int k = m.require_state_index(outputs[i], path + "[" + std::to_string(i) + "]");
+    if (k >= n) json_error(path + "[" + std::to_string(i) + "]", "state \"" + outputs[i] + "\" is not of this model");
     s.C(static_cast<Eigen::Index>(i), k) = 1;
   }
   return s;

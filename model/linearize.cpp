@@ -125,11 +125,7 @@ LinearModel linearize(const Mechanism& m, const Eigen::VectorXd& q,
   } else {
     lm.H = Eigen::MatrixXd::Zero(outputs.size(), 2 * n);
     for (size_t i = 0; i < outputs.size(); ++i) {
-      const int k = m.state_index(outputs[i]);
-      if (k < 0) {
-        throw std::invalid_argument("outputs[" + std::to_string(i) + "]: unknown state \"" +
-                                    outputs[i] + "\"");
-      }
+      const int k = m.require_state_index(outputs[i], "outputs[" + std::to_string(i) + "]");
       lm.H(i, k) = 1.0;
     }
     lm.output_labels = outputs;

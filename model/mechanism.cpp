@@ -4,6 +4,7 @@
 #include <cmath>
 #include <set>
 
+#include "model/field_error.h"
 #include "model/json_fields.h"
 
 namespace flexlab {
@@ -34,6 +35,25 @@ int Mechanism::state_index(const std::string& label) const {
   const auto labels = state_labels();
   auto it = std::find(labels.begin(), labels.end(), label);
   return it == labels.end() ? -1 : static_cast<int>(it - labels.begin());
+}
+
+int Mechanism::require_state_index(const std::string& label, const std::string& path) const {
+  const int k = state_index(label);
+  if (k < 0) throw FieldError(path, "unknown state \"" + label + "\" (use " + state_label_hint() + ")");
+  return k;
+}
+
+std::string Mechanism::state_label_hint() const {
+  const auto range = [&](const std::string& d) {
+    if (num_free() == 0) return std::string();
+    const std::string first = d + free_label(0), last = d + free_label(num_free() - 1);
+    return (num_free() == 1 ? first : first + " … " + last) + ", ";
+  };
+  std::string out = range("");
+  for (const auto& j : joints) out += j.name + ", ";
+  out += range("d");
+  for (const auto& j : joints) out += "d" + j.name + ", ";
+  return out.substr(0, out.size() - 2);
 }
 
 namespace {

@@ -83,6 +83,12 @@ struct Mechanism {
   std::vector<std::string> state_units() const;
   /// Index of a state label, or −1.
   int state_index(const std::string& label) const;
+  /// state_index(label), or a FieldError at `path`: unknown state "x" (use …) with
+  /// state_label_hint().
+  int require_state_index(const std::string& label, const std::string& path) const;
+  /// The state labels in brief, from this mechanism's own: "u7 … u30, q, du7 … du30, dq"
+  /// for the L-shape (every joint named, the elastic DOFs as first … last).
+  std::string state_label_hint() const;
 };
 
 /// The finest mesh an override may ask for: 16 elements per beam make the L-shape 386

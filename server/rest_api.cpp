@@ -14,6 +14,7 @@
 #include "model/field_error.h"
 #include "model/json_fields.h"
 #include "hardware/cable_workspace.h"
+#include "hardware/experiment_config.h"
 #include "model/cable_robot.h"
 #include "model/mechanism.h"
 #include "server/class_report.h"
@@ -180,14 +181,8 @@ HttpReply get_experiments(const ApiContext& ctx) {
   for (const auto& p : config_files(ctx.config_dir + "/experiments")) {
     try {
       const json c = load_config(p.string(), "experiments/" + p.filename().string(), p.stem().string());
-      json runs = json::array();
-      const bool cable = c.contains("robot");  // a cable-robot experiment: its plants default to "rigid"
-      const json plants = c.value("plants", json::array({cable ? "rigid" : "nonlinear"}));
-      const json variants = c.value("variants", json::array({json::object()}));
-      for (const auto& v : variants) {
-        const std::string label = v.value("label", "");
-        for (const auto& k : plants) runs.push_back(label.empty() ? k.get<std::string>() : label + "_" + k.get<std::string>());
-      }
+      const bool cable = c.contains("robot");
+      const json runs = experiment_run_labels(c, "experiment");  // as prepare_experiment names them
       list.push_back({{"name", p.stem().string()},
                       {"title", c.value("title", "")},
                       {"system", cable ? "cable_robot" : "mechanism"},
@@ -558,7 +553,7 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
       const std::vector<std::string> outputs = q.count("outputs") ? comma_list(q.at("outputs")) : std::vector<std::string>{};
       cap("outputs", static_cast<double>(outputs.size()), kMaxOutputs, "outputs");
       for (const auto& o : outputs) {
-        if (m.state_index(o) < 0) throw BadRequest{"outputs", "unknown state " + o};
+        if (m.state_index(o) < 0) throw BadRequest{"outputs", "unknown state \"" + o.substr(0, 64) + "\" (use " + m.state_label_hint() + ")"};
       }
       return text_reply(linear_model_text(m, angles, outputs, f), f);
     }
@@ -570,7 +565,7 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
       const std::vector<std::string> outputs = comma_list(q.count("outputs") ? q.at("outputs") : "q");
       cap("outputs", static_cast<double>(outputs.size()), kMaxOutputs, "outputs");
       for (const auto& o : outputs) {
-        if (m.state_index(o) < 0) throw BadRequest{"outputs", "unknown state " + o};
+        if (m.state_index(o) < 0) throw BadRequest{"outputs", "unknown state \"" + o.substr(0, 64) + "\" (use " + m.state_label_hint() + ")"};
       }
       const BodeGrid grid = grid_param(q);
       cap("points", static_cast<double>(outputs.size()) * grid.points, kMaxResponsePoints, "outputs × points");

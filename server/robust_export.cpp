@@ -154,7 +154,7 @@ std::string robust_design_text(const json& experiment, const std::string& config
   }
   std::vector<int> measured;
   if (const json* s = json_member(experiment, "sensors")) {
-    for (const SensorSpec& sp : sensors_from_json(*s, m.state_labels(), P + ".sensors", "use u7 … u30, q, du7 …, dq"))
+    for (const SensorSpec& sp : sensors_from_json(*s, m.state_labels(), P + ".sensors", "use " + m.state_label_hint()))
       measured.push_back(sp.derivative ? -1 : sp.state_index);
   } else {
     for (int i = 0; i < static_cast<int>(lm.F.rows()); ++i) measured.push_back(i);

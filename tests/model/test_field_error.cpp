@@ -8,6 +8,8 @@
 
 #include "model/field_error.h"
 #include "model/json_fields.h"
+#include "model/mechanism.h"
+#include "test_support.h"
 
 using namespace flexlab;
 
@@ -42,4 +44,22 @@ TEST(FieldError, AsFieldErrorReadsTypedAndOlderErrors) {
   EXPECT_EQ(as_field_error(std::invalid_argument("the plant has no linear form: constraints"), "controller").field, "controller");
   EXPECT_EQ(as_field_error(std::runtime_error("no colon here"), "body").field, "body");
   EXPECT_EQ(as_field_error(std::runtime_error("no colon here"), "body").detail, "no colon here");
+}
+
+TEST(FieldError, AnUnknownStateIsNamedWithTheMechanismsOwnLabels) {
+  const Mechanism lshape = test::load("lshape"), two = test::load("two_link");
+  EXPECT_EQ(lshape.state_label_hint(), "u7 … u30, q, du7 … du30, dq");
+  const std::vector<std::string> labels = two.state_labels();
+  const std::string hint = two.state_label_hint();
+  // The two-link arm's joints and its first and last elastic DOF, not the L-shape's.
+  for (const auto& j : two.joints) EXPECT_NE(hint.find(j.name), std::string::npos) << hint;
+  EXPECT_NE(hint.find(two.free_label(two.num_free() - 1)), std::string::npos) << hint;
+  try {
+    two.require_state_index("qq", "spec.outputs[1]");
+    FAIL() << "no throw";
+  } catch (const FieldError& e) {
+    EXPECT_EQ(e.field, "spec.outputs[1]");
+    EXPECT_EQ(e.detail, "unknown state \"qq\" (use " + hint + ")");
+  }
+  EXPECT_EQ(two.require_state_index(labels.back(), "x"), static_cast<int>(labels.size()) - 1);
 }

@@ -232,7 +232,11 @@ TEST(RestApi, ExperimentPresetsListRunsThatBuild) {
   ASSERT_TRUE(by_name.count("live_lshape"));
   EXPECT_EQ(by_name["live_lshape"]["runs"], json::array({"nonlinear"}));
   EXPECT_EQ(by_name["fig4_9_mpc_vs_pid"]["runs"].size(), 3u);
-  for (const char* name : {"fig4_9_mpc_vs_pid", "fig4_8_mpc_modulus"}) {
+  // The cable robot's too: variants × its plants (rigid, elastic), and its default plant.
+  EXPECT_EQ(by_name["fig7_3_circle"]["runs"].size(), 8u);
+  EXPECT_EQ(by_name["fig7_3_circle"]["runs"][1], "lqr_elastic");
+  EXPECT_EQ(by_name["live_feriba3"]["runs"], json::array({"elastic"}));
+  for (const char* name : {"fig4_9_mpc_vs_pid", "fig4_8_mpc_modulus", "fig7_3_circle"}) {
     const json config = json_load_file(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/" + name + ".json");
     for (const auto& label : by_name[name]["runs"]) {
       RunOptions o;
