@@ -1,5 +1,5 @@
 // Rig: "sensors in, actuators out". The Loop talks to every rig — a simulated
-// one (SimRig) or, later, a real one over the network — only through this.
+// one (SimRig) or a real one over the network (NetworkRig, docs/rig-protocol.md) — only through this.
 //
 // Units: time [s], actuator commands [N·m], measurements in the units of their
 // labels (angles [rad], displacements [m]).

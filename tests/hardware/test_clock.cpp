@@ -1,6 +1,6 @@
 // Clocks: a BatchClock never waits; a RealTimeClock at any speed never lets simulated
 // time run ahead of speed × wall time, and counts missed deadlines (its timing
-// statistics: realtime_clock_test.cpp). Only lower bounds on elapsed time are
+// statistics: realtime_test_clock.cpp). Only lower bounds on elapsed time are
 // checked (a loaded machine is slower, never faster).
 #include "hardware/clock.h"
 
