@@ -248,6 +248,10 @@ PreparedCableRuns prepare_cable_runs(const json& c, const std::string& config_di
       part.loop = run.loop;
       part.rig = rig;
       part.design.Ts = scenario.Ts;
+      part.designer = [robot, Ts = scenario.Ts, labels = rig->measurement_labels()](
+                          const json& spec, const std::string& path, const DesignProgress&) {
+        return design_cable_controller(spec, *robot, Ts, labels, path);
+      };
       part.controller_spec = v.controller;
       part.plant_kind = kind;
       part.cable_robot = robot;

@@ -569,6 +569,7 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
     part.mechanism = &m;
     part.geometry = geometry;
     part.design = DesignContext{&m, &pe->lm, v.Ts, measured, rates, family, {}};
+    part.designer = mechanism_designer(part.design);
     part.controller_spec = v.controller;
     part.plant_kind = kind;
     part.plant_overrides = v.plant;

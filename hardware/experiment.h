@@ -47,6 +47,7 @@
 #include "hardware/controller_design.h"
 #include "hardware/loop.h"
 #include "hardware/plant_geometry.h"
+#include "hardware/retune.h"
 #include "hardware/sim_rig.h"
 #include "model/erls_plant.h"
 
@@ -118,6 +119,7 @@ struct PreparedRun {
   const Mechanism* mechanism = nullptr;  // the design model's mechanism
   std::shared_ptr<PlantGeometry> geometry;  // the plant's mechanism (drawing, spring pull)
   DesignContext design;
+  ControllerDesigner designer;  // spec → this run's controller (hardware/retune.h): every live change's route
   nlohmann::json controller_spec;
   std::string plant_kind;                // "nonlinear" | "linear"
   MechanismOverrides plant_overrides;    // the plant's (absolute, not relative to the design model)

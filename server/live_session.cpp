@@ -471,16 +471,12 @@ json LiveSession::execute(const SessionCommand& c, const std::function<void(cons
       std::lock_guard<std::mutex> lock(mu_);
       designed_for = pending_run_ ? pending_run_ : run_;
     }
-    if (!designed_for->run.cable_robot) {
-      if (const char* why = refused_on_hardware(c, designed_for->hardware != nullptr))
-        throw CommandError{"cmd", c.name + ": " + why, std::nullopt};
-      DesignContext ctx = designed_for->run.design;
-      ctx.progress = progress;
-      try {
-        designed = design_controller(sc->spec, ctx, "spec");
-      } catch (const std::invalid_argument& e) {
-        throw command_error(e, "spec");
-      }
+    if (const char* why = refused_on_hardware(c, designed_for->hardware != nullptr))
+      throw CommandError{"cmd", c.name + ": " + why, std::nullopt};
+    try {
+      designed = designed_for->run.designer(sc->spec, "spec", progress);
+    } catch (const std::invalid_argument& e) {
+      throw command_error(e, "spec");
     }
   }
   // The e-stop always wins: it does not wait for another command (a preset being
@@ -530,20 +526,8 @@ json LiveSession::execute(const SessionCommand& c, const std::function<void(cons
       std::lock_guard<std::mutex> lock(mu_);
       spec = controller_spec_;
     }
-    if (const CableRobot* cable = run->run.cable_robot.get()) {
-      // The cable controller is designed here (a 6-state Riccati equation: microseconds).
-      const char* field = sc->is_patch ? "patch" : "spec";
-      json next = sc->is_patch ? spec : sc->spec;
-      if (sc->is_patch) next.merge_patch(sc->spec);
-      try {
-        loop.replace_controller(design_cable_controller(next, *cable, run->run.design.Ts,
-                                                        loop.rig().measurement_labels(), field));
-      } catch (const std::invalid_argument& e) {
-        throw command_error(e, field);
-      }
-      spec = next;
-    } else if (sc->is_patch) {
-      const RetuneResult rr = retune(loop, spec, sc->spec, run->run.design, "patch");
+    if (sc->is_patch) {  // designed here, by the run's designer (an LQR in milliseconds, the cable law in µs)
+      const RetuneResult rr = retune(loop, spec, sc->spec, run->run.designer, "patch");
       if (!rr.ok) throw command_error(std::invalid_argument(rr.error), "patch");
     } else {
       if (run != designed_for)

@@ -68,7 +68,7 @@ TEST(Retune, BadValuesAreRefusedWithTheFieldAndTheOldControllerRuns) {
       {{{"type", "warp_drive"}}, "controller.type"},
   };
   for (const Case& c : cases) {
-    const RetuneResult r = retune(*L.loop, L.spec, c.patch, L.ctx);
+    const RetuneResult r = retune(*L.loop, L.spec, c.patch, mechanism_designer(L.ctx));
     EXPECT_FALSE(r.ok) << c.patch.dump();
     EXPECT_NE(r.error.find(c.field), std::string::npos) << c.patch.dump() << " → " << r.error;
     EXPECT_EQ(L.spec, before);
@@ -86,7 +86,7 @@ TEST(Retune, BadValuesAreRefusedWithTheFieldAndTheOldControllerRuns) {
 TEST(Retune, GoodValuesSwitchAtTheNextPeriodWithoutACommandJump) {
   LiveLqr L;
   L.steps(60);  // mid-transient: the step came at 20 ms
-  const RetuneResult r = retune(*L.loop, L.spec, {{"weights", {{"q", 2e6}}}, {"R", 0.5}}, L.ctx);
+  const RetuneResult r = retune(*L.loop, L.spec, {{"weights", {{"q", 2e6}}}, {"R", 0.5}}, mechanism_designer(L.ctx));
   ASSERT_TRUE(r.ok) << r.error;
   EXPECT_EQ(L.spec["weights"]["q"], 2e6);
   EXPECT_EQ(L.spec["weights"]["u"], 1e7);  // merged, not replaced
@@ -111,7 +111,7 @@ TEST(Retune, SwitchingToMpcFromAnotherThreadWhileTheLoopSteps) {
                {{"type", "mpc"}, {"Hp", 200}, {"Hc", 10}, {"outputs", {"q", "u12"}}, {"Q", {1e3, 1e7}},
                 {"R1", 10.0}, {"torque_bounds", {{"min", -8}, {"max", 8}, {"about", "equilibrium"}}},
                 {"estimator", "none"}},
-               L.ctx);
+               mechanism_designer(L.ctx));
   });
   for (int i = 0; i < 100; ++i) ASSERT_TRUE(L.loop->step());
   designer.join();
@@ -161,7 +161,7 @@ TEST(Retune, EstimatorControllersHandOverTheirEstimate) {
   s.scenario.torque_pulses.push_back({0.0, 4.0, Eigen::VectorXd::Constant(1, -1.0)});  // a load the estimate carries
   Loop loop(s);
   for (int k = 0; k < 250; ++k) ASSERT_TRUE(loop.step());
-  const RetuneResult r = retune(loop, spec, {{"Hc", 5}}, ctx);  // the same design, a new object
+  const RetuneResult r = retune(loop, spec, {{"Hc", 5}}, mechanism_designer(ctx));  // the same design, a new object
   ASSERT_TRUE(r.ok) << r.error;
   for (int k = 0; k < 150; ++k) ASSERT_TRUE(loop.step());
   EXPECT_EQ(loop.controller_switches(), 1);

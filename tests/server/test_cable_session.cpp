@@ -92,6 +92,14 @@ TEST(CableSession, PullsPatchesAndRefusals) {
   refused(R"({"cmd":"set_controller","patch":{"Q":[1,2]}})", "patch.Q");
   refused(R"({"cmd":"set_controller","patch":{"tension":{"method":"fastest"}}})", "patch.tension.method");
   refused(R"({"cmd":"set_plant","overrides":{"E_scale":1.1}})", "overrides");
+  // A patch naming another type replaces the spec (retune's rule, the cable robot's too:
+  // one route), so the feed-forward law is taken without the LQR's Q and L; and back.
+  const json ff = run(s, R"({"cmd":"set_controller","patch":{"type":"cable_feedforward","tension":{"method":"closed_form"}}})");
+  EXPECT_EQ(ff["controller"]["type"], "cable_feedforward");
+  EXPECT_FALSE(ff["controller"].contains("Q")) << ff.dump();
+  const json lqr = run(s, R"({"cmd":"set_controller","patch":{"type":"cable_lqr","Q":[1e6,1e6,1800,1600,1600,3],"L":[1,1,1],"discrete":true}})");
+  EXPECT_EQ(lqr["controller"]["type"], "cable_lqr");
+  EXPECT_FALSE(lqr["controller"].contains("tension")) << "replaced, not merged: " << lqr.dump();
   refused(R"({"cmd":"spring_pull","node":2,"target":[0.1,0,0],"stiffness":10,"damping":1})", "node");
   // A pull on the disc towards a point 8 cm away from the path moves it off the path.
   const auto before = latest_row(s);
