@@ -150,6 +150,11 @@ const std::vector<std::string>& planar_reference_labels() {
   return labels;
 }
 
+const std::vector<std::string>& planar_reference_units() {
+  static const std::vector<std::string> units{"m", "m", "rad", "m/s", "m/s", "rad/s", "m/s²", "m/s²", "rad/s²"};
+  return units;
+}
+
 // Field names in errors are those of the JSON form (theta.period, not theta_period).
 void validate(const PlanarTrajectory& t, const std::string& path) {
   check_point(t.start, path + ".start");

@@ -52,6 +52,8 @@ struct PlanarTrajectory {
 inline constexpr int kPlanarReferenceSize = 9;
 /// Its labels: "x", "y", "theta", "vx", "vy", "omega", "ax", "ay", "alpha".
 const std::vector<std::string>& planar_reference_labels();
+/// Their units (SI).
+const std::vector<std::string>& planar_reference_units();
 
 /// Checks every value; std::invalid_argument naming the field
 /// ("trajectory.segments[1].accel_fraction: must be in (0, 0.5], got 0.7").

@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "model/field_error.h"
+
 namespace flexlab {
 
 ControllerDesigner mechanism_designer(const DesignContext& ctx) {
@@ -24,6 +26,7 @@ RetuneResult retune(Loop& loop, nlohmann::json& spec, const nlohmann::json& patc
   RetuneResult r;
   if (!patch.is_object()) {
     r.error = path + ": expected an object of parameters";
+    r.field = path;
     return r;
   }
   nlohmann::json next = patched_spec(spec, patch);
@@ -31,6 +34,7 @@ RetuneResult retune(Loop& loop, nlohmann::json& spec, const nlohmann::json& patc
     loop.replace_controller(design(next, path, nullptr));
   } catch (const std::exception& e) {
     r.error = e.what();
+    r.field = as_field_error(e, path).field;
     return r;
   }
   spec = std::move(next);

@@ -24,6 +24,7 @@ namespace flexlab {
 struct RetuneResult {
   bool ok = false;
   std::string error;  // "controller.R: must be > 0" when !ok
+  std::string field;  // the field it names ("controller.R"; the path when none is named)
 };
 
 /// A prepared run's designer: spec (at `path`, for the errors) → controller, reporting

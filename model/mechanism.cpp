@@ -39,7 +39,7 @@ int Mechanism::state_index(const std::string& label) const {
 
 int Mechanism::require_state_index(const std::string& label, const std::string& path) const {
   const int k = state_index(label);
-  if (k < 0) throw FieldError(path, "unknown state \"" + label + "\" (use " + state_label_hint() + ")");
+  if (k < 0) throw FieldError(path, "unknown state \"" + label.substr(0, 64) + "\" (use " + state_label_hint() + ")");
   return k;
 }
 

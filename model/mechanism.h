@@ -84,7 +84,7 @@ struct Mechanism {
   /// Index of a state label, or −1.
   int state_index(const std::string& label) const;
   /// state_index(label), or a FieldError at `path`: unknown state "x" (use …) with
-  /// state_label_hint().
+  /// state_label_hint(); the label echoed to at most 64 characters (it may be a client's).
   int require_state_index(const std::string& label, const std::string& path) const;
   /// The state labels in brief, from this mechanism's own: "u7 … u30, q, du7 … du30, dq"
   /// for the L-shape (every joint named, the elastic DOFs as first … last).

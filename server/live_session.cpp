@@ -326,12 +326,10 @@ std::shared_ptr<SessionRun> LiveSession::build(const SessionSource& source, std:
   r->ring->set_state(r->run.rig->true_state(), r->run.rig->time());  // the 3D view before the first period
   r->epoch = epoch;
   // Each column's unit (hardware/column_units.h): a mechanism's references are joint
-  // angles, the cable robot's a planar trajectory [x, y, θ, vx, vy, ω, ax, ay, α]
-  // (hardware/planar_trajectory.h).
+  // angles, the cable robot's a planar trajectory (hardware/planar_trajectory.h).
   const std::vector<std::string> state_units = cable ? cable_state_units(*cable) : r->run.mechanism->state_units();
   const std::vector<std::string> reference_units =
-      cable ? std::vector<std::string>{"m", "m", "rad", "m/s", "m/s", "rad/s", "m/s²", "m/s²", "rad/s²"}
-            : std::vector<std::string>(static_cast<std::size_t>(reference_size(loop.scenario())), "rad");
+      cable ? planar_reference_units() : std::vector<std::string>(static_cast<std::size_t>(reference_size(loop.scenario())), "rad");
   r->layout = {{"type", "layout"},
                {"epoch", epoch},
                {"system", cable ? "cable_robot" : "mechanism"},
@@ -423,13 +421,12 @@ std::string telemetry_text(const SessionRun& run, ExportFormat format, bool unit
     return out;
   }
   std::string csv;
-  for (std::size_t c = 0; c < columns.size(); ++c) csv += (c ? "," : "") + columns[c].get<std::string>();
-  csv += "\n";
-  if (units_row) {
-    const json& units = run.layout["units"];
-    for (std::size_t c = 0; c < units.size(); ++c) csv += (c ? "," : "") + units[c].get<std::string>();
+  const auto line = [&csv](const json& names) {
+    for (std::size_t c = 0; c < names.size(); ++c) csv += (c ? "," : "") + names[c].get<std::string>();
     csv += "\n";
-  }
+  };
+  line(columns);
+  if (units_row) line(run.layout["units"]);
   for (std::uint32_t i = 0; i < r.rows; ++i) append_csv_row(csv, rows.data() + i * nc, nc);
   return csv;
 }
@@ -463,7 +460,7 @@ void LiveSession::detach(bool control) {
 
 json LiveSession::execute(const SessionCommand& c, const std::function<void(const json&)>& progress,
                           const std::function<void()>& check) {
-  // A full controller spec for a mechanism run: designed first, outside the command lock.
+  // A full controller spec: designed first by the run's designer, outside the command lock.
   std::shared_ptr<Controller> designed;
   std::shared_ptr<const SessionRun> designed_for;
   if (const auto* sc = std::get_if<SetControllerCommand>(&c.action); sc && !sc->is_patch) {
@@ -528,7 +525,7 @@ json LiveSession::execute(const SessionCommand& c, const std::function<void(cons
     }
     if (sc->is_patch) {  // designed here, by the run's designer (an LQR in milliseconds, the cable law in µs)
       const RetuneResult rr = retune(loop, spec, sc->spec, run->run.designer, "patch");
-      if (!rr.ok) throw command_error(std::invalid_argument(rr.error), "patch");
+      if (!rr.ok) throw CommandError{rr.field, rr.error, std::nullopt};
     } else {
       if (run != designed_for)
         throw CommandError{"spec", "the session was reset while the controller was designed; send it again",

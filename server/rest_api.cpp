@@ -553,7 +553,7 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
       const std::vector<std::string> outputs = q.count("outputs") ? comma_list(q.at("outputs")) : std::vector<std::string>{};
       cap("outputs", static_cast<double>(outputs.size()), kMaxOutputs, "outputs");
       for (const auto& o : outputs) {
-        if (m.state_index(o) < 0) throw BadRequest{"outputs", "unknown state \"" + o.substr(0, 64) + "\" (use " + m.state_label_hint() + ")"};
+        m.require_state_index(o, "outputs");  // a FieldError: 400 naming outputs
       }
       return text_reply(linear_model_text(m, angles, outputs, f), f);
     }
@@ -565,7 +565,7 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
       const std::vector<std::string> outputs = comma_list(q.count("outputs") ? q.at("outputs") : "q");
       cap("outputs", static_cast<double>(outputs.size()), kMaxOutputs, "outputs");
       for (const auto& o : outputs) {
-        if (m.state_index(o) < 0) throw BadRequest{"outputs", "unknown state \"" + o.substr(0, 64) + "\" (use " + m.state_label_hint() + ")"};
+        m.require_state_index(o, "outputs");  // a FieldError: 400 naming outputs
       }
       const BodeGrid grid = grid_param(q);
       cap("points", static_cast<double>(outputs.size()) * grid.points, kMaxResponsePoints, "outputs × points");

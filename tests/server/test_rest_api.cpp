@@ -166,6 +166,13 @@ TEST(RestApi, BadRequestsNameTheParameter) {
     EXPECT_EQ(j["field"], c.field) << c.target << " → " << r.body;
     EXPECT_FALSE(j["detail"].get<std::string>().empty());
   }
+  // An unknown output is named with the mechanism's own labels, a hostile one echoed to 64 characters.
+  const std::string long_label(5000, 'x');
+  const json unknown = body(get("/api/bode?mechanism=lshape&q=90&outputs=" + long_label));
+  EXPECT_EQ(unknown["field"], "outputs");
+  const std::string detail = unknown["detail"].get<std::string>();
+  EXPECT_NE(detail.find("(use u7 … u30, q, du7 … du30, dq)"), std::string::npos) << detail;
+  EXPECT_EQ(detail.find(std::string(65, 'x')), std::string::npos) << detail.size();
   EXPECT_EQ(handle_api("POST", "/api/health", "{}", kCtx).status, 405u);
 }
 
