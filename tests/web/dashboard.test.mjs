@@ -1037,19 +1037,20 @@ try {
   await onC(() => window.__flexlab.cable.liveForce > 0.5, null, 5000);
   await sleep(500);
   const pulled = await cp.evaluate(() => ({ force: window.__flexlab.cable.force, target: window.__flexlab.springTarget,
-    wanted: window.__flexlab.springWanted, disc: window.__flexlab.cable.disc, k: Number(document.getElementById("stiffness").value) }));
+    wanted: window.__flexlab.springWanted, from: window.__flexlab.springFrom, disc: window.__flexlab.cable.disc, k: Number(document.getElementById("stiffness").value) }));
   const e1 = await maxError(300);
   await cp.screenshot({ path: `${outDir}/dashboard-cable.png` });
   await cp.mouse.up();
   await onC(() => window.__flexlab.cable.liveForce === 0, null, 5000);
   // The mouse went 64 px right of the grab (+x in the robot's plane); the spring's target lies that
-  // way within 2 N / k of the disc (the page's limit), the force along target − disc (the disc goes
-  // on along its path meanwhile).
+  // way within 2 N / k of the disc as it was when the target was sent (the page's limit; the disc
+  // goes on along its path until the next frame sends it again), the force along target − disc.
   const [dx, dy] = [pulled.target[0] - pulled.disc[0], pulled.target[1] - pulled.disc[1]];
+  const reach = Math.hypot(pulled.target[0] - pulled.from[0], pulled.target[1] - pulled.from[1]);
   const cosine = (pulled.force[0] * dx + pulled.force[1] * dy) / (Math.hypot(...pulled.force) * Math.hypot(dx, dy));
   const pull = Math.hypot(...pulled.force);
   assert.ok(pulled.wanted[0] - grabbed[0] > 0.05 && Math.abs(pulled.wanted[1] - grabbed[1]) < 0.02 &&
-    Math.hypot(dx, dy) <= 2 / pulled.k + 1e-9 && cosine > 0.9 && pull > 0.5 && pull < 2.6,
+    reach <= 2 / pulled.k + 1e-9 && cosine > 0.9 && pull > 0.5 && pull < 2.6,
     `a spring towards the mouse, right of the grab (${grabbed.slice(0, 2)}): ${JSON.stringify(pulled)}, |F| ${pull} N, cos ${cosine}`);
   assert.ok(e1 > 0.5 && e1 > 5 * e0, `the pull moves the disc off its path: error ${e0.toFixed(3)} mm → ${e1.toFixed(3)} mm`);
   const st = await cp.evaluate(() => window.__flexlab.status.state);

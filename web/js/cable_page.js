@@ -8,7 +8,7 @@
 //   onLayout(l), onFrame(f, l, x), onStatus(s), draw(), torqueChart(), pulse([fx, fy, fz]),
 //   pointerDown(ev, ray) → grabbed, pointerMove(ev, ray), pointerUp(), dragHint().
 // Its window.__flexlab helpers: cableCharts, cableOnScreen, cableSeries; it sets cable,
-// liveForce, springTarget, springWanted, workspace, lapTable.
+// liveForce, springTarget, springFrom, springWanted, workspace, lapTable.
 import * as THREE from "/node_modules/three/build/three.module.js";
 import { CABLE_COLOURS, CableView, PLANE_Y, tensionGradient, toRobot } from "./cable_view.js";
 import { LiveChart } from "./charts.js";
@@ -230,6 +230,7 @@ export class CablePage {
     const d = Math.hypot(dx, dy), reach = k > 0 ? CABLE_PULL_MAX / k : Infinity;
     if (d > reach) { dx *= reach / d; dy *= reach / d; }
     const target = (debug.springTarget = [px + dx, py + dy]);
+    debug.springFrom = [px, py];  // the disc's pose the target was kept near
     this.lastSent = performance.now();
     view.showSpring(target);
     this.ctx.markDirty();
