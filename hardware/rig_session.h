@@ -1,6 +1,6 @@
 // RigSession: the rig side of the rig protocol, version 2 (docs/rig-protocol.md), as
 // plain data and plain functions — no socket, thread or plant: the emulator
-// (hardware/rig_emulator.h) feeds it each datagram and each period's end, and so can a
+// (hardware/emulator/rig_emulator.h) feeds it each datagram and each period's end, and so can a
 // fuzzer or a test.
 //
 // rig_receive(), one datagram from `from` at now_ns:

@@ -18,9 +18,9 @@
 #include <string>
 #include <vector>
 
-#include "hardware/cable_workspace.h"
-#include "hardware/experiment.h"
-#include "hardware/hardware_run.h"
+#include "hardware/experiment/cable/cable_workspace.h"
+#include "hardware/experiment/experiment.h"
+#include "hardware/experiment/hardware_run.h"
 #include "hardware/rig_key.h"
 #include "hardware/rig_protocol.h"
 #include "model/cable_robot.h"

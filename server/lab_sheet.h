@@ -1,6 +1,6 @@
 // Lab sheets (config/labs/<name>.json): a title, a Markdown text, the preset the lab
 // starts from, and tasks with measurable targets that a live session checks on every
-// step report it makes (status.steps, hardware/step_report.h) and, for the cable robot,
+// step report it makes (status.steps, hardware/experiment/step_report.h) and, for the cable robot,
 // every lap (status.laps, server/lap_watch.h) — a task is met by the first report whose
 // figures and controller satisfy all its conditions:
 //   {"of": "step" | "lap" | "controller", "pointer": JSON pointer into the report / the spec,

@@ -2,7 +2,7 @@
 // repeating path (hardware/planar_trajectory.h, "repeat": true) starts over every
 // `period` seconds; lap k is the periods with t in [k·period, (k+1)·period). Fed every
 // control period on the Loop's thread (allocation-free) with the Loop's row; at the
-// first period of the next lap the finished lap's figures (hardware/tracking_report.h,
+// first period of the next lap the finished lap's figures (hardware/experiment/tracking_report.h,
 // the code of `flexlab run`'s summary.tracking) wait for the session thread, which takes
 // them (take(), allocates) and lists them (status.laps). A lap that starts part-way (the
 // session began or was retuned inside it) is still reported, with its start time.
@@ -11,7 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "hardware/tracking_report.h"
+#include "hardware/experiment/tracking_report.h"
 
 namespace flexlab {
 

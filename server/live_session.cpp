@@ -9,13 +9,13 @@
 
 #include "control/hybrid_force.h"
 #include "control/mpc_controller.h"
-#include "hardware/cable_experiment.h"
+#include "hardware/experiment/cable/cable_experiment.h"
 #include "hardware/clock.h"
-#include "hardware/column_units.h"
+#include "hardware/experiment/column_units.h"
 #include "hardware/realtime_clock.h"
-#include "hardware/hardware_run.h"
+#include "hardware/experiment/hardware_run.h"
 #include "hardware/recorder.h"
-#include "hardware/retune.h"
+#include "hardware/experiment/retune.h"
 #include "model/cable_robot_plant.h"
 #include "model/config_files.h"
 #include "model/field_error.h"
@@ -325,7 +325,7 @@ std::shared_ptr<SessionRun> LiveSession::build(const SessionSource& source, std:
   }
   r->ring->set_state(r->run.rig->true_state(), r->run.rig->time());  // the 3D view before the first period
   r->epoch = epoch;
-  // Each column's unit (hardware/column_units.h): a mechanism's references are joint
+  // Each column's unit (hardware/experiment/column_units.h): a mechanism's references are joint
   // angles, the cable robot's a planar trajectory (hardware/planar_trajectory.h).
   const std::vector<std::string> state_units = cable ? cable_state_units(*cable) : r->run.mechanism->state_units();
   const std::vector<std::string> reference_units =
@@ -458,240 +458,279 @@ void LiveSession::detach(bool control) {
   changed();
 }
 
-json LiveSession::execute(const SessionCommand& c, const std::function<void(const json&)>& progress,
-                          const std::function<void()>& check) {
-  // A full controller spec: designed first by the run's designer, outside the command lock.
-  std::shared_ptr<Controller> designed;
-  std::shared_ptr<const SessionRun> designed_for;
-  if (const auto* sc = std::get_if<SetControllerCommand>(&c.action); sc && !sc->is_patch) {
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      designed_for = pending_run_ ? pending_run_ : run_;
-    }
-    if (const char* why = refused_on_hardware(c, designed_for->hardware != nullptr))
-      throw CommandError{"cmd", c.name + ": " + why, std::nullopt};
-    try {
-      designed = designed_for->run.designer(sc->spec, "spec", progress);
-    } catch (const std::invalid_argument& e) {
-      throw command_error(e, "spec");
-    }
-  }
-  // The e-stop always wins: it does not wait for another command (a preset being
-  // built, a design), and acts on the rig that runs now.
-  if (std::holds_alternative<EstopCommand>(c.action)) {
-    touch();
-    std::shared_ptr<const SessionRun> now = current();
-    if (!now->hardware) throw CommandError{"cmd", c.name + ": " + refused_on_hardware(c, false), std::nullopt};
-    now->hardware->estop();
-    changed();
-    return json{{"estopped", true}};
-  }
-  // Commands that design or build are serialised; immediate ones (a reference, a load,
-  // a flag) act at once on the run they find, never waiting behind a design.
-  std::unique_lock<std::mutex> serial(command_mu_, std::defer_lock);
-  if (!immediate(c)) serial.lock();
-  touch();
-  // A run built by a reset or preset but not yet taken is the one commands act on.
-  std::shared_ptr<const SessionRun> run;
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    run = pending_run_ ? pending_run_ : run_;
-  }
-  check_command_fits(c, limits_of(*run));
-  Loop& loop = *run->run.loop;
-  LiveInputs& live = *loop.live();
-  json result = json::object();
-  if (const char* why = refused_on_hardware(c, run->hardware != nullptr)) {
-    throw CommandError{"cmd", c.name + ": " + why, std::nullopt};
-  }
-  auto rebuild = [&](const SessionSource& src) {
+// One command's execution: execute() finds the run it acts on, then std::visit calls
+// the handler of the command's type (one per CommandAction alternative: a command that
+// nobody handles does not compile). Handlers throw CommandError; they return the ack's
+// result object.
+struct LiveSession::Execution {
+  LiveSession& s;
+  const SessionCommand& c;
+  std::shared_ptr<const SessionRun> run;           // the run the command acts on
+  std::shared_ptr<Controller> designed;            // a full set_controller's, designed before the lock
+  std::shared_ptr<const SessionRun> designed_for;  // the run it was designed for
+  const std::function<void()>& check;
+
+  Loop& loop() const { return *run->run.loop; }
+  LiveInputs& live() const { return *run->run.loop->live(); }
+
+  // A new run built from src (a preset's or a reset's), with the next epoch.
+  std::shared_ptr<SessionRun> rebuild(const SessionSource& src) const {
     try {
       std::uint32_t epoch;
       {
-        std::lock_guard<std::mutex> lock(mu_);
-        epoch = (pending_run_ ? pending_run_->epoch : run_->epoch) + 1;
+        std::lock_guard<std::mutex> lock(s.mu_);
+        epoch = (s.pending_run_ ? s.pending_run_->epoch : s.run_->epoch) + 1;
       }
-      return build(src, run->ring->next_seq(), epoch, check);
+      return s.build(src, run->ring->next_seq(), epoch, check);
     } catch (const std::invalid_argument& e) {
       throw command_error(e, "");
     }
-  };
+  }
+  // The session thread takes `next` at its next period (a preset's and a reset's tail);
+  // `also` runs under the session's lock first.
+  json queue_run(std::shared_ptr<SessionRun> next, const std::function<void()>& also = {}) const {
+    const std::uint32_t epoch = next->epoch;
+    {
+      std::lock_guard<std::mutex> lock(s.mu_);
+      if (also) also();
+      s.pending_run_ = std::move(next);
+      s.pending_plant_.reset();
+      s.pending_geometry_.reset();
+    }
+    s.cv_.notify_all();
+    s.changed();
+    return json{{"epoch", epoch}};
+  }
 
-  if (const auto* sc = std::get_if<SetControllerCommand>(&c.action)) {
+  json operator()(const SetControllerCommand& sc) const {
     json spec;
     {
-      std::lock_guard<std::mutex> lock(mu_);
-      spec = controller_spec_;
+      std::lock_guard<std::mutex> lock(s.mu_);
+      spec = s.controller_spec_;
     }
-    if (sc->is_patch) {  // designed here, by the run's designer (an LQR in milliseconds, the cable law in µs)
-      const RetuneResult rr = retune(loop, spec, sc->spec, run->run.designer, "patch");
+    if (sc.is_patch) {  // designed here, by the run's designer (an LQR in milliseconds, the cable law in µs)
+      const RetuneResult rr = retune(loop(), spec, sc.spec, run->run.designer, "patch");
       if (!rr.ok) throw CommandError{rr.field, rr.error, std::nullopt};
     } else {
       if (run != designed_for)
         throw CommandError{"spec", "the session was reset while the controller was designed; send it again",
                            std::nullopt};
-      loop.replace_controller(designed);
-      spec = sc->spec;
+      loop().replace_controller(designed);
+      spec = sc.spec;
     }
     {
-      std::lock_guard<std::mutex> lock(mu_);
-      controller_spec_ = spec;
+      std::lock_guard<std::mutex> lock(s.mu_);
+      s.controller_spec_ = spec;
     }
-    changed();
-    result["controller"] = spec;
-  } else if (const auto* sr = std::get_if<SetReferenceCommand>(&c.action)) {
-    live.set_reference(sr->value ? *sr->value : Eigen::VectorXd(), sr->ramp);
-  } else if (const auto* af = std::get_if<ApplyForceCommand>(&c.action)) {
+    s.changed();
+    return json{{"controller", spec}};
+  }
+  json operator()(const SetReferenceCommand& sr) const {
+    live().set_reference(sr.value ? *sr.value : Eigen::VectorXd(), sr.ramp);
+    return json::object();
+  }
+  json operator()(const ApplyForceCommand& af) const {
     NodalLoad l;
-    l.node = af->node;
-    l.force = af->force;
-    l.moment = af->moment;
+    l.node = af.node;
+    l.force = af.force;
+    l.moment = af.moment;
     try {
-      live.apply_force(l, af->duration);
+      live().apply_force(l, af.duration);
     } catch (const std::length_error& e) {
       throw CommandError{"", e.what(), std::nullopt};
     }
-  } else if (const auto* sp = std::get_if<SpringPullCommand>(&c.action)) {
+    return json::object();
+  }
+  json operator()(const SpringPullCommand& sp) const {
     try {
-      live.spring_pull(sp->node, sp->target, sp->stiffness, sp->damping);
+      live().spring_pull(sp.node, sp.target, sp.stiffness, sp.damping);
     } catch (const std::logic_error& e) {
       throw CommandError{"", e.what(), std::nullopt};
     }
-  } else if (std::holds_alternative<ReleaseCommand>(c.action)) {
-    live.release();
-  } else if (const auto* pl = std::get_if<SetPlantCommand>(&c.action)) {
+    return json::object();
+  }
+  json operator()(const ReleaseCommand&) const {
+    live().release();
+    return json::object();
+  }
+  json operator()(const SetPlantCommand& pl) const {
     if (run->run.cable_robot) {
       throw CommandError{"overrides", "the cable robot's plant cannot be changed while it runs yet", std::nullopt};
     }
     MechanismOverrides o;
     {
-      std::lock_guard<std::mutex> lock(mu_);
-      o = plant_overrides_;
+      std::lock_guard<std::mutex> lock(s.mu_);
+      o = s.plant_overrides_;
     }
     std::shared_ptr<Plant> plant;
     std::shared_ptr<const Mechanism> geometry;
     try {
-      o = mechanism_overrides_from_json(json{{"overrides", pl->given}}, "overrides", "", o);
+      o = mechanism_overrides_from_json(json{{"overrides", pl.given}}, "overrides", "", o);
       plant = make_run_plant(*run->prepared, 0, o, &geometry);
     } catch (const std::invalid_argument& e) {
       throw command_error(e, "overrides");
     }
     {
-      std::lock_guard<std::mutex> lock(mu_);
-      if (!pending_plant_) overrides_in_force_ = plant_overrides_;
-      pending_plant_ = std::move(plant);
-      pending_geometry_ = std::move(geometry);
-      plant_overrides_ = o;
+      std::lock_guard<std::mutex> lock(s.mu_);
+      if (!s.pending_plant_) s.overrides_in_force_ = s.plant_overrides_;
+      s.pending_plant_ = std::move(plant);
+      s.pending_geometry_ = std::move(geometry);
+      s.plant_overrides_ = o;
     }
-    cv_.notify_all();
-    changed();
-    result["plant_overrides"] = mechanism_overrides_to_json(o);
-  } else if (const auto* pr = std::get_if<PresetCommand>(&c.action)) {
-    SessionSource src{{}, pr->name, pr->run};
+    s.cv_.notify_all();
+    s.changed();
+    return json{{"plant_overrides", mechanism_overrides_to_json(o)}};
+  }
+  json operator()(const PresetCommand& pr) const {
+    SessionSource src{{}, pr.name, pr.run};
     try {
-      src.experiment = load_config(config_file(options_.config_dir, "experiments", pr->name, "name"),
-                                   "experiments/" + pr->name + ".json", "name");
+      src.experiment = load_config(config_file(s.options_.config_dir, "experiments", pr.name, "name"),
+                                   "experiments/" + pr.name + ".json", "name");
     } catch (const std::invalid_argument& e) {
       throw CommandError{"name", e.what(), std::nullopt};
     }
     auto next = rebuild(src);
     src.experiment = single_run_config(src.experiment, next->run, next->run.controller_spec, next->run.plant_overrides);
     src.run = next->run.plant_kind;
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      controller_spec_ = next->run.controller_spec;
-      plant_overrides_ = next->run.plant_overrides;
-      source_ = std::move(src);
-      pending_run_ = next;
-      pending_plant_.reset();
-      pending_geometry_.reset();
-    }
-    cv_.notify_all();
-    changed();
-    result["epoch"] = next->epoch;
-  } else if (std::holds_alternative<ResetCommand>(c.action)) {
+    const PreparedRun& r = next->run;
+    return queue_run(next, [&] {
+      s.controller_spec_ = r.controller_spec;
+      s.plant_overrides_ = r.plant_overrides;
+      s.source_ = std::move(src);
+    });
+  }
+  json operator()(const ResetCommand&) const {
     SessionSource src;
     {
-      std::lock_guard<std::mutex> lock(mu_);
-      src = source_;
-      src.experiment["controller"] = controller_spec_;
+      std::lock_guard<std::mutex> lock(s.mu_);
+      src = s.source_;
+      src.experiment["controller"] = s.controller_spec_;
       // (a cable run keeps the overrides single_run_config wrote: they cannot change live)
-      if (!run->run.cable_robot) src.experiment["plant_overrides"] = mechanism_overrides_to_json(plant_overrides_);
+      if (!run->run.cable_robot) src.experiment["plant_overrides"] = mechanism_overrides_to_json(s.plant_overrides_);
     }
-    auto next = rebuild(src);
+    return queue_run(rebuild(src));
+  }
+  json pause(bool paused) const {
     {
-      std::lock_guard<std::mutex> lock(mu_);
-      pending_run_ = next;
-      pending_plant_.reset();
-      pending_geometry_.reset();
+      std::lock_guard<std::mutex> lock(s.mu_);
+      s.paused_ = paused;
+      s.step_budget_ = 0;
     }
-    cv_.notify_all();
-    changed();
-    result["epoch"] = next->epoch;
-  } else if (std::holds_alternative<PauseCommand>(c.action) || std::holds_alternative<ResumeCommand>(c.action)) {
+    s.cv_.notify_all();
+    s.changed();
+    return json::object();
+  }
+  json operator()(const PauseCommand&) const { return pause(true); }
+  json operator()(const ResumeCommand&) const { return pause(false); }
+  json operator()(const StepCommand& st) const {
     {
-      std::lock_guard<std::mutex> lock(mu_);
-      paused_ = std::holds_alternative<PauseCommand>(c.action);
-      step_budget_ = 0;
+      std::lock_guard<std::mutex> lock(s.mu_);
+      if (!s.paused_) throw CommandError{"cmd", "step works while paused; pause first", std::nullopt};
+      s.step_budget_ += st.count;
     }
-    cv_.notify_all();
-    changed();
-  } else if (const auto* st = std::get_if<StepCommand>(&c.action)) {
+    s.cv_.notify_all();
+    return json::object();
+  }
+  json operator()(const SpeedCommand& sp) const {
     {
-      std::lock_guard<std::mutex> lock(mu_);
-      if (!paused_) throw CommandError{"cmd", "step works while paused; pause first", std::nullopt};
-      step_budget_ += st->count;
+      std::lock_guard<std::mutex> lock(s.mu_);
+      s.pending_speed_ = sp.value;
+      s.speed_ = sp.value;
     }
-    cv_.notify_all();
-  } else if (const auto* sp2 = std::get_if<SpeedCommand>(&c.action)) {
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      pending_speed_ = sp2->value;
-      speed_ = sp2->value;
-    }
-    cv_.notify_all();
-    changed();
-  } else if (const auto* ac = std::get_if<ArmCommand>(&c.action)) {
+    s.cv_.notify_all();
+    s.changed();
+    return json::object();
+  }
+  json operator()(const DisplayCommand&) const {
+    throw CommandError{"cmd", c.name + " is a setting of a WebSocket connection", std::nullopt};
+  }
+  json operator()(const ArmCommand& ac) const {
     bool faulted;
     {
-      std::lock_guard<std::mutex> lock(mu_);
-      faulted = faulted_ && run == run_;
+      std::lock_guard<std::mutex> lock(s.mu_);
+      faulted = s.faulted_ && run == s.run_;
     }
-    if (ac->arm && faulted) throw CommandError{"cmd", "arm: the run has stopped on a fault; reset first", std::nullopt};
+    if (ac.arm && faulted) throw CommandError{"cmd", "arm: the run has stopped on a fault; reset first", std::nullopt};
     try {
-      ac->arm ? run->hardware->arm() : run->hardware->disarm();
+      ac.arm ? run->hardware->arm() : run->hardware->disarm();
     } catch (const std::invalid_argument& e) {
       throw CommandError{"cmd", e.what(), std::nullopt};
     }
-    changed();
-    result["armed"] = ac->arm;
-  } else if (std::holds_alternative<ClearFaultCommand>(c.action)) {
+    s.changed();
+    return json{{"armed", ac.arm}};
+  }
+  json operator()(const EstopCommand&) const { return s.estop(c); }
+  json operator()(const ClearFaultCommand&) const {
     run->hardware->clear();
-    changed();
-    result["cleared"] = true;
-  } else if (const auto* lc = std::get_if<LabCommand>(&c.action)) {
+    s.changed();
+    return json{{"cleared", true}};
+  }
+  json operator()(const LabCommand& lc) const {
     std::shared_ptr<const LabSheet> sheet;
-    if (lc->name) {
+    if (lc.name) {
       if (!run->steps && !run->laps)
         throw CommandError{"name", "a lab sheet checks a mechanism's steps or a cable robot's laps on a repeating path; "
                                    "this session has neither", std::nullopt};
       try {
-        sheet = std::make_shared<const LabSheet>(load_lab_sheet(options_.config_dir, *lc->name));
+        sheet = std::make_shared<const LabSheet>(load_lab_sheet(s.options_.config_dir, *lc.name));
       } catch (const std::invalid_argument& e) {
         throw command_error(e, "name");
       }
     }
     {
-      std::lock_guard<std::mutex> lock(mu_);
-      lab_ = sheet;
-      lab_met_.assign(sheet ? sheet->tasks.size() : 0, json(nullptr));
+      std::lock_guard<std::mutex> lock(s.mu_);
+      s.lab_ = sheet;
+      s.lab_met_.assign(sheet ? sheet->tasks.size() : 0, json(nullptr));
     }
-    changed();
-    result["lab"] = sheet ? json(sheet->name) : json(nullptr);
-  } else {
-    throw CommandError{"cmd", c.name + " is a setting of a WebSocket connection", std::nullopt};
+    s.changed();
+    return json{{"lab", sheet ? json(sheet->name) : json(nullptr)}};
   }
-  return result;
+};
+
+// The e-stop acts on the rig that runs now, without waiting for another command.
+json LiveSession::estop(const SessionCommand& c) {
+  touch();
+  std::shared_ptr<const SessionRun> now = current();
+  if (!now->hardware) throw CommandError{"cmd", c.name + ": " + refused_on_hardware(c, false), std::nullopt};
+  now->hardware->estop();
+  changed();
+  return json{{"estopped", true}};
+}
+
+json LiveSession::execute(const SessionCommand& c, const std::function<void(const json&)>& progress,
+                          const std::function<void()>& check) {
+  // A full controller spec: designed first by the run's designer, outside the command lock.
+  Execution ex{*this, c, nullptr, nullptr, nullptr, check};
+  if (const auto* sc = std::get_if<SetControllerCommand>(&c.action); sc && !sc->is_patch) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      ex.designed_for = pending_run_ ? pending_run_ : run_;
+    }
+    if (const char* why = refused_on_hardware(c, ex.designed_for->hardware != nullptr))
+      throw CommandError{"cmd", c.name + ": " + why, std::nullopt};
+    try {
+      ex.designed = ex.designed_for->run.designer(sc->spec, "spec", progress);
+    } catch (const std::invalid_argument& e) {
+      throw command_error(e, "spec");
+    }
+  }
+  // The e-stop always wins: it does not wait for another command (a preset being built, a design).
+  if (std::holds_alternative<EstopCommand>(c.action)) return estop(c);
+  // Commands that design or build are serialised; immediate ones (a reference, a load,
+  // a flag) act at once on the run they find, never waiting behind a design.
+  std::unique_lock<std::mutex> serial(command_mu_, std::defer_lock);
+  if (!immediate(c)) serial.lock();
+  touch();
+  // A run built by a reset or preset but not yet taken is the one commands act on.
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    ex.run = pending_run_ ? pending_run_ : run_;
+  }
+  check_command_fits(c, limits_of(*ex.run));
+  if (const char* why = refused_on_hardware(c, ex.run->hardware != nullptr)) {
+    throw CommandError{"cmd", c.name + ": " + why, std::nullopt};
+  }
+  return std::visit(ex, c.action);
 }
 
 void LiveSession::run_thread() {
@@ -790,7 +829,7 @@ void LiveSession::run_thread() {
 }
 
 // After a period: the controller a new step starts with; a complete step's report
-// (hardware/step_report.h, as `flexlab run` writes it) into the history, and a status.
+// (hardware/experiment/step_report.h, as `flexlab run` writes it) into the history, and a status.
 void LiveSession::note_steps(SessionRun& run) {
   StepWatch& w = *run.steps;
   if (w.complete()) {  // first: a new step in the same period relabels step_controller
@@ -820,7 +859,7 @@ void LiveSession::note_steps(SessionRun& run) {
   }
 }
 
-// After a period: a complete lap's tracking figures (hardware/tracking_report.h, as
+// After a period: a complete lap's tracking figures (hardware/experiment/tracking_report.h, as
 // `flexlab run`'s summary.tracking) into the history, labelled with the controller the
 // lap started with ("retuned": another was set during it), and a status.
 void LiveSession::note_laps(SessionRun& run) {
@@ -879,7 +918,7 @@ json LiveSession::loop_analysis(const std::function<void()>& check) const {
   Eigen::VectorXd x;
   const std::uint64_t next = run->ring->next_seq();
   run->ring->read(next > 0 ? next - 1 : 0, 1, rows, x);
-  return loop_report(*run, spec, x, check);
+  return loop_report(run->run, spec, x, check);
 }
 
 std::uint32_t LiveSession::flags() const {

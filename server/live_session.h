@@ -31,7 +31,7 @@
 #include <string>
 #include <thread>
 
-#include "hardware/experiment.h"
+#include "hardware/experiment/experiment.h"
 #include "hardware/network_rig.h"
 #include "hardware/realtime_clock.h"
 #include "server/model_export.h"
@@ -122,7 +122,7 @@ class LiveSession {
   /// spec is designed before the command lock is taken (a μ-synthesis takes seconds:
   /// other commands, the e-stop among them, go on meanwhile) and installed only if the
   /// run is still the one it was designed for; `progress` receives the design's events
-  /// (hardware/controller_design.h DesignContext::progress) on the calling thread;
+  /// (hardware/experiment/controller_design.h DesignContext::progress) on the calling thread;
   /// `check` is called while a preset or reset is prepared (it may throw to stop).
   nlohmann::json execute(const SessionCommand& command,
                          const std::function<void(const nlohmann::json&)>& progress = {},
@@ -166,6 +166,8 @@ class LiveSession {
  private:
   std::shared_ptr<SessionRun> build(const SessionSource& source, std::uint64_t first_seq, std::uint32_t epoch,
                                     const std::function<void()>& check = {}) const;
+  struct Execution;  // one command's handlers (live_session.cpp)
+  nlohmann::json estop(const SessionCommand& command);
   void run_thread();
   void note_steps(SessionRun& run);  // the session thread's, after each period
   void note_laps(SessionRun& run);   // likewise for a cable robot's laps

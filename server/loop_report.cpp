@@ -8,7 +8,7 @@
 #include "control/discretize.h"
 #include "control/frequency_response.h"
 #include "control/loop_analysis.h"
-#include "hardware/controller_design.h"
+#include "hardware/experiment/controller_design.h"
 #include "model/linearize.h"
 
 namespace flexlab {
@@ -21,10 +21,10 @@ nlohmann::json finite_or_null(double v) { return std::isfinite(v) ? nlohmann::js
 
 }  // namespace
 
-nlohmann::json loop_report(const SessionRun& run, const nlohmann::json& controller_spec, const Eigen::VectorXd& x_now,
+nlohmann::json loop_report(const PreparedRun& run, const nlohmann::json& controller_spec, const Eigen::VectorXd& x_now,
                            const std::function<void()>& check) {
   using nlohmann::json;
-  const PreparedRun& r = run.run;
+  const PreparedRun& r = run;
   if (r.cable_robot || !r.mechanism) throw std::invalid_argument("system: the loop analysis is the mechanism's");
   const Mechanism& m = *r.mechanism;
   const DesignContext& design = r.design;

@@ -20,12 +20,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include "server/live_session.h"
+#include "hardware/experiment/prepared_run.h"
 
 namespace flexlab {
 
-/// x_now: the state drawn ([u̇, q̇, u, q]); check: called between the steps (it may throw).
-nlohmann::json loop_report(const SessionRun& run, const nlohmann::json& controller_spec, const Eigen::VectorXd& x_now,
+/// run: the session's run (its design context, designer and Ts); x_now: the state drawn ([u̇, q̇, u, q]); check: called between the steps (it may throw).
+nlohmann::json loop_report(const PreparedRun& run, const nlohmann::json& controller_spec, const Eigen::VectorXd& x_now,
                            const std::function<void()>& check = {});
 
 }  // namespace flexlab

@@ -2,11 +2,12 @@
 // describes; tests/server/test_openapi_routes.cpp checks that its paths and methods
 // are exactly the routes handle_api() answers. The live WebSocket protocol itself
 // (/ws/sessions/{id}) is not a REST route: docs/protocol.md describes it.
-#include "hardware/experiment_config.h"
+#include "hardware/experiment/experiment_config.h"
 #include "hardware/scenario.h"
 #include "model/mechanism.h"
 #include "server/http_route.h"
 #include "server/live_session.h"
+#include "server/protocol.h"
 #include "server/rest_api.h"
 #include "server/session_command.h"
 
@@ -161,9 +162,11 @@ json command_schema() {
   const json node = {{"type", "integer"}, {"minimum", 1},
                      {"description", "node number, 1 … the mechanism's node count (layout scene.nodes[].id)"}};
   const json name = {{"type", "string"}, {"pattern", "^[A-Za-z0-9_-]{1,64}$"}};
+  const json run_label = {{"type", "string"}, {"pattern", "^[A-Za-z0-9_+.-]{1,64}$"},
+                          {"description", "a run label as GET /api/experiments lists them, e.g. E+30_nonlinear"}};
   json commands = json::array({
       command("set_controller", "a new controller (designed now, switched bumplessly at the next period): give spec or patch",
-              {{"spec", {{"type", "object"}, {"description", "a whole controller spec, \"type\" required (open_loop, lqr, mpc, pid, hybrid; hardware/controller_design.h). A pid's \"filters\": at most 8 second-order sections, omega below pi/Ts"}}},
+              {{"spec", {{"type", "object"}, {"description", "a whole controller spec, \"type\" required (open_loop, lqr, mpc, pid, hybrid; hardware/experiment/controller_design.h). A pid's \"filters\": at most 8 second-order sections, omega below pi/Ts"}}},
                {"patch", {{"type", "object"}, {"description", "a JSON merge patch on the current spec (RFC 7396)"}}}}),
       command("set_reference", "override the scenario's reference (null: back to the scenario's)",
               {{"value", {{"description", "[rad] per entry, |v| <= 100: an array of reference_size numbers, a bare number when "
@@ -196,7 +199,7 @@ json command_schema() {
                                               {"damping_scale", number(0, 1e3, "factor on the Rayleigh damping α, β")}}}}}},
               json::array({"overrides"})),
       command("preset", "load an experiment of config/experiments/ fresh (a new run: new layout epoch)",
-              {{"name", name}, {"run", name}}, json::array({"name"})),
+              {{"name", name}, {"run", run_label}}, json::array({"name"})),
       command("pause", "stop stepping"),
       command("resume", "step again at the session's speed"),
       command("reset", "start the run again from its initial state, keeping the current controller and plant overrides"),
@@ -210,6 +213,10 @@ json command_schema() {
       command("disarm", "a hardware session: motors off (zero commands)"),
       command("estop", "a hardware session: motors off at once, latched; the run faults (also POST /api/sessions/{id}/estop)"),
       command("clear_fault", "a hardware session: clear our and the rig's e-stop and watchdog latches (then reset, then arm)"),
+      command("lab", "check the steps (or a cable robot's laps) against a lab sheet of config/labs/ (status.lab); null: detach",
+              {{"name", {{"type", "string"}, {"nullable", true}, {"pattern", "^[A-Za-z0-9_-]{1,64}$"},
+                         {"description", "a sheet in config/labs/ (GET /api/labs), or null"}}}},
+              json::array({"name"})),
   });
   return {{"description", "one command (docs/protocol.md, \"Commands\"); unknown commands and fields are refused"},
           {"oneOf", commands}};
@@ -220,7 +227,7 @@ json status_schema() {
           {"description", "a live session's status (the WebSocket \"status\" message without its \"type\")"},
           {"properties",
            {{"id", {{"type", "string"}}},
-            {"state", {{"type", "string"}, {"enum", json::array({"running", "paused", "faulted"})}}},
+            {"state", {{"type", "string"}, {"enum", json::array({"running", "paused", "faulted", "stopped"})}}},
             {"error", {{"type", "string"}, {"description", "why the run faulted, or why a set_plant failed; \"\" if none"}}},
             {"t", {{"type", "number"}, {"description", "[s] simulated time of the next period"}}},
             {"samples", {{"type", "integer"}, {"description", "periods run in this epoch"}}},
@@ -249,7 +256,7 @@ json status_schema() {
                                        "status): index, t_step_s, duration_s, from_deg, to_deg, step_deg, rise_time_s, "
                                        "overshoot_percent, settling_time_s, final_error_deg, torque_min, torque_max, "
                                        "peak_abs_torque, peak_torque_deviation [N.m], vibration.<label>, epoch, "
-                                       "controller; the figures of flexlab run's step report (hardware/step_report.h)"}}},
+                                       "controller; the figures of flexlab run's step report (hardware/experiment/step_report.h)"}}},
             {"step_recording_since", {{"type", "number"}, {"nullable", true},
                                       {"description", "start [s] of the step being recorded, null if none"}}},
             {"laps", {{"type", "array"}, {"maxItems", 20}, {"items", {{"type", "object"}}},
@@ -257,7 +264,7 @@ json status_schema() {
                                       "first (docs/protocol.md status): index, kind (lap), lap, t_start_s, t_end_s, "
                                       "samples, x/y/theta {rms_error, max_error}, pose_source, tension_min, tension_max "
                                       "[N], peak_torque [N.m], infeasible_periods, epoch, controller, retuned; the "
-                                      "figures of flexlab run's summary.tracking (hardware/tracking_report.h)"}}},
+                                      "figures of flexlab run's summary.tracking (hardware/experiment/tracking_report.h)"}}},
             {"lab", {{"type", "object"}, {"nullable", true},
                      {"description", "null, or the lab sheet the session checks on its steps or laps (the lab command; "
                                      "server/lab_sheet.h): {name, title, preset, tasks: [{id, text, met, by}]}, by "
@@ -427,7 +434,7 @@ json schemas() {
          {{"preset", {{"type", "string"}, {"pattern", "^[A-Za-z0-9_-]{1,64}$"}, {"default", "live_lshape"},
                       {"description", "an experiment in config/experiments/"}}},
           {"experiment", {{"type", "object"}, {"description", "a whole experiment config instead of a preset"}}},
-          {"run", {{"type", "string"}, {"pattern", "^[A-Za-z0-9_-]{0,64}$"}, {"default", ""},
+          {"run", {{"type", "string"}, {"pattern", "^[A-Za-z0-9_+.-]{0,64}$"}, {"default", ""},
                    {"description", "which run of the experiment (its label, e.g. nonlinear); \"\" = the first"}}},
           {"speed", {{"type", "number"}, {"minimum", kMinSpeed}, {"maximum", kMaxSpeed}, {"default", 1.0},
                      {"description", "simulated seconds per wall second"}}},
@@ -456,7 +463,8 @@ json schemas() {
                       {{"columns", {{"type", "array"}, {"items", {{"type", "string"}}}}},
                        {"units", {{"type", "array"}, {"items", {{"type", "string"}}}}},
                        {"first_seq", {{"type", "integer"}, {"description", "sequence number of rows[0]"}}},
-                       {"rows", {{"type", "array"}, {"items", {{"type", "array"}, {"items", {{"type", "number"}}}}}}}}}}}};
+                       {"rows", {{"type", "array"}, {"description", "one array per period; null where a value is not a number (NaN: e.g. an MPC's solve figures on a period it did not solve)"},
+                                 {"items", {{"type", "array"}, {"items", {{"type", "number"}, {"nullable", true}}}}}}}}}}}};
 }
 
 }  // namespace
@@ -504,6 +512,16 @@ json openapi_document() {
                     json r = responses("text/csv");
                     r["401"] = error_response("no or a wrong instructor token");
                     r["403"] = error_response("the server has no instructor view");
+                    return r;
+                  }()}}}}},
+      {"/api/experiments/{name}",
+       {{"get", {{"summary", "one experiment preset's config as stored (docs/experiments.md): change it and POST it to "
+                             "/api/runs"},
+                 {"parameters", json::array({path_param("name", "experiment name, e.g. fig3_2_lqr_step", "^[A-Za-z0-9_-]{1,64}$")})},
+                 {"responses", [] {
+                    json r = responses("the experiment JSON");
+                    r["400"] = error_response("a malformed name");
+                    r["404"] = error_response("no such experiment");
                     return r;
                   }()}}}}},
       {"/api/labs/{name}",

@@ -4,7 +4,6 @@
 #include <cstring>
 #include <stdexcept>
 
-#include "server/rest_api.h"
 
 namespace flexlab {
 

@@ -36,6 +36,9 @@
 
 namespace flexlab {
 
+/// The WebSocket protocol's version: in the hello, /api/version and every frame's header.
+inline constexpr int kProtocolVersion = 2;
+
 inline constexpr std::uint32_t kFrameMagic = 0x464C5846u;
 inline constexpr std::uint16_t kFrameType = 1;
 inline constexpr std::size_t kFrameHeaderBytes = 64;

@@ -13,13 +13,14 @@
 #include "model/config_files.h"
 #include "model/field_error.h"
 #include "model/json_fields.h"
-#include "hardware/cable_workspace.h"
-#include "hardware/experiment_config.h"
+#include "hardware/experiment/cable/cable_workspace.h"
+#include "hardware/experiment/experiment_config.h"
 #include "model/cable_robot.h"
 #include "model/mechanism.h"
 #include "server/class_report.h"
 #include "server/lab_sheet.h"
 #include "server/model_export.h"
+#include "server/protocol.h"
 #include "server/robust_export.h"
 #include "server/access.h"
 #include "server/compute_pool.h"
@@ -149,7 +150,7 @@ HttpReply get_mechanisms(const ApiContext& ctx) {
   return json_reply(200, list);
 }
 
-// The wrench-feasible workspace of config/robots/<name>.json (hardware/cable_workspace.h):
+// The wrench-feasible workspace of config/robots/<name>.json (hardware/experiment/cable/cable_workspace.h):
 // theta [deg] (default 0), wrench "FX,FY,M" (default 1,1,0.01), grid cells per axis 2 … 201 (41).
 json workspace_reply(const ApiContext& ctx, const std::string& raw_name, const Query& q) {
   std::string name;
@@ -421,6 +422,7 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
   static const std::regex mech_route("/api/mechanisms/([^/]+)");
   static const std::regex workspace_route("/api/robots/([^/]+)/workspace");
   static const std::regex lab_route("/api/labs/([^/]+)");
+  static const std::regex experiment_route("/api/experiments/([^/]+)");
   std::smatch mm;
 
   if (path == "/api/sessions" || path.rfind("/api/sessions/", 0) == 0) {
@@ -435,7 +437,7 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
       path == "/api/bode" || path == "/api/rig" || path == "/api/family" || path == "/api/hankel" ||
       path == "/api/robust" || path == "/api/labs" ||
       std::regex_match(path, mm, mech_route) || std::regex_match(path, mm, workspace_route) ||
-      std::regex_match(path, mm, lab_route)) {
+      std::regex_match(path, mm, lab_route) || std::regex_match(path, mm, experiment_route)) {
     if (!get) return error_reply(405, "method not allowed", "method", method + " " + path + ": use GET");
   } else {
     return error_reply(404, "not found", "path", path);
@@ -463,6 +465,17 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
     if (path == "/api/mechanisms") {
       allow_only(q, {});
       return get_mechanisms(ctx);
+    }
+    if (std::regex_match(path, mm, experiment_route)) {  // a preset's JSON: to change and POST to /api/runs
+      allow_only(q, {});
+      std::string name;
+      if (!url_decode(mm[1].str(), name)) throw BadRequest{"name", "malformed name"};
+      try {  // a well-formed name of nothing: 404; a malformed one: 400 (guarded)
+        return json_reply(200, load_config(config_file(ctx.config_dir, "experiments", name, "name"),
+                                           "experiments/" + name + ".json", "name"));
+      } catch (const ConfigNotFound& e) {
+        return error_reply(404, "not found", "name", e.what());
+      }
     }
     if (std::regex_match(path, mm, mech_route)) {
       allow_only(q, {});

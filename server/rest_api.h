@@ -62,7 +62,6 @@ inline constexpr long kMaxFamilyPoints = 40000;      // members × outputs × po
 inline constexpr int kMaxRobustPoints = 1000;        // frequency points of /api/robust
 
 inline constexpr const char* kFlexlabVersion = "0.3.0";
-inline constexpr int kProtocolVersion = 2;
 
 /// target: the request target, path and query ("/api/modes?mechanism=lshape&q=0").
 HttpReply handle_api(const std::string& method, const std::string& target, const std::string& body,

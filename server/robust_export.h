@@ -14,7 +14,7 @@
 
 namespace flexlab {
 
-/// τ → each output for every (E_scale, rho_scale) member (hardware/plant_family.h) of the
+/// τ → each output for every (E_scale, rho_scale) member (hardware/experiment/plant_family.h) of the
 /// mechanism config at q [rad]. CSV columns: omega_rad_s, then per member and output
 /// "<output>_E<e>_rho<r>_mag_db" and "…_phase_deg". Throws std::invalid_argument naming
 /// the field (E_scales[i], rho_scales[i], outputs[i], w_min …).

@@ -7,7 +7,7 @@
 #include <regex>
 #include <stdexcept>
 
-#include "hardware/experiment.h"
+#include "hardware/experiment/experiment.h"
 #include "model/json_fields.h"
 #include "server/compute_pool.h"
 #include "server/http_reply.h"

@@ -1,5 +1,5 @@
 // RunStore: scripted runs for the REST API (POST /api/runs). An experiment JSON is
-// prepared at once (hardware/experiment.h: validated, controllers designed — what
+// prepared at once (hardware/experiment/experiment.h: validated, controllers designed — what
 // is refused is refused then, with the field named) and queued; a bounded pool of
 // worker threads (niced like the compute pool) runs the queue faster than real
 // time; each finished run is written under <results_dir>/<id>/ (status.json,

@@ -6,7 +6,7 @@
 //   ramp's period-by-period changes are one step, to its latest value); it is complete
 //   when the next step starts or `window` seconds (5 s) after it began.
 // The session thread takes a complete step's series after the period that completed it
-// and turns it into the report of hardware/step_report.h — the figures `flexlab run`
+// and turns it into the report of hardware/experiment/step_report.h — the figures `flexlab run`
 // writes. Units: SI, angles [rad], t [s].
 #pragma once
 
@@ -15,7 +15,7 @@
 #include <utility>
 #include <vector>
 
-#include "hardware/step_report.h"
+#include "hardware/experiment/step_report.h"
 
 namespace flexlab {
 

@@ -2,9 +2,11 @@
 include(GoogleTest)
 set(lib_model flexlab_model)
 set(lib_control flexlab_control)
-set(lib_hardware flexlab_hardware)
-set(lib_server flexlab_app)
-foreach(layer model control hardware server)
+set(lib_hardware flexlab_hardware)   # the runtime alone: it links without the design stack
+set(lib_experiment flexlab_experiment)
+set(lib_emulator flexlab_emulator)
+set(lib_server flexlab_app flexlab_emulator)  # the hardware-session tests run flexlab-rig's emulator
+foreach(layer model control hardware experiment emulator server)
   file(GLOB layer_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/robust/*.cpp)
   if(layer_tests)
@@ -37,16 +39,16 @@ endfunction()
 add_serial_suite(load flexlab_app)
 # The hardware loop end to end (NetworkRig ↔ flexlab-rig's emulator over loopback, in
 # real time, with faults): paced to the wall clock.
-add_serial_suite(rig flexlab_hardware)
+add_serial_suite(rig flexlab_emulator)
 # Hardening (docs/security.md): each attack on a real `flexlab serve` process, which
 # must refuse it clearly and go on serving; timing-sensitive, so alone.
-add_serial_suite(security flexlab_app)
+add_serial_suite(security "flexlab_app;flexlab_emulator")
 target_compile_definitions(test_security PRIVATE FLEXLAB_BIN="$<TARGET_FILE:flexlab>")
 add_dependencies(test_security flexlab)
 # Allocation on the control path: the Loop with each controller on a SimRig, and over a
 # NetworkRig against the emulator in real time. Its one source includes
 # tests/malloc_counter.h (it defines malloc).
-add_serial_suite(alloc flexlab_hardware)
+add_serial_suite(alloc flexlab_emulator)
 
 if(FLEXLAB_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
@@ -62,7 +64,7 @@ if(FLEXLAB_BUILD_BENCHMARKS)
   target_compile_definitions(flexlab_sessions_per_core PRIVATE FLEXLAB_CONFIG_DIR="${FLEXLAB_SOURCE_DIR}/config")
   # The nonlinear plant's integrators side by side on every shipped experiment (docs/performance.md).
   add_executable(flexlab_integrators ${CMAKE_CURRENT_SOURCE_DIR}/bench/integrators/integrators.cpp)
-  target_link_libraries(flexlab_integrators PRIVATE flexlab_hardware)
+  target_link_libraries(flexlab_integrators PRIVATE flexlab_experiment)
   target_compile_definitions(flexlab_integrators PRIVATE FLEXLAB_CONFIG_DIR="${FLEXLAB_SOURCE_DIR}/config")
   # The QP solver on problems in the benchmark text format (tests/data/qp/README.md).
   add_executable(flexlab_qp_problems ${CMAKE_CURRENT_SOURCE_DIR}/bench/qp_problems/qp_problems.cpp)
@@ -87,6 +89,14 @@ endforeach()
 add_test(NAME dashboard_browser COMMAND node ${FLEXLAB_SOURCE_DIR}/tests/web/dashboard.test.mjs
   $<TARGET_FILE:flexlab> ${FLEXLAB_SOURCE_DIR}/web ${CMAKE_BINARY_DIR}/web-test)
 set_tests_properties(dashboard_browser PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
+# The layers' include rules and no include cycle (scripts/check_layout, docs/architecture.md);
+# that the runtime links without the design stack, test_hardware shows (it links flexlab_hardware only).
+add_test(NAME layout_includes COMMAND python3 ${FLEXLAB_SOURCE_DIR}/scripts/check_layout)
+
+# The Python client and the Octave example against a live `flexlab serve`, and the served
+# OpenAPI document against the OpenAPI 3.0 schema (clients/, docs/clients.md).
+add_subdirectory(clients)
 
 # The installed command itself, as a person runs it.
 add_test(NAME flexlab_cli_help COMMAND flexlab help)

@@ -1,4 +1,4 @@
-// flexlab-rig: the rig emulator (hardware/rig_emulator.h) as a program — the rig
+// flexlab-rig: the rig emulator (hardware/emulator/rig_emulator.h) as a program — the rig
 // side of the rig protocol around the simulated nonlinear plant of an experiment
 // config, on a UDP port, until SIGINT or SIGTERM.
 //
@@ -27,7 +27,7 @@
 #include <thread>
 #include <vector>
 
-#include "hardware/rig_emulator.h"
+#include "hardware/emulator/rig_emulator.h"
 #include "hardware/rig_key.h"
 #include "model/json_fields.h"
 

@@ -11,7 +11,7 @@
 #include <chrono>
 
 #include "control/cable_tension.h"
-#include "hardware/experiment.h"
+#include "hardware/experiment/experiment.h"
 #include "model/cable_robot.h"
 #include "model/json_fields.h"
 

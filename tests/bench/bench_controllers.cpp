@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "control/discretize.h"
-#include "hardware/controller_design.h"
+#include "hardware/experiment/controller_design.h"
 #include "hardware/loop.h"
 #include "hardware/sim_rig.h"
 #include "model/erls_plant.h"

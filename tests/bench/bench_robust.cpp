@@ -23,8 +23,8 @@
 #include "control/robust/hankel.h"
 #include "control/robust/mu_bound.h"
 #include "control/frequency_response.h"
-#include "hardware/plant_family.h"
-#include "hardware/robust_design.h"
+#include "hardware/experiment/plant_family.h"
+#include "hardware/experiment/robust_design.h"
 #include "model/json_fields.h"
 #include "model/linearize.h"
 

@@ -23,7 +23,7 @@
 #include <thread>
 #include <vector>
 
-#include "hardware/experiment.h"
+#include "hardware/experiment/experiment.h"
 #include "model/json_fields.h"
 #include "model/node_poses.h"
 #include "server/live_session.h"

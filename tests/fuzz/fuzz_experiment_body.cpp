@@ -16,7 +16,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "hardware/experiment.h"
+#include "hardware/experiment/experiment.h"
 #include "server/compute_pool.h"
 #include "server/http_reply.h"
 #include "server/rest_api.h"

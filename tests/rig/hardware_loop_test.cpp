@@ -13,10 +13,10 @@
 #include <memory>
 #include <thread>
 
-#include "hardware/experiment.h"
-#include "hardware/hardware_run.h"
+#include "hardware/experiment/experiment.h"
+#include "hardware/experiment/hardware_run.h"
 #include "hardware/network_rig.h"
-#include "hardware/rig_emulator.h"
+#include "hardware/emulator/rig_emulator.h"
 #include "model/json_fields.h"
 
 namespace flexlab {

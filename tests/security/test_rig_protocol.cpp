@@ -16,7 +16,7 @@
 #include <optional>
 #include <thread>
 
-#include "hardware/rig_emulator.h"
+#include "hardware/emulator/rig_emulator.h"
 #include "hardware/udp_socket.h"
 #include "model/json_fields.h"
 

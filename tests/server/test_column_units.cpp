@@ -1,4 +1,4 @@
-// Every column of every live preset's layout has its unit (hardware/column_units.h),
+// Every column of every live preset's layout has its unit (hardware/experiment/column_units.h),
 // and the units are the physics': an elastic DOF is m or rad by its place in its
 // node's six (u25 is the tip's x displacement, u28 its rotation about x: MISSION's
 // numbering), q rad, the torques N·m, the MPC's solve time µs, the cable robot's
@@ -8,7 +8,7 @@
 #include <map>
 #include <string>
 
-#include "hardware/column_units.h"
+#include "hardware/experiment/column_units.h"
 #include "model/json_fields.h"
 #include "server/live_session.h"
 #include "tests/server/live_session_helpers.h"

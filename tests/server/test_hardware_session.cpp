@@ -7,7 +7,7 @@
 #include <chrono>
 #include <thread>
 
-#include "hardware/rig_emulator.h"
+#include "hardware/emulator/rig_emulator.h"
 #include "hardware/rig_key.h"
 #include "model/json_fields.h"
 #include "tests/server/test_client.h"

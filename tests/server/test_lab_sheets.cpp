@@ -1,7 +1,7 @@
 // Lab sheets (server/lab_sheet.h): every shipped sheet loads and names a preset; a bad
 // sheet is refused naming the field; a live session ticks each task of lqr_weights and
 // of pid_vibration with a design known to meet it, and not with one known to miss it
-// (the figures of the step reports, hardware/step_report.h).
+// (the figures of the step reports, hardware/experiment/step_report.h).
 #include <gtest/gtest.h>
 
 #include <chrono>

@@ -1,6 +1,6 @@
 // The step characteristics a live session reports after every reference step
 // (status.steps, server/step_watch.h) against an independent run: the same step as a
-// batch experiment through `flexlab run`'s report (hardware/experiment.cpp step_report,
+// batch experiment through `flexlab run`'s report (hardware/experiment/experiment.cpp step_report,
 // from the Recorder's columns rather than the watcher's buffers).
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 #include <numbers>
 #include <thread>
 
-#include "hardware/experiment.h"
+#include "hardware/experiment/experiment.h"
 #include "model/json_fields.h"
 #include "server/live_session.h"
 #include "server/live_session_helpers.h"

@@ -11,7 +11,7 @@
 
 #include "control/discretize.h"
 #include "control/eigenvalues.h"
-#include "hardware/controller_design.h"
+#include "hardware/experiment/controller_design.h"
 #include "model/json_fields.h"
 #include "model/linearize.h"
 #include "server/live_session.h"

@@ -13,10 +13,11 @@
 #include "model/linearize.h"
 #include "model/mechanism.h"
 #include "model/modes.h"
-#include "hardware/experiment.h"
+#include "hardware/experiment/experiment.h"
 #include "model/json_fields.h"
-#include "hardware/cable_workspace.h"
+#include "hardware/experiment/cable/cable_workspace.h"
 #include "model/cable_robot.h"
+#include "server/protocol.h"
 #include "server/rest_api.h"
 #include "server/static_files.h"
 
@@ -252,6 +253,24 @@ TEST(RestApi, ExperimentPresetsListRunsThatBuild) {
     }
   }
   EXPECT_EQ(get("/api/experiments?x=1").status, 400u);
+}
+
+TEST(RestApi, OneExperimentIsItsFileAsStored) {
+  // The preset's JSON as the file holds it (a client changes it and posts it to /api/runs).
+  const json file = json_load_file(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/fig3_2_lqr_step.json");
+  const HttpReply r = get("/api/experiments/fig3_2_lqr_step");
+  ASSERT_EQ(r.status, 200u) << r.body;
+  EXPECT_EQ(body(r), file);
+  const HttpReply missing = get("/api/experiments/no_such_experiment");
+  EXPECT_EQ(missing.status, 404u);
+  EXPECT_EQ(body(missing)["field"], "name");
+  for (const char* bad : {"/api/experiments/..%2Fmechanisms%2Flshape", "/api/experiments/a%00b", "/api/experiments/%zz"}) {
+    const HttpReply b = get(bad);
+    EXPECT_EQ(b.status, 400u) << bad << " " << b.body;
+    EXPECT_EQ(body(b)["field"], "name") << bad;
+  }
+  EXPECT_EQ(get("/api/experiments/fig3_2_lqr_step?x=1").status, 400u);
+  EXPECT_EQ(handle_api("POST", "/api/experiments/fig3_2_lqr_step", "{}", kCtx).status, 405u);
 }
 
 TEST(RestApi, CableWorkspaceIsTheHardwareLayersMap) {

@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "control/frequency_response.h"
-#include "hardware/plant_family.h"
+#include "hardware/experiment/plant_family.h"
 #include "model/json_fields.h"
 #include "server/robust_export.h"
 

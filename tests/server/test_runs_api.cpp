@@ -10,7 +10,7 @@
 #include <numbers>
 #include <thread>
 
-#include "hardware/experiment.h"
+#include "hardware/experiment/experiment.h"
 #include "model/json_fields.h"
 #include "server/rest_api.h"
 #include "server/run_store.h"

@@ -348,7 +348,7 @@ export class CableView {
 
   /**
    * Shows a wrench-feasible workspace map (GET /api/robots/{name}/workspace,
-   * hardware/cable_workspace.h) on the table: cells where every wrench of the box is
+   * hardware/experiment/cable/cable_workspace.h) on the table: cells where every wrench of the box is
    * feasible green (darker with more margin), the others red, no pose clear; null hides it.
    */
   showWorkspace(map) {

@@ -1,13 +1,13 @@
 // The controller editor: pick a law, edit its parameters in number fields or
 // sliders, apply live (a set_controller command with the whole spec,
-// hardware/controller_design.h; releasing a slider applies at once), and see the
+// hardware/experiment/controller_design.h; releasing a slider applies at once), and see the
 // server's answer next to the field it names ("spec.weights.q"). Each law starts
 // from a spec that designs for the live L-shape (full-state rig, 1 kHz); LQG is
 // the LQR on a Kalman filter of the session's sensors (an "estimator" in the spec).
 // A cable-robot session (layout.system "cable_robot") offers the cable laws instead:
 // the cable LQR (thesis ch. 7: weights Q on the pose and velocity errors, L on the
 // wrench, and the tension calculation's method) and the feed-forward alone.
-// The robust laws (thesis ch. 5, hardware/robust_design.h): H∞ mixed sensitivity,
+// The robust laws (thesis ch. 5, hardware/experiment/robust_design.h): H∞ mixed sensitivity,
 // H∞ loop shaping (both about 0.1 s to design) and μ-synthesis by D-K iteration (5-10 s:
 // its iterations, the server's progress messages, show in the status line until the
 // answer; its sliders do not apply on release, "apply live" does).
@@ -36,7 +36,7 @@ const DEFAULTS = {
   cable_feedforward: { type: "cable_feedforward" },
   // Robust (ch. 5, as config/experiments/fig5_14_robust_step.json and fig5_19_mu_step.json):
   // on the 24-state Hankel-norm reduced model, feeding back q and u25; the weights are
-  // hardware/robust_design.h's defaults (mixed: eqs. 5-31 … 5-33; μ: eqs. 5-37, 5-38).
+  // hardware/experiment/robust_design.h's defaults (mixed: eqs. 5-31 … 5-33; μ: eqs. 5-37, 5-38).
   hinf_mixed: { type: "hinf_mixed", outputs: ["q", "u25"], reduce: { order: 24 }, gamma_start: 10, gamma_tol: 1e-3, torque_limit: 20 },
   hinf_loop_shaping: { type: "hinf_loop_shaping", outputs: ["q", "u25"], reduce: { order: 24 }, factor: 1.1, torque_limit: 20 },
   mu_synthesis: { type: "mu_synthesis", outputs: ["q", "u25"], reduce: { order: 24 }, performance_outputs: ["q"],

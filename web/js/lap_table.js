@@ -1,6 +1,6 @@
 // Tracking figures of a live cable-robot session, lap after lap: one row per lap of the
 // repeating path, newest first, from status.laps (docs/protocol.md; computed on the server
-// by the code of `flexlab run`'s summary.tracking, hardware/tracking_report.h). Each row
+// by the code of `flexlab run`'s summary.tracking, hardware/experiment/tracking_report.h). Each row
 // names the controller the lap ran with; a lap during which it was changed is "retuned".
 import { controllerSummary, fmt, makeTable, reportRows } from "./step_table.js";
 

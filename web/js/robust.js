@@ -1,7 +1,7 @@
 // The robust-control panel (thesis ch. 5), on the server's REST routes (server/openapi.cpp,
 // JSON as server/robust_export.cpp writes it):
 // - GET /api/robust?experiment&variant: an experiment's robust design (hinf_mixed,
-//   hinf_loop_shaping, mu_synthesis: hardware/robust_design.h): γ, margin, orders; μ of
+//   hinf_loop_shaping, mu_synthesis: hardware/experiment/robust_design.h): γ, margin, orders; μ of
 //   robust stability, nominal and robust performance against the E, ρ ± 20 % family
 //   (Fig. 5.23, log-log); the controller's Bode magnitude from each error to the torque
 //   (Fig. 5.24); for mu_synthesis the D-K iterations, the μ of its own problem and the

@@ -1,6 +1,6 @@
 // Step characteristics of the live session, as sisotool lists them: one row per reference
 // step, newest first, from status.steps (docs/protocol.md; computed on the server by the
-// code of `flexlab run`'s step report, hardware/step_report.h). Each row names the
+// code of `flexlab run`'s step report, hardware/experiment/step_report.h). Each row names the
 // controller and the weights the step ran with.
 
 export const fmt = (v, digits = 3) => (typeof v === "number" && Number.isFinite(v) ? Number(v.toPrecision(digits)).toString() : "—");

@@ -27,7 +27,7 @@
 #include <string>
 #include <vector>
 
-#include "hardware/experiment.h"
+#include "hardware/experiment/experiment.h"
 #include "model/equilibrium.h"
 #include "model/erls_exponential_plant.h"
 #include "model/erls_plant.h"
