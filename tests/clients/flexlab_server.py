@@ -1,0 +1,105 @@
+"""Starts a real `flexlab serve` for the client tests and stops it.
+
+The binary, the dashboard's files and the config folder come from the environment:
+FLEXLAB_BIN (required), FLEXLAB_WEB (required), FLEXLAB_CONFIG (optional: the
+binary's default, the source tree's config/, when unset). Each server gets a free
+loopback port, a fresh results folder and working directory, removed at stop.
+"""
+
+import json
+import os
+import shutil
+import socket
+import subprocess
+import tempfile
+import time
+import urllib.error
+import urllib.request
+
+
+def _env(name, required=True):
+    v = os.environ.get(name)
+    if required and not v:
+        raise RuntimeError(f"set {name} (tests/clients/CMakeLists.txt does)")
+    return v
+
+
+def free_port():
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class FlexLabServer:
+    """A `flexlab serve` process on 127.0.0.1:<port>, answering /api/health.
+
+    Args:
+        extra_args: more options for `flexlab serve` (e.g. ["--token", T]).
+    """
+
+    def __init__(self, extra_args=()):
+        self.bin = _env("FLEXLAB_BIN")
+        self.web = _env("FLEXLAB_WEB")
+        self.config = _env("FLEXLAB_CONFIG", required=False)
+        self.extra_args = list(extra_args)
+        self.dir = None
+        self.proc = None
+        self.port = None
+
+    @property
+    def url(self):
+        return f"http://127.0.0.1:{self.port}"
+
+    def start(self, wait_s=15.0):
+        self.dir = tempfile.mkdtemp(prefix="flexlab-client-test-")
+        last = ""
+        for _ in range(3):  # a port taken between choosing and binding: try another
+            self.port = free_port()
+            args = [self.bin, "serve", "--host", "127.0.0.1", "--port", str(self.port), "--web", self.web,
+                    "--results", os.path.join(self.dir, "results")]
+            if self.config:
+                args += ["--config-dir", self.config]
+            args += self.extra_args
+            self.log = open(os.path.join(self.dir, "serve.log"), "w+")
+            self.proc = subprocess.Popen(args, cwd=self.dir, stdout=self.log, stderr=subprocess.STDOUT)
+            deadline = time.monotonic() + wait_s
+            while time.monotonic() < deadline:
+                if self.proc.poll() is not None:
+                    break
+                try:
+                    with urllib.request.urlopen(self.url + "/api/health", timeout=2) as r:
+                        if json.load(r).get("status") == "ok":
+                            return self
+                except (urllib.error.URLError, OSError, ValueError):
+                    time.sleep(0.05)
+            self.log.seek(0)
+            last = self.log.read()
+            self._end()
+        self.stop()
+        raise RuntimeError(f"flexlab serve did not answer /api/health:\n{last}")
+
+    def _end(self):
+        if self.proc and self.proc.poll() is None:
+            self.proc.terminate()  # SIGTERM: the server exits within 2 s (docs/security.md)
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self.proc = None
+        if getattr(self, "log", None):
+            self.log.close()
+            self.log = None
+
+    def stop(self):
+        self._end()
+        if self.dir:
+            shutil.rmtree(self.dir, ignore_errors=True)
+            self.dir = None
+
+    def __enter__(self):
+        return self.start()
+
+    def __exit__(self, *exc):
+        self.stop()
+        return False
