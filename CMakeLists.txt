@@ -37,6 +37,7 @@ add_subdirectory(model)
 add_subdirectory(control)
 add_subdirectory(hardware)
 add_subdirectory(server)
+include(cmake/install.cmake)
 
 if(FLEXLAB_BUILD_TESTS)
   enable_testing()

@@ -4,7 +4,5 @@ list(FILTER FLEXLAB_SERVER_SOURCES EXCLUDE REGEX ".*/main\\.cpp$")
 add_library(flexlab_app STATIC ${FLEXLAB_SERVER_SOURCES})
 target_include_directories(flexlab_app PUBLIC ${FLEXLAB_SOURCE_DIR})
 target_link_libraries(flexlab_app PUBLIC flexlab_experiment Boost::headers Threads::Threads)
-target_compile_definitions(flexlab_app PUBLIC FLEXLAB_DEFAULT_CONFIG_DIR="${FLEXLAB_SOURCE_DIR}/config"
-  FLEXLAB_DEFAULT_WEB_DIR="${FLEXLAB_SOURCE_DIR}/web")
 add_executable(flexlab main.cpp)
 target_link_libraries(flexlab PRIVATE flexlab_app)

@@ -23,6 +23,7 @@
 #include "hardware/experiment/hardware_run.h"
 #include "hardware/rig_key.h"
 #include "hardware/rig_protocol.h"
+#include "model/data_dirs.h"
 #include "model/cable_robot.h"
 #include "model/json_fields.h"
 #include "model/linearize.h"
@@ -73,7 +74,7 @@ const char* kUsage = R"(usage:
       the torque (Fig. 5.24) and mu of robust stability and performance against the
       E, rho +-20 % family with the weights of eqs. 5-37, 5-38 (Fig. 5.23); JSON.
   flexlab serve [--host 127.0.0.1] [--port 8080] [--web DIR] [--results DIR]
-                [--token T] [--allow-host NAME,…] [--allow-origin URL,…]
+                [--token T | --token-file PATH] [--allow-host NAME,…] [--allow-origin URL,…]
                 [--max-sessions 32] [--max-sessions-per-client 8] [--session-idle SECONDS]
                 [--max-connections-per-client 64] [--compute-threads 2] [--compute-deadline 60]
                 [--compute-share 1] [--compute-per-client 8] [--trusted-proxy ADDRESS,…]
@@ -88,6 +89,8 @@ const char* kUsage = R"(usage:
       state-changing requests need the access token (printed at start unless --token).
       With --rig, a session created with {"hardware": true} drives that rig (one at a
       time; nothing moves before "arm"), and the token is required even on loopback.
+      --token-file: the access token from a file (mode 0600 or 0400, 16 … 256 printable
+      characters), not on the command line where ps shows it (deploy/flexlab.service).
       --instructor-token-file: a file (mode 0600 or 0400) holding the instructor's token
       (16 … 256 printable characters): GET /api/class, /api/class.csv and the page
       /instructor.html list every session's controller, steps and lab progress.
@@ -99,7 +102,9 @@ const char* kUsage = R"(usage:
       the corners of the wrench box |Fx| ≤ FX, |Fy| ≤ FY [N], |M| ≤ M [N·m] (default
       1,1,0.01), null where the disc does not fit; JSON.
 common options:
-  --config-dir DIR   where mechanisms/ and experiments/ live (default: the source tree's config/)
+  --config-dir DIR   where mechanisms/ and experiments/ live (default: $FLEXLAB_CONFIG_DIR, else
+                     <prefix>/share/flexlab/config beside an installed flexlab, else the
+                     source tree's config/); serve's --web likewise ($FLEXLAB_WEB_DIR, …/web)
 exit codes: 0 ok, 1 the run failed (divergence, solver failure), 2 bad arguments or config.
 )";
 
@@ -138,9 +143,7 @@ Args parse_args(int argc, char** argv, const std::vector<std::string>& known) {
 }
 
 std::string config_dir(const Args& a) {
-  if (a.options.count("config-dir")) return a.options.at("config-dir");
-  if (const char* env = std::getenv("FLEXLAB_CONFIG_DIR")) return env;
-  return FLEXLAB_DEFAULT_CONFIG_DIR;
+  return a.options.count("config-dir") ? a.options.at("config-dir") : default_config_dir();
 }
 
 std::string resolve(const std::string& dir, const std::string& kind, const std::string& name) {
@@ -375,11 +378,11 @@ int cmd_workspace(const Args& a) {
   return 0;
 }
 
-// The instructor's token from its file: not readable by group or others, 16 … 256
-// printable characters (a final line break allowed).
-std::string instructor_token(const std::string& path) {
+// A token from its file (--token-file, --instructor-token-file): not readable by group or
+// others, 16 … 256 printable characters (a final line break allowed).
+std::string token_from_file(const std::string& option, const std::string& path) {
   namespace fs = std::filesystem;
-  const std::string what = "--instructor-token-file: " + path + ": ";
+  const std::string what = "--" + option + ": " + path + ": ";
   std::error_code ec;
   const fs::file_status st = fs::status(path, ec);
   if (ec || !fs::is_regular_file(st)) throw UsageError(what + "not a readable file");
@@ -403,11 +406,14 @@ int cmd_serve(const Args& a) {
     if (*end != '\0' || p < 0 || p > 65535) throw UsageError("--port: expected 0 … 65535");
     o.port = static_cast<unsigned short>(p);
   }
-  o.web_root = a.options.count("web") ? a.options.at("web") : FLEXLAB_DEFAULT_WEB_DIR;
+  o.web_root = a.options.count("web") ? a.options.at("web") : default_web_dir();
   o.config_dir = config_dir(a);
   o.results_dir = a.options.count("results") ? a.options.at("results") : "results";
+  if (a.options.count("token") && a.options.count("token-file")) throw UsageError("--token-file: not with --token");
   if (a.options.count("token")) o.token = a.options.at("token");
-  if (a.options.count("instructor-token-file")) o.instructor_token = instructor_token(a.options.at("instructor-token-file"));
+  if (a.options.count("token-file")) o.token = token_from_file("token-file", a.options.at("token-file"));
+  if (a.options.count("instructor-token-file"))
+    o.instructor_token = token_from_file("instructor-token-file", a.options.at("instructor-token-file"));
   if (a.options.count("rig")) o.rig_url = a.options.at("rig");
   rig_options(a, o.stale_periods, o.rig_watchdog_periods, o.realtime, o.rig_key, o.rig_insecure_no_key);
   if ((o.realtime.sched_fifo || o.realtime.lock_memory) && o.rig_url.empty()) {
@@ -442,7 +448,8 @@ int cmd_serve(const Args& a) {
   HttpServer server(o);
   const unsigned short port = server.start();
   std::cout << "flexlab: serving http://" << o.host << ":" << port << "/";
-  if (!server.token().empty()) std::cout << "?token=" << server.token();
+  if (a.options.count("token-file")) std::cout << " (the access token: --token-file)";
+  else if (!server.token().empty()) std::cout << "?token=" << server.token();
   std::cout << " (Ctrl-C stops)" << std::endl;
   server.run_until_signal();
   std::cout << "flexlab: stopped" << std::endl;
@@ -458,7 +465,7 @@ int run_cli(int argc, char** argv) {
       return 0;
     }
     const Args a = parse_args(argc, argv, {"out", "mechanism", "q", "outputs", "format", "count", "config-dir",
-                                           "host", "port", "web", "results", "token", "allow-host",
+                                           "host", "port", "web", "results", "token", "token-file", "allow-host",
                                            "allow-origin", "max-sessions", "session-idle", "max-sessions-per-client",
                                            "max-connections-per-client", "compute-threads", "compute-deadline",
                                            "compute-share", "compute-per-client", "trusted-proxy",

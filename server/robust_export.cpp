@@ -159,7 +159,7 @@ std::string robust_design_text(const json& experiment, const std::string& config
   } else {
     for (int i = 0; i < static_cast<int>(lm.F.rows()); ++i) measured.push_back(i);
   }
-  DesignContext ctx{&m, &lm, Ts, measured, {}, family_models(mech_config, q, overrides), {}};
+  DesignContext ctx{&m, &lm, Ts, measured, {}, family_models(mech_config, q, overrides), {}, {}};
   if (check) ctx.progress = [&check](const json&) { check(); };
   const RobustDesign d = design_robust(spec, ctx, P + ".controller");
 

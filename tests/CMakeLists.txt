@@ -98,6 +98,11 @@ add_test(NAME layout_includes COMMAND python3 ${FLEXLAB_SOURCE_DIR}/scripts/chec
 # OpenAPI document against the OpenAPI 3.0 schema (clients/, docs/clients.md).
 add_subdirectory(clients)
 
+# cmake --install into a temporary prefix, the installed flexlab run and served from
+# there (it finds its data beside itself), and the .deb CPack makes of the same.
+add_test(NAME install_prefix COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.py ${CMAKE_BINARY_DIR})
+set_tests_properties(install_prefix PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
 # The installed command itself, as a person runs it.
 add_test(NAME flexlab_cli_help COMMAND flexlab help)
 add_test(NAME flexlab_cli_bad_args COMMAND flexlab linearize --mechanism lshape)

@@ -27,6 +27,7 @@
 #include <thread>
 #include <vector>
 
+#include "model/data_dirs.h"
 #include "hardware/emulator/rig_emulator.h"
 #include "hardware/rig_key.h"
 #include "model/json_fields.h"
@@ -105,8 +106,8 @@ unsigned long long integer_option(const std::string& opt, const std::string& v,
   return x;
 }
 
-// PATH as given, else a name in <config dir>/experiments/ (--config-dir, else
-// $FLEXLAB_CONFIG_DIR, ./config and the source tree's config/).
+// PATH as given, else a name in <config dir>/experiments/ (--config-dir, else ./config,
+// then model/data_dirs.h's default: $FLEXLAB_CONFIG_DIR, the installed one, the source tree's).
 std::string find_experiment(const std::string& arg, const std::string& config_dir, bool have_dir) {
   namespace fs = std::filesystem;
   if (fs::exists(arg)) return arg;
@@ -114,9 +115,8 @@ std::string find_experiment(const std::string& arg, const std::string& config_di
   if (have_dir) {
     dirs.push_back(config_dir);
   } else {
-    if (const char* env = std::getenv("FLEXLAB_CONFIG_DIR")) dirs.push_back(env);
     dirs.push_back("config");
-    dirs.push_back(fs::path(__FILE__).parent_path().parent_path().parent_path() / "config");
+    dirs.push_back(flexlab::default_config_dir());
   }
   const std::string file = arg.size() > 5 && arg.ends_with(".json") ? arg : arg + ".json";
   for (const fs::path& d : dirs) {
