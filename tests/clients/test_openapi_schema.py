@@ -14,6 +14,7 @@ Environment: FLEXLAB_BIN, FLEXLAB_WEB, FLEXLAB_CONFIG (tests/clients/flexlab_ser
 
 import copy
 import json
+import time
 import os
 import re
 import sys
@@ -231,6 +232,30 @@ class AnswersMatchTheDocument(unittest.TestCase):
             status, err = self.call("GET", "/api/sessions/s0000000000")
             self.assertEqual((status, err["field"]), (404, "id"))
             self.check(err, "#/components/schemas/Error")
+            # A lab sheet attached by command, as the document lists it.
+            command = {"cmd": "lab", "name": "lqr_weights"}
+            self.check(command, "#/components/schemas/Command")
+            status, ack = self.call("POST", f"/api/sessions/{sid}/commands", command, key)
+            self.assertEqual(status, 200, ack)
+            self.check(ack, "#/components/schemas/Ack")
+            # A preset's run label with '+' (fig4_7's "L+20_nonlinear"), in a command and a create.
+            command = {"cmd": "preset", "name": "fig4_7_mpc_length", "run": "L+20_nonlinear"}
+            self.check(command, "#/components/schemas/Command")
+            status, ack = self.call("POST", f"/api/sessions/{sid}/commands", command, key)
+            self.assertEqual(status, 200, ack)
+            self.check({"preset": "pid_shaped_step", "run": "shaped_E+20_nonlinear"}, "#/components/schemas/SessionCreate")
+            # An MPC's telemetry: NaN cells (periods it did not solve) arrive as null.
+            deadline = time.monotonic() + 10
+            while True:
+                status, tel = self.call("GET", f"/api/sessions/{sid}/telemetry")
+                self.assertEqual(status, 200)
+                if tel["rows"] and any(v is None for row in tel["rows"] for v in row):
+                    break
+                self.assertLess(time.monotonic(), deadline, "no null cell in the MPC session's telemetry")
+                time.sleep(0.2)
+            self.check(tel, "#/components/schemas/Telemetry")
+            status, st = self.call("GET", f"/api/sessions/{sid}")
+            self.check(st, "#/paths/~1api~1sessions~1{id}/get/responses/200/content/application~1json/schema")
         finally:
             self.call("DELETE", f"/api/sessions/{sid}", key=key)
 
