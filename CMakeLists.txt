@@ -1,6 +1,6 @@
 # FlexLab: one build for the model, the controllers, the rigs and loops, the server and the tests.
 cmake_minimum_required(VERSION 3.22)
-project(FlexLab VERSION 0.1.0 LANGUAGES C CXX)
+project(FlexLab VERSION 0.3.0 LANGUAGES C CXX)  # /api/version, flexlab help, the .deb
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

@@ -21,10 +21,9 @@ nlohmann::json finite_or_null(double v) { return std::isfinite(v) ? nlohmann::js
 
 }  // namespace
 
-nlohmann::json loop_report(const PreparedRun& run, const nlohmann::json& controller_spec, const Eigen::VectorXd& x_now,
+nlohmann::json loop_report(const PreparedRun& r, const nlohmann::json& controller_spec, const Eigen::VectorXd& x_now,
                            const std::function<void()>& check) {
   using nlohmann::json;
-  const PreparedRun& r = run;
   if (r.cable_robot || !r.mechanism) throw std::invalid_argument("system: the loop analysis is the mechanism's");
   const Mechanism& m = *r.mechanism;
   const DesignContext& design = r.design;

@@ -61,7 +61,7 @@ inline constexpr std::size_t kMaxFamilyScales = 5;   // E and rho factors each o
 inline constexpr long kMaxFamilyPoints = 40000;      // members × outputs × points of /api/family
 inline constexpr int kMaxRobustPoints = 1000;        // frequency points of /api/robust
 
-inline constexpr const char* kFlexlabVersion = "0.3.0";
+inline constexpr const char* kFlexlabVersion = FLEXLAB_VERSION;  // the CMake project's VERSION
 
 /// target: the request target, path and query ("/api/modes?mechanism=lshape&q=0").
 HttpReply handle_api(const std::string& method, const std::string& target, const std::string& body,
