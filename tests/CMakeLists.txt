@@ -87,7 +87,7 @@ endforeach()
 # The dashboard in headless Chromium against a real `flexlab serve` (Playwright;
 # scripts/setup installs chromium and web/'s npm packages). Paced: runs alone.
 add_test(NAME dashboard_browser COMMAND node ${FLEXLAB_SOURCE_DIR}/tests/web/dashboard.test.mjs
-  $<TARGET_FILE:flexlab> ${FLEXLAB_SOURCE_DIR}/web ${CMAKE_BINARY_DIR}/web-test)
+  $<TARGET_FILE:flexlab> ${FLEXLAB_SOURCE_DIR}/web ${CMAKE_BINARY_DIR}/web-test $<TARGET_FILE:flexlab-rig>)
 set_tests_properties(dashboard_browser PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 
 # The layers' include rules and no include cycle (scripts/check_layout, docs/architecture.md);

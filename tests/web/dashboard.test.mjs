@@ -13,12 +13,12 @@
 // WebSocket down), recovers (clear fault, reset, arm), and shows a watchdog trip
 // (the rig frozen). Run by CTest (tests/CMakeLists.txt):
 //   node tests/web/dashboard.test.mjs <flexlab> <web dir> <out dir>
-// (flexlab is <build>/server/flexlab; flexlab-rig is taken from <build>/hardware/).
+// (arguments: flexlab, the web folder, the output folder, flexlab-rig; CTest passes the targets' files).
 import { spawn, spawnSync } from "node:child_process";
 import { randomBytes } from "node:crypto";
 import { existsSync, mkdirSync, readFileSync, rmSync, writeFileSync } from "node:fs";
 import { createRequire } from "node:module";
-import { dirname, resolve } from "node:path";
+import { resolve } from "node:path";
 
 // The interactive elements (buttons, fields, sliders, menus, links …) that the page shows
 // without an accessible name, as "role tag#id.class", from Chromium's accessibility tree.
@@ -43,13 +43,12 @@ async function unnamedControls(page) {
 }
 import assert from "node:assert/strict";
 
-const [flexlab, webDir, outDir] = process.argv.slice(2);
+const [flexlab, webDir, outDir, rigEmulator] = process.argv.slice(2);
 const require = createRequire(resolve(webDir, "package.json"));
 const { chromium } = require("playwright-core");
 mkdirSync(outDir, { recursive: true });
-const rigEmulator = resolve(dirname(flexlab), "..", "hardware", "flexlab-rig");
-if (!existsSync(rigEmulator)) {
-  console.error(`dashboard test: no rig emulator at ${rigEmulator} (next to ${flexlab}'s build dir): build the target flexlab-rig`);
+if (!rigEmulator || !existsSync(rigEmulator)) {
+  console.error(`dashboard test: no rig emulator at ${rigEmulator} (the fourth argument): build the target flexlab-rig`);
   process.exit(1);
 }
 
