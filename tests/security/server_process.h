@@ -5,6 +5,7 @@
 #pragma once
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <poll.h>
@@ -18,6 +19,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -148,6 +150,16 @@ class ServerProcess {
   int status_ = 0;
   std::string log_;
 };
+
+/// A file in the temporary folder holding `text`, with permission bits `mode` (a token
+/// file for --token-file or --instructor-token-file); its path.
+inline std::string token_file(const std::string& name, const std::string& text, int mode) {
+  const std::string path = (std::filesystem::temp_directory_path() / name).string();
+  std::filesystem::remove(path);
+  std::ofstream(path) << text;
+  ::chmod(path.c_str(), static_cast<mode_t>(mode));
+  return path;
+}
 
 /// A TCP connection to 127.0.0.1:port from the loopback address `from` (any of
 /// 127.0.0.0/8: several "client addresses" on one machine); a raw descriptor, -1 on failure.

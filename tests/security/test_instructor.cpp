@@ -3,13 +3,11 @@
 // Bearer header — not the access token, not in the URL; a server without one has no such
 // view (403); the overview and the CSV say what the sessions' status messages say; a
 // token file others may read, or a short one, is refused at start.
+// --token-file, the access token from a file, is checked the same way.
 #include <gtest/gtest.h>
 
-#include <sys/stat.h>
 
 #include <chrono>
-#include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <sstream>
@@ -25,14 +23,6 @@ using namespace flexlab::test;
 using nlohmann::json;
 
 namespace {
-
-std::string token_file(const std::string& name, const std::string& text, int mode) {
-  const std::string path = (std::filesystem::temp_directory_path() / name).string();
-  std::filesystem::remove(path);
-  std::ofstream(path) << text;
-  ::chmod(path.c_str(), static_cast<mode_t>(mode));
-  return path;
-}
 
 std::string bearer(const std::string& t) { return "Authorization: Bearer " + t + "\r\n"; }
 
@@ -95,6 +85,28 @@ TEST(SecurityInstructor, TheClassViewNeedsTheInstructorTokenAndSaysWhatTheSessio
   EXPECT_EQ(row.rfind(id + ",live_lshape,step,1,", 0), 0u) << row;
   EXPECT_NE(row.find(",lqr,\"{\"\"R\"\":"), std::string::npos) << "the spec quoted as a CSV field: " << row;
   EXPECT_NE(row.find(",lqr_weights,fast"), std::string::npos) << row;
+}
+
+TEST(SecurityAccessToken, FromATokenFileItIsRequiredAndNeverPrinted) {
+  // --token-file (deploy/flexlab.service): the token from a file only its owner reads, the
+  // same checks as the instructor's, and not on the command line or in the start line.
+  const std::string access = "access-0123456789abcdef-from-a-file";
+  ServerProcess srv({"--token-file", token_file("flexlab-access.token", access + "\n", 0600)});
+  const unsigned short port = srv.port();
+  EXPECT_EQ(srv.log().find(access), std::string::npos) << "the token is printed: " << srv.log();
+  EXPECT_EQ(http_raw(port, "POST", "/api/sessions", R"({"speed": 1})").status, 401);
+  EXPECT_EQ(http_raw(port, "POST", "/api/sessions", R"({"speed": 1})", bearer(access + "x")).status, 401);
+  const RawReply made = http_raw(port, "POST", "/api/sessions", R"({"speed": 1})", bearer(access));
+  EXPECT_EQ(made.status, 201) << made.body;
+  EXPECT_EQ(http_raw(port, "GET", "/api/health").status, 200);  // reading needs no token
+  EXPECT_THROW(ServerProcess({"--token-file", token_file("flexlab-open-access.token", access, 0644)}), std::runtime_error);
+  EXPECT_THROW(ServerProcess({"--token-file", token_file("flexlab-short-access.token", "short", 0600)}),
+               std::runtime_error);
+  EXPECT_THROW(ServerProcess({"--token-file", token_file("flexlab-spaced-access.token", "has a space in it 0123", 0600)}),
+               std::runtime_error);
+  EXPECT_THROW(ServerProcess({"--token-file", "/nonexistent/flexlab.token"}), std::runtime_error);
+  EXPECT_THROW(ServerProcess({"--token-file", token_file("flexlab-both.token", access, 0600), "--token", access}),
+               std::runtime_error);
 }
 
 TEST(SecurityInstructor, WithoutATokenThereIsNoViewAndABadTokenFileIsRefused) {
