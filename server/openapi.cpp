@@ -17,6 +17,11 @@ namespace {
 
 using nlohmann::json;
 
+// A config name (model/config_files.h: letters, digits, '_', '-') and a run label (also '+'
+// and '.': "E+30_nonlinear"), as the server checks them.
+constexpr const char* kNamePattern = "^[A-Za-z0-9_-]{1,64}$";
+constexpr const char* kRunLabelPattern = "^[A-Za-z0-9_+.-]{1,64}$";
+
 json ref(const char* name) { return {{"$ref", std::string("#/components/schemas/") + name}}; }
 
 json query_param(const char* name, const char* description, bool required, const char* type = "string") {
@@ -161,8 +166,8 @@ json command(const char* name, const char* description, json properties = json::
 json command_schema() {
   const json node = {{"type", "integer"}, {"minimum", 1},
                      {"description", "node number, 1 … the mechanism's node count (layout scene.nodes[].id)"}};
-  const json name = {{"type", "string"}, {"pattern", "^[A-Za-z0-9_-]{1,64}$"}};
-  const json run_label = {{"type", "string"}, {"pattern", "^[A-Za-z0-9_+.-]{1,64}$"},
+  const json name = {{"type", "string"}, {"pattern", kNamePattern}};
+  const json run_label = {{"type", "string"}, {"pattern", kRunLabelPattern},
                           {"description", "a run label as GET /api/experiments lists them, e.g. E+30_nonlinear"}};
   json commands = json::array({
       command("set_controller", "a new controller (designed now, switched bumplessly at the next period): give spec or patch",
@@ -214,7 +219,7 @@ json command_schema() {
       command("estop", "a hardware session: motors off at once, latched; the run faults (also POST /api/sessions/{id}/estop)"),
       command("clear_fault", "a hardware session: clear our and the rig's e-stop and watchdog latches (then reset, then arm)"),
       command("lab", "check the steps (or a cable robot's laps) against a lab sheet of config/labs/ (status.lab); null: detach",
-              {{"name", {{"type", "string"}, {"nullable", true}, {"pattern", "^[A-Za-z0-9_-]{1,64}$"},
+              {{"name", {{"type", "string"}, {"nullable", true}, {"pattern", kNamePattern},
                          {"description", "a sheet in config/labs/ (GET /api/labs), or null"}}}},
               json::array({"name"})),
   });
@@ -298,7 +303,7 @@ json layout_schema() {
 }
 
 json sessions_paths() {
-  const json id = path_param("id", "the session's id (POST /api/sessions answers it, e.g. s1)", "^[A-Za-z0-9_-]{1,64}$");
+  const json id = path_param("id", "the session's id (POST /api/sessions answers it, e.g. s1)", kNamePattern);
   json create_ok = json_response(
       "created",
       {{"type", "object"},
@@ -431,7 +436,7 @@ json schemas() {
         {"additionalProperties", false},
         {"description", "every field optional; preset and experiment exclude each other"},
         {"properties",
-         {{"preset", {{"type", "string"}, {"pattern", "^[A-Za-z0-9_-]{1,64}$"}, {"default", "live_lshape"},
+         {{"preset", {{"type", "string"}, {"pattern", kNamePattern}, {"default", "live_lshape"},
                       {"description", "an experiment in config/experiments/"}}},
           {"experiment", {{"type", "object"}, {"description", "a whole experiment config instead of a preset"}}},
           {"run", {{"type", "string"}, {"pattern", "^[A-Za-z0-9_+.-]{0,64}$"}, {"default", ""},
@@ -517,7 +522,7 @@ json openapi_document() {
       {"/api/experiments/{name}",
        {{"get", {{"summary", "one experiment preset's config as stored (docs/experiments.md): change it and POST it to "
                              "/api/runs"},
-                 {"parameters", json::array({path_param("name", "experiment name, e.g. fig3_2_lqr_step", "^[A-Za-z0-9_-]{1,64}$")})},
+                 {"parameters", json::array({path_param("name", "experiment name, e.g. fig3_2_lqr_step", kNamePattern)})},
                  {"responses", [] {
                     json r = responses("the experiment JSON");
                     r["400"] = error_response("a malformed name");

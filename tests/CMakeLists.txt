@@ -101,7 +101,7 @@ add_subdirectory(clients)
 # cmake --install into a temporary prefix, the installed flexlab run and served from
 # there (it finds its data beside itself), and the .deb CPack makes of the same.
 add_test(NAME install_prefix COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.py ${CMAKE_BINARY_DIR})
-set_tests_properties(install_prefix PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+set_tests_properties(install_prefix PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
 
 # The installed command itself, as a person runs it.
 add_test(NAME flexlab_cli_help COMMAND flexlab help)

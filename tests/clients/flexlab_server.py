@@ -35,13 +35,20 @@ class FlexLabServer:
 
     Args:
         extra_args: more options for `flexlab serve` (e.g. ["--token", T]).
+        bin: the binary (default $FLEXLAB_BIN).
+        data_options: pass --web $FLEXLAB_WEB (and --config-dir $FLEXLAB_CONFIG); False:
+            neither, the binary finds its own (an installed one, tests/install).
+        env, cwd: the process's environment (default ours) and working directory
+            (default its fresh folder).
     """
 
-    def __init__(self, extra_args=()):
-        self.bin = _env("FLEXLAB_BIN")
-        self.web = _env("FLEXLAB_WEB")
-        self.config = _env("FLEXLAB_CONFIG", required=False)
+    def __init__(self, extra_args=(), bin=None, data_options=True, env=None, cwd=None):
+        self.bin = bin or _env("FLEXLAB_BIN")
+        self.web = _env("FLEXLAB_WEB") if data_options else None
+        self.config = _env("FLEXLAB_CONFIG", required=False) if data_options else None
         self.extra_args = list(extra_args)
+        self.env = env
+        self.cwd = cwd
         self.dir = None
         self.proc = None
         self.port = None
@@ -55,13 +62,16 @@ class FlexLabServer:
         last = ""
         for _ in range(3):  # a port taken between choosing and binding: try another
             self.port = free_port()
-            args = [self.bin, "serve", "--host", "127.0.0.1", "--port", str(self.port), "--web", self.web,
+            args = [self.bin, "serve", "--host", "127.0.0.1", "--port", str(self.port),
                     "--results", os.path.join(self.dir, "results")]
+            if self.web:
+                args += ["--web", self.web]
             if self.config:
                 args += ["--config-dir", self.config]
             args += self.extra_args
             self.log = open(os.path.join(self.dir, "serve.log"), "w+")
-            self.proc = subprocess.Popen(args, cwd=self.dir, stdout=self.log, stderr=subprocess.STDOUT)
+            self.proc = subprocess.Popen(args, cwd=self.cwd or self.dir, env=self.env, stdout=self.log,
+                                         stderr=subprocess.STDOUT)
             deadline = time.monotonic() + wait_s
             while time.monotonic() < deadline:
                 if self.proc.poll() is not None:

@@ -14,13 +14,14 @@ import json
 import os
 import re
 import shutil
-import socket
 import subprocess
 import sys
 import tempfile
-import time
 import urllib.error
 import urllib.request
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "clients"))
+from flexlab_server import FlexLabServer  # noqa: E402
 
 BUILD = os.path.abspath(sys.argv[1])
 failures = []
@@ -30,12 +31,6 @@ def check(ok, what):
     print(("ok   " if ok else "FAIL ") + what)
     if not ok:
         failures.append(what)
-
-
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def fetch(url):
@@ -93,17 +88,8 @@ def main():
                              text=True, timeout=30)
         check(rig.returncode == 0 and "--experiment" in rig.stdout + rig.stderr, "the installed flexlab-rig runs")
 
-        port = free_port()
-        server = subprocess.Popen([flexlab, "serve", "--port", str(port), "--results", os.path.join(tmp, "results")],
-                                  cwd="/", env=env, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
-        base = f"http://127.0.0.1:{port}"
-        for _ in range(100):
-            try:
-                if fetch(base + "/api/health")[0] == 200:
-                    break
-            except OSError:
-                pass
-            time.sleep(0.1)
+        server = FlexLabServer(bin=flexlab, data_options=False, env=env, cwd="/").start()
+        base = server.url
         status, body = fetch(base + "/api/experiments")
         names = [e["name"] for e in json.loads(body)] if status == 200 else []
         check("installed_only" in names and "live_lshape" in names, "flexlab serve lists the installed experiments")
@@ -147,11 +133,7 @@ def main():
                 check(lib in depends, f".deb depends on {lib} ({depends.strip()[:200]})")
     finally:
         if server:
-            server.terminate()
-            try:
-                server.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                server.kill()
+            server.stop()
         shutil.rmtree(tmp, ignore_errors=True)
     print(f"test_install: {len(failures)} failures")
     return 1 if failures else 0
