@@ -1,5 +1,12 @@
 # tests/: one GoogleTest executable per layer, each test file one concept; benchmarks in bench/.
+# Each file's helpers live in a namespace named after the file (not an anonymous one), so
+# that a unity build (FLEXLAB_UNITY_TESTS) can compile several files as one.
 include(GoogleTest)
+function(flexlab_unity_test target)
+  if(FLEXLAB_UNITY_TESTS)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${FLEXLAB_UNITY_BATCH})
+  endif()
+endfunction()
 set(lib_model flexlab_model)
 set(lib_control flexlab_control)
 set(lib_hardware flexlab_hardware)   # the runtime alone: it links without the design stack
@@ -12,6 +19,7 @@ foreach(layer model control hardware experiment emulator server)
   if(layer_tests)
     add_executable(test_${layer} ${layer_tests})
     target_link_libraries(test_${layer} PRIVATE ${lib_${layer}} GTest::gtest_main)
+    flexlab_unity_test(test_${layer})
     target_compile_definitions(test_${layer} PRIVATE FLEXLAB_CONFIG_DIR="${FLEXLAB_SOURCE_DIR}/config"
       FLEXLAB_WEB_DIR="${FLEXLAB_SOURCE_DIR}/web" FLEXLAB_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
     target_include_directories(test_${layer} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -30,6 +38,7 @@ function(add_serial_suite dir lib)
   if(sources)
     add_executable(test_${dir} ${sources})
     target_link_libraries(test_${dir} PRIVATE ${lib} GTest::gtest_main)
+    flexlab_unity_test(test_${dir})
     target_compile_definitions(test_${dir} PRIVATE FLEXLAB_CONFIG_DIR="${FLEXLAB_SOURCE_DIR}/config"
       FLEXLAB_WEB_DIR="${FLEXLAB_SOURCE_DIR}/web")
     gtest_discover_tests(test_${dir} DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)

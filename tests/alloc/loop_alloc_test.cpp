@@ -42,7 +42,7 @@
 #include "tests/malloc_counter.h"
 
 namespace flexlab {
-namespace {
+namespace loop_alloc_test {
 
 using nlohmann::json;
 
@@ -399,5 +399,5 @@ TEST(AllocationHarness, CountsAnAllocatingControllerAndOnlyThisThread) {
 #endif
 }
 
-}  // namespace
+}  // namespace loop_alloc_test
 }  // namespace flexlab

@@ -20,7 +20,7 @@
 #include "control/cable_tension.h"
 
 namespace flexlab {
-namespace {
+namespace test_cable_tension {
 
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
@@ -441,5 +441,5 @@ TEST(CableTension, OtherSizesIncludingTheHeapPath) {
   }
 }
 
-}  // namespace
+}  // namespace test_cable_tension
 }  // namespace flexlab

@@ -9,7 +9,7 @@
 #include "control/dense_kernels.h"
 
 namespace flexlab {
-namespace {
+namespace test_dense_kernels {
 
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
@@ -57,5 +57,5 @@ TEST(DenseKernels, SubtractOuterIsARankOneUpdate) {
   }
 }
 
-}  // namespace
+}  // namespace test_dense_kernels
 }  // namespace flexlab

@@ -10,7 +10,7 @@
 #include "lti_fixtures.h"
 
 namespace flexlab {
-namespace {
+namespace test_discrete_kalman {
 
 using test::M1;
 
@@ -73,5 +73,5 @@ TEST(DiscreteKalman, BadInputNamesTheField) {
   EXPECT_THROW(DiscreteKalmanFilter{p}, std::invalid_argument);
 }
 
-}  // namespace
+}  // namespace test_discrete_kalman
 }  // namespace flexlab

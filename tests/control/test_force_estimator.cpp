@@ -18,7 +18,7 @@
 
 using namespace flexlab;
 
-namespace {
+namespace test_force_estimator {
 
 // Steady-state gain of the filter for a sine of frequency w [rad/s]: the amplitude
 // over the last 20 periods after 40 periods of transient.
@@ -46,8 +46,6 @@ struct RigidArm {
   double tau_g(double q) const { return -mgr * std::cos(q); }
   double qdd(double q, double tau, double f) const { return (tau + tau_g(q) + L1 * f) / J; }
 };
-
-}  // namespace
 
 TEST(LowPass, UnitDcGainAndExactCutoff) {
   const double Ts = 1e-3, wc = 20, zeta = std::numbers::sqrt2 / 2;
@@ -165,3 +163,5 @@ TEST(ForceEstimator, BadParametersAreNamed) {
   EXPECT_EQ(error_of({.J = 0.4, .L1 = 0.5, .Ts = 1e-3, .cutoff = -20}).rfind("cutoff:", 0), 0u);
   EXPECT_EQ(error_of({.J = 0.4, .L1 = 0.5, .Ts = 1e-3, .damping = 0}).rfind("damping:", 0), 0u);
 }
+
+}  // namespace test_force_estimator

@@ -15,7 +15,7 @@
 
 using namespace flexlab;
 
-namespace {
+namespace test_hybrid_force {
 
 constexpr double kJ = 0.39268, kL1 = 0.5, kMgr = 8.664, kTs = 1e-3;
 
@@ -74,8 +74,6 @@ Result simulate(HybridForceParams p, Force force, double duration, double q0 = s
   return {q, c.delta(), max_rate};
 }
 
-}  // namespace
-
 TEST(HybridForce, APushShiftsTheReferenceByThetaTimesTheImpulse) {
   HybridForceParams p;  // Θ = 5 deg/(N·s)
   const auto push = [](double t) { return t >= 0.5 && t < 1.5 ? -2.0 : 0.0; };
@@ -129,3 +127,5 @@ TEST(HybridForce, BadParametersAreNamed) {
   bad.estimator.source = AccelerationSource::accelerometer;
   EXPECT_EQ(error_of(bad).rfind("acc_index:", 0), 0u);
 }
+
+}  // namespace test_hybrid_force

@@ -21,7 +21,7 @@
 #include "../malloc_counter.h"
 
 namespace flexlab {
-namespace {
+namespace test_kalman {
 
 using test::M1;
 using test::expect_invalid;
@@ -349,5 +349,5 @@ TEST(KalmanObserver, Stiff50StatesExactAndAllocationFree) {
   EXPECT_TRUE(obs.estimate().allFinite());
 }
 
-}  // namespace
+}  // namespace test_kalman
 }  // namespace flexlab

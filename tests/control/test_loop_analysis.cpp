@@ -15,7 +15,7 @@
 #include "control/state_feedback.h"
 
 namespace flexlab {
-namespace {
+namespace test_loop_analysis {
 
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
@@ -233,5 +233,5 @@ TEST(LoopAnalysis, AnLqgsLawIsWhatItsUpdateDoes) {
   EXPECT_FALSE(c.linear_law(2e-3, 2).has_value());  // the filter's period is not 2 ms
 }
 
-}  // namespace
+}  // namespace test_loop_analysis
 }  // namespace flexlab

@@ -11,7 +11,7 @@
 #include "tests/control/lti_fixtures.h"
 
 namespace flexlab {
-namespace {
+namespace test_lti_controller {
 
 StateSpace random_discrete(int n, int ni, int no, unsigned seed) {
   std::mt19937 gen(seed);
@@ -84,5 +84,5 @@ TEST(LtiController, BadConfigNamesTheField) {
   test::expect_invalid([&] { k.update(0, Eigen::VectorXd::Zero(1), Eigen::VectorXd::Zero(2)); }, "the reference has 2");
 }
 
-}  // namespace
+}  // namespace test_lti_controller
 }  // namespace flexlab

@@ -19,7 +19,7 @@
 #include "lti_fixtures.h"
 
 namespace flexlab {
-namespace {
+namespace test_lti_discretize {
 
 using test::M1;
 using test::expect_invalid;
@@ -264,5 +264,5 @@ TEST(LtiDiscretize, BadArgumentsThrowNamingThem) {
   expect_invalid([&] { (void)c2d_zoh(bad, 0.1); }, "c2d_zoh: sys.B is 2x1");
 }
 
-}  // namespace
+}  // namespace test_lti_discretize
 }  // namespace flexlab

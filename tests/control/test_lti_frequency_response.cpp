@@ -20,7 +20,7 @@
 #include "lti_fixtures.h"
 
 namespace flexlab {
-namespace {
+namespace test_lti_frequency_response {
 
 using test::M1;
 using test::expect_invalid;
@@ -255,5 +255,5 @@ TEST(LtiFrequencyResponse, PolesOnTheAxisAndBadArguments) {
   expect_invalid([&] { (void)frequency_response(bad, 1.0); }, "frequency_response: sys.Ts");
 }
 
-}  // namespace
+}  // namespace test_lti_frequency_response
 }  // namespace flexlab

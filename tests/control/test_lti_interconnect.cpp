@@ -18,7 +18,7 @@
 #include "lti_fixtures.h"
 
 namespace flexlab {
-namespace {
+namespace test_lti_interconnect {
 
 using test::M1;
 using test::expect_invalid;
@@ -268,5 +268,5 @@ TEST(LtiInterconnect, LowerLftIllPosedAndMismatchesThrow) {
   expect_invalid([&] { (void)lower_lft(bad, static_gain(M1(1)), 1, 1); }, "lower_lft: P.B has a non-finite entry");
 }
 
-}  // namespace
+}  // namespace test_lti_interconnect
 }  // namespace flexlab

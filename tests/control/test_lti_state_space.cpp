@@ -17,7 +17,7 @@
 #include "lti_fixtures.h"
 
 namespace flexlab {
-namespace {
+namespace test_lti_state_space {
 
 using test::M1;
 using test::expect_invalid;
@@ -183,5 +183,5 @@ TEST(LtiStateSpace, DcGainOfAnIntegratorThrows) {
   expect_invalid([] { (void)dc_gain(state_space(M1(1), M1(1), M1(1), M1(0), 0.1)); }, "z = 1");
 }
 
-}  // namespace
+}  // namespace test_lti_state_space
 }  // namespace flexlab

@@ -17,7 +17,7 @@
 #include "lti_fixtures.h"
 
 namespace flexlab {
-namespace {
+namespace test_lti_time_response {
 
 using test::M1;
 using test::expect_invalid;
@@ -223,5 +223,5 @@ TEST(LtiTimeResponse, LimitsAndBadArguments) {
   EXPECT_NEAR(y(1, 999999), 2.0, 1e-12);  // 1/(1 − 0.5)
 }
 
-}  // namespace
+}  // namespace test_lti_time_response
 }  // namespace flexlab

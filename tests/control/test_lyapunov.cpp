@@ -10,7 +10,7 @@
 #include "lti_fixtures.h"
 
 namespace flexlab {
-namespace {
+namespace test_lyapunov {
 
 using Eigen::MatrixXd;
 
@@ -67,5 +67,5 @@ TEST(Lyapunov, SingularEquationAndBadInputsThrow) {
   EXPECT_THROW(solve_lyapunov(S, MatrixXd::Identity(3, 3)), std::invalid_argument);
 }
 
-}  // namespace
+}  // namespace test_lyapunov
 }  // namespace flexlab

@@ -12,7 +12,7 @@
 #include "control/riccati.h"
 
 namespace flexlab {
-namespace {
+namespace test_mpc {
 
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
@@ -214,5 +214,5 @@ TEST(Mpc, BadParametersNameTheField) {
   EXPECT_NE(message(p).find("mpc.Ts"), std::string::npos);
 }
 
-}  // namespace
+}  // namespace test_mpc
 }  // namespace flexlab

@@ -19,7 +19,7 @@
 #include "lti_fixtures.h"
 
 namespace flexlab {
-namespace {
+namespace test_pid {
 
 using test::expect_invalid;
 
@@ -413,5 +413,5 @@ TEST(PidController, TakingOverContinuesTheLoopsCommand) {
   EXPECT_NEAR(c.step(3.0, 0.3, 0.5), 2 + 10 * 0.2, 1e-12);
 }
 
-}  // namespace
+}  // namespace test_pid
 }  // namespace flexlab

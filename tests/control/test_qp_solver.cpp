@@ -20,7 +20,7 @@
 #include "lti_fixtures.h"
 
 namespace flexlab {
-namespace {
+namespace test_qp_solver {
 
 using test::expect_invalid;
 
@@ -839,5 +839,5 @@ TEST(QpIterationLimit, ReportedWhenTooFewIterations) {
   EXPECT_LE(r.iterations, 3);
 }
 
-}  // namespace
+}  // namespace test_qp_solver
 }  // namespace flexlab

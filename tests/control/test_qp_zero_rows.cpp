@@ -18,7 +18,7 @@
 #include "qp_text_problem.h"
 
 namespace flexlab {
-namespace {
+namespace test_qp_zero_rows {
 
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
@@ -186,5 +186,5 @@ TEST(QpPublicProblem, Lipmwalk10IsSolvedToTheBenchmarksHighAccuracy) {
   EXPECT_NE(r.message.find("inequality 0 has a zero row"), std::string::npos) << r.message;
 }
 
-}  // namespace
+}  // namespace test_qp_zero_rows
 }  // namespace flexlab

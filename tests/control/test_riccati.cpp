@@ -18,7 +18,7 @@
 #include "lti_fixtures.h"
 
 namespace flexlab {
-namespace {
+namespace test_riccati {
 
 using test::M1;
 using test::expect_invalid;
@@ -415,5 +415,5 @@ TEST(Riccati, UndetectableModeOnImaginaryAxisThrows) {
   EXPECT_THROW(solve_care(A, B, Q, M1(1)), std::runtime_error);
 }
 
-}  // namespace
+}  // namespace test_riccati
 }  // namespace flexlab

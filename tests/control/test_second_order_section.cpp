@@ -15,7 +15,7 @@
 using namespace flexlab;
 using cd = std::complex<double>;
 
-namespace {
+namespace test_second_order_section {
 
 // Continuous H(s) = (b2 s² + b1 s + b0)/(s² + a1 s + a0) at the s Tustin maps e^{jωTs} to.
 cd tustin_image(double b2, double b1, double b0, double a1, double a0, double w, double Ts, double prewarp) {
@@ -47,8 +47,6 @@ cd state_space_response(const SecondOrderSection& f, double w, double Ts) {
   const Eigen::MatrixXcd G = s.C.cast<cd>() * (z * I - s.A.cast<cd>()).inverse() * s.B.cast<cd>() + s.D.cast<cd>();
   return G(0, 0);
 }
-
-}  // namespace
 
 TEST(SecondOrderSection, ALowPassIsTheTustinImageOfItsH) {
   const double Ts = 1e-3, wc = 700, z = 0.5;
@@ -94,3 +92,5 @@ TEST(SecondOrderSection, RefusesWhatCannotBeSampled) {
     EXPECT_NE(std::string(e.what()).find("depth"), std::string::npos) << e.what();
   }
 }
+
+}  // namespace test_second_order_section

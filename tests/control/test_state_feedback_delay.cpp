@@ -11,7 +11,7 @@
 #include "control/state_feedback.h"
 
 namespace flexlab {
-namespace {
+namespace test_state_feedback_delay {
 
 // A lightly damped oscillator (ω = 60 rad/s, ζ = 0.005) sampled at 1 ms (ZOH), with an
 // operating point away from zero so that the offsets are exercised.
@@ -104,5 +104,5 @@ TEST(StateFeedbackDelay, BadDelayAndMissingModelAreRefused) {
   EXPECT_THROW(StateFeedbackController{sp}, std::invalid_argument);
 }
 
-}  // namespace
+}  // namespace test_state_feedback_delay
 }  // namespace flexlab

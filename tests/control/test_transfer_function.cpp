@@ -9,7 +9,7 @@
 #include "tests/control/lti_fixtures.h"
 
 namespace flexlab {
-namespace {
+namespace test_transfer_function {
 
 using cd = std::complex<double>;
 
@@ -64,5 +64,5 @@ TEST(TransferFunction, BadInputNamesTheField) {
   test::expect_invalid([] { diagonal_repeat(transfer_function({1}, {1, 1}), 0); }, "n: must be");
 }
 
-}  // namespace
+}  // namespace test_transfer_function
 }  // namespace flexlab

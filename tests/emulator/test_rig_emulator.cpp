@@ -22,7 +22,7 @@
 #include "model/mechanism.h"
 
 namespace flexlab {
-namespace {
+namespace test_rig_emulator {
 
 using rigproto::Challenge;
 using rigproto::Cookie;
@@ -680,5 +680,5 @@ TEST(RigEmulator, BadFaultValuesAreRefusedWithTheField) {
   EXPECT_THROW(RigEmulator(config(experiment(), f)), std::invalid_argument);
 }
 
-}  // namespace
+}  // namespace test_rig_emulator
 }  // namespace flexlab

@@ -18,7 +18,7 @@
 using namespace flexlab;
 using nlohmann::json;
 
-namespace {
+namespace test_cable_tracking {
 
 const std::string kConfig = FLEXLAB_CONFIG_DIR;
 
@@ -39,8 +39,6 @@ const ExperimentRun& run_named(const ExperimentResult& r, const std::string& lab
   }
   throw std::out_of_range("no run " + label);
 }
-
-}  // namespace
 
 TEST(CableLqr, GainsEqualTheClosedFormDoubleIntegratorLqr) {
   const CableRobot robot = feriba3();
@@ -228,3 +226,5 @@ TEST(CableTracking, ConfigErrorsNameTheField) {
   bad["robot"] = "robots/nope.json";
   expect_error(bad, "experiment.robot");
 }
+
+}  // namespace test_cable_tracking

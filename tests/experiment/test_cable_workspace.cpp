@@ -12,7 +12,7 @@
 
 using namespace flexlab;
 
-namespace {
+namespace test_cable_workspace {
 
 const std::string kConfig = FLEXLAB_CONFIG_DIR;
 
@@ -28,8 +28,6 @@ bool feasible_by_scan(const Eigen::MatrixXd& S, const Eigen::Vector3d& F, double
   }
   return false;
 }
-
-}  // namespace
 
 TEST(CableWorkspace, CellsAgreeWithABruteForceScanOfTheSolutionLine) {
   const CableRobot robot = load_cable_robot(kConfig + "/robots/feriba3.json");
@@ -116,3 +114,5 @@ TEST(CableWorkspace, BadGridNamesTheField) {
     EXPECT_EQ(std::string(e.what()).rfind("wrench:", 0), 0u) << e.what();
   }
 }
+
+}  // namespace test_cable_workspace

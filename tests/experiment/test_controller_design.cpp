@@ -14,7 +14,7 @@
 using namespace flexlab;
 using nlohmann::json;
 
-namespace {
+namespace test_controller_design {
 
 struct Bench {
   Mechanism mech = load_mechanism(std::string(FLEXLAB_CONFIG_DIR) + "/mechanisms/lshape.json");
@@ -65,8 +65,6 @@ json mpc_spec() {
           {"estimator", {{"process_noise", 1e2}, {"disturbance_noise", 1e5},
                          {"output_disturbance_noise", 1e-5}, {"measurement_noise", {1e-10, 1e-12}}}}};
 }
-
-}  // namespace
 
 TEST(ControllerDesign, MpcIsOffsetFreeUnderAConstantTorqueDisturbance) {
   Bench b(0.0);
@@ -144,3 +142,5 @@ TEST(ControllerDesign, ErrorsNameTheField) {
     EXPECT_NE(std::string(e.what()).find("in state order"), std::string::npos) << e.what();
   }
 }
+
+}  // namespace test_controller_design

@@ -10,7 +10,7 @@
 using namespace flexlab;
 using nlohmann::json;
 
-namespace {
+namespace test_experiment_runner {
 
 const std::string kConfig = FLEXLAB_CONFIG_DIR;
 
@@ -23,8 +23,6 @@ json lqr_step(double t_step) {
                         {"reference", {{"initial", {q0}}, {"changes", {{{"t", t_step}, {"value", {q0 + 0.05}}}}}}}}},
           {"report", {{"step", {{"signal", "q"}}}}}};
 }
-
-}  // namespace
 
 TEST(ExperimentRunner, AStepAtTimeZeroIsMeasuredFromTheInitialReference) {
   const ExperimentResult r = run_experiment(lqr_step(0.0), kConfig);
@@ -60,3 +58,5 @@ TEST(ExperimentRunner, VariantsRunAtTheirOwnPeriod) {
   EXPECT_EQ(r.runs[1].result.samples, 250);
   EXPECT_DOUBLE_EQ(r.runs[1].loop->scenario().Ts, 0.002);
 }
+
+}  // namespace test_experiment_runner

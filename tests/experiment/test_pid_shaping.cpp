@@ -21,7 +21,7 @@
 using namespace flexlab;
 using nlohmann::json;
 
-namespace {
+namespace test_pid_shaping {
 
 const std::string kConfig = FLEXLAB_CONFIG_DIR;
 
@@ -51,8 +51,6 @@ LoopAnalysis loop_of(const json& config, const std::string& label) {
 }
 
 double largest_pole(const LoopAnalysis& a) { return a.poles.cwiseAbs().maxCoeff(); }
-
-}  // namespace
 
 TEST(PidShaping, TheShapedPidHoldsEveryPlantOfTheFamilyAndTheThesissDoesNot) {
   const json step = experiment("pid_shaped_step");  // at 90°, full state measured
@@ -93,3 +91,5 @@ TEST(PidShaping, AFiveDegreeStepSettlesOnEveryPlantOfTheFamily) {
     }
   }
 }
+
+}  // namespace test_pid_shaping

@@ -16,7 +16,7 @@
 using namespace flexlab;
 using nlohmann::json;
 
-namespace {
+namespace test_retune {
 
 struct LiveLqr {
   Mechanism mech = load_mechanism(std::string(FLEXLAB_CONFIG_DIR) + "/mechanisms/lshape.json");
@@ -46,8 +46,6 @@ struct LiveLqr {
     for (int i = 0; i < k; ++i) ASSERT_TRUE(loop->step()) << loop->result().error;
   }
 };
-
-}  // namespace
 
 TEST(Retune, BadValuesAreRefusedWithTheFieldAndTheOldControllerRuns) {
   LiveLqr L;
@@ -175,3 +173,5 @@ TEST(Retune, EstimatorControllersHandOverTheirEstimate) {
   EXPECT_LT(dcmd, 0.2);
   EXPECT_LT(dq, 1e-3);
 }
+
+}  // namespace test_retune

@@ -28,7 +28,7 @@
 #include "tests/control/robust/dense_sweep.h"
 
 namespace flexlab {
-namespace {
+namespace test_robust_lshape {
 
 const std::string kConfig = FLEXLAB_CONFIG_DIR;
 
@@ -434,5 +434,5 @@ TEST(ThesisFig5_16, MeasurementPulseMovesTheArmByTheSensorError) {
   EXPECT_NEAR(ls["deviation_at_end"].get<double>(), -0.03, 0.003);  // near-integral: all of it
 }
 
-}  // namespace
+}  // namespace test_robust_lshape
 }  // namespace flexlab

@@ -14,7 +14,7 @@
 using namespace flexlab;
 using nlohmann::json;
 
-namespace {
+namespace test_thesis_controllers {
 
 const std::string kConfig = FLEXLAB_CONFIG_DIR;
 
@@ -53,8 +53,6 @@ void expect_settled_within_bounds(const ExperimentResult& r, double settle, doub
 }
 
 double equilibrium_torque(const ExperimentResult& r) { return r.summary["equilibrium_torque"][0].get<double>(); }
-
-}  // namespace
 
 TEST(ThesisFig3_2, LqrStepOf4DegreesSettlesUnder20Nm) {
   const ExperimentResult r = run("fig3_2_lqr_step");
@@ -146,3 +144,5 @@ TEST(ThesisFig4_9, PidAtASimilarRiseTimeOvershootsAndVibratesMore) {
   EXPECT_GE(shaped["torque_min"].get<double>(), te - 8 - 1e-9);
   EXPECT_LE(shaped["torque_max"].get<double>(), te + 8 + 1e-9);
 }
+
+}  // namespace test_thesis_controllers

@@ -10,7 +10,7 @@
 
 using namespace flexlab;
 
-namespace {
+namespace test_thesis_experiments {
 
 const std::string kConfig = FLEXLAB_CONFIG_DIR;
 
@@ -24,8 +24,6 @@ const nlohmann::json& at_time(const nlohmann::json& rows, double t) {
   }
   throw std::out_of_range("no row at t = " + std::to_string(t));
 }
-
-}  // namespace
 
 TEST(ThesisFig2_4, LinearAndNonlinearImpulseResponsesAgreeAtPoint4Seconds) {
   const ExperimentResult r = run("fig2_4_impulse");
@@ -120,3 +118,5 @@ TEST(Experiments, BadConfigNamesTheField) {
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.runs[0].result.error.find("node"), std::string::npos) << r.runs[0].result.error;
 }
+
+}  // namespace test_thesis_experiments

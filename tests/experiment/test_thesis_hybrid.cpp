@@ -17,14 +17,12 @@
 
 using namespace flexlab;
 
-namespace {
+namespace test_thesis_hybrid {
 
 const std::string kConfig = FLEXLAB_CONFIG_DIR;
 const double kDeg = 180 / std::numbers::pi;
 
 nlohmann::json config(const std::string& name) { return json_load_file(kConfig + "/experiments/" + name + ".json"); }
-
-}  // namespace
 
 TEST(ThesisFig6_5, AOneSecondPushMovesTheArmTenDegreesWithinTheTorqueBand) {
   const ExperimentResult r = run_experiment(config("fig6_5_hybrid"), kConfig);
@@ -127,3 +125,5 @@ TEST(ThesisFig6_5, AJointAccelerometerEstimatesTheForceToo) {
   std::printf("fig6_5 with an accelerometer and PID: final q %.3f deg, estimate error in the push %.3f N\n",
               q[q.size() - 1] * deg, err);
 }
+
+}  // namespace test_thesis_hybrid

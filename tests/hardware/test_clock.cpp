@@ -16,7 +16,7 @@
 #include "tests/hardware/test_plants.h"
 
 namespace flexlab {
-namespace {
+namespace test_clock {
 
 using steady = std::chrono::steady_clock;
 
@@ -95,5 +95,5 @@ TEST(BatchClock, NeverWaits) {
   EXPECT_EQ(clock.overruns(), 0);
 }
 
-}  // namespace
+}  // namespace test_clock
 }  // namespace flexlab

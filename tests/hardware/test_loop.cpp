@@ -12,7 +12,7 @@
 #include "tests/hardware/test_plants.h"
 
 namespace flexlab {
-namespace {
+namespace test_loop {
 
 using test::free_mass;
 
@@ -299,5 +299,5 @@ TEST(Loop, ReferenceReachesTheController) {
   }
 }
 
-}  // namespace
+}  // namespace test_loop
 }  // namespace flexlab

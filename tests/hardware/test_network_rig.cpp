@@ -13,7 +13,7 @@
 #include <thread>
 
 namespace flexlab {
-namespace {
+namespace test_network_rig {
 
 using namespace rigproto;
 
@@ -470,5 +470,5 @@ TEST(NetworkRig, EstopIsSentAtOnceFromTheCallingThreadAndLatches) {
   EXPECT_THROW(rig->arm(), std::invalid_argument);
 }
 
-}  // namespace
+}  // namespace test_network_rig
 }  // namespace flexlab

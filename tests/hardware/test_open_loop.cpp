@@ -6,7 +6,7 @@
 #include <cmath>
 
 namespace flexlab {
-namespace {
+namespace test_open_loop {
 
 TEST(OpenLoopController, ReturnsItsConstantTorque) {
   OpenLoopController zero(2);
@@ -29,5 +29,5 @@ TEST(OpenLoopController, RejectsBadTorques) {
   EXPECT_THROW(c.set_torque(Eigen::VectorXd::Constant(1, INFINITY)), std::invalid_argument);
 }
 
-}  // namespace
+}  // namespace test_open_loop
 }  // namespace flexlab

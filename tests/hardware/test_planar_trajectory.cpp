@@ -14,7 +14,7 @@
 #include <vector>
 
 namespace flexlab {
-namespace {
+namespace test_planar_trajectory {
 
 using Eigen::Vector2d;
 using Eigen::VectorXd;
@@ -469,5 +469,5 @@ TEST(PlanarTrajectory, ARepeatingPathStartsOverAndMustEndAtItsStart) {
   }
 }
 
-}  // namespace
+}  // namespace test_planar_trajectory
 }  // namespace flexlab

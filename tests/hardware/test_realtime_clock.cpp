@@ -24,7 +24,7 @@
 #include "tests/malloc_counter.h"
 
 namespace flexlab {
-namespace {
+namespace test_realtime_clock {
 
 using steady = std::chrono::steady_clock;
 
@@ -264,5 +264,5 @@ TEST(ApplyRealtime, ReportsWhatWasGrantedAndNeverThrows) {
   }
 }
 
-}  // namespace
+}  // namespace test_realtime_clock
 }  // namespace flexlab

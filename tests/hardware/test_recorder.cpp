@@ -9,7 +9,7 @@
 #include <sstream>
 
 namespace flexlab {
-namespace {
+namespace test_recorder {
 
 RecorderLayout layout() {
   RecorderLayout l;
@@ -110,5 +110,5 @@ TEST(Recorder, OptionalGroupsMayBeEmpty) {
   EXPECT_EQ(r.samples(), 1);
 }
 
-}  // namespace
+}  // namespace test_recorder
 }  // namespace flexlab

@@ -13,7 +13,7 @@
 #include <string>
 
 namespace flexlab {
-namespace {
+namespace test_rig_key {
 
 namespace fs = std::filesystem;
 
@@ -104,5 +104,5 @@ TEST(RigKey, GenKeyWritesAPrivateFreshKeyAndNeverOverwrites) {
   EXPECT_NE(write_new_rig_key((t.dir / "other.key").string()), k);
 }
 
-}  // namespace
+}  // namespace test_rig_key
 }  // namespace flexlab

@@ -11,7 +11,7 @@
 #include <string>
 
 namespace flexlab::rigproto {
-namespace {
+namespace test_rig_protocol {
 
 std::span<const std::uint8_t> bytes(const std::string& s) {
   return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
@@ -246,5 +246,5 @@ TEST(RigProtocol, ParsesUdpUrls) {
   }
 }
 
-}  // namespace
+}  // namespace test_rig_protocol
 }  // namespace flexlab::rigproto

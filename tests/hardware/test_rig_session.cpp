@@ -12,7 +12,7 @@
 #include <limits>
 
 namespace flexlab {
-namespace {
+namespace test_rig_session {
 
 using namespace rigproto;
 
@@ -351,5 +351,5 @@ TEST(RigSession, CloseFreesTheRigAtOnce) {
   EXPECT_TRUE(next.connect(rig));
 }
 
-}  // namespace
+}  // namespace test_rig_session
 }  // namespace flexlab

@@ -9,7 +9,7 @@
 #include <string>
 
 namespace flexlab {
-namespace {
+namespace test_scenario {
 
 using nlohmann::json;
 
@@ -273,5 +273,5 @@ TEST(ScenarioJson, ExampleMessage) {
   }
 }
 
-}  // namespace
+}  // namespace test_scenario
 }  // namespace flexlab

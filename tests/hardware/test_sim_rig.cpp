@@ -10,7 +10,7 @@
 #include "tests/hardware/test_plants.h"
 
 namespace flexlab {
-namespace {
+namespace test_sim_rig {
 
 using test::free_mass;
 
@@ -173,5 +173,5 @@ TEST(SimRig, ConfigErrorsNameTheField) {
   EXPECT_THROW(SimRig(nullptr), std::invalid_argument);
 }
 
-}  // namespace
+}  // namespace test_sim_rig
 }  // namespace flexlab

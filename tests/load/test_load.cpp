@@ -17,7 +17,7 @@ using namespace flexlab;
 using namespace flexlab::test;
 using nlohmann::json;
 
-namespace {
+namespace test_load {
 
 constexpr int kSessions = 20;
 constexpr int kStalled = 5;
@@ -66,8 +66,6 @@ void stream(unsigned short port, const std::string& target, ClientStats& st) {
     st.failure = e.what();
   }
 }
-
-}  // namespace
 
 TEST(Load, TwentyLiveSessionsKeepPaceAndDeliverEverySampleDespiteStalledClients) {
   ServerOptions o;
@@ -140,3 +138,5 @@ TEST(Load, TwentyLiveSessionsKeepPaceAndDeliverEverySampleDespiteStalledClients)
   std::cout << "load: a stalled client could read " << buffered << " frames afterwards, then "
             << (lag ? "a lag notice" : closed ? "the server's close" : "3 s of silence") << std::endl;
 }
+
+}  // namespace test_load

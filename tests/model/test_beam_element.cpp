@@ -13,7 +13,7 @@
 
 using namespace flexlab;
 
-namespace {
+namespace test_beam_element {
 
 const Material steel{2e11, 0.33, 7850};
 const Section bar{0.03, 0.01};
@@ -22,8 +22,6 @@ double tip_dof(const Mechanism& m, int local_dof, const std::vector<NodalLoad>& 
   const Equilibrium eq = static_equilibrium(m, Eigen::VectorXd(0), loads);
   return eq.u[m.dof_to_free[6 * m.tip_node + local_dof]];
 }
-
-}  // namespace
 
 TEST(BeamElement, ShapeFunctionsInterpolateNodalValues) {
   const double L = 0.25;
@@ -119,3 +117,5 @@ TEST(BeamElement, CantileverBendingFrequenciesMatchEulerBernoulli) {
     EXPECT_NEAR(best, we, 0.01 * we) << "Euler–Bernoulli frequency " << we << " rad/s";
   }
 }
+
+}  // namespace test_beam_element

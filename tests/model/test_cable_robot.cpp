@@ -23,7 +23,7 @@
 using namespace flexlab;
 using flexlab::test::config_path;
 
-namespace {
+namespace test_cable_robot {
 
 CableRobot feriba() { return load_cable_robot(config_path("robots/feriba3.json")); }
 
@@ -59,8 +59,6 @@ std::string parse_error(const nlohmann::json& j) {
   }
   return "";
 }
-
-}  // namespace
 
 TEST(CableRobotConfig, LoadsTheFeriba3) {
   const CableRobot r = feriba();
@@ -349,3 +347,5 @@ TEST(CableKinematics, ASlackCableLeftOutGivesThePoseFromTheOtherThree) {
   }
   EXPECT_THROW(forward_kinematics(r, motor_angles(r, p), r.home, 1e-6, 4), std::invalid_argument);
 }
+
+}  // namespace test_cable_robot

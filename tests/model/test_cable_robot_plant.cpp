@@ -24,7 +24,7 @@
 using namespace flexlab;
 using flexlab::test::config_path;
 
-namespace {
+namespace test_cable_robot_plant {
 
 CableRobot feriba() { return load_cable_robot(config_path("robots/feriba3.json")); }
 
@@ -69,8 +69,6 @@ double measured_frequency(Plant& plant, int index, double duration, double dt) {
 }
 
 Eigen::VectorXd zeros(int n) { return Eigen::VectorXd::Zero(n); }
-
-}  // namespace
 
 TEST(CablePlant, LayoutAndLabels) {
   const CableRobot robot = feriba();
@@ -401,3 +399,5 @@ TEST(CablePlant, Rk4IsFourthOrder) {
     EXPECT_LT(d1 / d2, 18.0) << c.name;
   }
 }
+
+}  // namespace test_cable_robot_plant

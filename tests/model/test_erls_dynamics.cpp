@@ -15,7 +15,7 @@
 
 using namespace flexlab;
 
-namespace {
+namespace test_erls_dynamics {
 
 const double rho = 7850, a = 0.03, b = 0.01, L1 = 0.5, L2 = 0.5, g = 9.81;
 const double m1 = rho * a * b * L1, m2 = rho * a * b * L2;
@@ -39,8 +39,6 @@ double rigid_pendulum(double q0, double tau, double T) {
   }
   return q;
 }
-
-}  // namespace
 
 TEST(ErlsDynamics, KineticEnergyOfRigidRotationIsHalfJOmegaSquared) {
   const Mechanism m = test::load("lshape");
@@ -96,3 +94,5 @@ TEST(ErlsDynamics, FreeVibrationConservesEnergyWithoutDampingAndGravity) {
   // The hub is free: the arm must have swung (angular momentum exchange).
   EXPECT_GT(std::abs(plant.state()[49]) + std::abs(plant.state()[24]), 1e-6);
 }
+
+}  // namespace test_erls_dynamics

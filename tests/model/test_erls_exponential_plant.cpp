@@ -19,7 +19,7 @@
 
 using namespace flexlab;
 
-namespace {
+namespace test_erls_exponential_plant {
 
 struct Trace {
   std::vector<Eigen::VectorXd> x;
@@ -62,8 +62,6 @@ ErlsPlantOptions tight() {
   o.atol_velocity = 1e-9;
   return o;
 }
-
-}  // namespace
 
 TEST(ExponentialPlant, AnImpulseAtTheVerticalAsTightCvode) {
   const Mechanism m = test::load("lshape");
@@ -153,3 +151,5 @@ TEST(ExponentialPlant, TakesOneJointOnTheGroundAndAutoFallsBackToCvode) {
     EXPECT_EQ(std::string(e.what()).rfind("experiment.solver.method:", 0), 0u) << e.what();
   }
 }
+
+}  // namespace test_erls_exponential_plant

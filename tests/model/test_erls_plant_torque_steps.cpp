@@ -14,7 +14,7 @@
 
 using namespace flexlab;
 
-namespace {
+namespace test_erls_plant_torque_steps {
 
 struct Trace {
   std::vector<double> q, u19;
@@ -43,8 +43,6 @@ double max_diff(const std::vector<double>& a, const std::vector<double>& b) {
   for (size_t i = 0; i < a.size(); ++i) d = std::max(d, std::abs(a[i] - b[i]));
   return d;
 }
-
-}  // namespace
 
 TEST(ErlsPlantTorqueSteps, NoRestartMatchesTightRestartingReference) {
   const Mechanism m = test::load("lshape");
@@ -105,3 +103,5 @@ TEST(ErlsPlantTorqueSteps, HeldEquilibriumTorqueKeepsTheEquilibrium) {
   EXPECT_LT(d.head(25).cwiseAbs().maxCoeff(), 1e-9);   // rates [m/s, rad/s]
   EXPECT_LT(d.tail(25).cwiseAbs().maxCoeff(), 1e-11);  // u [m, rad], q [rad]
 }
+
+}  // namespace test_erls_plant_torque_steps

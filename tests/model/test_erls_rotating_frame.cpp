@@ -12,7 +12,7 @@
 
 using namespace flexlab;
 
-namespace {
+namespace test_erls_rotating_frame {
 
 // A state far from rest: deflections ~ 1 mm / 1 mrad, rates ~ 0.1 m/s, q̇ = 3 rad/s.
 Eigen::VectorXd busy_state(const Mechanism& m, double q, unsigned seed) {
@@ -43,8 +43,6 @@ Mechanism lshape_with_joint_mass(const MechanismOverrides& o = {}) {
 double rel_diff(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
   return (a - b).cwiseAbs().maxCoeff() / b.cwiseAbs().maxCoeff();
 }
-
-}  // namespace
 
 TEST(ErlsRotatingFrame, TakesOneJointMechanismsOnly) {
   EXPECT_EQ(rotating_frame_obstacle(test::load("lshape")), "");
@@ -118,3 +116,5 @@ TEST(ErlsRotatingFrame, JacobianMatchesCentralDifferencesOfGeneralModel) {
   }
   EXPECT_EQ(J.bottomLeftCorner(ns / 2, ns / 2), Eigen::MatrixXd::Identity(ns / 2, ns / 2));
 }
+
+}  // namespace test_erls_rotating_frame

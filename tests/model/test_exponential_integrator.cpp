@@ -11,7 +11,7 @@
 
 using namespace flexlab;
 
-namespace {
+namespace test_exponential_integrator {
 
 // An oscillator bank with the L-shape's spread — ω from 4.7 to 65 000 rad/s, ζ 1e-5 …
 // 1e-2 — its states shuffled (so the blocks are not on the diagonal), with e^{hL} and
@@ -52,8 +52,6 @@ Bank oscillator_bank(double h) {
 }
 
 double rel(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) { return (a - b).norm() / b.norm(); }
-
-}  // namespace
 
 TEST(ExponentialIntegrator, PhiFunctionsAgreeByTwoRoutesAtEveryHalving) {
   const double h = 1e-3;
@@ -113,3 +111,5 @@ TEST(ExponentialIntegrator, SecondOrderOnANonlinearOscillator) {
   const double e1 = (solve(2e-4) - ref).norm(), e2 = (solve(1e-4) - ref).norm();
   EXPECT_NEAR(std::log2(e1 / e2), 2.0, 0.2) << e1 << " " << e2;
 }
+
+}  // namespace test_exponential_integrator

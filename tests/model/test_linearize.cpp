@@ -12,7 +12,7 @@
 
 using namespace flexlab;
 
-namespace {
+namespace test_linearize {
 
 struct JacobianCheck {
   double max_rel_error = 0;
@@ -80,8 +80,6 @@ JacobianCheck compare_with_central_differences(const Mechanism& m, const LinearM
 
 double deg(double d) { return d * std::numbers::pi / 180.0; }
 
-}  // namespace
-
 class LShapeLinearization : public ::testing::TestWithParam<double> {};
 
 TEST_P(LShapeLinearization, MatchesCentralDifferenceJacobian) {
@@ -128,3 +126,5 @@ TEST(Linearization, GravityTorqueAndRigidModeAtVertical) {
   const double mlink = 7850 * 0.03 * 0.01 * 0.5;
   EXPECT_NEAR(l0.equilibrium.torque[0], 9.81 * (mlink * 0.25 + mlink * 0.5), 1e-3);
 }
+
+}  // namespace test_linearize

@@ -35,7 +35,7 @@ TEST(MechanismConfig, LShapeHasThesisNumbering) {
   EXPECT_NEAR(m.elements[2].R0.col(0).dot(Eigen::Vector3d::UnitZ()), 1.0, 1e-12);
 }
 
-namespace {
+namespace test_mechanism_config {
 
 nlohmann::json lshape_json() { return json_load_file(test::config_path("mechanisms/lshape.json")); }
 
@@ -47,8 +47,6 @@ std::string error_of(const nlohmann::json& j) {
   }
   return "";
 }
-
-}  // namespace
 
 TEST(MechanismConfig, BadFieldsAreNamed) {
   auto j = lshape_json();
@@ -114,3 +112,5 @@ TEST(MechanismConfig, DampingScaleScalesTheModalDamping) {
   EXPECT_EQ(mechanism_overrides_to_json(mechanism_overrides_from_json({{"o", {{"damping_scale", 2.5}}}}, "o", ""))
                 ["damping_scale"], 2.5);
 }
+
+}  // namespace test_mechanism_config

@@ -12,7 +12,7 @@
 
 using namespace flexlab;
 
-namespace {
+namespace test_mesh_convergence {
 
 std::vector<double> elastic_frequencies(int elements_per_link) {
   MechanismOverrides o;
@@ -27,8 +27,6 @@ std::vector<double> elastic_frequencies(int elements_per_link) {
   }
   return w;
 }
-
-}  // namespace
 
 TEST(MeshConvergence, TwoElementsPerLinkWithinOnePercentForFirstThreeModes) {
   const std::vector<double> w2 = elastic_frequencies(2), w4 = elastic_frequencies(4),
@@ -60,3 +58,5 @@ TEST(MeshConvergence, RigidModeIsAtZeroFrequencyWithoutGravity) {
   const Mode& rigid = modes[0];
   EXPECT_NEAR(std::abs(rigid.shape[24]), 1.0, 1e-6);
 }
+
+}  // namespace test_mesh_convergence

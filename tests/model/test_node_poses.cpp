@@ -18,7 +18,7 @@
 
 using namespace flexlab;
 
-namespace {
+namespace test_node_poses {
 
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
@@ -249,4 +249,4 @@ TEST(NodePoses, BadArgumentsNameTheArgument) {
   EXPECT_TRUE(out.empty());  // untouched by the failed call
 }
 
-}  // namespace
+}  // namespace test_node_poses

@@ -11,7 +11,7 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 namespace flexlab {
-namespace {
+namespace test_ode_cvode {
 
 // x' = A x with eigenvalues -1, -1e4 and an oscillator with w = 1e3, zeta = 1e-3
 // (states q and q'/w), coupled by a fixed well-conditioned similarity transform.
@@ -359,5 +359,5 @@ TEST(CvodeFailure, MaxStepsPerCall) {
   }
 }
 
-}  // namespace
+}  // namespace test_ode_cvode
 }  // namespace flexlab

@@ -12,7 +12,7 @@
 #include "model/ode_cvode.h"
 
 namespace flexlab {
-namespace {
+namespace test_second_order_newton {
 
 // M p'' + C p' + K p = 0 with modes near 1, 30 and 1e4 rad/s (ζ ≈ 1e-3 … 0.1),
 // written as x = [v; p]: v' = A_v v + A_p p, p' = v.
@@ -70,8 +70,6 @@ double run(CvodeIntegrator& ode, const Eigen::MatrixXd& A) {
   }
   return worst / size;
 }
-
-}  // namespace
 
 TEST(SecondOrderNewton, MatchesMatrixExponentialLikeTheDenseSolver) {
   const Mech3 m;
@@ -151,4 +149,5 @@ TEST(SecondOrderNewton, RejectsAnOddSize) {
   EXPECT_THROW(CvodeIntegrator(3, f, o), std::invalid_argument);
 }
 
+}  // namespace test_second_order_newton
 }  // namespace flexlab

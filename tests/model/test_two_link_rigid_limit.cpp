@@ -13,7 +13,7 @@
 
 using namespace flexlab;
 
-namespace {
+namespace test_two_link_rigid_limit {
 
 using Vec2 = Eigen::Vector2d;
 using Mat2 = Eigen::Matrix2d;
@@ -102,8 +102,6 @@ Vec2 acceleration(const Vec2& q, const Vec2& qd, const Vec2& tau) {
   return mass_matrix(q).ldlt().solve(tau - c - dV);
 }
 
-}  // namespace
-
 TEST(TwoLinkRigidLimit, InertiaMatchesRigidBodies) {
   MechanismOverrides o;
   o.zero_gravity = true;
@@ -147,3 +145,5 @@ TEST(TwoLinkRigidLimit, StiffLimitFollowsRigidTwoBodyModel) {
   EXPECT_GT(std::abs(q[0]), 0.3);
   EXPECT_GT(std::abs(q[1]), 0.3);
 }
+
+}  // namespace test_two_link_rigid_limit

@@ -20,7 +20,7 @@
 #include "model/json_fields.h"
 
 namespace flexlab {
-namespace {
+namespace hardware_loop_test {
 
 using nlohmann::json;
 constexpr double kDeg = 180.0 / std::numbers::pi;
@@ -296,5 +296,5 @@ TEST(HardwareLoop, NoArmNoRunAndNoRigAClearError) {
   }
 }
 
-}  // namespace
+}  // namespace hardware_loop_test
 }  // namespace flexlab

@@ -19,7 +19,7 @@ using namespace flexlab::test;
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-namespace {
+namespace test_budgets {
 
 json fig3_2(double duration, bool linear_only = true) {
   std::ifstream in(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/fig3_2_lqr_step.json");
@@ -44,8 +44,6 @@ json wait_done(unsigned short port, const std::string& id) {
   }
   return st;
 }
-
-}  // namespace
 
 TEST(SecurityBudgets, ARunOverItsBudgetIsRefusedAtPostWithTheFigure) {
   const fs::path dir = scratch("budget");
@@ -163,3 +161,5 @@ TEST(SecurityBudgets, SessionsHaveALowerBoundOnTsAndBoundedTelemetry) {
   EXPECT_LT(t.body.size(), 3 * kMaxRingBytes);
   EXPECT_LT(srv.rss_kb(), 400 * 1024);
 }
+
+}  // namespace test_budgets

@@ -22,7 +22,7 @@ using namespace flexlab::test;
 using nlohmann::json;
 using steady = std::chrono::steady_clock;
 
-namespace {
+namespace test_compute {
 
 // The most expensive requests the caps allow, one kind per client address.
 struct Heavy {
@@ -42,8 +42,6 @@ std::vector<Heavy> heaviest() {
       {"127.0.0.5", "POST", "/api/runs", mu.dump()},
   };
 }
-
-}  // namespace
 
 TEST(SecurityCompute, FourClientsAtTheCapsStallNeitherAWatcherNorTheHealthCheck) {
   namespace fs = std::filesystem;
@@ -279,3 +277,5 @@ TEST(SecurityCompute, ImmediateCommandsDoNotWaitBehindADesign) {
   EXPECT_LT(worst, 0.5);
   preset.join();
 }
+
+}  // namespace test_compute

@@ -11,7 +11,7 @@
 
 using namespace flexlab::test;
 
-namespace {
+namespace test_descriptors {
 
 // Opens n idle connections from `from` (descriptors that connected; the kernel's
 // backlog may take more than the server accepts).
@@ -30,8 +30,6 @@ double cpu_use(ServerProcess& srv, std::chrono::milliseconds window) {
   std::this_thread::sleep_for(window);
   return (srv.cpu_seconds() - c0) / std::chrono::duration<double>(window).count();
 }
-
-}  // namespace
 
 TEST(SecurityDescriptors, IdleConnectionsFromOneAddressAreCappedAndHealthAnswers) {
   ServerProcess srv({"--max-connections-per-client", "32"}, /*max_fds=*/64);
@@ -72,3 +70,5 @@ TEST(SecurityDescriptors, OutOfDescriptorsTheAcceptLoopBacksOffAndAnswers503) {
   EXPECT_EQ(after.status, 200);
   EXPECT_TRUE(srv.alive());
 }
+
+}  // namespace test_descriptors

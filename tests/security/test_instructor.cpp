@@ -22,11 +22,9 @@ using namespace flexlab;
 using namespace flexlab::test;
 using nlohmann::json;
 
-namespace {
+namespace test_instructor {
 
 std::string bearer(const std::string& t) { return "Authorization: Bearer " + t + "\r\n"; }
-
-}  // namespace
 
 TEST(SecurityInstructor, TheClassViewNeedsTheInstructorTokenAndSaysWhatTheSessionsSay) {
   const std::string teacher = "instructor-0123456789abcdef";
@@ -122,3 +120,5 @@ TEST(SecurityInstructor, WithoutATokenThereIsNoViewAndABadTokenFileIsRefused) {
                std::runtime_error);
   EXPECT_THROW(ServerProcess({"--instructor-token-file", "/nonexistent/flexlab.token"}), std::runtime_error);
 }
+
+}  // namespace test_instructor

@@ -17,14 +17,12 @@ using namespace flexlab;
 using namespace flexlab::test;
 using nlohmann::json;
 
-namespace {
+namespace test_paths {
 
 json lshape_experiment(const std::string& mechanism) {
   return {{"name", "probe"}, {"mechanism", mechanism}, {"q0_deg", 90},
           {"controller", {{"type", "open_loop"}}}, {"scenario", {{"duration", 0.01}, {"Ts", 0.001}}}};
 }
-
-}  // namespace
 
 TEST(SecurityPaths, NoClientNamedPathLeavesConfig) {
   namespace fs = std::filesystem;
@@ -144,3 +142,5 @@ TEST(SecurityPaths, TheGateAsAFunction) {
   EXPECT_FALSE(file_name_safe("a/b"));
   EXPECT_FALSE(file_name_safe(""));
 }
+
+}  // namespace test_paths

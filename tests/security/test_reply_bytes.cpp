@@ -11,7 +11,7 @@
 using namespace flexlab::test;
 using nlohmann::json;
 
-namespace {
+namespace test_reply_bytes {
 
 // A reply body is valid JSON (strictly: nlohmann refuses invalid UTF-8 when parsing).
 bool json_body(const std::string& body) {
@@ -28,8 +28,6 @@ std::string session_of(unsigned short port) {
   if (r.status != 201) throw std::runtime_error("session: " + r.body);
   return json::parse(r.body)["id"];
 }
-
-}  // namespace
 
 TEST(SecurityReplyBytes, InvalidUtf8InAnUpgradePathOrOriginIsRefusedAndTheServerGoesOn) {
   ServerProcess srv({});
@@ -94,3 +92,5 @@ TEST(SecurityReplyBytes, InvalidUtf8InAnUpgradePathOrOriginIsRefusedAndTheServer
   EXPECT_EQ(http_raw(port, "GET", "/api/health").status, 200);
   EXPECT_EQ(http_raw(port, "GET", "/api/sessions/" + id).status, 200);  // the session went on
 }
+
+}  // namespace test_reply_bytes

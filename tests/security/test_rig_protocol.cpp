@@ -21,7 +21,7 @@
 #include "model/json_fields.h"
 
 namespace flexlab {
-namespace {
+namespace test_rig_protocol {
 
 using namespace rigproto;
 using nlohmann::json;
@@ -351,5 +351,5 @@ TEST(RigSecurity, AWatchdogOf65535PeriodsIsRefused) {
   EXPECT_TRUE(host.connect(kMaxWatchdogPeriods));
 }
 
-}  // namespace
+}  // namespace test_rig_protocol
 }  // namespace flexlab

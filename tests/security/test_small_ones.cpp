@@ -19,7 +19,7 @@ using namespace flexlab;
 using namespace flexlab::test;
 using nlohmann::json;
 
-namespace {
+namespace test_small_ones {
 
 json fig3_2(double duration) {
   std::ifstream in(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/fig3_2_lqr_step.json");
@@ -27,8 +27,6 @@ json fig3_2(double duration) {
   e["scenario"]["duration"] = duration;
   return e;
 }
-
-}  // namespace
 
 TEST(SecuritySmallOnes, CommandsRightAfterAPresetAreCheckedAgainstTheNewRun) {
   ServerProcess srv({});
@@ -190,3 +188,5 @@ TEST(SecuritySmallOnes, AMalformedOrRepeatedWebSocketKeyIsRefused) {
   EXPECT_EQ(upgrade(""), 400);
   EXPECT_TRUE(srv.alive());
 }
+
+}  // namespace test_small_ones

@@ -11,7 +11,7 @@
 #include "server/live_session.h"
 #include "server/session_command.h"
 
-namespace flexlab::testing {
+namespace flexlab::session_test {
 
 /// Options of a simulated session on the source tree's config/, at `speed`.
 inline LiveSessionOptions options(double speed = 1.0) {
@@ -36,4 +36,4 @@ inline std::size_t column(const LiveSession& s, const std::string& name) {
   return 0;
 }
 
-}  // namespace flexlab::testing
+}  // namespace flexlab::session_test

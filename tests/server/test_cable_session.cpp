@@ -17,12 +17,12 @@
 
 using namespace flexlab;
 using nlohmann::json;
-using flexlab::testing::column;
-using flexlab::testing::options;
-using flexlab::testing::run;
+using flexlab::session_test::column;
+using flexlab::session_test::options;
+using flexlab::session_test::run;
 using namespace std::chrono_literals;
 
-namespace {
+namespace test_cable_session {
 
 SessionSource cable_preset() {
   return {json_load_file(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/live_feriba3.json"), "live_feriba3", ""};
@@ -46,8 +46,6 @@ void wait_until(const LiveSession& s, const std::string& t_col, double t) {
   }
   ADD_FAILURE() << "the session did not reach t = " << t;
 }
-
-}  // namespace
 
 TEST(CableSession, LayoutDescribesTheRobotAndTheDiscFollowsThePath) {
   LiveSession s("c1", cable_preset(), options(4.0));
@@ -135,3 +133,5 @@ TEST(CableSession, SwitchingControllersLiveKeepsTheDiscOnItsPath) {
     EXPECT_LT(std::abs(row[column(s, "true.theta")] - row[column(s, "ref.2")]), 0.02) << patch;
   }
 }
+
+}  // namespace test_cable_session

@@ -12,7 +12,7 @@
 
 using namespace flexlab;
 
-namespace {
+namespace test_cli {
 
 struct CliResult {
   int code;
@@ -28,8 +28,6 @@ CliResult cli(std::vector<std::string> args) {
   const int code = run_cli(static_cast<int>(argv.size()), argv.data());
   return {code, testing::internal::GetCapturedStdout(), testing::internal::GetCapturedStderr()};
 }
-
-}  // namespace
 
 TEST(Cli, BadArgumentsExitWithCode2AndSayWhy) {
   EXPECT_EQ(cli({}).code, 2);
@@ -163,3 +161,5 @@ TEST(Cli, BadControllerInAVariantExitsWith2AndNamesIt) {
   // Nothing ran: no output of the good variant either.
   EXPECT_FALSE(std::filesystem::exists(dir + "/bad_ok_nonlinear.csv"));
 }
+
+}  // namespace test_cli

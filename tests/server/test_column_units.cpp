@@ -16,11 +16,11 @@
 using namespace flexlab;
 using nlohmann::json;
 
-namespace {
+namespace test_column_units {
 
 std::map<std::string, std::string> units_of(const std::string& preset) {
   LiveSession s("u-" + preset, {json_load_file(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/" + preset + ".json"), preset, ""},
-                flexlab::testing::options());
+                flexlab::session_test::options());
   const json& l = s.current()->layout;
   EXPECT_EQ(l["units"].size(), l["columns"].size()) << preset;
   std::map<std::string, std::string> out;
@@ -28,8 +28,6 @@ std::map<std::string, std::string> units_of(const std::string& preset) {
     out[l["columns"][i].get<std::string>()] = l["units"][i].get<std::string>();
   return out;
 }
-
-}  // namespace
 
 TEST(ColumnUnits, EveryLivePresetsColumnHasItsUnit) {
   for (const char* preset : {"live_lshape", "live_lshape_pid", "live_lshape_mpc", "live_lshape_lqg", "live_lshape_compliant", "live_feriba3"}) {
@@ -77,3 +75,5 @@ TEST(ColumnUnits, AnUnknownSignalOrStateHasNone) {
   const auto u = column_units({"t", "est.d1", "ref.x", "ref.7", "odd"}, {"q"}, {"rad"}, {"rad"});
   EXPECT_EQ(u, (std::vector<std::string>{"s", "", "", "", ""}));
 }
+
+}  // namespace test_column_units

@@ -13,7 +13,7 @@
 #include "tests/server/test_client.h"
 
 namespace flexlab {
-namespace {
+namespace test_hardware_session {
 
 using nlohmann::json;
 using test::request;
@@ -201,5 +201,5 @@ TEST(HardwareSession, NoRigConfiguredOrNoneAnsweringIsAClearError) {
   EXPECT_NE(d.body.find("no answer to HELLO"), std::string::npos) << d.body;
 }
 
-}  // namespace
+}  // namespace test_hardware_session
 }  // namespace flexlab

@@ -25,7 +25,7 @@ using tcp = boost::asio::ip::tcp;
 using flexlab::test::Reply;
 using flexlab::test::request;
 
-namespace {
+namespace test_http_server {
 
 struct Server {
   HttpServer server;
@@ -43,8 +43,6 @@ struct Server {
         }()),
         port(server.start()) {}
 };
-
-}  // namespace
 
 TEST(HttpServer, RestRoundTripsEqualTheHandlers) {
   Server s;
@@ -120,3 +118,5 @@ TEST(HttpServer, ScriptedRunOverTheWire) {
   EXPECT_EQ(st["state"], "done") << st.dump();
   EXPECT_EQ(st["summary"]["runs"].size(), 2u);
 }
+
+}  // namespace test_http_server

@@ -16,12 +16,12 @@
 #include "server/live_session_helpers.h"
 
 namespace flexlab {
-namespace {
+namespace test_lab_sheets {
 
 using nlohmann::json;
 using namespace std::chrono_literals;
-using testing::options;
-using testing::run;
+using session_test::options;
+using session_test::run;
 
 TEST(LabSheets, EveryShippedSheetLoadsAndStartsFromAPreset) {
   const std::vector<std::string> names = lab_names(FLEXLAB_CONFIG_DIR);
@@ -289,5 +289,5 @@ TEST(LabSheets, CableTrackingTicksEachTaskWithAKnownGoodDesignAndNotWithABadOne)
   EXPECT_FALSE(task_met(sheet.tasks[0], step));
 }
 
-}  // namespace
+}  // namespace test_lab_sheets
 }  // namespace flexlab

@@ -12,7 +12,7 @@
 #include "server/lap_watch.h"
 
 namespace flexlab {
-namespace {
+namespace test_lap_watch {
 
 const std::vector<std::string> kNames = {"t", "true.x", "true.y", "true.theta", "ref.0", "ref.1", "ref.2",
                                          "ctrl.T1", "ctrl.T2", "tau.0", "tau.1", "ctrl.feasible"};
@@ -63,5 +63,5 @@ TEST(LapWatch, ALapNotTakenIsReplacedByTheNext) {
   EXPECT_THROW(LapWatch(c, 0.0), std::invalid_argument);
 }
 
-}  // namespace
+}  // namespace test_lap_watch
 }  // namespace flexlab

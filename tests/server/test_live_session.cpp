@@ -24,12 +24,12 @@
 
 using namespace flexlab;
 using nlohmann::json;
-using flexlab::testing::column;
-using flexlab::testing::options;
-using flexlab::testing::run;
+using flexlab::session_test::column;
+using flexlab::session_test::options;
+using flexlab::session_test::run;
 using namespace std::chrono_literals;
 
-namespace {
+namespace test_live_session {
 
 SessionSource live_preset() {
   return {json_load_file(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/live_lshape.json"), "live_lshape", ""};
@@ -48,8 +48,6 @@ std::vector<double> rows_from(const LiveSession& s, std::uint64_t from, std::siz
   ADD_FAILURE() << "the session did not produce " << rows << " rows";
   return out;
 }
-
-}  // namespace
 
 TEST(LiveSession, ASimulatedSessionRunsAWakeUpsPeriodsBackToBackAndKeepsPace) {
   // wake_every = 20 ms: the session sleeps once per 20 ms of wall time and then runs
@@ -380,3 +378,5 @@ TEST(LiveSession, RobustControllersAreSelectableAndAFailedSynthesisChangesNothin
   EXPECT_EQ(s.status()["controller"]["type"], "hinf_loop_shaping");
   EXPECT_EQ(s.status()["state"], "running");
 }
+
+}  // namespace test_live_session

@@ -15,12 +15,12 @@
 #include "server/live_session_helpers.h"
 
 namespace flexlab {
-namespace {
+namespace test_live_steps {
 
 using nlohmann::json;
 using namespace std::chrono_literals;
-using testing::options;
-using testing::run;
+using session_test::options;
+using session_test::run;
 
 constexpr double kRad = std::numbers::pi / 180.0;
 
@@ -104,5 +104,5 @@ TEST(LiveSteps, TheNextStepCompletesTheLastAndARampIsOneStep) {
   EXPECT_LT(std::abs(steps[1]["final_error_deg"].get<double>()), 0.05);
 }
 
-}  // namespace
+}  // namespace test_live_steps
 }  // namespace flexlab

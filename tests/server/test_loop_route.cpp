@@ -18,13 +18,13 @@
 #include "server/live_session_helpers.h"
 
 namespace flexlab {
-namespace {
+namespace test_loop_route {
 
 using nlohmann::json;
 using namespace std::chrono_literals;
 using cd = std::complex<double>;
-using testing::options;
-using testing::run;
+using session_test::options;
+using session_test::run;
 
 SessionSource live(const std::string& name) {
   return {json_load_file(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/" + name + ".json"), name, ""};
@@ -113,5 +113,5 @@ TEST(LoopRoute, TheLqgPresetsLoopHasThePlantsAndTheFiltersPoles) {
               a["gain_margin_db"].dump().c_str());
 }
 
-}  // namespace
+}  // namespace test_loop_route
 }  // namespace flexlab

@@ -18,7 +18,7 @@
 using namespace flexlab;
 using nlohmann::json;
 
-namespace {
+namespace test_openapi_routes {
 
 const std::vector<std::string> kMethods = {"GET", "HEAD", "POST", "PUT", "PATCH", "DELETE"};
 
@@ -71,8 +71,6 @@ std::string body_for(const std::string& path, const std::string& method) {
   if (path == "/api/sessions/{id}/commands") return R"({"cmd": "pause"})";
   return "{}";
 }
-
-}  // namespace
 
 TEST(OpenApiRoutes, DocumentsOnlyApiPaths) {
   const json doc = openapi_document();
@@ -190,3 +188,5 @@ TEST(OpenApiRoutes, SessionMethodsMatchTheDocument) {
   }
   EXPECT_EQ(sessions.size(), 0u) << "DELETE /api/sessions/{id} is documented and removes the session";
 }
+
+}  // namespace test_openapi_routes

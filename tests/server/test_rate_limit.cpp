@@ -11,9 +11,10 @@
 #include "server/rate_limit.h"
 
 using namespace flexlab;
-using Clock = std::chrono::steady_clock;
 
-namespace {
+namespace test_rate_limit {
+
+using Clock = std::chrono::steady_clock;
 
 Clock::time_point at(double seconds) {
   return Clock::time_point{} + std::chrono::hours(1) +
@@ -28,8 +29,6 @@ std::string error_of(double rate, int burst) {
   }
   return "<accepted>";
 }
-
-}  // namespace
 
 TEST(RateLimit, ConstructorChecks) {
   EXPECT_EQ(error_of(0, 1).rfind("rate_per_second:", 0), 0u);
@@ -101,3 +100,5 @@ TEST(RateLimit, LongRunRateOverThousandSeconds) {
   for (long i = 0; i <= 3000; ++i) passed += r.allow(at(static_cast<double>(i) / 3.0)) ? 1 : 0;
   EXPECT_EQ(passed, 3001);
 }
+
+}  // namespace test_rate_limit

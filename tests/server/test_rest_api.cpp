@@ -24,15 +24,13 @@
 using namespace flexlab;
 using nlohmann::json;
 
-namespace {
+namespace test_rest_api {
 
 const ApiContext kCtx{FLEXLAB_CONFIG_DIR};
 
 HttpReply get(const std::string& target) { return handle_api("GET", target, "", kCtx); }
 
 json body(const HttpReply& r) { return json::parse(r.body); }
-
-}  // namespace
 
 TEST(RestApi, HealthVersionAndMechanisms) {
   EXPECT_EQ(body(get("/api/health"))["status"], "ok");
@@ -312,3 +310,5 @@ TEST(RestApi, CableWorkspaceIsTheHardwareLayersMap) {
     EXPECT_EQ(body(bad).value("field", ""), param) << target << " " << bad.body;
   }
 }
+
+}  // namespace test_rest_api

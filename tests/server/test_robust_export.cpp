@@ -13,7 +13,7 @@
 #include "server/robust_export.h"
 
 namespace flexlab {
-namespace {
+namespace test_robust_export {
 
 const std::string kConfig = FLEXLAB_CONFIG_DIR;
 
@@ -121,5 +121,5 @@ TEST(RobustExport, BadInputNamesTheField) {
   starts([&] { hankel_text(m, q, {"q"}, 0, g, ExportFormat::json); }, "hankel_norm_reduction");
 }
 
-}  // namespace
+}  // namespace test_robust_export
 }  // namespace flexlab

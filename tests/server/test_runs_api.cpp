@@ -18,7 +18,7 @@
 using namespace flexlab;
 using nlohmann::json;
 
-namespace {
+namespace test_runs_api {
 
 const std::string kConfig = FLEXLAB_CONFIG_DIR;
 
@@ -43,8 +43,6 @@ json wait_done(const ApiContext& ctx, const std::string& id) {
   ADD_FAILURE() << "run " << id << " did not finish in 30 s";
   return {};
 }
-
-}  // namespace
 
 TEST(RunsApi, AScriptedRunEqualsTheCommandLineRunAndSurvivesARestart) {
   const std::string dir = fresh_dir("flexlab_runs");
@@ -133,3 +131,5 @@ TEST(RunsApi, BadExperimentsAreRefusedUpFrontWithTheField) {
   EXPECT_EQ(handle_api("DELETE", "/api/runs", "", ctx).status, 405u);
   EXPECT_EQ(handle_api("POST", "/api/runs", "{}", ApiContext{kConfig, nullptr}).status, 503u);
 }
+
+}  // namespace test_runs_api

@@ -12,7 +12,7 @@
 using namespace flexlab;
 using nlohmann::json;
 
-namespace {
+namespace test_scene_export {
 
 const std::string kMech = std::string(FLEXLAB_CONFIG_DIR) + "/mechanisms/";
 
@@ -30,8 +30,6 @@ Eigen::Matrix3d mat3(const json& j) {
   }
   return R;
 }
-
-}  // namespace
 
 TEST(SceneExport, LShapeNodesElementsAndSection) {
   const Mechanism m = load_mechanism(kMech + "lshape.json");
@@ -121,3 +119,5 @@ TEST(SceneExport, NoTipIsNull) {
   EXPECT_EQ(s["point_nodes"].count("tip"), 0u);
   EXPECT_EQ(s["elements"].size(), 8u);
 }
+
+}  // namespace test_scene_export

@@ -12,7 +12,7 @@
 using namespace flexlab;
 using nlohmann::json;
 
-namespace {
+namespace test_session_command {
 
 const CommandLimits kLimits{11, 1};  // the L-shape: 11 nodes, one joint angle
 
@@ -43,8 +43,6 @@ CommandError error_of(const std::string& text, const CommandLimits& limits = kLi
 std::string field_of(const std::string& text, const CommandLimits& limits = kLimits) {
   return error_of(text, limits).field;
 }
-
-}  // namespace
 
 // ---------------------------------------------------------------- valid commands
 
@@ -420,3 +418,5 @@ TEST(SessionCommand, IdEchoedInEveryErrorAfterIt) {
   // No id before the object is read.
   EXPECT_FALSE(error_of(R"({"id": 42, "cmd": )").id);
 }
+
+}  // namespace test_session_command

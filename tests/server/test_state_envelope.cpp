@@ -11,7 +11,7 @@
 #include "server/state_envelope.h"
 
 namespace flexlab {
-namespace {
+namespace test_state_envelope {
 
 // du7 … du30, dq, u7 … u30, q: the L-shape's state labels (u25 = node 5's y translation,
 // u28 its x rotation), as Mechanism::state_labels gives them.
@@ -87,5 +87,5 @@ TEST(StateEnvelope, ABentBarBeyondItsLimitOrNaNIsOutAtOnce) {
   }
 }
 
-}  // namespace
+}  // namespace test_state_envelope
 }  // namespace flexlab

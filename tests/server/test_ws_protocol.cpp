@@ -16,7 +16,7 @@ using namespace flexlab;
 using namespace flexlab::test;
 using nlohmann::json;
 
-namespace {
+namespace test_ws_protocol {
 
 std::size_t index_of(const json& columns, const std::string& name) {
   for (std::size_t i = 0; i < columns.size(); ++i) {
@@ -30,8 +30,6 @@ json create_session(unsigned short port, const json& body = json::object()) {
   EXPECT_EQ(r.status, 201u) << r.body;
   return r.json();
 }
-
-}  // namespace
 
 TEST(WsProtocol, StreamsEveryPeriodAndACommandChangesTheResponse) {
   TestServer s;
@@ -262,3 +260,5 @@ TEST(WsProtocol, SessionsOverRest) {
   EXPECT_EQ(request(s.port, http::verb::delete_, "/api/sessions/" + id, "", {{"X-Control-Key", key}}).status, 200u);
   EXPECT_EQ(request(s.port, http::verb::get, "/api/sessions/" + id).status, 404u);
 }
+
+}  // namespace test_ws_protocol

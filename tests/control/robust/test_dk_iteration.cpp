@@ -21,7 +21,7 @@
 #include "tests/control/lti_fixtures.h"
 
 namespace flexlab {
-namespace {
+namespace test_dk_iteration {
 
 using Eigen::MatrixXd;
 using test::expect_invalid;
@@ -146,5 +146,5 @@ TEST(DKIteration, RefusesBadInputNamingTheField) {
   expect_invalid([&] { dk_iteration(P, kBlocks, 0, 2, book_options()); }, "measurements");
 }
 
-}  // namespace
+}  // namespace test_dk_iteration
 }  // namespace flexlab

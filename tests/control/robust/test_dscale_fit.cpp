@@ -22,7 +22,7 @@
 #include "tests/control/lti_fixtures.h"
 
 namespace flexlab {
-namespace {
+namespace test_dscale_fit {
 
 using cd = std::complex<double>;
 using Eigen::VectorXcd;
@@ -298,5 +298,5 @@ TEST(DScaleFit, RejectsBadInput) {
   EXPECT_NO_THROW(fit_dscale(w.head(2), d.head(2), 0));
 }
 
-}  // namespace
+}  // namespace test_dscale_fit
 }  // namespace flexlab

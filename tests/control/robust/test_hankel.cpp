@@ -32,7 +32,7 @@
 #include "tests/control/robust/dense_sweep.h"
 
 namespace flexlab {
-namespace {
+namespace test_hankel {
 
 using test::expect_invalid;
 using test::M1;
@@ -486,5 +486,5 @@ TEST(HankelNormReduction, BadArguments) {
   expect_invalid([&] { hankel_norm_reduction(bad, 1); }, "sys.C");
 }
 
-}  // namespace
+}  // namespace test_hankel
 }  // namespace flexlab

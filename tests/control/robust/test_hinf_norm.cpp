@@ -24,7 +24,7 @@
 #include "tests/control/robust/dense_sweep.h"
 
 namespace flexlab {
-namespace {
+namespace test_hinf_norm {
 
 using test::dense_sweep;
 using test::expect_invalid;
@@ -240,5 +240,5 @@ TEST(HinfNorm, BadArguments) {
   expect_invalid([&] { hinf_norm(bad); }, "sys.Ts");
 }
 
-}  // namespace
+}  // namespace test_hinf_norm
 }  // namespace flexlab

@@ -30,7 +30,7 @@
 #include "tests/control/robust/dense_sweep.h"
 
 namespace flexlab {
-namespace {
+namespace test_hinf_synthesis {
 
 using test::expect_invalid;
 using test::M1;
@@ -39,10 +39,6 @@ using test::tf_at;
 using Eigen::MatrixXcd;
 using Eigen::MatrixXd;
 using cd = std::complex<double>;
-
-double sigma_max(const MatrixXcd& G) {
-  return Eigen::JacobiSVD<MatrixXcd>(G).singularValues()(0);
-}
 
 /// ‖sys‖∞ by the brute-force sweep (tests/control/robust/dense_sweep.h) over ω = 0,
 /// 4000 log-spaced points on [1e-4, 1e5] rad/s (refined) and ω → ∞.
@@ -377,5 +373,5 @@ TEST(HinfSynthesis, ActolDemandsAStabilityMargin) {
   expect_runtime([&] { (void)hinf_synthesis(P, 1, 1, o); }, "SB10AD INFO=12");
 }
 
-}  // namespace
+}  // namespace test_hinf_synthesis
 }  // namespace flexlab

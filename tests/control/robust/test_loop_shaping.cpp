@@ -24,7 +24,7 @@
 #include "../lti_fixtures.h"
 
 namespace flexlab {
-namespace {
+namespace test_loop_shaping {
 
 using test::expect_invalid;
 using test::M1;
@@ -271,5 +271,5 @@ TEST(LoopShaping, BadInputNamesTheField) {
                  "loop_shaping: the shaped plant W2 G W1 has no states");
 }
 
-}  // namespace
+}  // namespace test_loop_shaping
 }  // namespace flexlab

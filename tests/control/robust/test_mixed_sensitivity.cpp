@@ -12,7 +12,7 @@
 #include "tests/control/lti_fixtures.h"
 
 namespace flexlab {
-namespace {
+namespace test_mixed_sensitivity {
 
 using cd = std::complex<double>;
 using test::tf_at;
@@ -63,5 +63,5 @@ TEST(MixedSensitivity, BadWeightsNameTheWeight) {
   test::expect_invalid([&] { mixed_sensitivity_plant(G, w); }, "WT: must be continuous");
 }
 
-}  // namespace
+}  // namespace test_mixed_sensitivity
 }  // namespace flexlab

@@ -17,7 +17,7 @@
 #include "tests/control/lti_fixtures.h"
 
 namespace flexlab {
-namespace {
+namespace test_mu_bound {
 
 using cd = std::complex<double>;
 using Eigen::MatrixXcd;
@@ -209,5 +209,5 @@ TEST(MuBound, BadInputNamesTheField) {
   expect_invalid([&] { mu_frequency_sweep(sq, complex_scalars(2), Eigen::Vector2d(2, 1)); }, "omegas[1]");
 }
 
-}  // namespace
+}  // namespace test_mu_bound
 }  // namespace flexlab

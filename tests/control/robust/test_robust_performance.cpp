@@ -16,7 +16,7 @@
 #include "tests/control/lti_fixtures.h"
 
 namespace flexlab {
-namespace {
+namespace test_robust_performance {
 
 using cd = std::complex<double>;
 
@@ -143,5 +143,5 @@ TEST(RobustPerformance, BadInputNamesTheArgument) {
   test::expect_invalid([&] { fit_uncertainty_weight(zero, 1); }, "env.ell[0]");
 }
 
-}  // namespace
+}  // namespace test_robust_performance
 }  // namespace flexlab
