@@ -16,7 +16,7 @@ option(FLEXLAB_BUILD_BENCHMARKS "Build the benchmarks (Google Benchmark)" ON)
 # takes about half the time; docs/performance.md "First start"). Turn it off to rebuild a
 # single test file on its own while working on it.
 option(FLEXLAB_UNITY_TESTS "Compile the test executables as unity builds" ON)
-set(FLEXLAB_UNITY_BATCH 8 CACHE STRING "Test files per unity compile")
+set(FLEXLAB_UNITY_BATCH 16 CACHE STRING "Test files per unity compile")
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 # GCC 12 reports a false -Wrestrict inside std::string concatenation (GCC bug 105329).
