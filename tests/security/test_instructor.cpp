@@ -6,7 +6,6 @@
 // --token-file, the access token from a file, is checked the same way.
 #include <gtest/gtest.h>
 
-
 #include <chrono>
 #include <nlohmann/json.hpp>
 #include <numbers>
