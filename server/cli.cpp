@@ -79,7 +79,7 @@ const char* kUsage = R"(usage:
                 [--max-connections-per-client 64] [--compute-threads 2] [--compute-deadline 60]
                 [--compute-share 1] [--compute-per-client 8] [--trusted-proxy ADDRESS,…]
                 [--run-max-samples 2000000] [--run-max-bytes 1G] [--results-max-bytes 10G]
-                [--instructor-token-file PATH]
+                [--instructor-token-file PATH] [--no-ws-deflate]
                 [--rig udp://HOST:PORT --key-file PATH [--fifo] [--mlock] [--stale-periods 20]
                  [--rig-watchdog-periods 20]]
       HTTP and WebSocket server: live sessions (/api/sessions, /ws/sessions/{id};
@@ -94,6 +94,8 @@ const char* kUsage = R"(usage:
       --instructor-token-file: a file (mode 0600 or 0400) holding the instructor's token
       (16 … 256 printable characters): GET /api/class, /api/class.csv and the page
       /instructor.html list every session's controller, steps and lab progress.
+      --no-ws-deflate: no permessage-deflate on WebSocket connections (by default it is
+      offered to every client that asks, as browsers do: docs/protocol.md §2).
       Every limit (connections, compute share and deadline, run and results budgets)
       is described in docs/security.md.
   flexlab workspace --robot <name | file> [--theta DEG] [--wrench FX,FY,M] [--grid N]
@@ -126,7 +128,7 @@ Args parse_args(int argc, char** argv, const std::vector<std::string>& known) {
     std::string s = argv[i];
     if (s.rfind("--", 0) == 0) {
       const std::string key = s.substr(2);
-      if (key == "arm" || key == "fifo" || key == "mlock" || key == "insecure-no-key") {  // flags: no value
+      if (key == "arm" || key == "fifo" || key == "mlock" || key == "insecure-no-key" || key == "no-ws-deflate") {  // flags: no value
         a.options[key] = "yes";
         continue;
       }
@@ -445,6 +447,7 @@ int cmd_serve(const Args& a) {
   if (a.options.count("run-max-bytes")) o.run_max_bytes = byte_option(a, "run-max-bytes");
   if (a.options.count("results-max-bytes")) o.results_max_bytes = byte_option(a, "results-max-bytes");
   if (a.options.count("session-idle")) o.session_idle = std::chrono::seconds(int_option(a, "session-idle", 1, 86400 * 7));
+  o.ws_deflate = a.options.count("no-ws-deflate") == 0;
   HttpServer server(o);
   const unsigned short port = server.start();
   std::cout << "flexlab: serving http://" << o.host << ":" << port << "/";
@@ -469,7 +472,7 @@ int run_cli(int argc, char** argv) {
                                            "allow-origin", "max-sessions", "session-idle", "max-sessions-per-client",
                                            "max-connections-per-client", "compute-threads", "compute-deadline",
                                            "compute-share", "compute-per-client", "trusted-proxy",
-                                           "run-max-samples", "run-max-bytes", "results-max-bytes", "instructor-token-file", "input", "w-min", "w-max", "solver",
+                                           "run-max-samples", "run-max-bytes", "results-max-bytes", "instructor-token-file", "no-ws-deflate", "input", "w-min", "w-max", "solver",
                                            "points", "rig", "run", "stale-periods", "rig-watchdog-periods",
                                            "key-file", "insecure-no-key",
                                            "robot", "theta", "wrench", "grid", "E", "rho", "order", "variant"});

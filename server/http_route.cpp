@@ -4,6 +4,7 @@
 
 #include "server/compute_pool.h"
 #include "server/live_session.h"
+#include "server/protocol.h"
 #include "server/rest_api.h"
 #include "server/session_manager.h"
 #include "server/static_files.h"
@@ -178,6 +179,17 @@ UpgradeCheck check_upgrade(const HttpRequest& req, const RouteContext& ctx) {
       return out;
     }
     const std::string key = query_value(target, "control");
+    const std::string version = query_value(target, "protocol");
+    int protocol = kProtocolDefault;
+    if (!version.empty()) {
+      if (version.size() != 1 || version[0] < '0' + kProtocolOldest || version[0] > '0' + kProtocolVersion) {
+        out.refusal = error_reply(400, "bad request", "protocol",
+                                  "expected " + std::to_string(kProtocolOldest) + " … " + std::to_string(kProtocolVersion) +
+                                      " (the protocol version this client speaks)");
+        return out;
+      }
+      protocol = version[0] - '0';
+    }
     // Even a watcher's upgrade from a browser page must come from our own origin.
     const std::string_view origin = field_of(req, http::field::origin);
     if (auto denied = check_access(req, *ctx.policy, !key.empty(), true)) {
@@ -197,7 +209,7 @@ UpgradeCheck check_upgrade(const HttpRequest& req, const RouteContext& ctx) {
       out.refusal = error_reply(403, "forbidden", "control", "the control key does not match");
       return out;
     }
-    out.grant = UpgradeGrant{session, !key.empty()};
+    out.grant = UpgradeGrant{session, !key.empty(), protocol};
   } catch (const std::exception& e) {
     out.grant.reset();
     out.refusal = error_reply(500, "internal error", "", e.what());

@@ -59,8 +59,9 @@ HttpReply route_request(const HttpRequest& req, const RouteContext& ctx);
 struct UpgradeGrant {
   std::shared_ptr<LiveSession> session;
   bool control = false;
+  int protocol = 2;  // the protocol version the connection speaks (?protocol=, server/protocol.h)
 };
-/// GET /ws/sessions/{id}[?control=<key>][&token=<token>]: exactly one well-formed
+/// GET /ws/sessions/{id}[?control=<key>][&token=<token>][&protocol=2|3]: exactly one well-formed
 /// Sec-WebSocket-Key (base64 of 16 bytes) and Sec-WebSocket-Version 13, access,
 /// an existing session and, for control, its key. The refusal otherwise.
 struct UpgradeCheck {

@@ -222,13 +222,15 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     write(to_response(r, req.version(), req.keep_alive(), head), r.hold);
   }
 
-  // GET /ws/sessions/{id}[?control=<key>][&token=<token>] → a WsSession, or an HTTP error.
+  // GET /ws/sessions/{id}[?control=<key>][&token=<token>][&protocol=3] → a WsSession, or an HTTP error.
   void upgrade(HttpRequest req) {
     const std::string client = client_of(req);
     UpgradeCheck c = check_upgrade(req, sh_.route(nullptr, client));
     if (!c.grant) return write(to_response(c.refusal, req.version(), false, false));
     WsOptions wo;
     wo.control = c.grant->control;
+    wo.protocol = c.grant->protocol;
+    wo.deflate = sh_.o.ws_deflate;
     stream_.expires_never();
     start_ws_session(stream_.release_socket(), std::move(req), c.grant->session, wo, *sh_.compute, client,
                      std::move(slot_));

@@ -50,6 +50,7 @@ struct ServerOptions {
   std::chrono::milliseconds compute_deadline{60000};  // per compute job (then 504)
   int compute_nice = 10;                    // the workers' (and run workers') CPU priority
   int max_connections_per_client = 64;      // per client address (more: 503)
+  bool ws_deflate = true;                   // permessage-deflate offered on WebSockets (ws_session.h)
   std::vector<std::string> trusted_proxies; // peers whose X-Forwarded-For names the client (access.h client_key)
   double run_max_samples = 2e6;             // a scripted run's control periods over all its runs
   double run_max_bytes = 1e9;               // a scripted run's estimated CSV bytes (run_store.h)

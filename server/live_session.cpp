@@ -641,7 +641,9 @@ struct LiveSession::Execution {
     s.changed();
     return json::object();
   }
-  json operator()(const DisplayCommand&) const {
+  json operator()(const DisplayCommand&) const { return connection_setting(); }
+  json operator()(const SubscribeCommand&) const { return connection_setting(); }
+  [[noreturn]] json connection_setting() const {
     throw CommandError{"cmd", c.name + " is a setting of a WebSocket connection", std::nullopt};
   }
   json operator()(const ArmCommand& ac) const {

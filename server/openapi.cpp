@@ -121,7 +121,8 @@ json limits_document() {
       {"commands_per_connection", limit(50, "per s", "commands on one WebSocket connection (burst 100)", "", "error rate limited")},
       {"pending_commands", limit(16, "commands", "commands waiting on one WebSocket connection", "", "error")},
       {"commands_per_session_rest", limit(50, "per s", "REST commands to one session (burst 100)", "", "429")},
-      {"command_bytes", limit(static_cast<double>(kMaxCommandBytes), "bytes", "one command", "", "error / close")}};
+      {"command_bytes", limit(static_cast<double>(kMaxCommandBytes), "bytes", "one command (inflated, when compressed)", "", "error / close")},
+      {"subscribed_columns", limit(static_cast<double>(kMaxSubscribedColumns), "names", "columns of one subscribe (protocol 3; each a layout column, at most once)", "", "error columns")}};
 }
 
 // State-changing: the bearer token when the server has one (off loopback it always does).

@@ -1,10 +1,13 @@
 #include "server/session_command.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <limits>
 #include <stdexcept>
+#include <string_view>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -94,6 +97,7 @@ const std::vector<CommandSpec>& command_specs() {
       {"step", {"count"}},
       {"speed", {"value"}},
       {"display", {"rate"}},
+      {"subscribe", {"columns", "precision"}},
       {"arm", {}},
       {"disarm", {}},
       {"estop", {}},
@@ -282,6 +286,44 @@ SpringPullCommand parse_spring_pull(const Reader& r, const CommandLimits& limits
   return c;
 }
 
+// Names only here: whether each is a column of the run is the connection's check (ws_session.cpp).
+SubscribeCommand parse_subscribe(const Reader& r) {
+  SubscribeCommand c;
+  const json& cols = r.require("columns");
+  if (!cols.is_null()) {
+    if (!cols.is_array()) r.fail("columns", std::string("expected an array of column names or null, got ") + cols.type_name());
+    if (cols.size() > kMaxSubscribedColumns) {
+      r.fail("columns", "at most " + std::to_string(kMaxSubscribedColumns) + " names, got " + std::to_string(cols.size()));
+    }
+    std::vector<std::string> names;
+    names.reserve(cols.size());
+    std::unordered_map<std::string_view, std::size_t> seen;  // name → its index (views into cols)
+    for (std::size_t i = 0; i < cols.size(); ++i) {
+      const std::string field = "columns[" + std::to_string(i) + "]";
+      if (!cols[i].is_string()) r.fail(field, std::string("expected a column name, got ") + cols[i].type_name());
+      const std::string& s = cols[i].get_ref<const std::string&>();
+      const bool printable = std::all_of(s.begin(), s.end(), [](char ch) { return ch > ' ' && ch <= '~'; });
+      if (s.empty() || s.size() > kMaxColumnNameBytes || !printable) {
+        r.fail(field, "expected a column name: 1 to " + std::to_string(kMaxColumnNameBytes) +
+                          " printable ASCII characters (layout.columns)");
+      }
+      if (const auto [it, added] = seen.emplace(s, i); !added) {
+        r.fail(field, "'" + clip(s, 64) + "' is named twice (also columns[" + std::to_string(it->second) + "])");
+      }
+      names.push_back(s);
+    }
+    c.columns = std::move(names);
+  }
+  if (const json* p = r.find("precision")) {
+    if (!p->is_string() || (*p != "float32" && *p != "float64")) {
+      r.fail("precision", std::string("expected \"float32\" or \"float64\", got ") +
+                              (p->is_string() ? "'" + clip(p->get<std::string>(), 64) + "'" : p->type_name()));
+    }
+    c.float64 = *p == "float64";
+  }
+  return c;
+}
+
 SetPlantCommand parse_set_plant(const Reader& r, const json& j) {
   const json& o = r.require("overrides");
   if (!o.is_object()) r.fail("overrides", std::string("expected an object, got ") + o.type_name());
@@ -400,6 +442,8 @@ SessionCommand parse_object(const json& j, const CommandLimits& limits) {
   } else if (name == "lab") {
     const json& n = r.require("name");
     out.action = n.is_null() ? LabCommand{} : LabCommand{r.name(n, "name")};
+  } else if (name == "subscribe") {
+    out.action = parse_subscribe(r);
   } else {  // display
     out.action = DisplayCommand{r.required_number("rate", kMinDisplayRate, kMaxDisplayRate)};
   }

@@ -18,6 +18,10 @@
 //   step            {"count": periods?}          while paused; default 1
 //   speed           {"value": ×}                 0.1 … 10
 //   display         {"rate": Hz}                 frames per second to this client, 1 … 120
+//   subscribe       {"columns": [name…] | null, "precision": "float32" | "float64"?}
+//                                                protocol 3 connections: the telemetry columns this
+//                                                client's frames carry (null: every one), and their
+//                                                value type (default float32)
 //   arm | disarm    {}                           a hardware session's rig (hardware/network_rig.h):
 //                                                arming needs control rights and the access token
 //   estop           {}                           a hardware session: motors off at once, latched;
@@ -42,6 +46,7 @@
 #include <string>
 #include <string_view>
 #include <variant>
+#include <vector>
 
 #include "model/mechanism.h"
 
@@ -66,6 +71,8 @@ inline constexpr double kMaxRamp = 3600.0;          // [s]
 inline constexpr long kMaxStepCount = 1000000;
 inline constexpr double kMinSpeed = 0.1, kMaxSpeed = 10.0;
 inline constexpr double kMinDisplayRate = 1.0, kMaxDisplayRate = 120.0;  // [Hz]
+inline constexpr std::size_t kMaxSubscribedColumns = 4096;  // names in one subscribe
+inline constexpr std::size_t kMaxColumnNameBytes = 128;
 
 struct SetControllerCommand {
   nlohmann::json spec;  // a full spec ("type" required) or a merge patch
@@ -108,6 +115,10 @@ struct SpeedCommand {
 struct DisplayCommand {
   double rate = 30.0;  // [Hz]
 };
+struct SubscribeCommand {
+  std::optional<std::vector<std::string>> columns;  // layout column names, in frame order; empty: every column
+  bool float64 = false;                             // the frames' values as float64 (else float32)
+};
 struct ArmCommand {
   bool arm = true;  // false: disarm
 };
@@ -120,8 +131,8 @@ struct LabCommand {
 using CommandAction =
     std::variant<SetControllerCommand, SetReferenceCommand, ApplyForceCommand, SpringPullCommand,
                  ReleaseCommand, SetPlantCommand, PresetCommand, PauseCommand, ResumeCommand,
-                 ResetCommand, StepCommand, SpeedCommand, DisplayCommand, ArmCommand, EstopCommand,
-                 ClearFaultCommand, LabCommand>;
+                 ResetCommand, StepCommand, SpeedCommand, DisplayCommand, SubscribeCommand, ArmCommand,
+                 EstopCommand, ClearFaultCommand, LabCommand>;
 
 struct SessionCommand {
   std::optional<long long> id;  // the client's id, echoed

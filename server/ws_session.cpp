@@ -5,6 +5,7 @@
 #include <boost/asio/strand.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/websocket.hpp>
+#include <algorithm>
 #include <deque>
 #include <nlohmann/json.hpp>
 
@@ -27,6 +28,10 @@ using tcp = net::ip::tcp;
 using nlohmann::json;
 
 namespace {
+
+// permessage-deflate's zlib settings: level 6 keeps most of level 8's gain at less CPU;
+// memLevel 4 (Beast's default) keeps each connection's compressor near 80 kB.
+constexpr int kDeflateLevel = 6, kDeflateMemLevel = 4;
 
 json error_message(const CommandError& e) {
   json j = {{"type", "error"}, {"error", "bad command"}, {"field", e.field}, {"detail", e.detail}};
@@ -56,7 +61,15 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     t.idle_timeout = std::chrono::seconds(60);
     t.keep_alive_pings = true;
     ws_.set_option(t);
-    ws_.read_message_max(kMaxCommandBytes);
+    ws_.read_message_max(kMaxCommandBytes);  // of the inflated message, when compressed
+    if (o_.deflate) {
+      // The browser offers it; the frames' constant and slowly changing columns shrink most.
+      websocket::permessage_deflate pmd;
+      pmd.server_enable = true;
+      pmd.compLevel = kDeflateLevel;
+      pmd.memLevel = kDeflateMemLevel;
+      ws_.set_option(pmd);
+    }
     ws_.set_option(websocket::stream_base::decorator([](websocket::response_type& res) {
       res.set(http::field::server, std::string("flexlab/") + kFlexlabVersion);
     }));
@@ -82,8 +95,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   void begin() {
     run_ = live_->current();
     cursor_ = run_->ring->next_seq();
+    resolve_subscription();
     queue_text({{"type", "hello"},
-                {"protocol", kProtocolVersion},
+                {"protocol", o_.protocol},
                 {"server", std::string("flexlab/") + kFlexlabVersion},
                 {"session", live_->id()},
                 {"role", o_.control ? "control" : "watch"},
@@ -124,16 +138,18 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       o_.display_rate = d->rate;
       return queue_text(ack(cmd, {{"rate", d->rate}}));
     }
+    // So is the subscription (protocol 3): the columns and value type of this client's frames.
+    // It costs a check of every name against the layout: rate limited like a command.
+    if (const auto* sub = std::get_if<SubscribeCommand>(&cmd.action)) {
+      if (!limiter_.allow(std::chrono::steady_clock::now())) return queue_text(rate_limited(cmd));
+      return subscribe(cmd, *sub);
+    }
     // The e-stop always wins: watchers may send it too, and no rate limit holds it back.
     const bool estop = std::holds_alternative<EstopCommand>(cmd.action);
     if (!o_.control && !estop) {
       return queue_text(error_message({"", "this connection watches; commands need control rights", cmd.id}));
     }
-    if (!estop && !limiter_.allow(std::chrono::steady_clock::now())) {
-      return queue_text(error_message(
-          {"", "rate limited: retry in " + std::to_string(limiter_.retry_after(std::chrono::steady_clock::now())) + " s",
-           cmd.id}));
-    }
+    if (!estop && !limiter_.allow(std::chrono::steady_clock::now())) return queue_text(rate_limited(cmd));
     // The e-stop runs here, now: not behind this connection's queued commands (a
     // μ-synthesis design takes seconds). Other immediate commands run here too when
     // none of this connection's is waiting (their order is kept).
@@ -204,6 +220,74 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     }
   }
 
+  json rate_limited(const SessionCommand& cmd) {
+    return error_message(
+        {"", "rate limited: retry in " + std::to_string(limiter_.retry_after(std::chrono::steady_clock::now())) + " s",
+         cmd.id});
+  }
+
+  // ---- the subscription (protocol 3) ----
+  // Checked against the layout this client has (run_'s); a name it does not hold is refused,
+  // naming the entry. Frames built from now on carry the new subscription's number.
+  void subscribe(const SessionCommand& cmd, const SubscribeCommand& sub) {
+    if (o_.protocol < 3) {
+      return queue_text(error_message({"cmd", "subscribe needs protocol 3: connect with ?protocol=3", cmd.id}));
+    }
+    if (sub.columns) {
+      const json& cols = run_->layout.at("columns");
+      for (std::size_t i = 0; i < sub.columns->size(); ++i) {
+        const std::string& name = (*sub.columns)[i];
+        if (std::find(cols.begin(), cols.end(), name) == cols.end()) {
+          return queue_text(error_message({"columns[" + std::to_string(i) + "]",
+                                           "no column '" + name + "' in this run's layout (epoch " +
+                                               std::to_string(run_->epoch) + ")",
+                                           cmd.id}));
+        }
+      }
+    }
+    sub_names_ = sub.columns;
+    sub_float64_ = sub.float64;
+    subscribed_ = true;
+    resolve_subscription();
+    // A frame built but not sent yet (it waits behind texts) has the old columns: built
+    // again from its first row after the ack, so no row after the ack lacks a new column.
+    if (frame_ready_) {
+      frame_ready_ = false;
+      frame_due_ = true;
+      cursor_ = built_from_;
+      carry_lost_ = built_lost_;  // the rows it said were lost go in the rebuilt frame's header
+    }
+    queue_text(ack(cmd, subscription_json()));
+  }
+
+  // This run's column indices for the subscription (every column before a subscribe, or
+  // for "columns": null); names the run lacks are dropped (returned).
+  std::vector<std::string> resolve_subscription() {
+    const json& cols = run_->layout.at("columns");
+    sub_cols_.clear();
+    std::vector<std::string> dropped;
+    if (!sub_names_) {
+      for (std::uint32_t c = 0; c < cols.size(); ++c) sub_cols_.push_back(c);
+    } else {
+      for (const std::string& name : *sub_names_) {
+        const auto it = std::find(cols.begin(), cols.end(), name);
+        if (it == cols.end()) dropped.push_back(name);
+        else sub_cols_.push_back(static_cast<std::uint32_t>(it - cols.begin()));
+      }
+    }
+    if (subscribed_) ++subscription_;
+    return dropped;
+  }
+
+  json subscription_json() const {
+    const json& cols = run_->layout.at("columns");
+    json names = json::array();
+    for (const std::uint32_t c : sub_cols_) names.push_back(cols[c]);
+    return {{"subscription", subscription_}, {"epoch", run_->epoch}, {"columns", std::move(names)},
+            {"precision", float32() ? "float32" : "float64"}};
+  }
+  bool float32() const { return subscribed_ && !sub_float64_; }
+
   static json ack(const SessionCommand& c, json result) {
     json j = {{"type", "ack"}, {"cmd", c.name}, {"result", std::move(result)}};
     if (c.id) j["id"] = *c.id;
@@ -266,6 +350,13 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       run_ = now_run;
       // cursor_ stays: read() reports any rows of the new run already gone as lost.
       texts_.push_back(json_text(run_->layout));
+      const std::vector<std::string> dropped = resolve_subscription();
+      if (subscribed_) {  // the same names in the new run's columns, under a new number
+        json m = subscription_json();
+        m["type"] = "subscription";
+        m["dropped"] = dropped;
+        texts_.push_back(json_text(m));
+      }
     }
     if (live_->status_version() != status_sent_) {
       status_sent_ = live_->status_version();
@@ -277,6 +368,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (r.lost) {
       texts_.push_back(json_text(json{{"type", "lag"}, {"lost", r.lost}, {"from", cursor_}, {"resumed_at", r.first_seq}}));
     }
+    built_from_ = r.first_seq;
+    built_lost_ = r.lost + carry_lost_;
     cursor_ = r.first_seq + r.rows;
     // A cable robot's frame carries its state and no node poses (the page draws it from the state).
     const std::shared_ptr<const Mechanism> geometry =
@@ -284,9 +377,18 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     // A hardware run's state is the controller's estimate, possibly augmented: its head is the state.
     if (geometry && state_.size() > 2 * geometry->num_coords()) state_.conservativeResize(2 * geometry->num_coords());
     frame_poses_.build(geometry, state_);
-    const FrameHeader h = frame_header(r, run_->ring->cols(), frame_poses_.sets().poses.size(), static_cast<std::size_t>(state_.size()),
-                                       live_->flags(), live_->real_time_factor(), run_->epoch);
-    encode_frame(h, rows_.data(), frame_poses_.sets(), state_.data(), frame_);
+    FrameHeader h = frame_header(r, run_->ring->cols(), frame_poses_.sets().poses.size(), static_cast<std::size_t>(state_.size()),
+                                 live_->flags(), live_->real_time_factor(), run_->epoch);
+    h.lost = built_lost_;
+    carry_lost_ = 0;
+    if (o_.protocol >= 3) {
+      h.version = 3;
+      h.subscription = subscription_;
+      if (float32()) h.flags |= kFrameFloat32;
+      encode_frame_v3(h, rows_.data(), run_->ring->cols(), sub_cols_, frame_poses_.sets(), state_.data(), frame_);
+    } else {
+      encode_frame(h, rows_.data(), frame_poses_.sets(), state_.data(), frame_);
+    }
     frame_ready_ = true;
   }
 
@@ -331,9 +433,16 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   bool writing_ = false, frame_due_ = false, frame_ready_ = false, closed_ = false;
   std::shared_ptr<const SessionRun> run_;
   std::uint64_t cursor_ = 0, status_sent_ = 0;
+  std::uint64_t built_from_ = 0, built_lost_ = 0, carry_lost_ = 0;  // the ready frame's first row and lost rows
   std::vector<double> rows_;
   Eigen::VectorXd state_;
   FramePoseBuilder frame_poses_;  // the frame's node poses (server/frame_poses.h)
+  // The subscription (protocol 3): names asked for (none: every column), their indices in
+  // run_'s columns, the value type, and its number (0 until the first subscribe).
+  std::optional<std::vector<std::string>> sub_names_;
+  std::vector<std::uint32_t> sub_cols_;
+  bool sub_float64_ = false, subscribed_ = false;
+  std::uint32_t subscription_ = 0;
 };
 
 }  // namespace

@@ -6,6 +6,9 @@
 //          ack or error queued as text; the e-stop, display and the other immediate
 //          commands (session_command.h) run here at once when none is waiting
 //   tick (timer at the client's display rate) → a frame is due
+//   subscribe (protocol 3 connections, watchers too): the columns and value type of this
+//          client's frames, checked against the run's layout and answered at once; kept by
+//          name across runs (a subscription message after each new layout)
 //   pump: one write at a time — queued text first, then a frame built now from the
 //          latest state (latest wins) and every telemetry row since this client's
 //          cursor (complete, up to the ring's window; beyond it a "lag" message)
@@ -38,6 +41,8 @@ struct WsOptions {
   std::size_t max_frame_rows = kTelemetryChunkRows;  // one ring read per frame
   std::size_t max_queued_texts = 256;  // acks/errors/status waiting; more closes the connection
   std::size_t max_pending_commands = 16;  // commands waiting for the one running; more are refused
+  int protocol = 2;              // the version this connection speaks (server/protocol.h)
+  bool deflate = true;           // permessage-deflate, if the client offers it
 };
 
 /// Takes over the socket of an HTTP connection whose request is a WebSocket upgrade.

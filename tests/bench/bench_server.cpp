@@ -213,6 +213,36 @@ void BM_ServerFrame(benchmark::State& state) {
 }
 BENCHMARK(BM_ServerFrame)->Arg(1)->Arg(33)->Arg(1000);
 
+// The same frame in protocol 3 (encode_frame_v3): the dashboard's 14 columns of the
+// live L-shape (tests/load kPageColumns), column-major, float32 (Arg 1) or float64 (Arg 0).
+void BM_ServerFrameV3(benchmark::State& state) {
+  const bool f32 = state.range(0) != 0;
+  SteppedRun run(false);
+  for (int k = 0; k < 1500; ++k) run.lr.loop().step();
+  const TelemetryRing& ring = *run.sink->ring;
+  const Mechanism& m = *run.lr.run.mechanism;
+  std::vector<double> rows;
+  Eigen::VectorXd x;
+  std::vector<NodePose> poses;
+  NodePoseWorkspace ws;
+  std::string frame;
+  std::vector<std::uint32_t> columns;
+  for (std::uint32_t c = 0; c < 14; ++c) columns.push_back(c * 7 % static_cast<std::uint32_t>(ring.cols()));
+  for (auto _ : state) {
+    const TelemetryRing::ReadResult r = ring.read(ring.next_seq() - 33, 33, rows, x);
+    node_poses(m, x, ws, poses);
+    FrameHeader h = frame_header(r, ring.cols(), poses.size(), static_cast<std::size_t>(x.size()), kFrameRunning, 1.0, 1);
+    if (f32) h.flags |= kFrameFloat32;
+    h.version = 3;
+    h.subscription = 1;
+    encode_frame_v3(h, rows.data(), ring.cols(), columns, {poses, poses, poses}, x.data(), frame);
+    benchmark::DoNotOptimize(frame.data());
+  }
+  state.counters["bytes_per_frame"] = static_cast<double>(frame.size());
+  state.SetLabel(f32 ? "33 rows x 14 columns, float32" : "33 rows x 14 columns, float64");
+}
+BENCHMARK(BM_ServerFrameV3)->Arg(0)->Arg(1);
+
 // TelemetryRing::read alone (it holds the ring's mutex, which the session thread's
 // on_sample then waits for): 33 rows, and 4096 = WsOptions::max_frame_rows, what a
 // client that fell behind reads in one frame.

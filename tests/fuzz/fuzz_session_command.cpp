@@ -9,8 +9,10 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <set>
 #include <string>
 #include <string_view>
+#include <variant>
 
 #include "server/session_command.h"
 
@@ -49,12 +51,16 @@ bool name_ok(const std::string& s, bool label = false) {
   return true;
 }
 
+// In the order of CommandAction's alternatives (ArmCommand is "arm" or "disarm").
 const char* const kNames[] = {"set_controller", "set_reference", "apply_force", "spring_pull", "release",
                               "set_plant",      "preset",        "pause",       "resume",      "reset",
-                              "step",           "speed",         "display"};
+                              "step",           "speed",         "display",     "subscribe",   "arm",
+                              "estop",          "clear_fault",   "lab"};
+static_assert(std::size(kNames) == std::variant_size_v<CommandAction>);
 
 void check_command(const SessionCommand& c) {
-  check(c.action.index() < std::size(kNames) && c.name == kNames[c.action.index()], "name matches the action");
+  const bool disarm = std::holds_alternative<ArmCommand>(c.action) && c.name == "disarm";
+  check(c.action.index() < std::size(kNames) && (disarm || c.name == kNames[c.action.index()]), "name matches the action");
   if (const auto* a = std::get_if<SetControllerCommand>(&c.action)) {
     check(a->spec.is_object(), "set_controller: spec is an object");
     check(a->is_patch || (a->spec.contains("type") && a->spec["type"].is_string()), "set_controller: spec.type");
@@ -89,6 +95,15 @@ void check_command(const SessionCommand& c) {
     check(in(a->value, kMinSpeed, kMaxSpeed), "speed: value");
   } else if (const auto* a = std::get_if<DisplayCommand>(&c.action)) {
     check(in(a->rate, kMinDisplayRate, kMaxDisplayRate), "display: rate");
+  } else if (const auto* a = std::get_if<SubscribeCommand>(&c.action)) {
+    if (a->columns) {
+      check(a->columns->size() <= kMaxSubscribedColumns, "subscribe: count");
+      std::set<std::string> unique;
+      for (const std::string& n : *a->columns) {
+        check(!n.empty() && n.size() <= kMaxColumnNameBytes, "subscribe: name size");
+        check(unique.insert(n).second, "subscribe: a name twice");
+      }
+    }
   }
 }
 

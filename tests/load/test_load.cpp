@@ -1,11 +1,14 @@
 // The load test of the live server (bounded, loopback only): 20 live sessions
-// with one streaming client each, plus 5 clients that connect and then never
-// read. Over 30 s every session must keep its pace (real-time factor ≥ 0.95,
-// judged from the simulated time its frames carry against the wall) and every
-// client must receive every telemetry row (consecutive sequence numbers, no
-// lag); the stalled clients must not slow anyone. Runs alone (RUN_SERIAL).
+// with one streaming client each, a classroom of 30 watchers on the first session
+// (protocol 3, permessage-deflate, subscribed to the dashboard's columns as float32,
+// as the page does), plus 5 clients that connect and then never read. Over 30 s
+// every session must keep its pace (real-time factor ≥ 0.95, judged from the
+// simulated time its frames carry against the wall) and every client must receive
+// every telemetry row (consecutive sequence numbers, no lag); the stalled clients
+// must not slow anyone. Runs alone (RUN_SERIAL).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <iostream>
 #include <thread>
@@ -21,6 +24,12 @@ namespace test_load {
 
 constexpr int kSessions = 20;
 constexpr int kStalled = 5;
+constexpr int kWatchers = 30;
+// What the dashboard's L-shape page subscribes to (web/js/mechanism_page.js columns(); the
+// browser test prints the page's list): "t" first, as this test reads it there.
+const std::vector<std::string> kPageColumns = {"t", "true.q", "ref.0", "cmd.0", "dist.0", "tau.0", "live.node", "live.fx",
+                                               "live.fy", "live.fz", "true.u25", "ctrl.hybrid.delta", "ctrl.force.estimate",
+                                               "ctrl.mpc.solve_us"};
 constexpr double kSeconds = 30.0;
 
 struct ClientStats {
@@ -29,10 +38,21 @@ struct ClientStats {
   std::string failure;
 };
 
-void stream(unsigned short port, const std::string& target, ClientStats& st) {
+// columns: empty, a protocol 2 client of every column; else protocol 3 with deflate, subscribed.
+void stream(unsigned short port, const std::string& target, ClientStats& st,
+            const std::vector<std::string>& columns = {}) {
   try {
-    WsClient ws(port, target);
-    ws.read_json("layout");
+    const bool v3 = !columns.empty();
+    WsClient ws(port, v3 ? target + (target.find('?') == std::string::npos ? "?" : "&") + "protocol=3" : target, {}, v3);
+    const json layout = ws.read_json("layout");
+    if (v3) {
+      json names = json::array();
+      for (const std::string& c : columns) {
+        if (std::find(layout["columns"].begin(), layout["columns"].end(), c) != layout["columns"].end()) names.push_back(c);
+      }
+      ws.send(json{{"cmd", "subscribe"}, {"columns", names}}.dump());
+    }
+    bool subscribed = !v3;
     std::uint64_t next = 0;
     bool first = true;
     const auto t0 = std::chrono::steady_clock::now();
@@ -45,6 +65,10 @@ void stream(unsigned short port, const std::string& target, ClientStats& st) {
         continue;
       }
       const DecodedFrame f = decode_frame(m);
+      if (!subscribed) {  // a watcher counts from its subscription's first frame on
+        if (f.header.subscription == 0) continue;
+        subscribed = true;
+      }
       ++st.frames;
       st.lost += static_cast<long>(f.header.lost);
       if (!first && f.header.first_seq != next) ++st.gaps;
@@ -67,7 +91,7 @@ void stream(unsigned short port, const std::string& target, ClientStats& st) {
   }
 }
 
-TEST(Load, TwentyLiveSessionsKeepPaceAndDeliverEverySampleDespiteStalledClients) {
+TEST(Load, TwentyLiveSessionsAndThirtyWatchersKeepPaceAndGetEverySampleDespiteStalledClients) {
   ServerOptions o;
   o.threads = 2;
   o.max_sessions_per_client = kSessions;  // every client of this test comes from 127.0.0.1
@@ -85,16 +109,21 @@ TEST(Load, TwentyLiveSessionsKeepPaceAndDeliverEverySampleDespiteStalledClients)
     stalled.push_back(std::make_unique<WsClient>(s.port, sessions[i]["watch"].get<std::string>()));
     stalled.back()->socket().set_option(boost::asio::socket_base::receive_buffer_size(4096));
   }
-  std::vector<ClientStats> stats(kSessions);
+  std::vector<ClientStats> stats(kSessions + kWatchers);
   std::vector<std::thread> clients;
   for (int i = 0; i < kSessions; ++i) {
-    clients.emplace_back(stream, s.port, sessions[i]["ws"].get<std::string>(), std::ref(stats[i]));
+    clients.emplace_back(stream, s.port, sessions[i]["ws"].get<std::string>(), std::ref(stats[i]),
+                         std::vector<std::string>{});
+  }
+  for (int i = 0; i < kWatchers; ++i) {
+    clients.emplace_back(stream, s.port, sessions[0]["watch"].get<std::string>(), std::ref(stats[kSessions + i]),
+                         kPageColumns);
   }
   for (auto& t : clients) t.join();
 
   double rtf_min = 1e9, rtf_sum = 0;
   long rows_min = 1L << 60;
-  for (int i = 0; i < kSessions; ++i) {
+  for (int i = 0; i < kSessions + kWatchers; ++i) {
     const ClientStats& st = stats[i];
     ASSERT_TRUE(st.failure.empty()) << "client " << i << ": " << st.failure;
     EXPECT_EQ(st.gaps, 0) << "client " << i;
@@ -108,9 +137,10 @@ TEST(Load, TwentyLiveSessionsKeepPaceAndDeliverEverySampleDespiteStalledClients)
     rows_min = std::min(rows_min, st.rows);
     EXPECT_GE(rtf, 0.95) << "client " << i;
   }
-  std::cout << "load: " << kSessions << " sessions, " << kStalled << " stalled clients, " << kSeconds
-            << " s: real-time factor min " << rtf_min << ", mean " << rtf_sum / kSessions << "; rows per client min "
-            << rows_min << ", frames per client " << stats[0].frames << std::endl;
+  std::cout << "load: " << kSessions << " sessions, " << kWatchers << " watchers of one, " << kStalled
+            << " stalled clients, " << kSeconds << " s: real-time factor min " << rtf_min << ", mean "
+            << rtf_sum / (kSessions + kWatchers) << "; rows per client min " << rows_min << ", frames per client "
+            << stats[0].frames << ", per watcher " << stats[kSessions].frames << std::endl;
   RecordProperty("rtf_min", std::to_string(rtf_min));
   // The server still answers, and the stalled clients' sessions still run.
   EXPECT_EQ(request(s.port, http::verb::get, "/api/health").status, 200u);

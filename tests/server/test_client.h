@@ -69,12 +69,19 @@ class WsClient {
  public:
   /// Connects and upgrades; throws beast::system_error when refused (the HTTP
   /// status is then in refused_status()).
-  WsClient(unsigned short port, const std::string& target, const Headers& headers = {}) : ws_(ioc_) {
+  /// deflate: offer permessage-deflate, as browsers do.
+  WsClient(unsigned short port, const std::string& target, const Headers& headers = {}, bool deflate = false)
+      : ws_(ioc_) {
     tcp::resolver resolver(ioc_);
     beast::get_lowest_layer(ws_).connect(resolver.resolve("127.0.0.1", std::to_string(port)));
     ws_.set_option(websocket::stream_base::decorator([headers](websocket::request_type& req) {
       for (const auto& [k, v] : headers) req.set(k, v);
     }));
+    if (deflate) {
+      websocket::permessage_deflate pmd;
+      pmd.client_enable = true;
+      ws_.set_option(pmd);
+    }
     ws_.read_message_max(64 << 20);
     ws_.handshake(res_, "127.0.0.1:" + std::to_string(port), target);
   }
@@ -125,6 +132,8 @@ class WsClient {
     ws_.close(websocket::close_code::normal, ec);
   }
   tcp::socket& socket() { return beast::get_lowest_layer(ws_).socket(); }
+  /// The upgrade's answer (its Sec-WebSocket-Extensions says whether deflate was agreed).
+  const websocket::response_type& response() const { return res_; }
 
  private:
   boost::asio::io_context ioc_;

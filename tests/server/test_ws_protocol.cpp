@@ -36,7 +36,7 @@ TEST(WsProtocol, StreamsEveryPeriodAndACommandChangesTheResponse) {
   const json created = create_session(s.port);
   WsClient ws(s.port, created["ws"].get<std::string>());
   const json hello = ws.read_json("hello");
-  EXPECT_EQ(hello["protocol"], kProtocolVersion);
+  EXPECT_EQ(hello["protocol"], kProtocolDefault);  // no ?protocol=: version 2 (test_ws_subscribe: 3)
   EXPECT_EQ(hello["role"], "control");
   const json layout = ws.read_json("layout");
   const json& cols = layout["columns"];

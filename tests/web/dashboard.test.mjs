@@ -42,6 +42,7 @@ async function unnamedControls(page) {
   return out;
 }
 import assert from "node:assert/strict";
+import { countingProxy } from "./wire_bytes.mjs";
 
 const [flexlab, webDir, outDir, rigEmulator] = process.argv.slice(2);
 const require = createRequire(resolve(webDir, "package.json"));
@@ -198,6 +199,58 @@ try {
   const points0 = await page.evaluate(() => window.__flexlab.chartPoints);
   await new Promise((r) => setTimeout(r, 500));
   assert.ok((await page.evaluate(() => window.__flexlab.chartPoints)) > points0 + 300, "charts advance");
+  // The frames carry what the page reads (docs/protocol.md §5 subscribe, protocol 3): its
+  // charts' columns, the reference and the live load, as float32 — not all 110 columns.
+  {
+    await until(() => window.__flexlab.subscription?.precision === "float32");
+    const sub = await page.evaluate(() => ({ ...window.__flexlab.subscription, width: window.__flexlab.layout.columns.length }));
+    for (const c of ["t", "true.q", "ref.0", "tau.0", "cmd.0", "true.u25", "live.fx"]) assert.ok(sub.columns.includes(c), `subscribed to ${c}`);
+    assert.ok(!sub.columns.includes("true.u7") && sub.columns.length < 20, `only what is shown: ${sub.columns}`);
+    console.log(`dashboard: the page subscribes to ${sub.columns.length} of ${sub.width} columns (float32): ${sub.columns.join(", ")}`);
+    // Another elastic DOF on the chart: re-subscribed before the chart reads it, so every
+    // sample after the switch is there (finite, one per period, no gap).
+    const lost0 = await page.evaluate(() => window.__flexlab.lost);
+    await page.selectOption("#u-pick", "u28");
+    await until(() => window.__flexlab.subscription?.columns.includes("true.u28"));
+    await sleep(1500);
+    const u = await page.evaluate(() => window.__flexlab.charts[2].views().map((a) => Array.from(a)));
+    assert.ok(u[0].length > 1000, `u28 samples since the switch: ${u[0].length}`);
+    assert.ok(u[1].every(Number.isFinite), "every u28 sample after the re-subscribe is a number");
+    for (let i = 1; i < u[0].length; i++) assert.ok(Math.abs(u[0][i] - u[0][i - 1] - 0.001) < 1e-5, `u28 chart: t ${u[0][i - 1]} → ${u[0][i]}`);
+    assert.equal(await page.evaluate(() => window.__flexlab.lost), lost0, "no row lost across the re-subscribe");
+    await page.selectOption("#u-pick", "u25");
+    await until(() => window.__flexlab.subscription?.columns.includes("true.u25"));
+  }
+  // Bandwidth: the default page, loaded through a counting proxy from a server of its own,
+  // receives ≤ 0.5 Mbit/s over 10 s (frames deflated as Chromium negotiates; HTTP polls
+  // included) while every row arrives (docs/performance.md "Streaming to a classroom").
+  {
+    const proxy = await countingProxy();
+    const bw = started(flexlab, ["serve", "--port", "0", "--web", webDir, "--allow-origin", `http://127.0.0.1:${proxy.port}`],
+      serving, "flexlab serve (bandwidth)");
+    proxy.target = Number((await bw.match)[1]);
+    const bwPage = await browser.newPage({ viewport: { width: 1400, height: 900 } });
+    bwPage.on("pageerror", (e) => problems.push(`bandwidth page: ${e.message}`));
+    try {
+      await bwPage.goto(`http://127.0.0.1:${proxy.port}/`);
+      await until(() => window.__flexlab.subscription?.precision === "float32" && window.__flexlab.frames > 60, null, 20000, bwPage);
+      await sleep(1000);
+      const at = async () => ({ bytes: proxy.down, ...(await bwPage.evaluate(() => ({ rows: window.__flexlab.rows, lost: window.__flexlab.lost, frames: window.__flexlab.frames }))) });
+      const a = await at();
+      await sleep(10000);
+      const b = await at();
+      const mbit = ((b.bytes - a.bytes) * 8) / 10 / 1e6;
+      console.log(`dashboard: the default page received ${mbit.toFixed(3)} Mbit/s on the wire over 10 s (deflate as negotiated): ` +
+        `${b.frames - a.frames} frames, ${b.rows - a.rows} rows, ${b.lost} lost`);
+      assert.equal(b.lost, 0, "no row lost");
+      assert.ok(b.rows - a.rows > 9000, `every row: ${b.rows - a.rows} in 10 s`);
+      assert.ok(mbit <= 0.5, `the default page's stream: ${mbit} Mbit/s (target ≤ 0.5)`);
+    } finally {
+      await bwPage.close();
+      proxy.close();
+      bw.proc.kill("SIGTERM");
+    }
+  }
   // The deformation is exaggerated about the static sag: drawn = equilibrium + k·(pose −
   // equilibrium), the frame's own poses; with "the sag too", about the rigid pose.
   {

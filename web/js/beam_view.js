@@ -219,7 +219,7 @@ export class BeamView {
   /** The applied live force [N] at node (1-based; 0 hides it), drawn 2 cm per newton. */
   showForce(node, fx, fy, fz) {
     const f = Math.hypot(fx, fy, fz);
-    if (!node || f < 1e-9) {
+    if (!node || !(f > 1e-9)) {  // (NaN: a column the frames do not carry yet)
       this.forceArrow.visible = false;
       return;
     }

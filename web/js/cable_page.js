@@ -30,6 +30,9 @@ const trackingError = (k) => (l) => {
   return ip < 0 || ir < 0 ? null : (tel, o) => tel[o + ip] - tel[o + ir];
 };
 
+// What trackingError(k) reads: both pose columns (the chart is made once, for either source) and ref.k.
+const trackingUses = (k) => [`true.${CABLE_POSE[k]}`, `ctrl.p_hat.${CABLE_POSE[k]}`, `ref.${k}`];
+
 export class CablePage {
   constructor(ctx) {
     this.ctx = ctx;
@@ -112,9 +115,9 @@ export class CablePage {
     if (!charts.length) {
       const Ts = l.Ts;
       charts.push(new LiveChart($("chart-cable-error"), "tracking error (pose − reference)", [
-        { label: "x [mm]", derive: trackingError(0), scale: 1000, stroke: "#2060c0" },
-        { label: "y [mm]", derive: trackingError(1), scale: 1000, stroke: "#c04040" },
-        { label: "θ [mrad]", derive: trackingError(2), scale: 1000, stroke: "#208040" }], H, Ts, "mm, mrad", 1e-3));
+        { label: "x [mm]", derive: trackingError(0), uses: trackingUses(0), scale: 1000, stroke: "#2060c0" },
+        { label: "y [mm]", derive: trackingError(1), uses: trackingUses(1), scale: 1000, stroke: "#c04040" },
+        { label: "θ [mrad]", derive: trackingError(2), uses: trackingUses(2), scale: 1000, stroke: "#208040" }], H, Ts, "mm, mrad", 1e-3));
       charts.push(new LiveChart($("chart-cable-tension"), "cable tensions", Array.from({ length: m }, (_, i) => (
         { label: `T${i + 1} [N]`, column: `ctrl.T${i + 1}`, stroke: CABLE_COLOURS[i % CABLE_COLOURS.length] })), H, Ts, "N", 0.01));
       charts.push(new LiveChart($("chart-cable-tau"), "motor torques", Array.from({ length: m }, (_, i) => (
@@ -168,8 +171,10 @@ export class CablePage {
       for (let r = 0; r < f.rows; r++) {
         const o = r * C, t = tel[o + cc.t];
         if (t < this.traceT) this.traceT = -Infinity;  // a new run's rows
-        if (t - this.traceT >= TRACE_DT - 1e-9) {
-          view.pushTrace(tel[o + cc.pose[0]], tel[o + cc.pose[1]]);
+        const px = tel[o + cc.pose[0]], py = tel[o + cc.pose[1]];
+        // (NaN: the rows before this page's subscription reached the new run, docs/protocol.md §3.8)
+        if (t - this.traceT >= TRACE_DT - 1e-9 && Number.isFinite(px) && Number.isFinite(py)) {
+          view.pushTrace(px, py);
           this.traceT = t;
         }
       }
@@ -211,6 +216,15 @@ export class CablePage {
   }
 
   onStatus(s) { this.lapTable.show(s); }
+
+  /** The layout columns this page reads: its charts' and the ones onFrame reads (the subscription). */
+  columns(l) {
+    const m = l.cable.pulleys.length;
+    const own = [0, 1, 2].flatMap((k) => [poseColumn(l, k), `ref.${k}`]).concat(
+      Array.from({ length: m }, (_, i) => `ctrl.T${i + 1}`), ["ctrl.feasible", "ctrl.margin", "live.node", "live.fx", "live.fy", "t"]);
+    const wanted = new Set([...this.charts.flatMap((c) => c.columns()), ...own]);
+    return l.columns.filter((c) => wanted.has(c));
+  }
 
   draw() { this.charts.forEach((c) => c.draw()); }
 

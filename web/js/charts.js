@@ -266,6 +266,14 @@ export class LiveChart {
     return null;
   }
 
+  /**
+   * The layout columns this chart reads: its time, each series' column and what a derived
+   * series `uses` (the frames' subscription: docs/protocol.md §5 subscribe).
+   */
+  columns() {
+    return ["t", ...this.series.flatMap((s) => (s.derive ? s.uses ?? [] : [s.column]))];
+  }
+
   /** True when every series' column is in the layout. */
   complete() { return Boolean(this.readers) && this.readers.every((f) => f !== null); }
 

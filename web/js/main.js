@@ -109,6 +109,7 @@ const ctx = {
   showPoseSource,                         // (source, text): what the 3D view draws, in the overlay
   showReference,                          // (ref [rad]): the session's reference on the slider
   freezeCharts,                           // (on): the page's charts frozen or scrolling
+  resubscribe: () => resubscribe(),       // → Promise: the frames carry the page's columns now
 };
 const pages = { mechanism: new MechanismPage(ctx), cable_robot: new CablePage(ctx) };
 const page = () => pages[system] ?? pages.mechanism;  // the system page shown
@@ -198,6 +199,7 @@ function onLayout(l) {
   rig.setSession(sessionId, hardware);
   setSystem(systemOf(l));  // first: the system's chart containers must be shown before charts are made in them
   page().onLayout(l);
+  resubscribe();
   form?.setSensors(l.columns.filter((c) => c.startsWith("y.")).map((c) => c.slice(2)));
   showTorqueLimits();
   if (recording.active) stopRecording("a new run began");
@@ -471,15 +473,32 @@ $("png-charts").addEventListener("click", () => {
   }
   downloadCanvas(out, `${exportName()}-charts.png`);
 });
+// What the frames carry (docs/protocol.md §5 subscribe): the system page's columns, as
+// float32 (what its charts, 3D view and panels read); while recording, every column as
+// float64 (the recording's export carries them all). Resolves once the ack is in: the
+// frames after it carry the new list.
+function resubscribe() {
+  if (!client || !layout) return Promise.resolve();
+  const all = recording.active || recordingStarts;
+  return client.subscribe(all ? null : page().columns(layout), all ? "float64" : "float32")
+    .then((r) => { debug.subscription = r; }, (e) => { debug.subscribeError = e; });
+}
+let recordingStarts = false;
 function stopRecording(why) {
+  const was = recording.active;
   recording.stop();
+  if (was) resubscribe();
   $("record").textContent = "record";
   $("record-state").textContent = `${recording.seconds().toFixed(2)} s recorded (${recording.rows} samples)` +
     (recording.meta.lost ? `, ${recording.meta.lost} lost to lag` : "") + (why ? `, ${why}` : "");
   $("record-csv").disabled = $("record-json").disabled = recording.rows === 0;
 }
-$("record").addEventListener("click", () => {
+$("record").addEventListener("click", async () => {
   if (recording.active) return stopRecording("");
+  if (!layout || recordingStarts) return;
+  recordingStarts = true;
+  await resubscribe();  // every column, float64, from the next frame on
+  recordingStarts = false;
   if (!layout) return;
   recording.start(layout, Number($("record-window").value), { session: sessionId, mechanism: layout.mechanism, started: new Date().toISOString(),
     controller: lastStatus?.controller ?? null, plant_overrides: lastStatus?.plant_overrides ?? null });

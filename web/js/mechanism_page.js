@@ -37,6 +37,8 @@ import { Baseline } from "./baseline.js";
 const DEG = Math.PI / 180;
 // 10 N on the tip bends it ~3 mm (a 2 N pulse moves u25 0.5 mm); 38 N was reachable.
 const TIP_PULL_MAX = 10;  // [N]
+// The live load's columns: the 3D view's force arrow and the tip-force chart read them.
+const LIVE_FORCE = ["live.node", "live.fx", "live.fy", "live.fz"];
 
 // A chart's column for a state label: the true state (a simulated rig), else the
 // measurement, else the estimate (a hardware session has no true.* columns).
@@ -124,11 +126,14 @@ export class MechanismPage {
       $("mode-info").textContent = modes.mode ? `mode ${Number(v) + 1}: ${modes.mode.frequency.toFixed(3)} Hz (animated at 1 Hz)` : "";
       debug.mode = modes.mode ? modes.mode.frequency : null;
     });
-    $("u-pick").addEventListener("change", () => {
+    $("u-pick").addEventListener("change", async () => {
       const l = ctx.layout();
       if (!l || !this.shown || !this.charts.length) return;
       const u = $("u-pick").value, c = pickColumn(l, u);
-      this.charts[2].setSeries(0, `${u}${sourceOf(c)}`, c, l);
+      // The frames must carry the new column before the chart reads it: every sample after the switch.
+      this.charts[2].series[0].column = c;
+      await ctx.resubscribe();
+      if (ctx.layout() === l) this.charts[2].setSeries(0, `${u}${sourceOf(c)}`, c, l);
     });
 
     /** Where node n (1-based) is on the canvas, in page pixels (for tests and tools). */
@@ -168,7 +173,7 @@ export class MechanismPage {
       charts.push(new LiveChart($("chart-q"), "joint angle", [
         { label: "q [deg]", column: "true.q", scale: 1 / DEG, stroke: "#2060c0" },
         { label: "reference [deg]", column: "ref.0", scale: 1 / DEG, stroke: "#c04040" },
-        { label: "compliant reference [deg]", derive: compliantReference, scale: 1 / DEG, stroke: "#e09020" }], H, Ts, "deg", 0.01));
+        { label: "compliant reference [deg]", derive: compliantReference, uses: ["ref.0", "ctrl.hybrid.delta"], scale: 1 / DEG, stroke: "#e09020" }], H, Ts, "deg", 0.01));
       charts.push(new LiveChart($("chart-tau"), "motor torque", [
         { label: "τ [N·m]", column: "tau.0", stroke: "#208040" },
         { label: "command [N·m]", column: "cmd.0", stroke: "#a0a0a0" }], H, Ts, "N·m", 0.01));
@@ -177,9 +182,9 @@ export class MechanismPage {
       charts.push(new LiveChart($("chart-solve"), "controller solve time", [
         { label: "MPC QP [µs]", column: "ctrl.mpc.solve_us", stroke: "#c08020" }], H, Ts, "µs", 10));
       charts.push(new LiveChart($("chart-force"), "tip force", [
-        { label: "applied, tangential [N]", derive: (ll) => tangentialForce(ll, () => this.view), stroke: "#c04040" },
+        { label: "applied, tangential [N]", derive: (ll) => tangentialForce(ll, () => this.view), uses: LIVE_FORCE, stroke: "#c04040" },
         { label: "estimated [N]", column: "ctrl.force.estimate", stroke: "#2060c0" },
-        { label: "|applied| [N]", derive: forceMagnitude, stroke: "#bbbbbb" }], H, Ts, "N", 0.1));
+        { label: "|applied| [N]", derive: forceMagnitude, uses: LIVE_FORCE, stroke: "#bbbbbb" }], H, Ts, "N", 0.1));
     }
     charts.forEach((c) => c.setSpan(this.ctx.spanSeconds()));
     const qc = pickColumn(l, "q"), uc = pickColumn(l, $("u-pick").value);
@@ -231,6 +236,12 @@ export class MechanismPage {
       if (Number.isFinite(debug.liveForce)) debug.maxLiveForce = Math.max(debug.maxLiveForce ?? 0, debug.liveForce);
       $("force-now").textContent = node ? `${Math.hypot(fx, fy, fz).toFixed(2)} N on node ${node}` : "no force";
     }
+  }
+
+  /** The layout columns this page reads: its charts', the reference and the live load (the subscription). */
+  columns(l) {
+    const wanted = new Set([...this.charts.flatMap((c) => c.columns()), "ref.0", ...LIVE_FORCE]);
+    return l.columns.filter((c) => wanted.has(c));
   }
 
   onStatus(s) {

@@ -1,21 +1,29 @@
-// The live-session protocol, version 2, as docs/protocol.md states it: the binary
-// frame, the JSON messages, the REST calls that create, command and e-stop a
-// session, and the access token they carry.
+// The live-session protocol, version 3, as docs/protocol.md states it: the binary
+// frame, the JSON messages (the subscription among them), the REST calls that create,
+// command and e-stop a session, and the access token they carry.
 // Nothing here guesses: every offset and field is the document's.
 
-export const PROTOCOL = 2;
+export const PROTOCOL = 3;
 export const FRAME_MAGIC = 0x464c5846;
-const HEADER = 64;
-export const FLAG = { running: 1, paused: 2, faulted: 4, stopped: 8 };
+const HEADER = { 2: 64, 3: 72 };
+export const FLAG = { running: 1, paused: 2, faulted: 4, stopped: 8, float32: 16 };
 
-/** Decodes a binary frame (docs/protocol.md §3.4) into views on the same buffer. */
+/**
+ * Decodes a binary frame (docs/protocol.md §3.4) of version 2 or 3 into views on the same
+ * buffer: `values` the telemetry as sent (v2 row-major, v3 column-major), poses and state
+ * as Float64Array or (a v3 float32 frame) Float32Array. SessionClient then gives the page
+ * `telemetry`: row-major in the layout's columns (toLayoutRows).
+ */
 export function decodeFrame(buf) {
   const dv = new DataView(buf);
-  if (buf.byteLength < HEADER) throw new Error("frame shorter than its header");
+  if (buf.byteLength < HEADER[2]) throw new Error("frame shorter than its header");
   if (dv.getUint32(0, true) !== FRAME_MAGIC) throw new Error("not a FlexLab frame");
-  if (dv.getUint16(4, true) !== PROTOCOL) throw new Error(`frame of protocol ${dv.getUint16(4, true)}`);
+  const version = dv.getUint16(4, true), header = HEADER[version];
+  if (!header) throw new Error(`frame of protocol ${version}`);
   if (dv.getUint16(6, true) !== 1) throw new Error("not a frame message");
+  if (buf.byteLength < header) throw new Error("frame shorter than its header");
   const f = {
+    version,
     firstSeq: Number(dv.getBigUint64(8, true)),
     rows: dv.getUint32(16, true),
     cols: dv.getUint32(20, true),
@@ -26,14 +34,36 @@ export function decodeFrame(buf) {
     lost: Number(dv.getBigUint64(48, true)),
     stateSize: dv.getUint32(56, true),
     epoch: dv.getUint32(60, true),
+    subscription: version === 3 ? dv.getUint32(64, true) : 0,
   };
+  const f32 = version === 3 && (f.flags & FLAG.float32) !== 0, size = f32 ? 4 : 8, V = f32 ? Float32Array : Float64Array;
   const nt = f.rows * f.cols, np = f.nodes * 7;
-  if (buf.byteLength !== HEADER + 8 * (nt + 3 * np + f.stateSize)) throw new Error("frame size does not match its header");
-  f.telemetry = new Float64Array(buf, HEADER, nt);
-  f.poses = new Float64Array(buf, HEADER + 8 * nt, np);
-  f.rigidPoses = new Float64Array(buf, HEADER + 8 * (nt + np), np);
-  f.equilibriumPoses = new Float64Array(buf, HEADER + 8 * (nt + 2 * np), np);
-  f.state = new Float64Array(buf, HEADER + 8 * (nt + 3 * np), f.stateSize);
+  if (buf.byteLength !== header + size * (nt + 3 * np + f.stateSize)) throw new Error("frame size does not match its header");
+  f.columnMajor = version === 3;
+  f.values = new V(buf, header, nt);
+  f.telemetry = version === 2 ? f.values : null;
+  f.poses = new V(buf, header + size * nt, np);
+  f.rigidPoses = new V(buf, header + size * (nt + np), np);
+  f.equilibriumPoses = new V(buf, header + size * (nt + 2 * np), np);
+  f.state = new V(buf, header + size * (nt + 3 * np), f.stateSize);
+  return f;
+}
+
+/**
+ * A v3 frame's telemetry as the layout's rows: row-major, `width` columns, frame column c
+ * at layout column index[c]; the columns not subscribed are NaN. Sets f.telemetry and
+ * f.cols (= width), so every reader indexes by the layout's columns whatever was sent.
+ */
+export function toLayoutRows(f, index, width) {
+  const out = new Float64Array(f.rows * width).fill(NaN), R = f.rows, v = f.values;
+  for (let c = 0; c < index.length; c++) {
+    const j = index[c];
+    if (j < 0) continue;
+    for (let r = 0; r < R; r++) out[r * width + j] = v[c * R + r];
+  }
+  f.telemetry = out;
+  f.sentCols = f.cols;
+  f.cols = width;
   return f;
 }
 
@@ -115,6 +145,7 @@ export class SessionClient {
     this.path = path;
     this.h = handlers;
     this.layouts = new Map();
+    this.subscriptions = new Map();  // number → {epoch, columns, precision, index}: what its frames carry
     this.pending = new Map();
     this.nextId = 1;
     this.closed = false;
@@ -124,12 +155,14 @@ export class SessionClient {
 
   connect() {
     const proto = location.protocol === "https:" ? "wss:" : "ws:";
-    const ws = new WebSocket(`${proto}//${location.host}${withToken(this.path)}`);
+    const path = `${this.path}${this.path.includes("?") ? "&" : "?"}protocol=${PROTOCOL}`;
+    const ws = new WebSocket(`${proto}//${location.host}${withToken(path)}`);
     ws.binaryType = "arraybuffer";
     this.ws = ws;
     this.h.onConnection?.("connecting");
     ws.onopen = () => {
       this.retry = 250;
+      this.subscriptions.clear();
       this.h.onConnection?.("open");
     };
     ws.onmessage = (ev) => this.receive(ev.data);
@@ -156,7 +189,13 @@ export class SessionClient {
         this.ws.close(4002, "bad frame");
         return;
       }
-      this.h.onFrame?.(f, this.layouts.get(f.epoch));
+      const layout = this.layouts.get(f.epoch);
+      if (f.version === 3) {  // into the layout's columns (subscription 0: every column, in order)
+        const sub = f.subscription ? this.subscriptions.get(f.subscription) : null;
+        if (!layout || (f.subscription && sub?.epoch !== f.epoch)) return;  // (announced before its frames: not reached)
+        toLayoutRows(f, sub ? sub.index : layout.columns.map((_, i) => i), layout.columns.length);
+      }
+      this.h.onFrame?.(f, layout);
       return;
     }
     const m = JSON.parse(data);
@@ -183,6 +222,9 @@ export class SessionClient {
       case "lag":
         this.h.onLag?.(m);
         break;
+      case "subscription":  // the subscription's names in a new run's columns (§3.8)
+        this.remember(m);
+        break;
       case "progress": {  // a long design's step (§3.5a), before the command's ack or error
         this.pending.get(m.id)?.onProgress?.(m.event, m);
         this.h.onProgress?.(m);
@@ -193,6 +235,7 @@ export class SessionClient {
         const p = this.pending.get(m.id);
         if (!p) break;
         this.pending.delete(m.id);
+        if (m.type === "ack" && m.cmd === "subscribe") this.remember(m.result);
         if (m.type === "ack") p.resolve(m.result);
         else p.reject({ field: m.field, detail: m.detail });
         break;
@@ -210,6 +253,22 @@ export class SessionClient {
       this.pending.set(id, { resolve, reject, onProgress });
       this.ws.send(JSON.stringify({ ...command, id }));
     });
+  }
+
+  /**
+   * Subscribes this connection's frames to `columns` (layout column names; null: every one)
+   * as "float32" or "float64" (§5 subscribe). Resolves with {subscription, epoch, columns, precision}.
+   */
+  subscribe(columns, precision = "float32") {
+    return this.send({ cmd: "subscribe", columns, precision });
+  }
+
+  // A subscription's column list, as indices into its epoch's layout.
+  remember(m) {
+    const layout = this.layouts.get(m.epoch);
+    if (!layout) return;
+    this.subscriptions.set(m.subscription, { ...m, index: m.columns.map((c) => layout.columns.indexOf(c)) });
+    for (const k of this.subscriptions.keys()) if (k < m.subscription - 8) this.subscriptions.delete(k);
   }
 
   /** Closes the connection for good; no handler is called after this. */
