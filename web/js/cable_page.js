@@ -30,8 +30,8 @@ const trackingError = (k) => (l) => {
   return ip < 0 || ir < 0 ? null : (tel, o) => tel[o + ip] - tel[o + ir];
 };
 
-// What trackingError(k) reads: both pose columns (the chart is made once, for either source) and ref.k.
-const trackingUses = (k) => [`true.${CABLE_POSE[k]}`, `ctrl.p_hat.${CABLE_POSE[k]}`, `ref.${k}`];
+// What trackingError(k) reads in layout l: its pose column and ref.k.
+const trackingUses = (k) => (l) => [poseColumn(l, k), `ref.${k}`];
 
 export class CablePage {
   constructor(ctx) {
@@ -222,7 +222,7 @@ export class CablePage {
     const m = l.cable.pulleys.length;
     const own = [0, 1, 2].flatMap((k) => [poseColumn(l, k), `ref.${k}`]).concat(
       Array.from({ length: m }, (_, i) => `ctrl.T${i + 1}`), ["ctrl.feasible", "ctrl.margin", "live.node", "live.fx", "live.fy", "t"]);
-    const wanted = new Set([...this.charts.flatMap((c) => c.columns()), ...own]);
+    const wanted = new Set([...this.charts.flatMap((c) => c.columns(l)), ...own]);
     return l.columns.filter((c) => wanted.has(c));
   }
 

@@ -268,10 +268,12 @@ export class LiveChart {
 
   /**
    * The layout columns this chart reads: its time, each series' column and what a derived
-   * series `uses` (the frames' subscription: docs/protocol.md §5 subscribe).
+   * series `uses` (names, or a function of the layout giving them) — the frames'
+   * subscription (docs/protocol.md §5 subscribe).
    */
-  columns() {
-    return ["t", ...this.series.flatMap((s) => (s.derive ? s.uses ?? [] : [s.column]))];
+  columns(layout) {
+    const uses = (s) => (typeof s.uses === "function" ? s.uses(layout) : s.uses ?? []);
+    return ["t", ...this.series.flatMap((s) => (s.derive ? uses(s) : [s.column]))];
   }
 
   /** True when every series' column is in the layout. */

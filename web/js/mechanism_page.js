@@ -240,7 +240,7 @@ export class MechanismPage {
 
   /** The layout columns this page reads: its charts', the reference and the live load (the subscription). */
   columns(l) {
-    const wanted = new Set([...this.charts.flatMap((c) => c.columns()), "ref.0", ...LIVE_FORCE]);
+    const wanted = new Set([...this.charts.flatMap((c) => c.columns(l)), "ref.0", ...LIVE_FORCE]);
     return l.columns.filter((c) => wanted.has(c));
   }
 
