@@ -25,6 +25,7 @@
 #include "server/access.h"
 #include "server/compute_pool.h"
 #include "server/run_store.h"
+#include "server/run_series.h"
 #include "server/session_manager.h"
 #include "server/static_files.h"
 
@@ -236,6 +237,46 @@ json parse_body(const std::string& body) {
   }
 }
 
+// GET /api/runs/{id}/columns?run=L: the CSV's column names; /series?run=L&columns=a,b[&from][&to][&points]:
+// those columns over [from, to], every row or their min/max envelope (server/run_series.h).
+HttpReply run_series_reply(const json& st, const std::string& id, const std::string& sub, const Query& q,
+                           const ApiContext& ctx) {
+  const std::string& run = require(q, "run");
+  const std::string file = ctx.runs->csv_path(id, run);
+  if (file.empty()) {
+    return error_reply(st["state"] == "done" ? 404 : 409, "no csv", "run",
+                       "run " + id + " is " + st["state"].get<std::string>() + "; labels: " + json_text(st["runs"]));
+  }
+  if (sub == "/columns") {
+    allow_only(q, {"run"});
+    return json_reply(200, {{"id", id}, {"run", run}, {"columns", run_csv_columns(file)}});
+  }
+  allow_only(q, {"run", "columns", "from", "to", "points"});
+  RunSeriesRequest r;
+  r.columns = comma_list(require(q, "columns"));
+  if (r.columns.size() > kMaxSeriesColumns) {
+    throw BadRequest{"columns", "at most " + std::to_string(kMaxSeriesColumns) + " columns, got " + std::to_string(r.columns.size())};
+  }
+  r.from = number_param(q, "from", r.from);
+  r.to = number_param(q, "to", r.to);
+  if (r.from > r.to) throw BadRequest{"to", "must be ≥ from"};
+  const double points = number_param(q, "points", static_cast<double>(r.points));
+  if (points != std::floor(points) || points < kMinSeriesPoints || points > kMaxSeriesPoints) {
+    throw BadRequest{"points", "expected a whole number in [" + std::to_string(kMinSeriesPoints) + ", " +
+                                   std::to_string(kMaxSeriesPoints) + "]"};
+  }
+  r.points = static_cast<std::size_t>(points);
+  const RunSeries series = read_run_series(file, r, check_of(ctx));
+  json values = json::array();
+  for (const std::vector<double>& v : series.values) {
+    json a = json::array();
+    for (const double x : v) a.push_back(std::isfinite(x) ? json(x) : json(nullptr));
+    values.push_back(std::move(a));
+  }
+  return json_reply(200, {{"id", id}, {"run", run}, {"columns", series.columns}, {"rows", series.rows},
+                          {"decimated", series.decimated}, {"t", series.t}, {"values", std::move(values)}});
+}
+
 HttpReply runs_api(const std::string& method, const std::string& path, const Query& q, const std::string& body,
                    const ApiContext& ctx) {
   if (!ctx.runs) return error_reply(503, "unavailable", "", "scripted runs are not enabled on this server");
@@ -259,10 +300,17 @@ HttpReply runs_api(const std::string& method, const std::string& path, const Que
     return json_reply(200, ctx.runs->list());
   }
   if (method != "GET" && method != "HEAD") return error_reply(405, "method not allowed", "method", "use GET");
-  allow_only(q, {"format", "run"});
-  const std::string id = path.substr(std::string("/api/runs/").size());
+  std::string id = path.substr(std::string("/api/runs/").size());
+  std::string sub;
+  if (const std::size_t slash = id.find('/'); slash != std::string::npos) {
+    sub = id.substr(slash);
+    id.resize(slash);
+    if (sub != "/series" && sub != "/columns") return error_reply(404, "not found", "path", path.substr(0, 200));
+  }
   const std::optional<json> st = ctx.runs->status(id);
   if (!st) return error_reply(404, "not found", "id", "no run " + id);
+  if (!sub.empty()) return run_series_reply(*st, id, sub, q, ctx);
+  allow_only(q, {"format", "run"});
   const ExportFormat f = export_format(q.count("format") ? q.at("format") : "json", "format");
   if (f == ExportFormat::json) return json_reply(200, *st);
   const std::string run = require(q, "run");
