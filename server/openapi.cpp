@@ -8,6 +8,7 @@
 #include "server/http_route.h"
 #include "server/live_session.h"
 #include "server/protocol.h"
+#include "server/run_series.h"
 #include "server/rest_api.h"
 #include "server/session_command.h"
 
@@ -122,6 +123,8 @@ json limits_document() {
       {"pending_commands", limit(16, "commands", "commands waiting on one WebSocket connection", "", "error")},
       {"commands_per_session_rest", limit(50, "per s", "REST commands to one session (burst 100)", "", "429")},
       {"command_bytes", limit(static_cast<double>(kMaxCommandBytes), "bytes", "one command (inflated, when compressed)", "", "error / close")},
+      {"series_columns", limit(static_cast<double>(kMaxSeriesColumns), "columns", "columns of one GET /api/runs/{id}/series", "", "400 columns")},
+      {"series_points", limit(static_cast<double>(kMaxSeriesPoints), "points", "points per column of one GET /api/runs/{id}/series", "", "400 points")},
       {"subscribed_columns", limit(static_cast<double>(kMaxSubscribedColumns), "names", "columns of one subscribe (protocol 3; each a layout column, at most once)", "", "error columns")}};
 }
 
@@ -622,7 +625,24 @@ json openapi_document() {
        {{"get", {{"summary", "a run's state and summary, or with format=csv&run=<label> one run's samples"},
                  {"parameters", json::array({path_param("id", "the run's id"), format,
                                              query_param("run", "run label (with format=csv), e.g. nonlinear", false)})},
-                 {"responses", responses("{id, state, name, runs, summary} or CSV (streamed from disk)")}}}}}};
+                 {"responses", responses("{id, state, name, runs, summary} or CSV (streamed from disk)")}}}}},
+      {"/api/runs/{id}/columns",
+       {{"get", {{"summary", "the column names of one run's CSV (its header; t first)"},
+                 {"parameters", json::array({path_param("id", "the run's id"), query_param("run", "run label, e.g. nonlinear", true)})},
+                 {"responses", responses("{id, run, columns}; 404 field run for a label the run lacks, 409 while it is not done")}}}}},
+      {"/api/runs/{id}/series",
+       {{"get", {{"summary", "some columns of one run over a time range, for a plot (server/run_series.h): every row when at most "
+                             "`points` fall in the range, else the min/max envelope in points/2 equal time buckets (two points "
+                             "per bucket, at its first and last row's time, each column's extremes in the order they occur)"},
+                 {"description", "One streaming pass over the CSV, memory O(points x columns), on the compute pool within "
+                                 "the compute deadline. At most 32 columns; points 2 … 20000 (default 2000)."},
+                 {"parameters", json::array({path_param("id", "the run's id"), query_param("run", "run label, e.g. nonlinear", true),
+                                             query_param("columns", "comma-separated column names of the CSV (not t: it always comes)", true),
+                                             query_param("from", "start of the range [s] (default: the first row)", false, "number"),
+                                             query_param("to", "end of the range [s] (default: the last row)", false, "number"),
+                                             query_param("points", "at most this many points per column, 2 … 20000 (default 2000)", false, "integer")})},
+                 {"responses", compute_errors(responses("{id, run, columns, rows (in the range), decimated, t: [s], values: [[…] per column, "
+                                                        "null for NaN]}; 400 naming columns[i], points, from, to"))}}}}}};
   paths.update(sessions_paths());
   return {
       {"openapi", "3.0.3"},

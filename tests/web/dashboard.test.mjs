@@ -251,6 +251,53 @@ try {
       bw.proc.kill("SIGTERM");
     }
   }
+  // The run viewer (runs.html): a scripted run posted, opened by its id, its two runs
+  // (nonlinear, linear) overlaid; what is plotted equals the run's CSV row for row, for a
+  // second column too; every control has a name.
+  {
+    const experiment = readFileSync(resolve(webDir, "../config/experiments/fig3_2_lqr_step.json"), "utf8");
+    const api = `http://127.0.0.1:${port}`;
+    const posted = await (await fetch(`${api}/api/runs`, { method: "POST", headers: { "Content-Type": "application/json" }, body: experiment })).json();
+    let st = null;
+    for (let i = 0; i < 300 && st?.state !== "done"; i++) {
+      await sleep(100);
+      st = await (await fetch(`${api}/api/runs/${posted.id}`)).json();
+    }
+    assert.equal(st.state, "done", `the run: ${JSON.stringify(st)}`);
+    const viewer = await browser.newPage({ viewport: { width: 1400, height: 900 } });
+    viewer.on("pageerror", (e) => problems.push(`run viewer: ${e.message}`));
+    viewer.on("console", (m) => { if (m.type() === "error") problems.push(`run viewer console: ${m.text()}`); });
+    await viewer.goto(`${api}/runs.html?run=${posted.id}`);
+    const plotted = (column) => viewer.evaluate((c) => window.__runs.plotted[c] ?? null, column);
+    await until(async () => Object.keys(window.__runs.plotted["true.q"] ?? {}).length === 2, null, 15000, viewer);
+    const csvColumns = async (label, names) => {
+      const lines = (await (await fetch(`${api}/api/runs/${posted.id}?format=csv&run=${label}`)).text()).trim().split("\n");
+      const header = lines[0].split(","), idx = names.map((n) => header.indexOf(n));
+      return names.map((_, k) => lines.slice(1).map((l) => Number(l.split(",")[idx[k]])));
+    };
+    const same = async (column) => {
+      const p = await plotted(column);
+      for (const label of st.runs) {
+        const got = p[`${posted.id}/${label}`], [t, y] = await csvColumns(label, ["t", column]);
+        assert.ok(got && !got.decimated, `${label} ${column}: every row`);
+        assert.deepEqual(got.t, t, `${label}: the plotted times are the CSV's`);
+        assert.deepEqual(got.y, y, `${label}: the plotted ${column} is the CSV's`);
+      }
+      return p;
+    };
+    await same("true.q");
+    await viewer.selectOption("#runs-columns", ["true.q", "tau.0"]);
+    await until(async () => Object.keys(window.__runs.plotted["tau.0"] ?? {}).length === 2, null, 15000, viewer);
+    await same("tau.0");
+    assert.equal(await viewer.evaluate(() => document.querySelectorAll("#runs-charts .uplot").length), 2, "one chart per column");
+    const steps = await viewer.evaluate(() => [...document.querySelectorAll("#runs-steps tbody tr")].map((r) => r.textContent));
+    assert.equal(steps.length, 2, `a step report per run: ${steps}`);
+    const unnamedRuns = await unnamedControls(viewer);
+    assert.deepEqual(unnamedRuns, [], `run viewer controls without a name: ${unnamedRuns.join(", ")}`);
+    await viewer.screenshot({ path: `${outDir}/run-viewer.png`, fullPage: true });
+    console.log(`dashboard: run viewer: ${posted.id} (${st.runs.join(", ")}) overlaid, true.q and tau.0 equal to the CSV row for row; steps ${steps.join(" | ")}`);
+    await viewer.close();
+  }
   // The deformation is exaggerated about the static sag: drawn = equilibrium + k·(pose −
   // equilibrium), the frame's own poses; with "the sag too", about the rigid pose.
   {
