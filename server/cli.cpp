@@ -3,6 +3,7 @@
 #include "server/http_server.h"
 #include "server/model_export.h"
 #include "server/robust_export.h"
+#include "server/run_plot.h"
 
 #include <algorithm>
 #include <cmath>
@@ -50,6 +51,11 @@ const char* kUsage = R"(usage:
       the rig); --key-file is the protocol's pre-shared key (flexlab-rig --gen-key
       PATH makes one; --insecure-no-key instead on a closed test network, loudly);
       --fifo/--mlock ask for SCHED_FIFO and locked memory.
+  flexlab plot <run-dir> [--out DIR]
+      Draws a finished run's charts as SVG (for papers; no GUI): the plots its
+      experiment names ("plots", the thesis figure's) or its joint angle and torque;
+      <run-dir> is a `flexlab run --out` folder or a results/<id> folder. Writes
+      <name>_plot<k>.svg into DIR (default: <run-dir>).
   flexlab linearize --mechanism <name | file> --q DEG[,DEG…] [--outputs q,u19,…]
                     [--format json|csv]
       Linear model about the static equilibrium: F, G, H, D, u_e, τ_e.
@@ -485,6 +491,12 @@ int run_cli(int argc, char** argv) {
     if (a.command == "robust") return cmd_robust(a);
     if (a.command == "serve") return cmd_serve(a);
     if (a.command == "workspace") return cmd_workspace(a);
+    if (a.command == "plot") {
+      if (a.positional.size() != 1) throw UsageError("plot: expected one run folder");
+      const std::string out = a.options.count("out") ? a.options.at("out") : a.positional[0];
+      for (const std::string& f : plot_run_dir(a.positional[0], out)) std::cout << "wrote " << f << "\n";
+      return 0;
+    }
     throw UsageError("unknown command \"" + a.command + "\"");
   } catch (const UsageError& e) {
     std::cerr << "flexlab: " << e.what() << "\n" << kUsage;

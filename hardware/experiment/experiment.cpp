@@ -14,6 +14,7 @@
 #include "hardware/experiment/controller_design.h"
 #include "hardware/experiment/experiment_config.h"
 #include "hardware/experiment/plant_family.h"
+#include "hardware/experiment/plot_layout.h"
 #include "hardware/experiment/robust_design.h"
 #include "hardware/sim_rig.h"
 #include "model/node_poses.h"
@@ -163,7 +164,7 @@ Built parse(const json& c, const std::string& config_dir) {
   json_check_keys(c, P,
                   {"name", "title", "description", "notes", "mechanism", "mechanism_overrides", "plant_overrides",
                    "q0_deg", "plants", "solver", "torque_limit", "actuator_delay_samples", "controller", "variants",
-                   "sensors", "observer", "scenario", "report", "rig"});
+                   "sensors", "observer", "scenario", "report", "rig", "plots"});
   experiment_name(c, P);
   const std::string mech_file = json_string(c, "mechanism", P);
   b.mech_file = config_reference(config_dir, "mechanisms", mech_file, P + ".mechanism");
@@ -459,6 +460,7 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
   json& summary = pe->summary;
   summary["name"] = experiment_name(c, P);
   summary["title"] = c.value("title", "");
+  summary["plots"] = plot_layouts(c, P);  // its thesis figure's charts (plot_layout.h)
   summary["mechanism"] = m.name;
   summary["q0_rad"] = std::vector<double>(b.q0.data(), b.q0.data() + b.q0.size());
   summary["equilibrium_torque"] =

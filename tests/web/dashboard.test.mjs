@@ -290,12 +290,25 @@ try {
     await until(async () => Object.keys(window.__runs.plotted["tau.0"] ?? {}).length === 2, null, 15000, viewer);
     await same("tau.0");
     assert.equal(await viewer.evaluate(() => document.querySelectorAll("#runs-charts .uplot").length), 2, "one chart per column");
+    // The experiment's own plot (its thesis figure: config "plots"): Fig. 3.2's q and reference in degrees.
+    const layoutKey = `${posted.id}#0`;
+    await viewer.selectOption("#runs-layout", layoutKey);
+    await until(async (k) => Object.keys(window.__runs.plotted[k] ?? {}).length === 4, layoutKey, 15000, viewer);
+    const fig = await plotted(layoutKey), layout = st.summary.plots[0];
+    for (const label of st.runs) {
+      for (const c of layout.columns) {
+        const [t, y] = await csvColumns(label, ["t", c]);
+        assert.deepEqual(fig[`${posted.id}/${label} ${c}`].t, t);
+        assert.deepEqual(fig[`${posted.id}/${label} ${c}`].y, y.map((v) => v * layout.scale), `${label} ${c} in ${layout.unit}`);
+      }
+    }
+    assert.equal(await viewer.evaluate(() => document.querySelectorAll("#runs-charts .uplot").length), 1, "the layout's one chart");
     const steps = await viewer.evaluate(() => [...document.querySelectorAll("#runs-steps tbody tr")].map((r) => r.textContent));
     assert.equal(steps.length, 2, `a step report per run: ${steps}`);
     const unnamedRuns = await unnamedControls(viewer);
     assert.deepEqual(unnamedRuns, [], `run viewer controls without a name: ${unnamedRuns.join(", ")}`);
     await viewer.screenshot({ path: `${outDir}/run-viewer.png`, fullPage: true });
-    console.log(`dashboard: run viewer: ${posted.id} (${st.runs.join(", ")}) overlaid, true.q and tau.0 equal to the CSV row for row; steps ${steps.join(" | ")}`);
+    console.log(`dashboard: run viewer: ${posted.id} (${st.runs.join(", ")}) overlaid, true.q and tau.0 equal to the CSV row for row, and its "${layout.title}"; steps ${steps.join(" | ")}`);
     await viewer.close();
   }
   // The deformation is exaggerated about the static sag: drawn = equilibrium + k·(pose −

@@ -3,7 +3,9 @@
 // per column, each run's step report beside them. Data come from GET
 // /api/runs/{id}/series (server/run_series.h): every row when they fit the chart's
 // width, else the min/max envelope per pixel column, read again for a zoomed range —
-// a run is never loaded whole into the page. ?run=<id> ticks that run's labels.
+// a run is never loaded whole into the page. An experiment's named plots (its thesis
+// figure: summary.plots) can be drawn instead of the columns picked. ?run=<id> ticks that
+// run's labels.
 import uPlot from "/node_modules/uplot/dist/uPlot.esm.js";
 import { fmt } from "./step_table.js";
 
@@ -11,7 +13,7 @@ const $ = (id) => document.getElementById(id);
 const COLOURS = ["#2060c0", "#c04040", "#208040", "#a060c0", "#e09020", "#606060"];
 const debug = (window.__runs = { runs: null, plotted: {}, error: "", draws: 0 });
 const picked = new Map();  // "id/label" → {id, label, name, summary}
-const charts = new Map();  // column → {plot, el, range}
+const charts = new Map();  // chart key (a column, or "<run id>#<plot>") → {plot, el, range, spec}
 const offered = new Set();  // run labels already listed as done
 
 async function get(path) {
@@ -67,61 +69,91 @@ async function pick(r, label, on) {
 
 function chosenColumns() { return [...$("runs-columns").selectedOptions].map((o) => o.value); }
 
-// One chart per chosen column, every picked run on it; the step reports below.
+// The first picked run's named plots (its thesis figure: summary.plots, hardware/experiment/plot_layout.h).
+function offerLayouts() {
+  const first = [...picked.values()][0], plots = first?.summary?.plots ?? [];
+  const now = $("runs-layout").value;
+  $("runs-layout").replaceChildren(new Option("one chart per column picked", ""),
+    ...plots.map((p, i) => new Option(`${first.name}: ${p.title}`, `${first.id}#${i}`)));
+  $("runs-layout").value = [...$("runs-layout").options].some((o) => o.value === now) ? now : "";
+}
+
+// What to draw: a chart per picked column with every picked run on it, or the chosen
+// run's named plots (each with its columns, scale, unit and runs).
+function chartSpecs() {
+  const runs = [...picked.values()];
+  const layout = $("runs-layout").value;
+  if (layout) {
+    const [id, i] = layout.split("#"), owner = runs.find((r) => r.id === id), p = owner?.summary?.plots?.[Number(i)];
+    if (p) {
+      const labels = p.runs.length ? p.runs : owner.summary.runs.map((r) => r.run);
+      const tauE = p.minus_equilibrium_torque ? owner.summary.equilibrium_torque?.[0] ?? 0 : 0;
+      return [{ key: layout, title: p.title, unit: p.unit, columns: p.columns, scale: p.scale, offset: tauE,
+        runs: labels.map((label) => ({ id, label })) }];
+    }
+  }
+  return chosenColumns().map((c) => ({ key: c, title: c, unit: c, columns: [c], scale: 1, offset: 0, runs }));
+}
+
+// The charts of chartSpecs(); the step reports below.
 async function redraw() {
   showSteps();
-  const cols = chosenColumns();
-  for (const [c, ch] of charts) if (!cols.includes(c) || !picked.size) { ch.plot.destroy(); ch.el.remove(); charts.delete(c); }
-  if (!picked.size) { debug.plotted = {}; return; }
-  await Promise.all(cols.map((c) => drawColumn(c)));
+  offerLayouts();
+  const specs = picked.size ? chartSpecs() : [];
+  for (const [k, ch] of charts) if (!specs.some((s) => s.key === k)) { ch.plot?.destroy(); ch.el.remove(); charts.delete(k); }
+  if (!specs.length) { debug.plotted = {}; return; }
+  await Promise.all(specs.map((s) => drawChart(s)));
   debug.draws++;
 }
 
-// The column's chart over `range` ([t0, t1] s, or null: everything), read decimated to its width.
-async function drawColumn(column, range = charts.get(column)?.range ?? null) {
-  let ch = charts.get(column);
+// One chart over `range` ([t0, t1] s, or null: everything), each curve read decimated to its width.
+async function drawChart(spec, range = charts.get(spec.key)?.range ?? null) {
+  let ch = charts.get(spec.key);
   if (!ch) {
     const el = document.createElement("div");
     el.className = "run-chart";
     $("runs-charts").append(el);
     ch = { el, range: null, plot: null };
-    charts.set(column, ch);
+    charts.set(spec.key, ch);
   }
   ch.range = range;
+  ch.spec = spec;
   const width = Math.max(400, Math.min(1400, ch.el.clientWidth || 900));
   const q = `&points=${2 * width}` + (range ? `&from=${range[0]}&to=${range[1]}` : "");
-  const runs = [...picked.values()];
   let series;
   try {
-    series = await Promise.all(runs.map((r) => get(`/api/runs/${encodeURIComponent(r.id)}/series?run=${encodeURIComponent(r.label)}` +
-      `&columns=${encodeURIComponent(column)}${q}`)));
+    series = await Promise.all(spec.runs.map((r) => get(`/api/runs/${encodeURIComponent(r.id)}/series?run=${encodeURIComponent(r.label)}` +
+      `&columns=${spec.columns.map(encodeURIComponent).join(",")}${q}`)));
   } catch (e) {
-    return say(`${column}: ${e.message}`);
+    return say(`${spec.title}: ${e.message}`);
   }
   say("");
-  debug.plotted[column] = Object.fromEntries(runs.map((r, i) => [`${r.id}/${r.label}`,
-    { t: series[i].t, y: series[i].values[0], decimated: series[i].decimated, rows: series[i].rows }]));
+  const curves = spec.runs.flatMap((r, i) => spec.columns.map((c, k) => ({ name: `${r.id} ${r.label}${spec.columns.length > 1 ? ` ${c}` : ""}`,
+    key: `${r.id}/${r.label}`, column: c, t: series[i].t, decimated: series[i].decimated, rows: series[i].rows,
+    y: series[i].values[k].map((v) => (v === null ? null : v * spec.scale - spec.offset)) })));
+  debug.plotted[spec.key] = Object.fromEntries(curves.map((c) => [spec.columns.length > 1 ? `${c.key} ${c.column}` : c.key,
+    { t: c.t, y: c.y, decimated: c.decimated, rows: c.rows }]));
   // Runs of one experiment share their times; others are joined on t (uPlot.join, gaps between).
-  const data = uPlot.join(series.map((s) => [s.t, s.values[0]]));
+  const data = uPlot.join(curves.map((c) => [c.t, c.y]));
   const opts = {
-    title: column + (series.some((s) => s.decimated) ? " (min/max per pixel column)" : ""),
+    title: spec.title + (curves.some((c) => c.decimated) ? " (min/max per pixel column)" : ""),
     width, height: 260,
     scales: { x: { time: false } },
-    axes: [{ label: "t [s]" }, { label: column }],
-    series: [{ label: "t [s]" }, ...runs.map((r, i) => ({ label: `${r.id} ${r.label}`, stroke: COLOURS[i % COLOURS.length], width: 1.5, spanGaps: true }))],
+    axes: [{ label: "t [s]" }, { label: spec.unit }],
+    series: [{ label: "t [s]" }, ...curves.map((c, i) => ({ label: c.name, stroke: COLOURS[i % COLOURS.length], width: 1.5, spanGaps: true }))],
     cursor: { drag: { x: true, y: false } },
     hooks: {
       setSelect: [(u) => {
         if (u.select.width < 5) return;
         const t0 = u.posToVal(u.select.left, "x"), t1 = u.posToVal(u.select.left + u.select.width, "x");
         u.setSelect({ width: 0, height: 0 }, false);
-        for (const c of charts.keys()) drawColumn(c, [t0, t1]);
+        for (const c of charts.values()) drawChart(c.spec, [t0, t1]);
       }],
     },
   };
   ch.plot?.destroy();
   ch.plot = new uPlot(opts, data, ch.el);
-  ch.el.ondblclick = () => { for (const c of charts.keys()) drawColumn(c, null); };
+  ch.el.ondblclick = () => { for (const c of charts.values()) drawChart(c.spec, null); };
 }
 
 function showSteps() {
@@ -137,5 +169,6 @@ function showSteps() {
 }
 
 $("runs-columns").addEventListener("change", () => redraw());
+$("runs-layout").addEventListener("change", () => redraw());
 loadRuns().catch((e) => say(`runs: ${e.message}`));
 setInterval(() => { if (!document.hidden) loadRuns().catch(() => {}); }, 3000);

@@ -9,6 +9,7 @@
 #include "control/cable_tension.h"
 #include "hardware/experiment/cable/cable_tracking_controller.h"
 #include "hardware/experiment/experiment_config.h"
+#include "hardware/experiment/plot_layout.h"
 #include "model/config_files.h"
 #include "hardware/planar_trajectory.h"
 #include "hardware/sim_rig.h"
@@ -141,7 +142,7 @@ std::shared_ptr<Controller> design_cable_controller(const json& spec, const Cabl
 PreparedCableRuns prepare_cable_runs(const json& c, const std::string& config_dir, const RunOptions& opts) {
   json_check_keys(c, P,
              {"name", "title", "description", "notes", "robot", "plants", "plant_overrides", "sensors",
-              "actuator_delay_samples", "controller", "variants", "scenario", "report"});
+              "actuator_delay_samples", "controller", "variants", "scenario", "report", "plots"});
   // Not yet on a rig: through flexlab-rig the θ loop diverged within seconds (docs/cable_robot.md).
   if (opts.make_rig) {
     json_error(P + ".robot", "the cable robot does not run on a rig yet: through the rig protocol its LQR diverged "
@@ -160,6 +161,7 @@ PreparedCableRuns prepare_cable_runs(const json& c, const std::string& config_di
   out.robot = robot;
   out.summary["name"] = experiment_name(c, P);
   out.summary["title"] = c.value("title", "");
+  out.summary["plots"] = plot_layouts(c, P);  // its thesis figure's charts (plot_layout.h)
   out.summary["robot"] = robot->name;
 
   const std::vector<std::string> plants = experiment_plants(c, P);
