@@ -41,10 +41,19 @@ std::string num(double v, int digits = 6) {
   return b;
 }
 
+// Significant digits that tell ticks `step` apart near `v` (a constant's band is narrow).
+int tick_digits(double lo, double hi, double step) {
+  const double big = std::max({std::abs(lo), std::abs(hi), step});
+  return std::clamp(static_cast<int>(std::floor(std::log10(big / step))) + 2, 3, 15);
+}
+double tick_step(double lo, double hi) {
+  const double raw = (hi - lo) / 5, p = std::pow(10.0, std::floor(std::log10(raw)));
+  return raw / p < 1.5 ? p : raw / p < 3.5 ? 2 * p : raw / p < 7.5 ? 5 * p : 10 * p;
+}
+
 // Ticks at 1, 2 or 5 × 10^k covering [lo, hi], about five of them.
 std::vector<double> ticks(double lo, double hi) {
-  const double raw = (hi - lo) / 5, p = std::pow(10.0, std::floor(std::log10(raw)));
-  const double step = raw / p < 1.5 ? p : raw / p < 3.5 ? 2 * p : raw / p < 7.5 ? 5 * p : 10 * p;
+  const double step = tick_step(lo, hi);
   std::vector<double> out;
   for (double v = std::ceil(lo / step) * step; v <= hi + 1e-9 * step; v += step) out.push_back(std::abs(v) < 1e-12 * step ? 0 : v);
   return out;
@@ -77,13 +86,14 @@ std::string svg_chart(const std::string& title, const std::string& unit, const s
   s << "<title>" << xml(title) << "</title>\n<rect width=\"100%\" height=\"100%\" fill=\"#fff\"/>\n";
   s << "<text x=\"" << kWidth / 2 << "\" y=\"20\" text-anchor=\"middle\" font-size=\"14\" font-weight=\"bold\">" << xml(title) << "</text>\n";
   s << "<g class=\"axes\" stroke=\"#ddd\">\n";
+  const int tdigits = tick_digits(t0, t1, tick_step(t0, t1)), ydigits = tick_digits(y0, y1, tick_step(y0, y1));
   for (const double v : ticks(t0, t1)) {
     s << "<line x1=\"" << num(X(v)) << "\" x2=\"" << num(X(v)) << "\" y1=\"" << kTop << "\" y2=\"" << kTop + h << "\"/>"
-      << "<text x=\"" << num(X(v)) << "\" y=\"" << kTop + h + 16 << "\" text-anchor=\"middle\" stroke=\"none\" fill=\"#333\">" << num(v, 4) << "</text>\n";
+      << "<text x=\"" << num(X(v)) << "\" y=\"" << kTop + h + 16 << "\" text-anchor=\"middle\" stroke=\"none\" fill=\"#333\">" << num(v, tdigits) << "</text>\n";
   }
   for (const double v : ticks(y0, y1)) {
     s << "<line x1=\"" << kLeft << "\" x2=\"" << kLeft + w << "\" y1=\"" << num(Y(v)) << "\" y2=\"" << num(Y(v)) << "\"/>"
-      << "<text x=\"" << kLeft - 6 << "\" y=\"" << num(Y(v) + 4) << "\" text-anchor=\"end\" stroke=\"none\" fill=\"#333\">" << num(v, 4) << "</text>\n";
+      << "<text x=\"" << kLeft - 6 << "\" y=\"" << num(Y(v) + 4) << "\" text-anchor=\"end\" stroke=\"none\" fill=\"#333\">" << num(v, ydigits) << "</text>\n";
   }
   s << "</g>\n<rect x=\"" << kLeft << "\" y=\"" << kTop << "\" width=\"" << w << "\" height=\"" << h << "\" fill=\"none\" stroke=\"#888\"/>\n";
   s << "<text x=\"" << kLeft + w / 2 << "\" y=\"" << kTop + h + 34 << "\" text-anchor=\"middle\">t [s]</text>\n";

@@ -99,7 +99,7 @@ add_test(NAME dashboard_browser COMMAND node ${FLEXLAB_SOURCE_DIR}/tests/web/das
   $<TARGET_FILE:flexlab> ${FLEXLAB_SOURCE_DIR}/web ${CMAKE_BINARY_DIR}/web-test $<TARGET_FILE:flexlab-rig>)
 set_tests_properties(dashboard_browser PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 
-# `flexlab plot` on every shipped thesis experiment: each chart's curves are the run's CSV (tests/plot).
+# `flexlab plot` on every shipped experiment: each chart's curves are the run's CSV (tests/plot).
 add_test(NAME flexlab_plot_svgs COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/plot/test_plot.py $<TARGET_FILE:flexlab>
   ${FLEXLAB_SOURCE_DIR}/config ${CMAKE_BINARY_DIR}/plot-test)
 set_tests_properties(flexlab_plot_svgs PROPERTIES TIMEOUT 600 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)

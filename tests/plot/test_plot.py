@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""`flexlab plot` on every shipped thesis experiment (config/experiments/fig*.json and
-pid_shaped_step.json): each is run (`flexlab run --out`), plotted, and every SVG parsed.
+"""`flexlab plot` on every shipped experiment (config/experiments/*.json: the thesis
+reproductions and the live and rig presets): each is run (`flexlab run --out`), plotted,
+and every SVG parsed.
 Each chart must hold a curve for every run and column its layout names (the
 experiment's "plots", else the joint angle and torque), and its drawing must be the
 data: the highest and lowest point of each curve, mapped back through the chart's own
@@ -47,8 +48,7 @@ def y_axis(svg):
     return lambda p: v0 + (p - p0) * (v1 - v0) / (p1 - p0), abs(v1 - v0) * 1.25
 
 
-names = sorted(n[:-5] for n in os.listdir(os.path.join(config, "experiments"))
-               if n.startswith("fig") or n == "pid_shaped_step.json")
+names = sorted(n[:-5] for n in os.listdir(os.path.join(config, "experiments")) if n.endswith(".json"))
 charts = curves = 0
 for name in names:
     out = os.path.join(work, name)
@@ -73,16 +73,18 @@ for name in names:
             layout = plots[k]
             want = {(r, c) for r in (layout["runs"] or labels) for c in layout["columns"]}
             scale, offset = layout["scale"], summary["equilibrium_torque"][0] if layout["minus_equilibrium_torque"] else 0.0
-        else:
-            want, scale, offset = set(lines), None, 0.0
+        else:  # the documented default: the joint angle [deg] (or a cable robot's pose [mm]), the torque [N·m]
+            want, offset = set(lines), 0.0
+            columns = {c for _, c in lines}
+            scale = 180 / math.pi if "true.q" in columns else 1000.0 if "true.x" in columns else 1.0
+            if not want:
+                fail(f"{path}: no curve")
         if set(lines) != want:
             fail(f"{path}: curves {sorted(lines)} but the layout names {sorted(want)}")
         value, span = y_axis(svg)
         for (run, column), pts in lines.items():
             if len(pts) < 2:
                 fail(f"{path}: {run} {column} has {len(pts)} points")
-            if scale is None:
-                continue
             data = [v * scale - offset for v in csv_column(os.path.join(out, f"{name}_{run}.csv"), column) if math.isfinite(v)]
             drawn_hi, drawn_lo = value(min(y for _, y in pts)), value(max(y for _, y in pts))
             tol = 1e-3 * span
