@@ -9,9 +9,10 @@
 //   at rest (0) or under a constant 200 N/m spring pull of the tip 2 cm sideways (1):
 //   what the streaming cost above is a part of. BM_ServerLoopStepAfterSleep/<pull>:
 //   the same period timed after a 1 ms sleep, as the paced session thread runs it.
-// - BM_ServerFrame/<rows>: one client's frame — TelemetryRing::read of <rows> rows
-//   (33 = a 30 Hz display of a 1 kHz session), node_poses with a reused workspace,
-//   encode_frame into a reused string. Counter bytes_per_frame. BM_ServerRingRead/<rows>
+// - BM_ServerFrame/<rows>/<encoding>: one client's frame — TelemetryRing::read of <rows>
+//   rows (33 = a 30 Hz display of a 1 kHz session), node_poses with a reused workspace,
+//   encode_frame (0: protocol 2) or encode_frame_v3 (1, 2: protocol 3, 14 columns as
+//   float64, float32) into a reused string. Counter bytes_per_frame. BM_ServerRingRead/<rows>
 //   and BM_ServerFrameParts/<0 node_poses, 1 encode_frame>: the parts alone.
 // - BM_ServerStatusJson: LiveSession::status() + "type" + dump() (sent to a client
 //   whenever status_version() changes, not per frame). Counter bytes.
@@ -187,36 +188,13 @@ void BM_ServerLoopStepAfterSleep(benchmark::State& state) {
 }
 BENCHMARK(BM_ServerLoopStepAfterSleep)->Arg(0)->Arg(1)->UseManualTime()->Iterations(3000)->Unit(benchmark::kMicrosecond);
 
-// A client's frame of `rows` rows from a ring filled by the real Loop.
+// A client's frame of `rows` rows (Arg 0) from a ring filled by the real Loop, encoded
+// (Arg 1) as protocol 2 (0: every column, float64, row-major) or protocol 3 with the
+// dashboard's 14 columns of the live L-shape (tests/load kPageColumns), column-major,
+// as float64 (1) or float32 (2).
 void BM_ServerFrame(benchmark::State& state) {
   const auto nrows = static_cast<std::size_t>(state.range(0));
-  SteppedRun run(false);
-  for (int k = 0; k < 1500; ++k) run.lr.loop().step();
-  const TelemetryRing& ring = *run.sink->ring;
-  const Mechanism& m = *run.lr.run.mechanism;
-  std::vector<double> rows;
-  Eigen::VectorXd x;
-  std::vector<NodePose> poses;
-  NodePoseWorkspace ws;
-  std::string frame;
-  const std::uint64_t from = ring.next_seq() - nrows;
-  for (auto _ : state) {
-    const TelemetryRing::ReadResult r = ring.read(from, nrows, rows, x);
-    node_poses(m, x, ws, poses);
-    const FrameHeader h = frame_header(r, ring.cols(), poses.size(), static_cast<std::size_t>(x.size()),
-                                       kFrameRunning, 1.0, 1);
-    encode_frame(h, rows.data(), {poses, poses, poses}, x.data(), frame);
-    benchmark::DoNotOptimize(frame.data());
-  }
-  state.counters["bytes_per_frame"] = static_cast<double>(frame.size());
-  state.counters["nodes"] = static_cast<double>(poses.size());
-}
-BENCHMARK(BM_ServerFrame)->Arg(1)->Arg(33)->Arg(1000);
-
-// The same frame in protocol 3 (encode_frame_v3): the dashboard's 14 columns of the
-// live L-shape (tests/load kPageColumns), column-major, float32 (Arg 1) or float64 (Arg 0).
-void BM_ServerFrameV3(benchmark::State& state) {
-  const bool f32 = state.range(0) != 0;
+  const int encoding = static_cast<int>(state.range(1));
   SteppedRun run(false);
   for (int k = 0; k < 1500; ++k) run.lr.loop().step();
   const TelemetryRing& ring = *run.sink->ring;
@@ -228,20 +206,26 @@ void BM_ServerFrameV3(benchmark::State& state) {
   std::string frame;
   std::vector<std::uint32_t> columns;
   for (std::uint32_t c = 0; c < 14; ++c) columns.push_back(c * 7 % static_cast<std::uint32_t>(ring.cols()));
+  const std::uint64_t from = ring.next_seq() - nrows;
   for (auto _ : state) {
-    const TelemetryRing::ReadResult r = ring.read(ring.next_seq() - 33, 33, rows, x);
+    const TelemetryRing::ReadResult r = ring.read(from, nrows, rows, x);
     node_poses(m, x, ws, poses);
     FrameHeader h = frame_header(r, ring.cols(), poses.size(), static_cast<std::size_t>(x.size()), kFrameRunning, 1.0, 1);
-    if (f32) h.flags |= kFrameFloat32;
-    h.version = 3;
-    h.subscription = 1;
-    encode_frame_v3(h, rows.data(), ring.cols(), columns, {poses, poses, poses}, x.data(), frame);
+    if (encoding == 0) {
+      encode_frame(h, rows.data(), {poses, poses, poses}, x.data(), frame);
+    } else {
+      h.version = 3;
+      h.subscription = 1;
+      if (encoding == 2) h.flags |= kFrameFloat32;
+      encode_frame_v3(h, rows.data(), ring.cols(), columns, {poses, poses, poses}, x.data(), frame);
+    }
     benchmark::DoNotOptimize(frame.data());
   }
   state.counters["bytes_per_frame"] = static_cast<double>(frame.size());
-  state.SetLabel(f32 ? "33 rows x 14 columns, float32" : "33 rows x 14 columns, float64");
+  state.counters["nodes"] = static_cast<double>(poses.size());
+  state.SetLabel(encoding == 0 ? "protocol 2" : encoding == 1 ? "protocol 3, 14 columns, float64" : "protocol 3, 14 columns, float32");
 }
-BENCHMARK(BM_ServerFrameV3)->Arg(0)->Arg(1);
+BENCHMARK(BM_ServerFrame)->Args({1, 0})->Args({33, 0})->Args({1000, 0})->Args({33, 1})->Args({33, 2});
 
 // TelemetryRing::read alone (it holds the ring's mutex, which the session thread's
 // on_sample then waits for): 33 rows, and 4096 = WsOptions::max_frame_rows, what a
