@@ -638,11 +638,12 @@ json openapi_document() {
                                  "the compute deadline. At most 32 columns; points 2 … 20000 (default 2000)."},
                  {"parameters", json::array({path_param("id", "the run's id"), query_param("run", "run label, e.g. nonlinear", true),
                                              query_param("columns", "comma-separated column names of the CSV (not t: it always comes)", true),
+                                             query_param("minus", "a column subtracted from each, row by row, before the envelope (a tracking error: columns=true.x&minus=ref.0)", false),
                                              query_param("from", "start of the range [s] (default: the first row)", false, "number"),
                                              query_param("to", "end of the range [s] (default: the last row)", false, "number"),
                                              query_param("points", "at most this many points per column, 2 … 20000 (default 2000)", false, "integer")})},
                  {"responses", compute_errors(responses("{id, run, columns, rows (in the range), decimated, t: [s], values: [[…] per column, "
-                                                        "null for NaN]}; 400 naming columns[i], points, from, to"))}}}}}};
+                                                        "null for NaN]}; 400 naming columns[i], minus, points, from, to"))}}}}}};
   paths.update(sessions_paths());
   return {
       {"openapi", "3.0.3"},

@@ -251,9 +251,10 @@ HttpReply run_series_reply(const json& st, const std::string& id, const std::str
     allow_only(q, {"run"});
     return json_reply(200, {{"id", id}, {"run", run}, {"columns", run_csv_columns(file)}});
   }
-  allow_only(q, {"run", "columns", "from", "to", "points"});
+  allow_only(q, {"run", "columns", "minus", "from", "to", "points"});
   RunSeriesRequest r;
   r.columns = comma_list(require(q, "columns"));
+  if (q.count("minus")) r.minus = require(q, "minus");
   if (r.columns.size() > kMaxSeriesColumns) {
     throw BadRequest{"columns", "at most " + std::to_string(kMaxSeriesColumns) + " columns, got " + std::to_string(r.columns.size())};
   }

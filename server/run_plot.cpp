@@ -172,6 +172,8 @@ std::vector<std::string> plot_run_dir(const std::string& run_dir, const std::str
       }
       RunSeriesRequest req;
       req.columns = p.at("columns").get<std::vector<std::string>>();
+      const std::string minus = p.value("minus", "");
+      req.minus = minus;  // subtracted row by row, before any bucketing (run_series.h)
       req.points = 2 * kWidth;
       RunSeries series;
       try {
@@ -180,7 +182,7 @@ std::vector<std::string> plot_run_dir(const std::string& run_dir, const std::str
         throw std::runtime_error(name + " " + label + ": plots[" + std::to_string(k) + "]: " + e.what());
       }
       for (std::size_t c = 0; c < req.columns.size(); ++c) {
-        PlotCurve curve{label, req.columns[c], series.t, series.values[c]};
+        PlotCurve curve{label, req.columns[c] + (minus.empty() ? "" : " - " + minus), series.t, series.values[c]};
         for (double& y : curve.y) y = y * scale - offset;
         curves.push_back(std::move(curve));
       }

@@ -83,11 +83,14 @@ RunSeries read_run_series(const std::string& csv_path, const RunSeriesRequest& r
   const std::vector<std::string> names = run_csv_columns(csv_path);
   if (names.empty() || names[0] != "t") throw std::runtime_error(csv_path + ": the first column is not t");
   // Each asked column's index, and the indices in ascending order for one left-to-right scan.
-  std::vector<std::size_t> index(req.columns.size());
-  for (std::size_t c = 0; c < req.columns.size(); ++c) {
-    const auto it = std::find(names.begin() + 1, names.end(), req.columns[c]);
+  // (the minus column, when given, is read last: index[n])
+  const std::size_t n = req.columns.size();
+  std::vector<std::size_t> index(n + (req.minus.empty() ? 0 : 1));
+  for (std::size_t c = 0; c < index.size(); ++c) {
+    const std::string& name = c < n ? req.columns[c] : req.minus;
+    const auto it = std::find(names.begin() + 1, names.end(), name);
     if (it == names.end()) {
-      throw FieldError("columns[" + std::to_string(c) + "]", "no column '" + req.columns[c] + "' in this run's CSV");
+      throw FieldError(c < n ? "columns[" + std::to_string(c) + "]" : "minus", "no column '" + name + "' in this run's CSV");
     }
     index[c] = static_cast<std::size_t>(it - names.begin());
   }
@@ -118,7 +121,7 @@ RunSeries read_run_series(const std::string& csv_path, const RunSeriesRequest& r
   };
   in.clear();
   in.seekg(data);
-  std::vector<double> raw_t, got, v(req.columns.size());
+  std::vector<double> raw_t, got, v(index.size());
   std::vector<std::vector<double>> raw(req.columns.size());
   long row = 0;
   double t = 0;
@@ -129,21 +132,24 @@ RunSeries read_run_series(const std::string& csv_path, const RunSeriesRequest& r
     fields(line, sorted, t, got);
     if (!(t >= t0 && t <= t1)) continue;
     for (std::size_t k = 0; k < order.size(); ++k) v[order[k]] = got[k];
+    if (v.size() > n) {  // the difference, row by row: the envelope below is the difference's
+      for (std::size_t c = 0; c < n; ++c) v[c] -= v[n];
+    }
     ++out.rows;
     if (out.rows <= req.points) {  // every row while they fit
       raw_t.push_back(t);
-      for (std::size_t c = 0; c < v.size(); ++c) raw[c].push_back(v[c]);
+      for (std::size_t c = 0; c < n; ++c) raw[c].push_back(v[c]);
     }
     Bucket& b = buckets[bucket_of(t)];
     if (b.lo.empty()) {
       b.t_first = t;
-      b.lo.assign(v.size(), std::numeric_limits<double>::infinity());
-      b.hi.assign(v.size(), -std::numeric_limits<double>::infinity());
-      b.ilo.assign(v.size(), -1);
-      b.ihi.assign(v.size(), -1);
+      b.lo.assign(n, std::numeric_limits<double>::infinity());
+      b.hi.assign(n, -std::numeric_limits<double>::infinity());
+      b.ilo.assign(n, -1);
+      b.ihi.assign(n, -1);
     }
     b.t_last = t;
-    for (std::size_t c = 0; c < v.size(); ++c) {
+    for (std::size_t c = 0; c < n; ++c) {
       if (v[c] < b.lo[c]) { b.lo[c] = v[c]; b.ilo[c] = row; }
       if (v[c] > b.hi[c]) { b.hi[c] = v[c]; b.ihi[c] = row; }
     }
@@ -158,7 +164,7 @@ RunSeries read_run_series(const std::string& csv_path, const RunSeriesRequest& r
     if (b.lo.empty()) continue;  // no row in this bucket's time
     out.t.push_back(b.t_first);
     out.t.push_back(b.t_last);
-    for (std::size_t c = 0; c < v.size(); ++c) {
+    for (std::size_t c = 0; c < n; ++c) {
       if (b.ilo[c] < 0) {  // only NaNs
         out.values[c].push_back(kNaN);
         out.values[c].push_back(kNaN);

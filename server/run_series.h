@@ -29,6 +29,8 @@ inline constexpr std::size_t kMinSeriesPoints = 2, kMaxSeriesPoints = 20000;
 
 struct RunSeriesRequest {
   std::vector<std::string> columns;  // names of the CSV's header (not "t": it always comes)
+  std::string minus;                 // a column subtracted from each, row by row, before any
+                                     // bucketing (a tracking error: true.x − ref.0); "" none
   double from = -std::numeric_limits<double>::infinity();  // [s]
   double to = std::numeric_limits<double>::infinity();     // [s]
   std::size_t points = 2000;  // at most this many points per column come back
@@ -46,7 +48,7 @@ struct RunSeries {
 std::vector<std::string> run_csv_columns(const std::string& csv_path);
 
 /// Reads the request's columns of [from, to]. Throws FieldError naming "columns[i]"
-/// for a name the header lacks; std::runtime_error when the file cannot be read.
+/// (or "minus") for a name the header lacks; std::runtime_error when the file cannot be read.
 /// `check` runs every 4096 lines (the request's deadline: it may throw to stop).
 RunSeries read_run_series(const std::string& csv_path, const RunSeriesRequest& request,
                           const std::function<void()>& check = {});

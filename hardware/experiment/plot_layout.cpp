@@ -40,9 +40,10 @@ json plot_layouts(const json& config, const std::string& path) {
   for (std::size_t i = 0; i < plots->size(); ++i) {
     const json& p = (*plots)[i];
     const std::string ip = pp + "[" + std::to_string(i) + "]";
-    json_check_keys(p, ip, {"title", "columns", "scale", "unit", "minus_equilibrium_torque", "runs"});
+    json_check_keys(p, ip, {"title", "columns", "minus", "scale", "unit", "minus_equilibrium_torque", "runs"});
     json one = {{"title", json_string(p, "title", ip)},
                 {"columns", names(p, "columns", ip, kMaxPlotColumns)},
+                {"minus", json_member(p, "minus") ? plain_name(p["minus"], ip + ".minus") : std::string()},
                 {"scale", json_number(p, "scale", ip, 1.0)},
                 {"unit", json_string(p, "unit", ip, "")},
                 {"minus_equilibrium_torque", json_bool(p, "minus_equilibrium_torque", ip, false)},

@@ -6,6 +6,8 @@
 //    "unit": "deg", "minus_equilibrium_torque": false, "runs": ["1kHz_nonlinear"]}
 //
 //   columns   1 … 8 CSV column names (docs/protocol.md §3.2), each drawn for every run shown
+//   minus     a column subtracted from each before scaling: a tracking error is
+//             {"columns": ["true.x"], "minus": "ref.0"}; default none ("")
 //   scale     multiplies every value (rad → deg: 180/π); default 1
 //   unit      the y axis's unit after scaling ("deg", "N·m", "mm"); default ""
 //   minus_equilibrium_torque  subtract the experiment's τ_e (summary.equilibrium_torque[0]) after

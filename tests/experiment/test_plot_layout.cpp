@@ -26,6 +26,7 @@ TEST(PlotLayout, DefaultsAreFilledInAndEachBadEntryIsNamed) {
   const json out = plot_layouts(json::parse(R"({"plots": [{"title": "q", "columns": ["true.q"]}]})"), "experiment");
   ASSERT_EQ(out.size(), 1u);
   EXPECT_EQ(out[0]["scale"], 1.0);
+  EXPECT_EQ(out[0]["minus"], "");
   EXPECT_EQ(out[0]["unit"], "");
   EXPECT_EQ(out[0]["minus_equilibrium_torque"], false);
   EXPECT_EQ(out[0]["runs"], json::array());
@@ -36,6 +37,7 @@ TEST(PlotLayout, DefaultsAreFilledInAndEachBadEntryIsNamed) {
   EXPECT_EQ(field_of(json::parse(R"([{"title": "a", "columns": []}])")), "experiment.plots[0].columns");
   EXPECT_EQ(field_of(json::parse(R"([{"title": "a", "columns": ["true.q", "a,b"]}])")), "experiment.plots[0].columns[1]");
   EXPECT_EQ(field_of(json::parse(R"([{"title": "a", "columns": ["q"], "scale": 0}])")), "experiment.plots[0].scale");
+  EXPECT_EQ(field_of(json::parse(R"([{"title": "a", "columns": ["q"], "minus": ""}])")), "experiment.plots[0].minus");
   EXPECT_EQ(field_of(json::parse(R"([{"title": "a", "columns": ["q"], "colour": "red"}])")), "experiment.plots[0].colour");
   EXPECT_EQ(field_of(json::parse(R"([{"title": "a", "columns": ["q"], "runs": [3]}])")), "experiment.plots[0].runs[0]");
   EXPECT_EQ(field_of(json(std::vector<json>(9, json::parse(R"({"title": "a", "columns": ["q"]})")))), "experiment.plots");

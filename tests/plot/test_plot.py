@@ -6,7 +6,7 @@ Each chart must hold a curve for every run and column its layout names (the
 experiment's "plots", else the joint angle and torque), and its drawing must be the
 data: the highest and lowest point of each curve, mapped back through the chart's own
 y tick labels, equal the extremes of that column in the run's CSV (after the layout's
-scale and τ_e offset) to a thousandth of the axis range.
+"minus" column, scale and τ_e offset) to a thousandth of the axis range.
 
     test_plot.py <flexlab> <config dir> <work dir>
 """
@@ -71,10 +71,11 @@ for name in names:
             lines.setdefault((p.get("data-run"), p.get("data-column")), []).extend(pts)
         if plots:
             layout = plots[k]
-            want = {(r, c) for r in (layout["runs"] or labels) for c in layout["columns"]}
+            minus = layout.get("minus", "")
+            want = {(r, c + (f" - {minus}" if minus else "")) for r in (layout["runs"] or labels) for c in layout["columns"]}
             scale, offset = layout["scale"], summary["equilibrium_torque"][0] if layout["minus_equilibrium_torque"] else 0.0
         else:  # the documented default: the joint angle [deg] (or a cable robot's pose [mm]), the torque [N·m]
-            want, offset = set(lines), 0.0
+            want, offset, minus = set(lines), 0.0, ""
             columns = {c for _, c in lines}
             scale = 180 / math.pi if "true.q" in columns else 1000.0 if "true.x" in columns else 1.0
             if not want:
@@ -85,7 +86,10 @@ for name in names:
         for (run, column), pts in lines.items():
             if len(pts) < 2:
                 fail(f"{path}: {run} {column} has {len(pts)} points")
-            data = [v * scale - offset for v in csv_column(os.path.join(out, f"{name}_{run}.csv"), column) if math.isfinite(v)]
+            csv_file = os.path.join(out, f"{name}_{run}.csv")
+            values = csv_column(csv_file, column.split(" - ")[0])
+            subtract = csv_column(csv_file, minus) if minus else [0.0] * len(values)
+            data = [(v - m) * scale - offset for v, m in zip(values, subtract) if math.isfinite(v - m)]
             drawn_hi, drawn_lo = value(min(y for _, y in pts)), value(max(y for _, y in pts))
             tol = 1e-3 * span
             if abs(drawn_hi - max(data)) > tol or abs(drawn_lo - min(data)) > tol:

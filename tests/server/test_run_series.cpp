@@ -112,6 +112,31 @@ TEST(RunSeries, AShortRangeComesRowForRowAndALongOneAsItsEnvelope) {
   // The one-row spike at t = 4.321 s is kept.
   EXPECT_EQ(*std::max_element(s.values[0].begin(), s.values[0].end()), rows[4321].a);
 
+  // minus: the difference row by row, then its envelope (not the difference of two envelopes).
+  r = {};
+  r.columns = {"a"};
+  r.minus = "c";  // c = the row's index
+  r.points = 200;
+  s = read_run_series(file, r);
+  ASSERT_TRUE(s.decimated);
+  for (std::size_t k = 0; k < 100; ++k) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      if (std::min<std::size_t>(99, static_cast<std::size_t>((rows[i].t - t0) / (t1 - t0) * 100)) != k) continue;
+      lo = std::min(lo, rows[i].a - static_cast<double>(i)), hi = std::max(hi, rows[i].a - static_cast<double>(i));
+    }
+    EXPECT_EQ(std::min(s.values[0][2 * k], s.values[0][2 * k + 1]), lo) << "bucket " << k;
+    EXPECT_EQ(std::max(s.values[0][2 * k], s.values[0][2 * k + 1]), hi) << "bucket " << k;
+  }
+  r.minus = "nope";
+  try {
+    read_run_series(file, r);
+    ADD_FAILURE() << "an unknown minus column was accepted";
+  } catch (const FieldError& e) {
+    EXPECT_EQ(e.field, "minus");
+  }
+
+  r.minus = "";
   r.columns = {"a", "nope"};
   try {
     read_run_series(file, r);

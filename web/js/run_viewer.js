@@ -88,11 +88,11 @@ function chartSpecs() {
     if (p) {
       const labels = p.runs.length ? p.runs : owner.summary.runs.map((r) => r.run);
       const tauE = p.minus_equilibrium_torque ? owner.summary.equilibrium_torque?.[0] ?? 0 : 0;
-      return [{ key: layout, title: p.title, unit: p.unit, columns: p.columns, scale: p.scale, offset: tauE,
+      return [{ key: layout, title: p.title, unit: p.unit, columns: p.columns, minus: p.minus ?? "", scale: p.scale, offset: tauE,
         runs: labels.map((label) => ({ id, label })) }];
     }
   }
-  return chosenColumns().map((c) => ({ key: c, title: c, unit: c, columns: [c], scale: 1, offset: 0, runs }));
+  return chosenColumns().map((c) => ({ key: c, title: c, unit: c, columns: [c], minus: "", scale: 1, offset: 0, runs }));
 }
 
 // The charts of chartSpecs(); the step reports below.
@@ -123,12 +123,12 @@ async function drawChart(spec, range = charts.get(spec.key)?.range ?? null) {
   let series;
   try {
     series = await Promise.all(spec.runs.map((r) => get(`/api/runs/${encodeURIComponent(r.id)}/series?run=${encodeURIComponent(r.label)}` +
-      `&columns=${spec.columns.map(encodeURIComponent).join(",")}${q}`)));
+      `&columns=${spec.columns.map(encodeURIComponent).join(",")}${spec.minus ? `&minus=${encodeURIComponent(spec.minus)}` : ""}${q}`)));
   } catch (e) {
     return say(`${spec.title}: ${e.message}`);
   }
   say("");
-  const curves = spec.runs.flatMap((r, i) => spec.columns.map((c, k) => ({ name: `${r.id} ${r.label}${spec.columns.length > 1 ? ` ${c}` : ""}`,
+  const curves = spec.runs.flatMap((r, i) => spec.columns.map((c, k) => ({ name: `${r.id} ${r.label}${spec.columns.length > 1 || spec.minus ? ` ${c}${spec.minus ? ` − ${spec.minus}` : ""}` : ""}`,
     key: `${r.id}/${r.label}`, column: c, t: series[i].t, decimated: series[i].decimated, rows: series[i].rows,
     y: series[i].values[k].map((v) => (v === null ? null : v * spec.scale - spec.offset)) })));
   debug.plotted[spec.key] = Object.fromEntries(curves.map((c) => [spec.columns.length > 1 ? `${c.key} ${c.column}` : c.key,
