@@ -102,7 +102,7 @@ async function redraw() {
   const specs = picked.size ? chartSpecs() : [];
   for (const [k, ch] of charts) if (!specs.some((s) => s.key === k)) { ch.plot?.destroy(); ch.el.remove(); charts.delete(k); }
   if (!specs.length) { debug.plotted = {}; return; }
-  await Promise.all(specs.map((s) => drawChart(s)));
+  for (const spec of specs) await drawChart(spec);  // one request at a time: GETs of /series share this client's compute slots
   debug.draws++;
 }
 
@@ -120,10 +120,12 @@ async function drawChart(spec, range = charts.get(spec.key)?.range ?? null) {
   ch.spec = spec;
   const width = Math.max(400, Math.min(1400, ch.el.clientWidth || 900));
   const q = `&points=${2 * width}` + (range ? `&from=${range[0]}&to=${range[1]}` : "");
-  let series;
-  try {
-    series = await Promise.all(spec.runs.map((r) => get(`/api/runs/${encodeURIComponent(r.id)}/series?run=${encodeURIComponent(r.label)}` +
-      `&columns=${spec.columns.map(encodeURIComponent).join(",")}${spec.minus ? `&minus=${encodeURIComponent(spec.minus)}` : ""}${q}`)));
+  const series = [];
+  try {  // in turn: a client's compute jobs are served one at a time, at most 8 waiting (docs/security.md)
+    for (const r of spec.runs) {
+      series.push(await get(`/api/runs/${encodeURIComponent(r.id)}/series?run=${encodeURIComponent(r.label)}` +
+        `&columns=${spec.columns.map(encodeURIComponent).join(",")}${spec.minus ? `&minus=${encodeURIComponent(spec.minus)}` : ""}${q}`));
+    }
   } catch (e) {
     return say(`${spec.title}: ${e.message}`);
   }
@@ -147,13 +149,18 @@ async function drawChart(spec, range = charts.get(spec.key)?.range ?? null) {
         if (u.select.width < 5) return;
         const t0 = u.posToVal(u.select.left, "x"), t1 = u.posToVal(u.select.left + u.select.width, "x");
         u.setSelect({ width: 0, height: 0 }, false);
-        for (const c of charts.values()) drawChart(c.spec, [t0, t1]);
+        redrawAll([t0, t1]);
       }],
     },
   };
   ch.plot?.destroy();
   ch.plot = new uPlot(opts, data, ch.el);
-  ch.el.ondblclick = () => { for (const c of charts.values()) drawChart(c.spec, null); };
+  ch.el.ondblclick = () => redrawAll(null);
+}
+
+// Every chart over one range (a zoom, or null: all of it), one after the other.
+async function redrawAll(range) {
+  for (const c of [...charts.values()]) await drawChart(c.spec, range);
 }
 
 function showSteps() {
