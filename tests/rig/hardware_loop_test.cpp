@@ -177,25 +177,45 @@ TEST(HardwareLoop, FivePercentSensorLossKeepsControl) {
   EXPECT_LT(sh["overshoot_percent"].get<double>(), 15.0);
 }
 
+// Our watchdog (20 periods) is what this test times; the rig's own command watchdog is
+// timed in ADeadHostTripsTheRigsWatchdog, and here it is set to 100 periods: CI once saw
+// it trip 0.12 s into a run, long before the freeze (a VM stall of the emulator's thread,
+// see tracking_options). A run that ends before the freeze was starved, not frozen: it
+// is tried again on a fresh rig, at most three times.
 TEST(HardwareLoop, AFrozenRigTripsOurWatchdogAndTheCommandsGoToZero) {
   const json c = experiment(5.0);
-  Emulator emu(c);
-  HardwareRunOptions o = options(emu);
-  o.stale_periods = 20;
+  std::unique_ptr<Emulator> emu_ptr;
+  ExperimentResult hw;
   std::atomic<long> repeats_at_freeze{-1};
-  std::thread freezer;
-  o.on_connected = [&](NetworkRig& rig) {
-    freezer = std::thread([&] {
-      std::this_thread::sleep_for(std::chrono::milliseconds(500));
-      RigFaults f;
-      f.frozen = true;
-      repeats_at_freeze = rig.stats().repeats;
-      emu.rig.set_faults(f);
-    });
-  };
-  const ExperimentResult hw = run_experiment_on_rig(c, FLEXLAB_CONFIG_DIR, o);
-  freezer.join();
+  for (int attempt = 1; attempt <= 3; ++attempt) {
+    emu_ptr = std::make_unique<Emulator>(c);
+    Emulator& em = *emu_ptr;
+    HardwareRunOptions o = options(em);
+    o.stale_periods = 20;
+    o.rig_watchdog_periods = 100;
+    repeats_at_freeze = -1;
+    std::atomic<bool> done{false};
+    std::thread freezer;
+    o.on_connected = [&](NetworkRig& rig) {
+      freezer = std::thread([&] {
+        for (int k = 0; k < 50 && !done; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        if (done) return;
+        RigFaults f;
+        f.frozen = true;
+        repeats_at_freeze = rig.stats().repeats;
+        em.rig.set_faults(f);
+      });
+    };
+    hw = run_experiment_on_rig(c, FLEXLAB_CONFIG_DIR, o);
+    done = true;
+    if (freezer.joinable()) freezer.join();
+    if (repeats_at_freeze.load() >= 0) break;
+    std::printf("attempt %d ended before the freeze (%s)%s\n", attempt, hw.runs[0].result.error.c_str(),
+                attempt < 3 ? ": once more" : "");
+  }
+  Emulator& emu = *emu_ptr;
   ASSERT_FALSE(hw.ok());
+  ASSERT_GE(repeats_at_freeze.load(), 0) << "every attempt ended before the freeze: " << hw.runs[0].result.error;
   const std::string error = hw.runs[0].result.error;
   EXPECT_NE(error.find("rig.watchdog"), std::string::npos) << error;
   // Our periods that found no new packet after the freeze: the watchdog's 20 (± the
