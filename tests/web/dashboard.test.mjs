@@ -1326,7 +1326,9 @@ try {
   const [, qs] = await hw.evaluate(() => window.__flexlab.qSeries());
   assert.ok(qs.length > 500 && Math.abs(qs[qs.length - 1] - 95) < 0.3 && Math.min(...qs) < 91, `the q chart: ${qs.length} points, ` +
     `${Math.min(...qs).toFixed(2)}° … ${qs[qs.length - 1].toFixed(2)}°`);
-  await on((n) => window.__flexlab.polled.rig.sensor_accepted > n + 1000, p0.rig.sensor_accepted, 5000);
+  // (both counters waited for: a poll can see the sensor count a period ahead of the commands')
+  await on(([n, m]) => window.__flexlab.polled.rig.sensor_accepted > n + 1000 && window.__flexlab.polled.rig.commands_sent > m + 1000,
+    [p0.rig.sensor_accepted, p0.rig.commands_sent], 5000);
   const p1 = await hw.evaluate(() => window.__flexlab.polled);
   assert.ok(p1.rig.commands_sent > p0.rig.commands_sent + 1000 && p1.timing.periods > p0.timing.periods + 1000,
     `the rig's counters count: ${JSON.stringify(p0.rig)} → ${JSON.stringify(p1.rig)}`);
