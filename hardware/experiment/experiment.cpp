@@ -121,6 +121,8 @@ std::shared_ptr<Estimator> observer_from_json(const json& c, const Mechanism& m,
     kg = kalman_gain(lm.F, Gtau, H, Qn, Rn);
   } catch (const std::runtime_error& e) {  // e.g. sensors that cannot see every unstable mode
     json_error(p, std::string("design failed: ") + e.what());
+  } catch (const std::invalid_argument& e) {  // variances too far apart for a positive definite Rn (1e10 and 1e-14)
+    json_error(p + ".measurement_noise", std::string("design failed: ") + e.what());
   }
   KalmanObserverParams kp;
   kp.F = lm.F;

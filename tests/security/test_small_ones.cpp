@@ -166,6 +166,11 @@ TEST(SecuritySmallOnes, OneRuleForUnknownFieldsAndErrorsNameTheirField) {
   e = json::parse(in);
   e["observer"]["process_noise"] = 101.0;
   EXPECT_EQ(refused(e, 1000), "experiment.observer");  // (the solver's whole diagnosis)
+  // Measurement variances 24 decades apart (1e10 and 1e-14: found by the fuzzer) make no
+  // positive definite Rn to a tolerance: refused at measurement_noise, not as a 500.
+  e = json::parse(std::ifstream(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/fig2_6_observer.json"));
+  e["observer"]["measurement_noise"] = {1e10, 1e-14};
+  EXPECT_EQ(refused(e, 1000), "experiment.observer.measurement_noise");
   fs::remove_all(dir);
 }
 
