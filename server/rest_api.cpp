@@ -239,14 +239,17 @@ json parse_body(const std::string& body) {
 
 // GET /api/runs/{id}/columns?run=L: the CSV's column names; /series?run=L&columns=a,b[&from][&to][&points]:
 // those columns over [from, to], every row or their min/max envelope (server/run_series.h).
+// A finished run's CSV for run label `run`: 404 naming run for a label it lacks, 409 while not done.
+HttpReply no_csv(const json& st, const std::string& id) {
+  return error_reply(st["state"] == "done" ? 404 : 409, "no csv", "run",
+                     "run " + id + " is " + st["state"].get<std::string>() + "; labels: " + json_text(st["runs"]));
+}
+
 HttpReply run_series_reply(const json& st, const std::string& id, const std::string& sub, const Query& q,
                            const ApiContext& ctx) {
   const std::string& run = require(q, "run");
   const std::string file = ctx.runs->csv_path(id, run);
-  if (file.empty()) {
-    return error_reply(st["state"] == "done" ? 404 : 409, "no csv", "run",
-                       "run " + id + " is " + st["state"].get<std::string>() + "; labels: " + json_text(st["runs"]));
-  }
+  if (file.empty()) return no_csv(st, id);
   if (sub == "/columns") {
     allow_only(q, {"run"});
     return json_reply(200, {{"id", id}, {"run", run}, {"columns", run_csv_columns(file)}});
@@ -316,10 +319,7 @@ HttpReply runs_api(const std::string& method, const std::string& path, const Que
   if (f == ExportFormat::json) return json_reply(200, *st);
   const std::string run = require(q, "run");
   const std::string file = ctx.runs->csv_path(id, run);
-  if (file.empty()) {
-    return error_reply((*st)["state"] == "done" ? 404 : 409, "no csv", "run",
-                       "run " + id + " is " + (*st)["state"].get<std::string>() + "; labels: " + json_text((*st)["runs"]));
-  }
+  if (file.empty()) return no_csv(*st, id);
   HttpReply r;  // streamed from disk by the server (constant memory)
   r.content_type = "text/csv; charset=utf-8";
   r.file = file;

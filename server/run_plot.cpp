@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "hardware/experiment/plot_layout.h"
 #include "model/json_fields.h"
 #include "server/run_series.h"
 
@@ -144,17 +145,15 @@ std::vector<std::string> plot_run_dir(const std::string& run_dir, const std::str
   if (plots.empty() && !labels.empty()) {  // none named: the mechanism's angle and torque, or the cable robot's pose
     const std::vector<std::string> cols = run_csv_columns(csv(labels[0]));
     const auto has = [&](const char* c) { return std::find(cols.begin(), cols.end(), c) != cols.end(); };
+    json named = json::array();
     if (has("true.q")) {
-      plots.push_back({{"title", name + ": joint angle"}, {"columns", has("ref.0") ? json{"true.q", "ref.0"} : json{"true.q"}},
-                       {"scale", 180 / M_PI}, {"unit", "deg"}, {"minus_equilibrium_torque", false}, {"runs", json::array()}});
+      named.push_back({{"title", name + ": joint angle"}, {"columns", has("ref.0") ? json{"true.q", "ref.0"} : json{"true.q"}},
+                       {"scale", 180 / M_PI}, {"unit", "deg"}});
     } else if (has("true.x")) {
-      plots.push_back({{"title", name + ": pose"}, {"columns", {"true.x", "true.y"}}, {"scale", 1000.0}, {"unit", "mm"},
-                       {"minus_equilibrium_torque", false}, {"runs", json::array()}});
+      named.push_back({{"title", name + ": pose"}, {"columns", {"true.x", "true.y"}}, {"scale", 1000.0}, {"unit", "mm"}});
     }
-    if (has("tau.0")) {
-      plots.push_back({{"title", name + ": motor torque"}, {"columns", {"tau.0"}}, {"scale", 1.0}, {"unit", "N·m"},
-                       {"minus_equilibrium_torque", false}, {"runs", json::array()}});
-    }
+    if (has("tau.0")) named.push_back({{"title", name + ": motor torque"}, {"columns", {"tau.0"}}, {"unit", "N·m"}});
+    plots = plot_layouts(json{{"plots", named}}, "default");  // the defaults filled in as for a config's
   }
   fs::create_directories(out_dir);
   const double tau_e = summary.contains("equilibrium_torque") && !summary["equilibrium_torque"].empty()
@@ -162,9 +161,9 @@ std::vector<std::string> plot_run_dir(const std::string& run_dir, const std::str
   std::vector<std::string> written;
   for (std::size_t k = 0; k < plots.size(); ++k) {
     const json& p = plots[k];
-    std::vector<std::string> runs = p.value("runs", std::vector<std::string>{});
+    std::vector<std::string> runs = p.at("runs").get<std::vector<std::string>>();
     if (runs.empty()) runs = labels;
-    const double scale = p.value("scale", 1.0), offset = p.value("minus_equilibrium_torque", false) ? tau_e : 0.0;
+    const double scale = p.at("scale"), offset = p.at("minus_equilibrium_torque").get<bool>() ? tau_e : 0.0;
     std::vector<PlotCurve> curves;
     for (const std::string& label : runs) {
       if (std::find(labels.begin(), labels.end(), label) == labels.end()) {
@@ -172,7 +171,7 @@ std::vector<std::string> plot_run_dir(const std::string& run_dir, const std::str
       }
       RunSeriesRequest req;
       req.columns = p.at("columns").get<std::vector<std::string>>();
-      const std::string minus = p.value("minus", "");
+      const std::string minus = p.at("minus");
       req.minus = minus;  // subtracted row by row, before any bucketing (run_series.h)
       req.points = 2 * kWidth;
       RunSeries series;
@@ -188,7 +187,7 @@ std::vector<std::string> plot_run_dir(const std::string& run_dir, const std::str
       }
     }
     const fs::path file = fs::path(out_dir) / (name + "_plot" + std::to_string(k + 1) + ".svg");
-    std::ofstream(file) << svg_chart(p.value("title", name), p.value("unit", ""), curves);
+    std::ofstream(file) << svg_chart(p.at("title"), p.at("unit"), curves);
     written.push_back(file.string());
   }
   return written;

@@ -32,6 +32,9 @@ double parse(std::string_view s) {
   return r.ec == std::errc() ? v : kNaN;
 }
 
+// A row's t: its first field.
+double first_field(const std::string& line) { return parse(std::string_view(line).substr(0, line.find(','))); }
+
 // The fields of `line` at the ascending indices `want` (NaN past the line's end), and t (field 0).
 void fields(const std::string& line, const std::vector<std::size_t>& want, double& t, std::vector<double>& out) {
   std::size_t field = 0, start = 0, next = 0;
@@ -59,8 +62,7 @@ double last_time(std::ifstream& in) {
   in.read(tail.data(), back);
   while (!tail.empty() && (tail.back() == '\n' || tail.back() == '\r')) tail.pop_back();
   const std::size_t nl = tail.rfind('\n');
-  const std::string line = nl == std::string::npos ? tail : tail.substr(nl + 1);
-  return parse(std::string_view(line).substr(0, line.find(',')));
+  return first_field(nl == std::string::npos ? tail : tail.substr(nl + 1));
 }
 
 struct Bucket {
@@ -69,18 +71,24 @@ struct Bucket {
   std::vector<long> ilo, ihi;  // the row of each extreme (which comes first)
 };
 
-}  // namespace
-
-std::vector<std::string> run_csv_columns(const std::string& csv_path) {
-  std::ifstream in(csv_path);
+// The header's names; `in` is left at the first data row.
+std::vector<std::string> read_header(std::ifstream& in, const std::string& csv_path) {
   std::string header;
   if (!in || !std::getline(in, header)) throw std::runtime_error("cannot read " + csv_path);
   if (!header.empty() && header.back() == '\r') header.pop_back();
   return split(header);
 }
 
+}  // namespace
+
+std::vector<std::string> run_csv_columns(const std::string& csv_path) {
+  std::ifstream in(csv_path);
+  return read_header(in, csv_path);
+}
+
 RunSeries read_run_series(const std::string& csv_path, const RunSeriesRequest& req, const std::function<void()>& check) {
-  const std::vector<std::string> names = run_csv_columns(csv_path);
+  std::ifstream in(csv_path);
+  const std::vector<std::string> names = read_header(in, csv_path);
   if (names.empty() || names[0] != "t") throw std::runtime_error(csv_path + ": the first column is not t");
   // Each asked column's index, and the indices in ascending order for one left-to-right scan.
   // (the minus column, when given, is read last: index[n])
@@ -100,12 +108,10 @@ RunSeries read_run_series(const std::string& csv_path, const RunSeriesRequest& r
   std::vector<std::size_t> sorted(index.size());
   for (std::size_t k = 0; k < order.size(); ++k) sorted[k] = index[order[k]];
 
-  std::ifstream in(csv_path);
   std::string line;
-  std::getline(in, line);  // the header
   const std::streampos data = in.tellg();
   double t_first = kNaN;
-  if (std::getline(in, line)) t_first = parse(std::string_view(line).substr(0, line.find(',')));
+  if (std::getline(in, line)) t_first = first_field(line);
   const double t_last = last_time(in);
   RunSeries out;
   out.columns = req.columns;

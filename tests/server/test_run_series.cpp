@@ -197,6 +197,10 @@ TEST(RunSeries, TheRouteServesARunsCsvAndNamesWhatItRefuses) {
   EXPECT_EQ(field("run=" + run + "&columns=true.q&from=2&to=1"), "400 to");
   EXPECT_EQ(field("run=" + run + "&columns=true.q&from=nan"), "400 from");
   EXPECT_EQ(field("run=" + run), "400 columns");
+  std::string many = "true.q";
+  for (int i = 0; i < 32; ++i) many += ",true.q";  // 33 names: one over the cap
+  EXPECT_EQ(field("run=" + run + "&columns=" + many), "400 columns");
+  EXPECT_EQ(field("run=" + run + "&columns=true.q&minus=nope"), "400 minus");
   EXPECT_EQ(field("run=../../etc&columns=t"), "404 run");
   EXPECT_EQ(field("run=" + run + "&columns=true.q&x=1"), "400 x");
   EXPECT_EQ(request(s.port, http::verb::get, "/api/runs/" + id + "/other").status, 404u);

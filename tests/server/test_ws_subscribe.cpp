@@ -149,9 +149,28 @@ TEST(WsSubscribe, BadSubscriptionsNameTheEntryAndChangeNothing) {
     EXPECT_EQ(r["type"], "error") << text;
     EXPECT_EQ(r["field"], field) << text << " → " << r.dump();
   }
-  // Nothing changed: every column still, float64, subscription 0.
-  const DecodedFrame f = next_frame(ws);
-  EXPECT_EQ(f.header.subscription, 0u);
+  // A flood of subscribes from a watcher is rate limited like commands (burst 100, 50/s):
+  // of 300 sent at once the ones past the burst are refused, every one is answered.
+  for (int i = 0; i < 300; ++i) ws.send(json{{"id", 1000 + i}, {"cmd", "subscribe"}, {"columns", {"t"}}}.dump());
+  int acks = 0, limited = 0;
+  for (int i = 0; i < 300; ++i) {
+    const json r = reply_to(ws, 1000 + i);
+    if (r["type"] == "ack") ++acks;
+    else if (r["detail"].get<std::string>().find("rate limited") != std::string::npos) ++limited;
+  }
+  EXPECT_EQ(acks + limited, 300);
+  // (the bucket held ≤ 100 tokens, a few spent on the refusals above that passed the parser,
+  // and refills at 50/s while the 300 are read)
+  EXPECT_GE(limited, 140);
+  EXPECT_GE(acks, 90);
+  EXPECT_LE(acks, 160);
+  ws.send(R"({"id": 20, "cmd": "subscribe", "columns": null, "precision": "float64"})");
+  std::this_thread::sleep_for(std::chrono::seconds(2));  // the bucket refills
+  ws.send(R"({"id": 21, "cmd": "subscribe", "columns": null, "precision": "float64"})");
+  ASSERT_EQ(reply_to(ws, 21)["type"], "ack");
+  // Nothing changed by the refused ones: every column, float64.
+  DecodedFrame f;
+  do f = next_frame(ws); while (f.header.cols != layout["columns"].size());
   EXPECT_EQ(f.bytes_per_value, 8u);
   // null: every column, as asked (float64 here).
   ws.send(R"({"id": 9, "cmd": "subscribe", "columns": null, "precision": "float64"})");
