@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "control/kalman.h"
+#include "control/modal_kalman.h"
 #include "hardware/experiment/cable/cable_experiment.h"
 #include "hardware/experiment/controller_design.h"
 #include "hardware/experiment/experiment_config.h"
@@ -72,16 +73,21 @@ std::vector<SensorSpec> sensors_from_json(const json& c, const Mechanism& m) {
   return out;
 }
 
-std::shared_ptr<Estimator> observer_from_json(const json& c, const Mechanism& m,
+// The run's observer (o: the experiment's "observer", a variant's patch applied; p its
+// path), or none for null.
+std::shared_ptr<Estimator> observer_from_json(const json& o, const std::string& p, const Mechanism& m,
                                               const LinearModel& lm,
                                               const std::vector<SensorSpec>& sensors, double Ts,
                                               Eigen::VectorXd& x0_hat) {
-  if (!c.contains("observer")) return nullptr;
-  const json& o = c["observer"];
-  const std::string p = P + ".observer";
-  if (json_string(o, "type", p, "kalman") != "kalman") {
-    json_error(p + ".type", "expected \"kalman\" (the continuous observer of eqs. 2-34…2-37)");
+  if (o.is_null()) return nullptr;
+  if (!o.is_object()) json_error(p, "expected an object");
+  const std::string type = json_string(o, "type", p, "kalman");
+  if (type != "kalman" && type != "discrete_kalman") {
+    json_error(p + ".type", "expected \"kalman\" (the continuous observer of eqs. 2-34…2-37) or "
+                            "\"discrete_kalman\" (ZOH-exact at the loop period, on the minimal modal model)");
   }
+  json_check_keys(o, p, {"type", "process_noise", "modal_noise", "measurement_noise", "initial_error"});
+  if (type == "kalman" && o.contains("modal_noise")) json_error(p + ".modal_noise", "applies to \"discrete_kalman\" only");
   const int ns = static_cast<int>(lm.F.rows());
   const int nq = m.num_joints();
   const int ny = static_cast<int>(sensors.size());
@@ -116,6 +122,25 @@ std::shared_ptr<Estimator> observer_from_json(const json& c, const Mechanism& m,
     }
   }
   const Eigen::MatrixXd Qn = Eigen::MatrixXd::Identity(nq, nq) * qn;
+  if (type == "discrete_kalman") {
+    ModalKalmanParams mp;
+    mp.model = StateSpace{lm.F, Gtau, H, Eigen::MatrixXd::Zero(ny, nq), 0.0};
+    mp.Qn = Qn;
+    mp.modal_noise = json_number(o, "modal_noise", p, 0.0, 0.0, 1e6);
+    mp.Rd = Rn;
+    mp.x_e = lm.equilibrium.x;
+    mp.u_e = lm.equilibrium.torque;
+    mp.y_e = H * lm.equilibrium.x;
+    mp.Ts = Ts;
+    mp.state_labels = lm.state_labels;
+    try {
+      return std::make_shared<ModalKalmanFilter>(mp);
+    } catch (const std::invalid_argument& e) {
+      json_error(p + ".measurement_noise", std::string("design failed: ") + e.what());
+    } catch (const std::runtime_error& e) {
+      json_error(p, std::string("design failed: ") + e.what());
+    }
+  }
   KalmanGain kg;
   try {
     kg = kalman_gain(lm.F, Gtau, H, Qn, Rn);
@@ -141,6 +166,8 @@ std::shared_ptr<Estimator> observer_from_json(const json& c, const Mechanism& m,
 struct Variant {
   std::string label;             // "" for the single run of an experiment without variants
   json controller;               // the merged controller spec
+  json observer;                 // the merged observer spec (null: none)
+  std::string observer_path;     // where a refusal of it points
   MechanismOverrides plant;      // the plant's overrides (on top of mechanism_overrides)
   double Ts = 0;                 // the loop period
 };
@@ -192,17 +219,25 @@ Built parse(const json& c, const std::string& config_dir) {
   if (!base.is_object()) json_error(P + ".controller", "expected an object");
   const MechanismOverrides plant0 = mechanism_overrides_from_json(c, "plant_overrides", P, b.overrides);
   if (!c.contains("variants")) {
-    b.variants.push_back({"", base, plant0, b.scenario.Ts});
+    b.variants.push_back({"", base, c.value("observer", json()), P + ".observer", plant0, b.scenario.Ts});
   } else {
     const json& vs = variants_array(c, P);
     std::vector<std::string> labels;
     for (std::size_t i = 0; i < vs.size(); ++i) {
       const std::string vp = P + ".variants[" + std::to_string(i) + "]";
       Variant v;
-      json_check_keys(vs[i], vp, {"label", "controller", "plant_overrides", "Ts", "description", "notes"});
+      json_check_keys(vs[i], vp, {"label", "controller", "observer", "plant_overrides", "Ts", "description", "notes"});
+      if (vs[i].contains("observer") && !c.contains("observer")) {
+        json_error(vp + ".observer", "the experiment has no \"observer\" (nor the sensors it reads) to vary");
+      }
       v.label = variant_label(vs[i], vp, labels);
       labels.push_back(v.label);
       v.controller = variant_controller(base, vs[i]);
+      if (c.contains("observer")) {  // patched (JSON merge patch), also across types: they share their fields
+        v.observer = c["observer"];
+        if (vs[i].contains("observer")) v.observer.merge_patch(vs[i]["observer"]);
+      }
+      v.observer_path = (vs[i].contains("observer") ? vp : P) + ".observer";
       v.plant = mechanism_overrides_from_json(vs[i], "plant_overrides", vp, plant0);
       v.Ts = json_number(vs[i], "Ts", vp, b.scenario.Ts, kMinTs, kMaxTs);
       b.variants.push_back(std::move(v));
@@ -262,6 +297,8 @@ json observer_report(const json& spec, const Mechanism& m, const Eigen::VectorXd
   const double window = spec.value("window", 1e300);  // settle time is judged on t <= window
   out["tolerance_of_peak"] = tol;
   out["window"] = spec.value("window", -1.0);
+  const double from = spec.value("from", -1.0);  // also the largest error on t >= from
+  if (from >= 0) out["from"] = from;
   const Eigen::VectorXd t = rec.column("t");
   for (const auto& sig : spec.value("signals", json::array())) {
     const std::string l = sig.get<std::string>();
@@ -278,6 +315,14 @@ json observer_report(const json& spec, const Mechanism& m, const Eigen::VectorXd
     js["peak_response"] = peak;
     js["max_error"] = err.maxCoeff();
     js["settle_time"] = last_bad < last ? t[last_bad + 1] : -1.0;  // −1: never settles
+    if (from >= 0) {
+      double worst = 0;
+      for (long i = 0; i < n; ++i) {
+        if (t[i] >= from - 1e-12) worst = std::max(worst, err[i]);
+      }
+      js["max_error_from"] = worst;
+      js["max_percent_of_peak_from"] = peak > 0 ? 100 * worst / peak : 0.0;
+    }
     json at = json::array();
     for (const auto& tt : spec.value("at", json::array())) {
       const long i = sample_at(s, tt.get<double>(), n);
@@ -530,7 +575,7 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
     setup.controller = pl.controller;
     setup.scenario = b.scenario;
     setup.scenario.Ts = v.Ts;
-    setup.estimator = observer_from_json(c, m, lm, b.sensors, v.Ts, setup.x0_hat);
+    setup.estimator = observer_from_json(v.observer, v.observer_path, m, lm, b.sensors, v.Ts, setup.x0_hat);
     setup.clock = opts.clock;
     setup.unbounded = opts.unbounded;
     setup.keep_samples = opts.keep_samples;

@@ -200,7 +200,8 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"H-inf mixed sensitivity (sensor pulse)", "fig5_16_robust_disturbance", "mixed_nominal_nonlinear"},
                       Case{"H-inf loop shaping", "fig5_14_robust_step", "ls_nominal_nonlinear"},
                       Case{"open loop, torque pulse", "fig2_4_impulse", ""},
-                      Case{"open loop, loop observer", "fig2_6_observer", ""}),
+                      Case{"open loop, loop observer", "fig2_6_observer", ""},
+                      Case{"open loop, modal discrete Kalman filter", "fig2_6_observer", "discrete_nonlinear"}),
     [](const ::testing::TestParamInfo<Case>& i) {
       std::string n = std::string(i.param.experiment) + "_" + i.param.run;
       for (char& ch : n) {

@@ -34,7 +34,7 @@ TEST(ThesisFig2_4, LinearAndNonlinearImpulseResponsesAgreeAtPoint4Seconds) {
   std::printf("Fig. 2.4: q error at 0.4 s = %.3e rad = %.5f %% of q (thesis: about 0.06 %%)\n",
               at04["abs_error"].get<double>(), pct);
   const auto& u11 = at_time(r.summary["compare"]["u11"]["at"], 0.4);
-  std::printf("Fig. 2.5: u11 error at 0.4 s = %.3e m (%.3f %% of its peak deviation)\n",
+  std::printf("Fig. 2.5: u11 (node 2's θ_y) error at 0.4 s = %.3e rad (%.3f %% of its peak deviation)\n",
               u11["abs_error"].get<double>(), u11["percent_of_peak_deviation"].get<double>());
   EXPECT_LT(pct, 0.2);
   // The mechanism really left the equilibrium (the inverted arm falls over),
@@ -75,27 +75,39 @@ TEST(ThesisFig2_4, TheExponentialPlantReproducesItAsTightCvodeDoes) {
 TEST(ThesisFig2_6, KalmanObserverConvergesWithinPoint2Seconds) {
   const ExperimentResult r = run("fig2_6_observer");
   ASSERT_TRUE(r.ok()) << r.summary.dump(1);
-  const auto& obs = r.summary["observer"]["nonlinear"];
-  for (const char* s : {"q", "u19"}) {
-    const double settle = obs[s]["settle_time"].get<double>();
-    std::printf("Fig. 2.6/2.7: %s estimate within 1 %% of the response peak from t = %.3f s on; "
-                "error at 0.2 s = %.3e (%.3f %% of peak %.3e)\n",
-                s, settle, at_time(obs[s]["at"], 0.2)["abs_error"].get<double>(),
-                at_time(obs[s]["at"], 0.2)["percent_of_peak"].get<double>(),
-                obs[s]["peak_response"].get<double>());
+  for (const char* run : {"thesis_nonlinear", "thesis_1khz_nonlinear", "discrete_nonlinear", "discrete_1khz_nonlinear"}) {
+    const auto& obs = r.summary["observer"][run];
+    for (const char* s : {"q", "u19"}) {
+      std::printf("Fig. 2.6/2.7 %s: %s estimate within 1 %% of the response peak from t = %.4f s on (to 0.4 s); "
+                  "largest error from 0.1 s to the end %.3f %% of the peak %.3e\n",
+                  run, s, obs[s]["settle_time"].get<double>(), obs[s]["max_percent_of_peak_from"].get<double>(),
+                  obs[s]["peak_response"].get<double>());
+    }
+    // The observer started 0.5° off: it had something to converge from.
+    EXPECT_GT(obs["q"]["max_error"].get<double>(), 0.008) << run;
   }
-  // q: below 1 % of its peak from before 0.2 s on (up to the 0.4 s window).
-  const double q_settle = obs["q"]["settle_time"].get<double>();
-  EXPECT_GE(q_settle, 0.0);
-  EXPECT_LE(q_settle, 0.2);
-  // u19: below 1 % at 0.2 s, but it does not stay there: the held-measurement
-  // discretization lags u19's vibration (docs/model.md). Bound what we have.
-  EXPECT_LT(at_time(obs["u19"]["at"], 0.2)["percent_of_peak"].get<double>(), 1.0);
-  for (double t : {0.3, 0.4}) {
-    EXPECT_LT(at_time(obs["u19"]["at"], t)["percent_of_peak"].get<double>(), 3.0) << t;
+  // The thesis's continuous observer at 10 kHz: q below 1 % of its peak before 0.2 s,
+  // u19 below 1 % at 0.2 s — but it does not stay there: fed held measurements, it lags
+  // u19's 163 rad/s vibration (docs/model.md); at 1 kHz by far more. Bound what it does.
+  const auto& thesis = r.summary["observer"]["thesis_nonlinear"];
+  EXPECT_GE(thesis["q"]["settle_time"].get<double>(), 0.0);
+  EXPECT_LE(thesis["q"]["settle_time"].get<double>(), 0.2);
+  EXPECT_LT(at_time(thesis["u19"]["at"], 0.2)["percent_of_peak"].get<double>(), 1.0);
+  EXPECT_GT(thesis["u19"]["max_percent_of_peak_from"].get<double>(), 1.0);
+  EXPECT_GT(r.summary["observer"]["thesis_1khz_nonlinear"]["u19"]["max_percent_of_peak_from"].get<double>(), 10.0);
+  // The discrete (ZOH-exact) Kalman filter at the loop rate on the minimal modal model:
+  // u19 (and q) within 1 % of the peak at every sample from 0.1 s to the end, at 1 and
+  // 10 kHz (issue: the observer of Figs. 2.6/2.7).
+  for (const char* run : {"discrete_nonlinear", "discrete_1khz_nonlinear"}) {
+    const auto& obs = r.summary["observer"][run];
+    for (const char* s : {"q", "u19"}) {
+      EXPECT_LT(obs[s]["max_percent_of_peak_from"].get<double>(), 1.0) << run << " " << s;
+      EXPECT_GE(obs[s]["settle_time"].get<double>(), 0.0) << run << " " << s;
+      EXPECT_LE(obs[s]["settle_time"].get<double>(), 0.1) << run << " " << s;
+    }
+    // The impulse really moved u19: the bound is against a response, not a still tip.
+    EXPECT_GT(obs["u19"]["peak_response"].get<double>(), 5e-4) << run;
   }
-  // The observer started 0.5° off: it had something to converge from.
-  EXPECT_GT(obs["q"]["max_error"].get<double>(), 0.008);
 }
 
 TEST(Experiments, BadConfigNamesTheField) {

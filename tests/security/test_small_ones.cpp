@@ -171,6 +171,30 @@ TEST(SecuritySmallOnes, OneRuleForUnknownFieldsAndErrorsNameTheirField) {
   e = json::parse(std::ifstream(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/fig2_6_observer.json"));
   e["observer"]["measurement_noise"] = {1e10, 1e-14};
   EXPECT_EQ(refused(e, 1000), "experiment.observer.measurement_noise");
+  // The discrete filter's fields, in the experiment and in a variant's patch.
+  const json f26 = json::parse(std::ifstream(std::string(FLEXLAB_CONFIG_DIR) + "/experiments/fig2_6_observer.json"));
+  const std::vector<std::pair<json, std::string>> observers = {
+      {{{"type", "luenberger"}}, "type"},       {{{"modal_noise", -1.0}}, "modal_noise"},
+      {{{"type", "discrete_kalman"}, {"modal_noise", "x"}}, "modal_noise"},
+      {{{"type", "discrete_kalman"}, {"modal_noise", 1e7}}, "modal_noise"},
+      {{{"modal_noise", 1.0}}, "modal_noise"},  // the continuous observer has none
+      {{{"gain", 1.0}}, "gain"}};
+  for (const auto& [patch, field] : observers) {
+    e = f26;
+    e["observer"].merge_patch(patch);
+    EXPECT_EQ(refused(e, 1000), "experiment.observer." + field) << patch.dump();
+    if (field == "modal_noise" && patch["modal_noise"] == 1.0) continue;  // variant 2 is a discrete filter
+    e = f26;
+    e["variants"][2]["observer"].merge_patch(patch);
+    if (patch.contains("type") && patch["type"] == "discrete_kalman") e["variants"][2]["observer"].erase("type");
+    // (a session builds its first run only, so only the runs route sees variant 2)
+    const RawReply run = http_raw(port, "POST", "/api/runs", e.dump());
+    EXPECT_EQ(run.status, 400) << run.body;
+    EXPECT_EQ(json::parse(run.body).value("field", ""), "experiment.variants[2].observer." + field) << patch.dump();
+  }
+  e = fig3_2(1);
+  e["variants"] = json::array({{{"label", "a"}, {"observer", {{"type", "discrete_kalman"}}}}});
+  EXPECT_EQ(refused(e), "experiment.variants[0].observer");
   fs::remove_all(dir);
 }
 
