@@ -1,8 +1,10 @@
 #include "model/config_files.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
+#include <vector>
 
 namespace flexlab {
 
@@ -65,7 +67,9 @@ std::string config_reference(const std::string& config_dir, std::string_view fol
   return config_file(config_dir, folder, ref.substr(prefix.size(), ref.size() - prefix.size() - ext.size()), field);
 }
 
-nlohmann::json load_config(const std::string& file, const std::string& shown_as, const std::string& field) {
+namespace {
+
+nlohmann::json parse_config(const std::string& file, const std::string& shown_as, const std::string& field) {
   std::ifstream in(file);
   if (!in) throw std::invalid_argument(field + ": cannot read " + shown_as);
   try {
@@ -73,6 +77,39 @@ nlohmann::json load_config(const std::string& file, const std::string& shown_as,
   } catch (const nlohmann::json::parse_error& e) {
     throw std::invalid_argument(field + ": " + shown_as + ": invalid JSON: " + e.what());
   }
+}
+
+}  // namespace
+
+nlohmann::json load_config(const std::string& file, const std::string& shown_as, const std::string& field) {
+  nlohmann::json c = parse_config(file, shown_as, field);
+  // "extends": a sibling config of the same folder, patched by this one (JSON merge
+  // patch), at most kMaxDepth deep and never in a circle.
+  constexpr int kMaxDepth = 4;
+  const fs::path folder = fs::path(file).parent_path();
+  std::vector<std::string> chain = {fs::path(file).stem().string()};
+  std::vector<nlohmann::json> patches;
+  std::string shown_now = shown_as;
+  while (c.is_object() && c.contains("extends")) {
+    const std::string where = field + " (" + shown_now + ").extends";
+    if (!c["extends"].is_string()) throw std::invalid_argument(where + ": expected the name of a config in its folder");
+    const std::string base = c["extends"].get<std::string>();
+    if (std::find(chain.begin(), chain.end(), base) != chain.end()) {
+      throw std::invalid_argument(where + ": \"" + shown(base) + "\" extends itself (a circle)");
+    }
+    if (static_cast<int>(chain.size()) > kMaxDepth) {
+      throw std::invalid_argument(where + ": more than " + std::to_string(kMaxDepth) + " configs deep");
+    }
+    const std::string base_file =
+        config_file(folder.parent_path().string(), folder.filename().string(), base, where);
+    c.erase("extends");
+    patches.push_back(std::move(c));
+    chain.push_back(base);
+    shown_now = folder.filename().string() + "/" + base + ".json";
+    c = parse_config(base_file, shown_now, field);
+  }
+  for (auto it = patches.rbegin(); it != patches.rend(); ++it) c.merge_patch(*it);
+  return c;
 }
 
 }  // namespace flexlab

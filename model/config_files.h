@@ -29,7 +29,9 @@ std::string config_reference(const std::string& config_dir, std::string_view fol
                              const std::string& field);
 
 /// Reads and parses a file found by the two above; errors name `shown` (its relative
-/// reference), not the file.
+/// reference), not the file. A config with "extends": "<name>" is that sibling config
+/// of its folder (found by config_file) patched by the rest of it (JSON merge patch:
+/// objects merge, anything else replaces); at most 4 deep, a circle is an error.
 nlohmann::json load_config(const std::string& file, const std::string& shown, const std::string& field);
 
 /// A name that may become part of a file name (an experiment's name, a variant's

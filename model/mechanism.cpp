@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <set>
 
+#include "model/config_files.h"
 #include "model/field_error.h"
 #include "model/json_fields.h"
 
@@ -287,6 +289,8 @@ Mechanism mechanism_from_json(const json& c, const MechanismOverrides& o) {
     m.alpha = json_number(c["damping"], "alpha", P + ".damping", 0.0, 0.0);
     m.beta = json_number(c["damping"], "beta", P + ".damping", 0.0, 0.0);
   }
+  if (o.rayleigh_alpha >= 0) m.alpha = o.rayleigh_alpha;
+  if (o.rayleigh_beta >= 0) m.beta = o.rayleigh_beta;
   m.alpha *= o.damping_scale;
   m.beta *= o.damping_scale;
   if (o.zero_damping) m.alpha = m.beta = 0.0;
@@ -297,7 +301,8 @@ Mechanism mechanism_from_json(const json& c, const MechanismOverrides& o) {
 }
 
 Mechanism load_mechanism(const std::string& path, const MechanismOverrides& o) {
-  return mechanism_from_json(json_load_file(path), o);
+  const std::string name = std::filesystem::path(path).filename().string();
+  return mechanism_from_json(load_config(path, name, "mechanism"), o);
 }
 
 MechanismOverrides mechanism_overrides_from_json(const nlohmann::json& c, const std::string& key,
@@ -307,7 +312,7 @@ MechanismOverrides mechanism_overrides_from_json(const nlohmann::json& c, const 
   const std::string p = path + "." + key;
   if (!j.is_object()) json_error(p, "expected an object");
   static const char* known[] = {"E_scale", "rho_scale", "length_scale", "elements_per_beam",
-                                "zero_gravity", "zero_damping", "damping_scale"};
+                                "zero_gravity", "zero_damping", "damping_scale", "rayleigh_alpha", "rayleigh_beta"};
   for (auto it = j.begin(); it != j.end(); ++it) {
     if (std::find(std::begin(known), std::end(known), it.key()) == std::end(known)) {
       json_error(p + "." + it.key(), "unknown override");
@@ -320,13 +325,21 @@ MechanismOverrides mechanism_overrides_from_json(const nlohmann::json& c, const 
   o.zero_gravity = json_bool(j, "zero_gravity", p, o.zero_gravity);
   o.zero_damping = json_bool(j, "zero_damping", p, o.zero_damping);
   o.damping_scale = json_number(j, "damping_scale", p, o.damping_scale, 0.0, 1e3);
+  const auto rayleigh = [&](const char* k, double current, double hi) {
+    if (!j.contains(k)) return current;
+    return j[k].is_null() ? -1.0 : json_number(j, k, p, 0.0, 0.0, hi);
+  };
+  o.rayleigh_alpha = rayleigh("rayleigh_alpha", o.rayleigh_alpha, 1e3);
+  o.rayleigh_beta = rayleigh("rayleigh_beta", o.rayleigh_beta, 1e-3);
   return o;
 }
 
 nlohmann::json mechanism_overrides_to_json(const MechanismOverrides& o) {
   return {{"E_scale", o.E_scale},           {"rho_scale", o.rho_scale},       {"length_scale", o.length_scale},
           {"elements_per_beam", o.elements_per_beam}, {"zero_gravity", o.zero_gravity}, {"zero_damping", o.zero_damping},
-          {"damping_scale", o.damping_scale}};
+          {"damping_scale", o.damping_scale},
+          {"rayleigh_alpha", o.rayleigh_alpha >= 0 ? nlohmann::json(o.rayleigh_alpha) : nlohmann::json()},
+          {"rayleigh_beta", o.rayleigh_beta >= 0 ? nlohmann::json(o.rayleigh_beta) : nlohmann::json()}};
 }
 
 }  // namespace flexlab

@@ -104,17 +104,20 @@ struct MechanismOverrides {
   bool zero_gravity = false;
   bool zero_damping = false;
   double damping_scale = 1.0;     // factor on the Rayleigh α and β (0 … 1e3)
+  double rayleigh_alpha = -1;     // ≥ 0: α [1/s] in place of the file's (0 … 1e3), before damping_scale
+  double rayleigh_beta = -1;      // ≥ 0: β [s] in place of the file's (0 … 1e-3); −1 (JSON null): the file's
   bool operator==(const MechanismOverrides&) const = default;
 };
 
 /// Builds a mechanism from its JSON description. Throws std::invalid_argument
 /// with the path of the offending field ("mechanism.joints[0].axis: …").
 Mechanism mechanism_from_json(const nlohmann::json& config, const MechanismOverrides& o = {});
+/// The mechanism file at path (its "extends" resolved: model/config_files.h).
 Mechanism load_mechanism(const std::string& path, const MechanismOverrides& o = {});
 
 /// Reads the overrides object c[key] (absent: `base` unchanged) on top of `base`:
 ///   { "E_scale", "rho_scale", "length_scale", "elements_per_beam", "zero_gravity", "zero_damping",
-///     "damping_scale" }
+///     "damping_scale", "rayleigh_alpha", "rayleigh_beta" (null: the file's) }
 /// Unknown keys and out-of-range values throw std::invalid_argument naming
 /// "<path>.<key>.<field>".
 MechanismOverrides mechanism_overrides_from_json(const nlohmann::json& c, const std::string& key,

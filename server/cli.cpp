@@ -24,6 +24,7 @@
 #include "hardware/experiment/hardware_run.h"
 #include "hardware/rig_key.h"
 #include "hardware/rig_protocol.h"
+#include "model/config_files.h"
 #include "model/data_dirs.h"
 #include "model/cable_robot.h"
 #include "model/json_fields.h"
@@ -327,7 +328,8 @@ int cmd_bode(const Args& a) {
 
 int cmd_family(const Args& a) {
   if (!a.options.count("mechanism")) throw UsageError("--mechanism: missing");
-  const nlohmann::json config = json_load_file(resolve(config_dir(a), "mechanisms", a.options.at("mechanism")));
+  const std::string file = resolve(config_dir(a), "mechanisms", a.options.at("mechanism"));
+  const nlohmann::json config = load_config(file, std::filesystem::path(file).filename().string(), "--mechanism");
   const Mechanism m = option([&] { return mechanism_from_json(config); });
   if (!a.options.count("q")) throw UsageError("--q: missing");
   const Eigen::VectorXd q = option([&] { return angles_from_degrees(a.options.at("q"), m.num_joints(), "--q"); });

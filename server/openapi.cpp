@@ -152,6 +152,11 @@ json number(double min, double max, const char* description) {
   return {{"type", "number"}, {"minimum", min}, {"maximum", max}, {"description", description}};
 }
 
+json nullable(json schema) {  // OpenAPI 3.0: null allowed too
+  schema["nullable"] = true;
+  return schema;
+}
+
 json vector3(double bound, const char* description) {
   return {{"type", "array"}, {"minItems", 3}, {"maxItems", 3}, {"description", description},
           {"items", {{"type", "number"}, {"minimum", -bound}, {"maximum", bound}}}};
@@ -205,7 +210,9 @@ json command_schema() {
                                               {"length_scale", number(1e-3, 1e3, "beam length factor")},
                                               {"zero_gravity", {{"type", "boolean"}}},
                                               {"zero_damping", {{"type", "boolean"}}},
-                                              {"damping_scale", number(0, 1e3, "factor on the Rayleigh damping α, β")}}}}}},
+                                              {"damping_scale", number(0, 1e3, "factor on the Rayleigh damping α, β")},
+                                              {"rayleigh_alpha", nullable(number(0, 1e3, "Rayleigh α [1/s] in place of the mechanism file's (null: the file's); before damping_scale"))},
+                                              {"rayleigh_beta", nullable(number(0, 1e-3, "Rayleigh β [s] in place of the mechanism file's (null: the file's); before damping_scale"))}}}}}},
               json::array({"overrides"})),
       command("preset", "load an experiment of config/experiments/ fresh (a new run: new layout epoch)",
               {{"name", name}, {"run", run_label}}, json::array({"name"})),
@@ -457,7 +464,9 @@ json schemas() {
         {"properties", {{"E_scale", {{"type", "number"}}}, {"rho_scale", {{"type", "number"}}},
                         {"length_scale", {{"type", "number"}}}, {"elements_per_beam", {{"type", "integer"}}},
                         {"zero_gravity", {{"type", "boolean"}}}, {"zero_damping", {{"type", "boolean"}}},
-                        {"damping_scale", {{"type", "number"}}}}}}},
+                        {"damping_scale", {{"type", "number"}}},
+                        {"rayleigh_alpha", {{"type", "number"}, {"nullable", true}}},
+                        {"rayleigh_beta", {{"type", "number"}, {"nullable", true}}}}}}},
       {"Command", command_schema()},
       {"Ack", {{"type", "object"},
                {"properties",

@@ -110,7 +110,7 @@ const std::vector<CommandSpec>& command_specs() {
 // The overrides a live plant may change (mechanism_overrides_from_json reads
 // these and elements_per_beam, which a running session refuses).
 const char* const kPlantOverrides[] = {"E_scale", "rho_scale", "length_scale", "zero_gravity", "zero_damping",
-                                       "damping_scale"};
+                                       "damping_scale", "rayleigh_alpha", "rayleigh_beta"};
 
 // Reads the fields of one command object; every error carries the command's id.
 class Reader {
@@ -337,7 +337,7 @@ SetPlantCommand parse_set_plant(const Reader& r, const json& j) {
     if (!known) {
       r.fail("overrides." + k,
              "unknown override; known: E_scale, rho_scale, length_scale, zero_gravity, zero_damping, "
-             "damping_scale");
+             "damping_scale, rayleigh_alpha, rayleigh_beta");
     }
   }
   SetPlantCommand c;

@@ -104,6 +104,11 @@ add_test(NAME flexlab_plot_svgs COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/plot
   ${FLEXLAB_SOURCE_DIR}/config ${CMAKE_BINARY_DIR}/plot-test)
 set_tests_properties(flexlab_plot_svgs PROPERTIES TIMEOUT 600 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
 
+# Thesis ch. 3: the LQR step's vibration suppressed after about 0.05 s (scripts/oscillatory_part).
+add_test(NAME thesis_lqr_vibration COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/experiment/test_lqr_vibration.py
+  $<TARGET_FILE:flexlab> ${FLEXLAB_SOURCE_DIR}/config ${CMAKE_BINARY_DIR}/thesis-test)
+set_tests_properties(thesis_lqr_vibration PROPERTIES TIMEOUT 120 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+
 # The layers' include rules and no include cycle (scripts/check_layout, docs/architecture.md);
 # that the runtime links without the design stack, test_hardware shows (it links flexlab_hardware only).
 add_test(NAME layout_includes COMMAND python3 ${FLEXLAB_SOURCE_DIR}/scripts/check_layout)

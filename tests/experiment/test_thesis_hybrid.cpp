@@ -24,10 +24,20 @@ const double kDeg = 180 / std::numbers::pi;
 
 nlohmann::json config(const std::string& name) { return json_load_file(kConfig + "/experiments/" + name + ".json"); }
 
-TEST(ThesisFig6_5, AOneSecondPushMovesTheArmTenDegreesWithinTheTorqueBand) {
-  const ExperimentResult r = run_experiment(config("fig6_5_hybrid"), kConfig);
+// Both inner loops: the LQR (full state) and, as the thesis has it ("tracking joint
+// position control based on PID controller"), the PID that settles (on q only).
+class ThesisFig6_5Inner : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(ThesisFig6_5Inner, AOneSecondPushMovesTheArmTenDegreesWithinTheTorqueBand) {
+  static const ExperimentResult r = run_experiment(config("fig6_5_hybrid"), kConfig);
   ASSERT_TRUE(r.ok()) << r.summary.dump(1);
-  const Recorder& rec = r.runs.at(0).loop->recorder();
+  const std::string label = std::string(GetParam()) + "_nonlinear";
+  const ExperimentRun* run = nullptr;
+  for (const auto& x : r.runs) {
+    if (x.plant == label) run = &x;
+  }
+  ASSERT_NE(run, nullptr) << label;
+  const Recorder& rec = run->loop->recorder();
   const Eigen::VectorXd t = rec.column("t"), q = rec.column("true.q"), tau = rec.column("tau.0");
   const Eigen::VectorXd f_hat = rec.column("ctrl.force.estimate"), delta = rec.column("ctrl.hybrid.delta");
   const double deg = kDeg;
@@ -53,10 +63,12 @@ TEST(ThesisFig6_5, AOneSecondPushMovesTheArmTenDegreesWithinTheTorqueBand) {
   EXPECT_LT(err, 0.2);
   EXPECT_GT(t_half, 0.0);
   EXPECT_LT(t_half, 0.2);
-  std::printf("fig6_5: final q %.3f deg, shift %.3f deg, |tau| max %.3f N m, estimate error in the push %.3f N, "
-              "lag to half the force %.3f s\n",
+  std::printf("fig6_5 (%s inner loop): final q %.3f deg, shift %.3f deg, |tau| max %.3f N m, estimate error in the push %.3f N, "
+              "lag to half the force %.3f s\n", GetParam(),
               q[n - 1] * deg, delta[n - 1] * deg, tau.cwiseAbs().maxCoeff(), err, t_half);
 }
+
+INSTANTIATE_TEST_SUITE_P(ThesisFig6_5, ThesisFig6_5Inner, ::testing::Values("lqr", "pid"));
 
 TEST(ThesisFig6_5, AtRestWithSensorNoiseTheReferenceDoesNotDrift) {
   const ExperimentResult r = run_experiment(config("fig6_hybrid_noise"), kConfig);
@@ -76,6 +88,7 @@ TEST(ThesisFig6_5, AtRestWithSensorNoiseTheReferenceDoesNotDrift) {
 // estimate must follow F_t(q(t)) and the shift must be Θ∫F_t dt along the recorded motion.
 TEST(ThesisFig6_5, AForceWithRadialAndAxialPartsIsEstimatedByItsTangentialPart) {
   nlohmann::json c = config("fig6_5_hybrid");
+  c.erase("variants");  // the LQR inner loop only
   c["scenario"]["load_pulses"][0]["force"] = {2.0, 3.0, 3.0};
   const ExperimentResult r = run_experiment(c, kConfig);
   ASSERT_TRUE(r.ok()) << r.summary.dump(1);
@@ -102,6 +115,7 @@ TEST(ThesisFig6_5, AForceWithRadialAndAxialPartsIsEstimatedByItsTangentialPart) 
 // 80° ± 0.5° within ±2.5 N·m.
 TEST(ThesisFig6_5, AJointAccelerometerEstimatesTheForceToo) {
   nlohmann::json c = config("fig6_5_hybrid");
+  c.erase("variants");
   c["sensors"] = nlohmann::json::parse(R"([{"state": "q", "quantum": 9.587379924285257e-05},
                                            {"state": "dq", "derivative": true, "noise_std": 0.05}])");
   c["controller"]["estimator"]["source"] = "accelerometer";

@@ -666,6 +666,18 @@ try {
   await page.click("#apply-plant");
   await until(() => Math.abs(window.__flexlab.rigidNode(window.__flexlab.layout.scene.tip_node)[2] - 0.5) < 1e-3);
   assert.match(await page.textContent("#chart-tau .u-title"), /±20/, "torque chart shows the limit");
+  // The structure's damping: lshape_damped.json's Rayleigh α, β on the running plant, then the file's again.
+  const overridesNow = () => page.evaluate(async () => (await (await fetch(`/api/sessions/${window.__flexlab.session}`)).json()).plant_overrides);
+  const dampedFile = await page.evaluate(async () => (await (await fetch("/api/mechanisms/lshape_damped")).json()).config.damping);
+  await page.selectOption("#structure", "lshape_damped");
+  await until(async (a) => (await fetch(`/api/sessions/${window.__flexlab.session}`).then((r) => r.json())).plant_overrides.rayleigh_alpha === a, dampedFile.alpha);
+  let po = await overridesNow();
+  assert.deepEqual([po.rayleigh_alpha, po.rayleigh_beta], [dampedFile.alpha, dampedFile.beta], `damped structure: ${JSON.stringify(po)}`);
+  assert.equal(po.length_scale, 1, "the other overrides stay");
+  await page.selectOption("#structure", "");
+  await until(async () => (await fetch(`/api/sessions/${window.__flexlab.session}`).then((r) => r.json())).plant_overrides.rayleigh_alpha === null);
+  po = await overridesNow();
+  assert.deepEqual([po.rayleigh_alpha, po.rayleigh_beta], [null, null], "the file's damping again");
 
   // Record a window: every control period, contiguous, in CSV and JSON.
   await page.click("#record");

@@ -404,6 +404,20 @@ $("plant").addEventListener("input", () => { plantEditing = true; });
 $("apply-plant").addEventListener("click", () => sendPlant(Object.assign({ zero_gravity: !$("gravity").checked },
   ...PLANT.map(([id, key]) => plantOverride(id, key)))));
 $("gravity").addEventListener("change", () => sendPlant({ zero_gravity: !$("gravity").checked }));
+// The structure's damping: the mechanism file's, or lshape_damped.json's Rayleigh α, β
+// (read from the server's copy of that file: GET /api/mechanisms/lshape_damped).
+let dampedStructure = null;  // {alpha, beta} once read
+const dampedRayleigh = () => (dampedStructure ? Promise.resolve(dampedStructure)
+  : fetch("/api/mechanisms/lshape_damped").then((r) => (r.ok ? r.json() : Promise.reject(new Error(`lshape_damped: HTTP ${r.status}`))))
+    .then((m) => { dampedStructure = m.config.damping; return dampedStructure; }));
+$("structure").addEventListener("change", () => {
+  plantEditing = true;
+  const pick = $("structure").value;
+  const overrides = pick === "lshape_damped"
+    ? dampedRayleigh().then((d) => ({ rayleigh_alpha: d.alpha, rayleigh_beta: d.beta }))
+    : Promise.resolve({ rayleigh_alpha: null, rayleigh_beta: null });
+  overrides.then(sendPlant, (e) => { plantEditing = false; $("plant-reply").textContent = e.message; $("plant-reply").className = "reply error"; });
+});
 for (const [id, key, min, max, step] of PLANT) {
   attachSlider($(id), { min, max, step, onRelease: () => sendPlant(plantOverride(id, key)) });
 }
@@ -411,6 +425,10 @@ function showPlant(o) {
   if (!o || plantEditing) return;
   for (const [id, key] of PLANT) $(id).value = String(key === "damping_scale" && o.zero_damping ? 0 : o[key]);
   $("gravity").checked = !o.zero_gravity;
+  const custom = o.rayleigh_alpha != null || o.rayleigh_beta != null;
+  const damped = custom && dampedStructure && o.rayleigh_alpha === dampedStructure.alpha && o.rayleigh_beta === dampedStructure.beta;
+  $("structure").value = !custom ? "" : damped ? "lshape_damped" : "custom";
+  if (custom && !dampedStructure) dampedRayleigh().then(() => showPlant(o), () => {});
   for (const [id] of PLANT) $(id).dispatchEvent(new Event("sync"));
 }
 // A force pulse [N]: on a node of the mechanism, or on the cable robot's disc (node 1) in its plane.
