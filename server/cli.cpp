@@ -6,7 +6,9 @@
 #include "server/run_plot.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -19,9 +21,12 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "hardware/experiment/cable/cable_workspace.h"
 #include "hardware/experiment/experiment.h"
 #include "hardware/experiment/hardware_run.h"
+#include "hardware/experiment/sweep.h"
 #include "hardware/rig_key.h"
 #include "hardware/rig_protocol.h"
 #include "model/config_files.h"
@@ -52,6 +57,13 @@ const char* kUsage = R"(usage:
       the rig); --key-file is the protocol's pre-shared key (flexlab-rig --gen-key
       PATH makes one; --insecure-no-key instead on a closed test network, loudly);
       --fifo/--mlock ask for SCHED_FIFO and locked memory.
+  flexlab sweep <manifest.json | name> --out DIR [--jobs N] [--resume]
+      Runs a parameter sweep (config/sweeps/<name>.json, hardware/experiment/sweep.h):
+      every point of its axes' product as its own experiment, on N workers (default:
+      every core), progress on the terminal; writes DIR/<name>.csv (one row per point:
+      its id, the axes' values, the collected report figures, an error if it failed)
+      and DIR/points/<id>.json (each point's summary). --resume keeps the points
+      already done and runs the rest (and the failed ones) again.
   flexlab plot <run-dir> [--out DIR]
       Draws a finished run's charts as SVG (for papers; no GUI): the plots its
       experiment names ("plots", the thesis figure's) or its joint angle and torque;
@@ -135,7 +147,7 @@ Args parse_args(int argc, char** argv, const std::vector<std::string>& known) {
     std::string s = argv[i];
     if (s.rfind("--", 0) == 0) {
       const std::string key = s.substr(2);
-      if (key == "arm" || key == "fifo" || key == "mlock" || key == "insecure-no-key" || key == "no-ws-deflate") {  // flags: no value
+      if (key == "arm" || key == "fifo" || key == "mlock" || key == "insecure-no-key" || key == "no-ws-deflate" || key == "resume") {  // flags: no value
         a.options[key] = "yes";
         continue;
       }
@@ -367,6 +379,45 @@ int cmd_hankel(const Args& a) {
   return 0;
 }
 
+int cmd_sweep(const Args& a) {
+  if (a.positional.size() != 1) throw UsageError("sweep: expected one manifest");
+  if (!a.options.count("out")) throw UsageError("--out: missing (the sweep's folder)");
+  const std::string dir = config_dir(a);
+  const SweepManifest m = sweep_from_json(json_load_file(resolve(dir, "sweeps", a.positional[0])), dir);
+  SweepOptions o;
+  o.out_dir = a.options.at("out");
+  o.config_dir = dir;
+  o.resume = a.options.count("resume") > 0;
+  if (a.options.count("jobs")) {
+    const std::string& j = a.options.at("jobs");
+    if (j.empty() || j.size() > 4 || j.find_first_not_of("0123456789") != std::string::npos || std::stoi(j) < 1) {
+      throw UsageError("--jobs: expected 1 … 9999 workers, got " + j);
+    }
+    o.jobs = static_cast<unsigned>(std::stoi(j));
+  }
+  const bool tty = isatty(fileno(stderr));
+  auto last = std::chrono::steady_clock::now() - std::chrono::hours(1);
+  o.progress = [&](const SweepProgress& p) {
+    const auto now = std::chrono::steady_clock::now();
+    if (p.done < p.total && now - last < std::chrono::milliseconds(tty ? 200 : 2000)) return;
+    last = now;
+    const double ran = static_cast<double>(p.done - p.skipped);
+    const double rate = p.elapsed_s > 0 ? ran / p.elapsed_s : 0.0;
+    const double eta = rate > 0 ? static_cast<double>(p.total - p.done) / rate : 0.0;
+    std::fprintf(stderr, "%ssweep %s: %zu/%zu points (%zu kept, %zu failed), %.2f points/s, ETA %.0f s%s",
+                 tty ? "\r" : "", m.name.c_str(), p.done, p.total, p.skipped, p.failed, rate, eta,
+                 tty && p.done < p.total ? "" : "\n");
+  };
+  const SweepResult r = run_sweep(m, o);
+  // The executor's own cost per point: the wall time the workers spent beyond the
+  // points' runs (checks, records, the table), shared over the points run.
+  const double overhead = r.ran ? (r.wall_s * r.workers - r.points_s) / static_cast<double>(r.ran) : 0.0;
+  std::cout << "wrote " << r.table << " (" << r.points << " points: " << r.ran << " run, " << r.skipped
+            << " kept, " << r.failed << " failed; " << r.wall_s << " s on " << r.workers << " workers, the points' own "
+            << r.points_s << " s; executor overhead " << overhead * 1e3 << " ms per point)\n";
+  return r.failed ? 1 : 0;
+}
+
 int cmd_workspace(const Args& a) {
   if (!a.options.count("robot")) throw UsageError("--robot: missing");
   const CableRobot robot = load_cable_robot(resolve(config_dir(a), "robots", a.options.at("robot")));
@@ -483,7 +534,7 @@ int run_cli(int argc, char** argv) {
                                            "run-max-samples", "run-max-bytes", "results-max-bytes", "instructor-token-file", "no-ws-deflate", "input", "w-min", "w-max", "solver",
                                            "points", "rig", "run", "stale-periods", "rig-watchdog-periods",
                                            "key-file", "insecure-no-key",
-                                           "robot", "theta", "wrench", "grid", "E", "rho", "order", "variant"});
+                                           "robot", "theta", "wrench", "grid", "E", "rho", "order", "variant", "jobs"});
     if (a.command == "run") return cmd_run(a);
     if (a.command == "linearize") return cmd_linearize(a);
     if (a.command == "modes") return cmd_modes(a);
@@ -493,6 +544,7 @@ int run_cli(int argc, char** argv) {
     if (a.command == "robust") return cmd_robust(a);
     if (a.command == "serve") return cmd_serve(a);
     if (a.command == "workspace") return cmd_workspace(a);
+    if (a.command == "sweep") return cmd_sweep(a);
     if (a.command == "plot") {
       if (a.positional.size() != 1) throw UsageError("plot: expected one run folder");
       const std::string out = a.options.count("out") ? a.options.at("out") : a.positional[0];
