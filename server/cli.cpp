@@ -27,6 +27,7 @@
 #include "hardware/experiment/experiment.h"
 #include "hardware/experiment/hardware_run.h"
 #include "hardware/experiment/sweep.h"
+#include "hardware/experiment/sweep_slurm.h"
 #include "hardware/rig_key.h"
 #include "hardware/rig_protocol.h"
 #include "model/config_files.h"
@@ -58,12 +59,16 @@ const char* kUsage = R"(usage:
       PATH makes one; --insecure-no-key instead on a closed test network, loudly);
       --fifo/--mlock ask for SCHED_FIFO and locked memory.
   flexlab sweep <manifest.json | name> --out DIR [--jobs N] [--resume]
+                [--on local|slurm [--points-per-task 10] [--partition P]]
       Runs a parameter sweep (config/sweeps/<name>.json, hardware/experiment/sweep.h):
       every point of its axes' product as its own experiment, on N workers (default:
       every core), progress on the terminal; writes DIR/<name>.csv (one row per point:
       its id, the axes' values, the collected report figures, an error if it failed)
       and DIR/points/<id>.json (each point's summary). --resume keeps the points
-      already done and runs the rest (and the failed ones) again.
+      already done and runs the rest (and the failed ones) again. --on slurm submits
+      the points as one job array of K points per task (sbatch; DIR on storage every
+      node sees), follows it with squeue and builds the same table; --resume submits
+      what a dead task left. (flexlab sweep-task DIR --task I is what a task runs.)
   flexlab plot <run-dir> [--out DIR]
       Draws a finished run's charts as SVG (for papers; no GUI): the plots its
       experiment names ("plots", the thesis figure's) or its joint angle and torque;
@@ -408,6 +413,27 @@ int cmd_sweep(const Args& a) {
                  tty ? "\r" : "", m.name.c_str(), p.done, p.total, p.skipped, p.failed, rate, eta,
                  tty && p.done < p.total ? "" : "\n");
   };
+  const std::string on = a.options.count("on") ? a.options.at("on") : "local";
+  if (on != "local" && on != "slurm") throw UsageError("--on: expected local or slurm, got " + on);
+  for (const char* k : {"points-per-task", "partition"}) {
+    if (a.options.count(k) && on != "slurm") throw UsageError(std::string("--") + k + ": only with --on slurm");
+  }
+  if (on == "slurm") {
+    SlurmSweepOptions so;
+    so.flexlab = std::filesystem::read_symlink("/proc/self/exe").string();
+    if (a.options.count("points-per-task")) {
+      const std::string& k = a.options.at("points-per-task");
+      if (k.empty() || k.size() > 5 || k.find_first_not_of("0123456789") != std::string::npos || std::stoi(k) < 1) {
+        throw UsageError("--points-per-task: expected 1 … 99999, got " + k);
+      }
+      so.points_per_task = static_cast<std::size_t>(std::stoi(k));
+    }
+    if (a.options.count("partition")) so.partition = a.options.at("partition");
+    const SweepResult r = run_sweep_on_slurm(m, o, so);
+    std::cout << "wrote " << r.table << " (" << r.points << " points: " << r.ran << " submitted, " << r.skipped
+              << " kept, " << r.failed << " failed or not run; " << r.wall_s << " s)\n";
+    return r.failed ? 1 : 0;
+  }
   const SweepResult r = run_sweep(m, o);
   // The executor's own cost per point: the wall time the workers spent beyond the
   // points' runs (checks, records, the table), shared over the points run.
@@ -415,6 +441,20 @@ int cmd_sweep(const Args& a) {
   std::cout << "wrote " << r.table << " (" << r.points << " points: " << r.ran << " run, " << r.skipped
             << " kept, " << r.failed << " failed; " << r.wall_s << " s on " << r.workers << " workers, the points' own "
             << r.points_s << " s; executor overhead " << overhead * 1e3 << " ms per point)\n";
+  return r.failed ? 1 : 0;
+}
+
+// One Slurm array task of a sweep (hardware/experiment/sweep_slurm.h).
+int cmd_sweep_task(const Args& a) {
+  if (a.positional.size() != 1) throw UsageError("sweep-task: expected the sweep's folder");
+  if (!a.options.count("task")) throw UsageError("--task: missing (the array task index)");
+  const std::string& t = a.options.at("task");
+  if (t.empty() || t.size() > 6 || t.find_first_not_of("0123456789") != std::string::npos) {
+    throw UsageError("--task: expected an array task index, got " + t);
+  }
+  const SweepResult r = run_sweep_task(a.positional[0], config_dir(a), static_cast<std::size_t>(std::stoul(t)), 1);
+  std::cout << "sweep task " << t << ": " << r.points << " points, " << r.ran << " run, " << r.skipped << " kept, "
+            << r.failed << " failed\n";
   return r.failed ? 1 : 0;
 }
 
@@ -534,7 +574,7 @@ int run_cli(int argc, char** argv) {
                                            "run-max-samples", "run-max-bytes", "results-max-bytes", "instructor-token-file", "no-ws-deflate", "input", "w-min", "w-max", "solver",
                                            "points", "rig", "run", "stale-periods", "rig-watchdog-periods",
                                            "key-file", "insecure-no-key",
-                                           "robot", "theta", "wrench", "grid", "E", "rho", "order", "variant", "jobs"});
+                                           "robot", "theta", "wrench", "grid", "E", "rho", "order", "variant", "jobs", "on", "points-per-task", "partition", "task"});
     if (a.command == "run") return cmd_run(a);
     if (a.command == "linearize") return cmd_linearize(a);
     if (a.command == "modes") return cmd_modes(a);
@@ -545,6 +585,7 @@ int run_cli(int argc, char** argv) {
     if (a.command == "serve") return cmd_serve(a);
     if (a.command == "workspace") return cmd_workspace(a);
     if (a.command == "sweep") return cmd_sweep(a);
+    if (a.command == "sweep-task") return cmd_sweep_task(a);
     if (a.command == "plot") {
       if (a.positional.size() != 1) throw UsageError("plot: expected one run folder");
       const std::string out = a.options.count("out") ? a.options.at("out") : a.positional[0];

@@ -109,6 +109,11 @@ add_test(NAME thesis_lqr_vibration COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/e
   $<TARGET_FILE:flexlab> ${FLEXLAB_SOURCE_DIR}/config ${CMAKE_BINARY_DIR}/thesis-test)
 set_tests_properties(thesis_lqr_vibration PROPERTIES TIMEOUT 120 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
 
+# Sweeps on a single-node Slurm started for the test (tests/slurm; runs as root).
+add_test(NAME slurm_sweep COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm_sweep.py
+  $<TARGET_FILE:flexlab> ${FLEXLAB_SOURCE_DIR}/config ${CMAKE_BINARY_DIR}/slurm-test)
+set_tests_properties(slurm_sweep PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+
 # The layers' include rules and no include cycle (scripts/check_layout, docs/architecture.md);
 # that the runtime links without the design stack, test_hardware shows (it links flexlab_hardware only).
 add_test(NAME layout_includes COMMAND python3 ${FLEXLAB_SOURCE_DIR}/scripts/check_layout)

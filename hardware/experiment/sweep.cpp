@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <random>
 #include <set>
 #include <stdexcept>
@@ -248,14 +249,13 @@ std::string sweep_csv_row(const SweepManifest& m, const SweepPoint& p, const std
   return r + "," + csv_cell(error) + "\n";
 }
 
-SweepResult run_sweep(const SweepManifest& m, const SweepOptions& o) {
-  const auto t0 = std::chrono::steady_clock::now();
+void start_sweep(const SweepManifest& m, const std::string& out_dir, const std::string& config_dir, bool resume) {
   const std::vector<SweepPoint> points = sweep_points(m);
-  const fs::path out = o.out_dir, pdir = out / "points", manifest = out / "manifest.json";
-  fs::create_directories(pdir);
+  const fs::path out = out_dir, manifest = out / "manifest.json";
+  fs::create_directories(out / "points");
   if (fs::exists(manifest)) {
     const json old = json_load_file(manifest.string());
-    if (!o.resume) throw std::invalid_argument("--out: " + out.string() + " holds a sweep already (--resume to go on with it)");
+    if (!resume) throw std::invalid_argument("--out: " + out.string() + " holds a sweep already (--resume to go on with it)");
     if (old != m.source) throw std::invalid_argument("--resume: " + manifest.string() + " is another manifest's sweep");
   }
   // The first and the last point (every axis at its first, then its last value) are
@@ -264,12 +264,79 @@ SweepResult run_sweep(const SweepManifest& m, const SweepOptions& o) {
     RunOptions ro;
     ro.first_run_only = true;
     try {
-      prepare_experiment(p->experiment, o.config_dir, ro);
+      prepare_experiment(p->experiment, config_dir, ro);
     } catch (const std::invalid_argument& e) {
       throw std::invalid_argument(std::string(e.what()) + " (sweep point " + p->id + ")");
     }
   }
   write_atomically(manifest, m.source.dump(2) + "\n");
+}
+
+namespace {
+
+// A point's record, if it was done without error (its figures), else nullopt.
+std::optional<std::vector<json>> done_record(const fs::path& file, const SweepPoint& p) {
+  if (!fs::exists(file)) return std::nullopt;
+  try {
+    const json done = json_load_file(file.string());
+    if (done.value("values", json()) == json(p.values) && done.value("error", "x").empty()) {
+      return done.at("figures").get<std::vector<json>>();
+    }
+  } catch (const std::exception&) {
+  }
+  return std::nullopt;  // missing, failed or damaged (a killed writer): run it again
+}
+
+}  // namespace
+
+bool sweep_point_done(const std::string& out_dir, const SweepPoint& p) {
+  return done_record(fs::path(out_dir) / "points" / (p.id + ".json"), p).has_value();
+}
+
+SweepResult collect_sweep(const SweepManifest& m, const std::string& out_dir) {
+  const std::vector<SweepPoint> points = sweep_points(m);
+  const fs::path out = out_dir;
+  std::string table = sweep_csv_header(m);
+  SweepResult res;
+  res.points = points.size();
+  for (const SweepPoint& p : points) {
+    const fs::path file = out / "points" / (p.id + ".json");
+    std::vector<json> figures(m.collect.size());
+    std::string error = "not run";
+    try {
+      if (fs::exists(file)) {
+        const json rec = json_load_file(file.string());
+        figures = rec.at("figures").get<std::vector<json>>();
+        error = rec.value("error", "no error field");
+        res.points_s += rec.value("wall_s", 0.0);
+      }
+    } catch (const std::exception& e) {
+      error = std::string("damaged record: ") + e.what();
+    }
+    res.failed += !error.empty();
+    table += sweep_csv_row(m, p, figures, error);
+  }
+  res.table = (out / (m.name + ".csv")).string();
+  write_atomically(res.table, table);
+  return res;
+}
+
+SweepResult run_sweep(const SweepManifest& m, const SweepOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::vector<SweepPoint> points = sweep_points(m);
+  const fs::path out = o.out_dir, pdir = out / "points";
+  if (o.only.empty()) {
+    start_sweep(m, o.out_dir, o.config_dir, o.resume);
+  } else if (!fs::exists(out / "manifest.json") || json_load_file((out / "manifest.json").string()) != m.source) {
+    throw std::invalid_argument("--out: " + out.string() + " does not hold this sweep (a share runs in a started sweep)");
+  }
+  std::vector<std::size_t> todo = o.only;
+  if (todo.empty()) {
+    for (std::size_t i = 0; i < points.size(); ++i) todo.push_back(i);
+  }
+  for (const std::size_t i : todo) {
+    if (i >= points.size()) throw std::invalid_argument("only: point " + std::to_string(i) + " is not in the sweep");
+  }
 
   std::vector<std::string> rows(points.size());
   std::vector<bool> failed(points.size(), false), skipped(points.size(), false);
@@ -277,24 +344,19 @@ SweepResult run_sweep(const SweepManifest& m, const SweepOptions& o) {
   std::mutex mu;
   SweepProgress progress;
   double points_s = 0;  // Σ the points' own run_experiment times
-  progress.total = points.size();
+  progress.total = todo.size();
   const auto work = [&] {
-    for (std::size_t i; (i = next.fetch_add(1)) < points.size();) {
+    for (std::size_t t; (t = next.fetch_add(1)) < todo.size();) {
+      const std::size_t i = todo[t];
       const SweepPoint& p = points[i];
       const fs::path file = pdir / (p.id + ".json");
       std::vector<json> figures;
       std::string error;
       bool reused = false;
-      if (o.resume && fs::exists(file)) {
-        try {
-          const json done = json_load_file(file.string());
-          // A point done without error is kept; a failed one runs again.
-          if (done.value("values", json()) == json(p.values) && done.value("error", "x").empty()) {
-            figures = done.at("figures").get<std::vector<json>>();
-            reused = true;
-          }
-        } catch (const std::exception&) {
-          reused = false;  // a damaged record: run the point again
+      if (o.resume) {
+        if (auto f = done_record(file, p)) {
+          figures = std::move(*f);
+          reused = true;
         }
       }
       double point_s = 0;
@@ -328,19 +390,21 @@ SweepResult run_sweep(const SweepManifest& m, const SweepOptions& o) {
     }
   };
   unsigned jobs = o.jobs ? o.jobs : std::max(1u, std::thread::hardware_concurrency());
-  jobs = static_cast<unsigned>(std::min<std::size_t>(jobs, points.size()));
+  jobs = static_cast<unsigned>(std::min<std::size_t>(jobs, todo.size()));
   std::vector<std::thread> pool;
   for (unsigned k = 1; k < jobs; ++k) pool.emplace_back(work);
   work();
   for (std::thread& t : pool) t.join();
 
-  std::string table = sweep_csv_header(m);
-  for (const std::string& r : rows) table += r;
   SweepResult res;
-  res.table = (out / (m.name + ".csv")).string();
-  write_atomically(res.table, table);
-  res.points = points.size();
-  for (std::size_t i = 0; i < points.size(); ++i) {
+  if (o.only.empty()) {
+    std::string table = sweep_csv_header(m);
+    for (const std::string& r : rows) table += r;
+    res.table = (out / (m.name + ".csv")).string();
+    write_atomically(res.table, table);
+  }
+  res.points = todo.size();
+  for (const std::size_t i : todo) {
     res.skipped += skipped[i];
     res.failed += failed[i];
   }

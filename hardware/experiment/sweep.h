@@ -79,6 +79,9 @@ struct SweepOptions {
   unsigned jobs = 0;                 // 0: every core
   bool resume = false;               // keep points already done (points/<id>.json)
   std::function<void(const SweepProgress&)> progress{};  // after every point, from the workers
+  /// A share of the points (their indices: one Slurm array task's, sweep_slurm.h): the
+  /// sweep folder must hold this manifest already; no checks first, no table after.
+  std::vector<std::size_t> only{};
 };
 
 struct SweepResult {
@@ -97,5 +100,18 @@ struct SweepResult {
 /// kept (a failed one runs again); without it, a folder holding a sweep is refused. A
 /// point that fails is a row with its error (and counted); it does not stop the others.
 SweepResult run_sweep(const SweepManifest& m, const SweepOptions& o);
+
+/// Checks that `out_dir` may hold this sweep (a folder holding another manifest's, or
+/// this one's without resume, is refused: std::invalid_argument), prepares the first and
+/// the last point, and writes <out_dir>/manifest.json: what run_sweep does first.
+void start_sweep(const SweepManifest& m, const std::string& out_dir, const std::string& config_dir, bool resume);
+
+/// Whether point p has a record in <out_dir>/points made without error.
+bool sweep_point_done(const std::string& out_dir, const SweepPoint& p);
+
+/// The table from the records in <out_dir>/points, rows in point order (a point without
+/// a record reads "not run"), written to <out_dir>/<name>.csv; counts the failed and
+/// missing points in `failed`. The table run_sweep writes, from whichever executor ran them.
+SweepResult collect_sweep(const SweepManifest& m, const std::string& out_dir);
 
 }  // namespace flexlab
