@@ -97,7 +97,7 @@ const char* kUsage = R"(usage:
       variant): gamma, margin, orders, synthesis time, its Bode data from each error to
       the torque (Fig. 5.24) and mu of robust stability and performance against the
       E, rho +-20 % family with the weights of eqs. 5-37, 5-38 (Fig. 5.23); JSON.
-  flexlab serve [--host 127.0.0.1] [--port 8080] [--web DIR] [--results DIR]
+  flexlab serve [--host 127.0.0.1] [--port 8080] [--web DIR] [--results DIR] [--instance NAME]
                 [--token T | --token-file PATH] [--allow-host NAME,…] [--allow-origin URL,…]
                 [--max-sessions 32] [--max-sessions-per-client 8] [--session-idle SECONDS]
                 [--max-connections-per-client 64] [--compute-threads 2] [--compute-deadline 60]
@@ -109,7 +109,8 @@ const char* kUsage = R"(usage:
       HTTP and WebSocket server: live sessions (/api/sessions, /ws/sessions/{id};
       docs/protocol.md), the REST API under /api/ (OpenAPI at /api/openapi.json),
       the dashboard's files; scripted runs (POST /api/runs) kept under --results
-      (default results/); stops on Ctrl-C (SIGINT) or SIGTERM. Bound off loopback,
+      (default results/); --instance puts NAME in the ids it creates (NAME-s…, NAME-run-N:
+      several servers behind one HAProxy, sharing --results; docs/deploy.md); stops on Ctrl-C (SIGINT) or SIGTERM. Bound off loopback,
       state-changing requests need the access token (printed at start unless --token).
       With --rig, a session created with {"hardware": true} drives that rig (one at a
       time; nothing moves before "arm"), and the token is required even on loopback.
@@ -510,6 +511,13 @@ int cmd_serve(const Args& a) {
   o.web_root = a.options.count("web") ? a.options.at("web") : default_web_dir();
   o.config_dir = config_dir(a);
   o.results_dir = a.options.count("results") ? a.options.at("results") : "results";
+  if (a.options.count("instance")) {  // the ids' prefix: HAProxy routes by it (deploy/haproxy.cfg)
+    const std::string& n = a.options.at("instance");
+    if (n.empty() || n.size() > 16 || n.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789") != std::string::npos) {
+      throw UsageError("--instance: expected 1 … 16 lowercase letters or digits, got " + n);
+    }
+    o.instance = n;
+  }
   if (a.options.count("token") && a.options.count("token-file")) throw UsageError("--token-file: not with --token");
   if (a.options.count("token")) o.token = a.options.at("token");
   if (a.options.count("token-file")) o.token = token_from_file("token-file", a.options.at("token-file"));
@@ -574,7 +582,7 @@ int run_cli(int argc, char** argv) {
                                            "run-max-samples", "run-max-bytes", "results-max-bytes", "instructor-token-file", "no-ws-deflate", "input", "w-min", "w-max", "solver",
                                            "points", "rig", "run", "stale-periods", "rig-watchdog-periods",
                                            "key-file", "insecure-no-key",
-                                           "robot", "theta", "wrench", "grid", "E", "rho", "order", "variant", "jobs", "on", "points-per-task", "partition", "task"});
+                                           "robot", "theta", "wrench", "grid", "E", "rho", "order", "variant", "jobs", "instance", "on", "points-per-task", "partition", "task"});
     if (a.command == "run") return cmd_run(a);
     if (a.command == "linearize") return cmd_linearize(a);
     if (a.command == "modes") return cmd_modes(a);

@@ -432,6 +432,7 @@ HttpServer::HttpServer(ServerOptions options) : impl_(std::make_unique<Impl>()) 
   if (!s.sh.o.results_dir.empty()) {
     RunStoreOptions ro;
     ro.results_dir = s.sh.o.results_dir;
+    ro.instance = s.sh.o.instance;
     ro.config_dir = s.sh.o.config_dir;
     ro.workers = s.sh.o.run_workers;
     ro.max_samples = s.sh.o.run_max_samples;
@@ -442,6 +443,7 @@ HttpServer::HttpServer(ServerOptions options) : impl_(std::make_unique<Impl>()) 
   }
   SessionManagerOptions so;
   so.config_dir = s.sh.o.config_dir;
+  so.instance = s.sh.o.instance;
   so.max_sessions = s.sh.o.max_sessions;
   so.max_sessions_per_client = s.sh.o.max_sessions_per_client;
   so.idle_timeout = s.sh.o.session_idle;

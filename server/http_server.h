@@ -33,6 +33,7 @@ struct ServerOptions {
   std::string web_root;           // the dashboard's files
   std::string config_dir;         // mechanisms/, experiments/
   std::string results_dir;        // scripted runs (run_store.h); empty: /api/runs disabled
+  std::string instance;           // --instance: the prefix of the ids it creates ("a-s1f2e3", "a-run-4"); "" none
   int run_workers = 1;            // threads running scripted experiments
   int threads = 2;
   std::size_t body_limit = 1 << 20;                 // [bytes]

@@ -19,9 +19,9 @@ using nlohmann::json;
 
 namespace {
 
-const std::regex& id_pattern() {
-  static const std::regex re("run-([0-9]{1,12})");
-  return re;
+// "run-<n>", or "<instance>-run-<n>" for a server started with --instance.
+std::regex id_pattern_of(const std::string& instance) {
+  return std::regex((instance.empty() ? std::string() : instance + "-") + "run-([0-9]{1,12})");
 }
 
 double folder_bytes(const fs::path& dir) {
@@ -47,7 +47,7 @@ std::string bytes_text(double b) {
 
 }  // namespace
 
-RunStore::RunStore(RunStoreOptions options) : o_(std::move(options)) {
+RunStore::RunStore(RunStoreOptions options) : o_(std::move(options)), id_pattern_(id_pattern_of(o_.instance)) {
   if (o_.workers < 1 || o_.workers > 16) throw std::invalid_argument("runs.workers: expected 1 … 16");
   if (o_.max_queued < 1) throw std::invalid_argument("runs.max_queued: must be ≥ 1");
   if (!(o_.max_samples >= 1)) throw std::invalid_argument("--run-max-samples: must be ≥ 1");
@@ -59,7 +59,7 @@ RunStore::RunStore(RunStoreOptions options) : o_(std::move(options)) {
   for (const auto& d : fs::directory_iterator(o_.results_dir)) {
     std::smatch mt;
     const std::string name = d.path().filename().string();
-    if (!d.is_directory() || !std::regex_match(name, mt, id_pattern())) continue;
+    if (!d.is_directory() || !std::regex_match(name, mt, id_pattern_)) continue;
     const long n = std::stol(mt[1]);
     next_ = std::max(next_, n + 1);
     Entry e;
@@ -266,7 +266,9 @@ void RunStore::work() {
   }
 }
 
-std::string RunStore::runs_id(long n) { return "run-" + std::to_string(n); }
+std::string RunStore::runs_id(long n) const {
+  return (o_.instance.empty() ? std::string() : o_.instance + "-") + "run-" + std::to_string(n);
+}
 
 void RunStore::persist(const Entry& e) const {
   const fs::path dir = fs::path(o_.results_dir) / e.id;
@@ -287,7 +289,7 @@ json RunStore::status_json(const Entry& e, bool with_summary) const {
 
 std::optional<json> RunStore::status(const std::string& id) const {
   std::smatch mt;
-  if (!std::regex_match(id, mt, id_pattern())) return std::nullopt;
+  if (!std::regex_match(id, mt, id_pattern_)) return std::nullopt;
   std::lock_guard<std::mutex> lock(mu_);
   const auto it = runs_.find(std::stol(mt[1]));
   if (it == runs_.end()) return std::nullopt;

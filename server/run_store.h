@@ -32,6 +32,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <regex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -54,6 +55,7 @@ struct RunStoreOptions {
   double results_max_bytes = 1e10;   // the results folder
   std::chrono::seconds run_deadline{1800};
   int nice = 10;                     // the workers' CPU priority
+  std::string instance;              // ids "<instance>-run-<n>"; only those runs of the folder are its own
 };
 
 class RunStore {
@@ -93,12 +95,13 @@ class RunStore {
     double bytes = 0;     // on disk once finished; the estimate while queued or running
   };
   void work();
-  static std::string runs_id(long n);
+  std::string runs_id(long n) const;
   void persist(const Entry& e) const;
   nlohmann::json status_json(const Entry& e, bool with_summary) const;
   void make_room(double bytes);  // with mu_ held
 
   RunStoreOptions o_;
+  std::regex id_pattern_;  // this server's run ids
   mutable std::mutex mu_;
   std::condition_variable cv_, idle_cv_;
   std::map<long, Entry> runs_;  // by number

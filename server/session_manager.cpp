@@ -125,7 +125,7 @@ std::shared_ptr<LiveSession> SessionManager::create(const json& req, const std::
   {
     std::lock_guard<std::mutex> lock(mu_);
     do {
-      id = "s" + random_hex(5);
+      id = (o_.instance.empty() ? std::string() : o_.instance + "-") + "s" + random_hex(5);
     } while (sessions_.count(id));
   }
   std::shared_ptr<LiveSession> s;

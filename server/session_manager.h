@@ -37,6 +37,7 @@ struct SessionManagerOptions {
   int stale_periods = 20, rig_watchdog_periods = 20;
   RigKey rig_key{};              // the rig protocol's key (hardware/rig_key.h)
   bool rig_insecure_no_key = false;
+  std::string instance;  // --instance: session ids "<instance>-s<hex>"
 };
 
 class SessionManager {

@@ -114,6 +114,12 @@ add_test(NAME slurm_sweep COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test
   $<TARGET_FILE:flexlab> ${FLEXLAB_SOURCE_DIR}/config ${CMAKE_BINARY_DIR}/slurm-test)
 set_tests_properties(slurm_sweep PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
 
+# Two `flexlab serve --instance` behind HAProxy with deploy/haproxy.cfg (tests/proxy).
+add_test(NAME haproxy_instances COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/proxy/test_haproxy.py
+  $<TARGET_FILE:flexlab> ${FLEXLAB_SOURCE_DIR}/config ${FLEXLAB_SOURCE_DIR}/web ${FLEXLAB_SOURCE_DIR}/deploy/haproxy.cfg
+  ${CMAKE_BINARY_DIR}/haproxy-test)
+set_tests_properties(haproxy_instances PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)
+
 # The layers' include rules and no include cycle (scripts/check_layout, docs/architecture.md);
 # that the runtime links without the design stack, test_hardware shows (it links flexlab_hardware only).
 add_test(NAME layout_includes COMMAND python3 ${FLEXLAB_SOURCE_DIR}/scripts/check_layout)

@@ -132,4 +132,33 @@ TEST(RunsApi, BadExperimentsAreRefusedUpFrontWithTheField) {
   EXPECT_EQ(handle_api("POST", "/api/runs", "{}", ApiContext{kConfig, nullptr}).status, 503u);
 }
 
+// --instance: several servers share one results folder. Each names its runs
+// "<instance>-run-<n>", counts only its own, and leaves the others' alone — a run
+// another instance has in progress is not marked failed when this one starts.
+TEST(RunsApi, InstancesShareAResultsFolderWithoutTouchingEachOthersRuns) {
+  const std::string dir = fresh_dir("flexlab_runs_instances");
+  std::filesystem::create_directories(dir + "/b-run-7");
+  const json running = {{"id", "b-run-7"}, {"state", "running"}, {"name", "x"}, {"error", ""}, {"runs", json::array()}};
+  std::ofstream(dir + "/b-run-7/status.json") << running.dump();
+  std::filesystem::create_directories(dir + "/run-3");  // a server without --instance
+  RunStoreOptions o{dir, kConfig};
+  o.instance = "a";
+  RunStore a(o);
+  EXPECT_TRUE(a.list().empty()) << a.list().dump();
+  ApiContext ctx{kConfig, &a};
+  const auto posted = handle_api("POST", "/api/runs", short_lqr_step().dump(), ctx);
+  ASSERT_EQ(posted.status, 202u) << posted.body;
+  const std::string id = json::parse(posted.body)["id"];
+  EXPECT_EQ(id, "a-run-1");  // its own count: not after b's 7 or the plain 3
+  EXPECT_EQ(wait_done(ctx, id)["state"], "done");
+  EXPECT_EQ(json_load_file(dir + "/b-run-7/status.json"), running);  // untouched
+  EXPECT_EQ(handle_api("GET", "/api/runs/b-run-7", "", ctx).status, 404u);  // b's: the proxy sends it to b
+  EXPECT_EQ(handle_api("GET", "/api/runs/run-3", "", ctx).status, 404u);
+  o.instance = "b";
+  RunStore b(o);
+  ASSERT_EQ(b.list().size(), 1u);  // its own run of before, failed by the restart
+  EXPECT_EQ(b.list()[0]["id"], "b-run-7");
+  EXPECT_EQ(b.list()[0]["state"], "failed");
+}
+
 }  // namespace test_runs_api
