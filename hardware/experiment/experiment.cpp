@@ -184,6 +184,7 @@ struct Built {
   std::vector<SensorSpec> sensors;
   double torque_limit = 0;       // rig saturation [N·m], 0 = none
   int actuator_delay = 0;        // rig periods between a command and its action
+  std::uint64_t noise_seed = 0;  // the sensors' noise generator (a Monte-Carlo over seeds: config/sweeps/)
   std::vector<Variant> variants;
 };
 
@@ -193,7 +194,7 @@ Built parse(const json& c, const std::string& config_dir) {
   json_check_keys(c, P,
                   {"name", "title", "description", "notes", "mechanism", "mechanism_overrides", "plant_overrides",
                    "q0_deg", "plants", "solver", "torque_limit", "actuator_delay_samples", "controller", "variants",
-                   "sensors", "observer", "scenario", "report", "rig", "plots"});
+                   "sensors", "observer", "scenario", "report", "rig", "plots", "noise_seed"});
   experiment_name(c, P);
   const std::string mech_file = json_string(c, "mechanism", P);
   b.mech_file = config_reference(config_dir, "mechanisms", mech_file, P + ".mechanism");
@@ -215,6 +216,7 @@ Built parse(const json& c, const std::string& config_dir) {
   b.sensors = sensors_from_json(c, b.mech);
   b.torque_limit = json_number(c, "torque_limit", P, 0.0, 0.0);
   b.actuator_delay = static_cast<int>(json_integer(c, "actuator_delay_samples", P, 0, 0, 1000));
+  b.noise_seed = static_cast<std::uint64_t>(json_integer(c, "noise_seed", P, 0, 0, 9007199254740991L));
   const json base = c.value("controller", json{{"type", "open_loop"}});
   if (!base.is_object()) json_error(P + ".controller", "expected an object");
   const MechanismOverrides plant0 = mechanism_overrides_from_json(c, "plant_overrides", P, b.overrides);
@@ -566,6 +568,7 @@ std::shared_ptr<PreparedExperiment> prepare_experiment(const json& c, const std:
     rc.sensors = b.sensors;
     if (b.torque_limit > 0) rc.torque_limit = Eigen::VectorXd::Constant(nq, b.torque_limit);
     rc.actuator_delay_samples = b.actuator_delay;
+    rc.seed = b.noise_seed;
     auto rig = std::make_shared<SimRig>(plant, rc);
     rig->reset(0.0, x0);
 

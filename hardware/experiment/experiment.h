@@ -13,6 +13,7 @@
 //     "actuator_delay_samples": 1,       the simulated rig's command acts this many periods
 //                                        late, as a real rig's does (0: at once; a network
 //                                        rig brings its own)
+//     "noise_seed": 0,                   the seed of the simulated sensors' noise (std::mt19937_64)
 //     "controller": { "type": "open_loop" | "lqr" | "mpc" | "pid", … }
 //                                        (hardware/experiment/controller_design.h), designed on the
 //                                        linear model at q0 for the loop period Ts
