@@ -101,7 +101,7 @@ Lane request_lane(const HttpRequest& req) {
   const bool post = req.method() == http::verb::post;
   if (std::regex_match(path, io_routes)) {
     // Preparing an experiment designs its controllers: POST /api/runs and /api/sessions compute.
-    return post && (path == "/api/runs" || path == "/api/sessions") ? Lane::compute : Lane::io;
+    return post && (path == "/api/runs" || path == "/api/sessions" || path == "/api/sweeps") ? Lane::compute : Lane::io;
   }
   // The e-stop always wins: over /commands too, it never waits in a queue; nor do the
   // other immediate commands (a reference, a load, a flag).
@@ -132,7 +132,7 @@ HttpReply route_request(const HttpRequest& req, const RouteContext& ctx) {
       return *denied;
     }
     if (api) {
-      ApiContext a{ctx.config_dir, ctx.runs, ctx.sessions, "", ctx.cancel, ctx.client};
+      ApiContext a{ctx.config_dir, ctx.runs, ctx.sessions, ctx.sweeps, "", ctx.cancel, ctx.client};
       const auto key = req.find("X-Control-Key");
       a.control_key = key != req.end() ? std::string(key->value()) : query_value(target, "control");
       const auto auth = req.find(http::field::authorization);

@@ -25,6 +25,7 @@ namespace flexlab {
 class CancelToken;
 class LiveSession;
 class RunStore;
+class SweepStore;
 class SessionManager;
 
 using HttpRequest = boost::beast::http::request<boost::beast::http::string_body>;
@@ -40,6 +41,7 @@ struct RouteContext {
   SessionManager* sessions = nullptr;
   const CancelToken* cancel = nullptr;  // the compute job's token (null on an I/O thread)
   std::string client;                   // the peer's address
+  SweepStore* sweeps = nullptr;         // posted sweeps (null: /api/sweeps answers 503)
 };
 
 /// The access checks before any handler: 403 for a foreign Host or Origin, 401

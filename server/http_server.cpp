@@ -26,6 +26,7 @@
 #include "server/http_route.h"
 #include "server/rest_api.h"
 #include "server/run_store.h"
+#include "server/sweep_store.h"
 #include "server/session_manager.h"
 #include "server/ws_session.h"
 
@@ -78,12 +79,15 @@ struct Shared {
   ServerOptions o;
   AccessPolicy policy;
   RunStore* runs = nullptr;
+  SweepStore* sweeps = nullptr;
   SessionManager* sessions = nullptr;
   ComputePool* compute = nullptr;
   ConnectionCounter* connections = nullptr;
 
   RouteContext route(const CancelToken* cancel, const std::string& client) const {
-    return RouteContext{&policy, o.config_dir, o.web_root, runs, sessions, cancel, client};
+    RouteContext r{&policy, o.config_dir, o.web_root, runs, sessions, cancel, client};
+    r.sweeps = sweeps;
+    return r;
   }
 };
 
@@ -333,6 +337,7 @@ struct HttpServer::Impl {
   // Declared before the io_context so they outlive its handlers.
   std::unique_ptr<ConnectionCounter> connections;
   std::unique_ptr<RunStore> runs;
+  std::unique_ptr<SweepStore> sweeps;
   std::unique_ptr<SessionManager> sessions;
   net::io_context ioc;
   tcp::acceptor acceptor{net::make_strand(ioc)};
@@ -440,6 +445,14 @@ HttpServer::HttpServer(ServerOptions options) : impl_(std::make_unique<Impl>()) 
     ro.results_max_bytes = s.sh.o.results_max_bytes;
     ro.nice = s.sh.o.compute_nice;
     s.runs = std::make_unique<RunStore>(ro);
+    SweepStoreOptions wo;
+    wo.results_dir = s.sh.o.results_dir;
+    wo.config_dir = s.sh.o.config_dir;
+    wo.instance = s.sh.o.instance;
+    wo.max_point_periods = s.sh.o.run_max_samples;
+    wo.max_periods = 20 * s.sh.o.run_max_samples;
+    wo.nice = s.sh.o.compute_nice;
+    s.sweeps = std::make_unique<SweepStore>(wo);
   }
   SessionManagerOptions so;
   so.config_dir = s.sh.o.config_dir;
@@ -456,6 +469,7 @@ HttpServer::HttpServer(ServerOptions options) : impl_(std::make_unique<Impl>()) 
   s.sessions = std::make_unique<SessionManager>(so);
   s.connections = std::make_unique<ConnectionCounter>(s.sh.o.max_connections_per_client);
   s.sh.runs = s.runs.get();
+  s.sh.sweeps = s.sweeps.get();
   s.sh.sessions = s.sessions.get();
   s.sh.compute = s.compute.get();
   s.sh.connections = s.connections.get();

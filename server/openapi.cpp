@@ -630,6 +630,27 @@ json openapi_document() {
                                                {"503", error_response("scripted runs are not enabled on this server, or the compute queue is full")},
                                                {"507", error_response("the results quota cannot make room")}}))}}},
         {"get", {{"summary", "every run's id, state, name"}, {"responses", responses("[{id, state, name, runs}]")}}}}},
+      {"/api/sweeps",
+       {{"post", {{"summary", "queue a parameter sweep: a manifest as in config/sweeps/ (hardware/experiment/sweep.h; 202 {id, state, href})"},
+                  {"description", "Checked at once (a bad manifest is 400 naming its field, e.g. sweep.axes[1].pointer); its "
+                                  "first and last points' experiments are prepared when it starts (a bad value fails the sweep, "
+                                  "its error naming the field). Run one sweep at a time, one point at a time, at low CPU priority, "
+                                  "into the results folder. Budgets: 8 axes, 2000 points, each point within --run-max-samples "
+                                  "control periods and all together within 20 × --run-max-samples (413 naming the figure); "
+                                  "4 sweeps waiting (429)."},
+                  {"security", kTokenSecurity},
+                  {"requestBody", {{"required", true}, {"content", {{"application/json", json::object()}}}}},
+                  {"x-limits", {{"axes", 8}, {"points", 2000}, {"figures", 64}, {"queued", 4}}},
+                  {"responses", compute_errors(access_errors({{"202", {{"description", "queued"}}},
+                                               {"400", {{"description", "bad manifest: {error, field, detail}"}}},
+                                               {"413", error_response("over a sweep budget (points, a point's or all points' control periods)")},
+                                               {"429", error_response("too many sweeps waiting (4)")},
+                                               {"503", error_response("sweeps are not enabled on this server (no --results)")}}))}}},
+        {"get", {{"summary", "every sweep's id, name, state, points, done, failed"}, {"responses", responses("[{id, name, state, points, done, failed, href}]")}}}}},
+      {"/api/sweeps/{id}",
+       {{"get", {{"summary", "a sweep's state and progress, or with format=csv its table (one row per point: id, the axes, the figures, error; \"not run\" for points not yet done)"},
+                 {"parameters", json::array({path_param("id", "the sweep's id"), format})},
+                 {"responses", responses("{id, name, state, points, done, failed, error?} or the CSV table")}}}}},
       {"/api/runs/{id}",
        {{"get", {{"summary", "a run's state and summary, or with format=csv&run=<label> one run's samples"},
                  {"parameters", json::array({path_param("id", "the run's id"), format,

@@ -25,6 +25,7 @@
 #include "server/access.h"
 #include "server/compute_pool.h"
 #include "server/run_store.h"
+#include "server/sweep_store.h"
 #include "server/run_series.h"
 #include "server/session_manager.h"
 #include "server/static_files.h"
@@ -326,6 +327,41 @@ HttpReply runs_api(const std::string& method, const std::string& path, const Que
   return r;
 }
 
+// POST /api/sweeps (a manifest), GET /api/sweeps, GET /api/sweeps/{id}[?format=json|csv].
+HttpReply sweeps_api(const std::string& method, const std::string& path, const Query& q, const std::string& body,
+                     const ApiContext& ctx) {
+  if (!ctx.sweeps) return error_reply(503, "unavailable", "", "sweeps are not enabled on this server (no --results)");
+  if (path == "/api/sweeps") {
+    if (method == "POST") {
+      allow_only(q, {});
+      const json manifest = parse_body(body);
+      try {
+        const std::string id = ctx.sweeps->submit(manifest);
+        return json_reply(202, {{"id", id}, {"state", "queued"}, {"href", "/api/sweeps/" + id}});
+      } catch (const std::overflow_error& e) {
+        return error_reply(429, "too many sweeps", "", e.what());
+      } catch (const std::length_error& e) {  // over a budget: the message has the figures
+        return error_reply(413, "sweep too large", as_field_error(e, "sweep").field, e.what());
+      }
+    }
+    if (method != "GET" && method != "HEAD") return error_reply(405, "method not allowed", "method", "use GET or POST");
+    allow_only(q, {});
+    return json_reply(200, ctx.sweeps->list());
+  }
+  if (method != "GET" && method != "HEAD") return error_reply(405, "method not allowed", "method", "use GET");
+  const std::string id = path.substr(std::string("/api/sweeps/").size());
+  const std::optional<json> st = ctx.sweeps->status(id);
+  if (!st) return error_reply(404, "not found", "id", "no sweep " + id.substr(0, 80));
+  allow_only(q, {"format"});
+  const std::string f = q.count("format") ? q.at("format") : "json";
+  if (f != "json" && f != "csv") throw BadRequest{"format", "expected json or csv, got " + f.substr(0, 40)};
+  if (f == "json") return json_reply(200, *st);
+  HttpReply r;
+  r.content_type = "text/csv; charset=utf-8";
+  r.body = ctx.sweeps->table(id).value_or("");
+  return r;
+}
+
 HttpReply sessions_api(const std::string& method, const std::string& path, const Query& q, const std::string& body,
                        const ApiContext& ctx) {
   if (!ctx.sessions) return error_reply(503, "unavailable", "", "live sessions are not enabled on this server");
@@ -479,6 +515,9 @@ HttpReply handle_api(const std::string& method, const std::string& target, const
   }
   if (path == "/api/runs" || path.rfind("/api/runs/", 0) == 0) {
     return guarded("body", [&] { return runs_api(method, path, parse_query(query), body, ctx); });
+  }
+  if (path == "/api/sweeps" || path.rfind("/api/sweeps/", 0) == 0) {
+    return guarded("body", [&] { return sweeps_api(method, path, parse_query(query), body, ctx); });
   }
   if (path == "/api/class" || path == "/api/class.csv") return class_api(method, path, query, ctx);
   if (path == "/api/health" || path == "/api/version" || path == "/api/openapi.json" ||

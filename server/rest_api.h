@@ -12,6 +12,8 @@
 //   POST /api/runs                        an experiment JSON → 202 {"id", "state"} (run_store.h)
 //   GET  /api/runs                        every run's id, state, name
 //   GET  /api/runs/{id}[?format=csv&run=<label>]   status and summary, or one run's CSV
+//   POST /api/sweeps                      a sweep manifest → 202 {"id", "state"} (sweep_store.h)
+//   GET  /api/sweeps[/{id}[?format=csv|json]]      every sweep; one's status, or its table
 //   POST   /api/sessions                  {preset | experiment, run, speed} → 201 {"id", "control_key", "ws", "watch"}
 //   GET    /api/sessions                  every live session's status
 //   GET    /api/sessions/{id}             its status and telemetry layout
@@ -35,11 +37,13 @@ namespace flexlab {
 class CancelToken;
 class RunStore;
 class SessionManager;
+class SweepStore;
 
 struct ApiContext {
   std::string config_dir;              // holds mechanisms/ and experiments/
   RunStore* runs = nullptr;            // scripted runs; null: /api/runs answers 503
   SessionManager* sessions = nullptr;  // live sessions; null: /api/sessions answers 503
+  SweepStore* sweeps = nullptr;        // posted sweeps; null: /api/sweeps answers 503
   std::string control_key{};           // the request's X-Control-Key header (or ?control=)
   const CancelToken* cancel = nullptr; // the compute job's deadline (null: none)
   std::string client{};                // the client's address (its share of sessions)

@@ -347,6 +347,7 @@ SweepResult run_sweep(const SweepManifest& m, const SweepOptions& o) {
   progress.total = todo.size();
   const auto work = [&] {
     for (std::size_t t; (t = next.fetch_add(1)) < todo.size();) {
+      if (o.stop && o.stop()) break;
       const std::size_t i = todo[t];
       const SweepPoint& p = points[i];
       const fs::path file = pdir / (p.id + ".json");
@@ -396,6 +397,12 @@ SweepResult run_sweep(const SweepManifest& m, const SweepOptions& o) {
   work();
   for (std::thread& t : pool) t.join();
 
+  for (const std::size_t i : todo) {
+    if (rows[i].empty()) {
+      rows[i] = sweep_csv_row(m, points[i], std::vector<json>(m.collect.size()), "not run");
+      failed[i] = true;
+    }
+  }
   SweepResult res;
   if (o.only.empty()) {
     std::string table = sweep_csv_header(m);

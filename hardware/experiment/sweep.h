@@ -79,6 +79,7 @@ struct SweepOptions {
   unsigned jobs = 0;                 // 0: every core
   bool resume = false;               // keep points already done (points/<id>.json)
   std::function<void(const SweepProgress&)> progress{};  // after every point, from the workers
+  std::function<bool()> stop{};      // asked before each point: true ends the sweep early (points left not run)
   /// A share of the points (their indices: one Slurm array task's, sweep_slurm.h): the
   /// sweep folder must hold this manifest already; no checks first, no table after.
   std::vector<std::size_t> only{};

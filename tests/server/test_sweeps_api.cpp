@@ -1,0 +1,100 @@
+// POST /api/sweeps and GET /api/sweeps/{id} (server/sweep_store.h): a posted sweep's
+// table equals `flexlab sweep`'s (run_sweep on the same manifest); a bad manifest is
+// 400 naming its field; over a budget 413; an unknown id 404; the table while nothing
+// ran reads "not run".
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "hardware/experiment/sweep.h"
+#include "model/json_fields.h"
+#include "server/rest_api.h"
+#include "server/sweep_store.h"
+
+using namespace flexlab;
+using nlohmann::json;
+
+namespace test_sweeps_api {
+
+const std::string kConfig = FLEXLAB_CONFIG_DIR;
+
+std::string fresh_dir(const std::string& name) {
+  const std::string d = testing::TempDir() + "/" + name;
+  std::filesystem::remove_all(d);
+  return d;
+}
+
+json manifest() {
+  return json::parse(R"({
+    "name": "lqr_grid", "base": "experiments/fig3_2_lqr_step.json",
+    "patch": {"plants": ["linear"], "plant_overrides": {"E_scale": 1.0}},
+    "axes": [{"name": "R", "pointer": "/controller/R", "values": [0.5, 2.0]},
+             {"name": "E", "pointer": "/plant_overrides/E_scale", "range": {"from": 0.9, "to": 1.1, "count": 3}}],
+    "collect": ["step.overshoot_percent", "step.rise_time_s"]})");
+}
+
+TEST(SweepsApi, APostedSweepsTableIsTheCommandLinesTable) {
+  const std::string dir = fresh_dir("flexlab_sweeps_api");
+  SweepStore store(SweepStoreOptions{dir, kConfig});
+  const ApiContext ctx{kConfig, nullptr, nullptr, &store};
+  const HttpReply posted = handle_api("POST", "/api/sweeps", manifest().dump(), ctx);
+  ASSERT_EQ(posted.status, 202u) << posted.body;
+  const std::string id = json::parse(posted.body)["id"];
+  EXPECT_EQ(id, "sweep-1");
+  json st;
+  for (int i = 0; i < 600; ++i) {
+    st = json::parse(handle_api("GET", "/api/sweeps/" + id, "", ctx).body);
+    if (st["state"] == "done" || st["state"] == "failed") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_EQ(st["state"], "done") << st.dump();
+  EXPECT_EQ(st["points"], 6);
+  EXPECT_EQ(st["done"], 6);
+  EXPECT_EQ(st["failed"], 0);
+  const HttpReply csv = handle_api("GET", "/api/sweeps/" + id + "?format=csv", "", ctx);
+  ASSERT_EQ(csv.status, 200u);
+  EXPECT_EQ(csv.content_type.rfind("text/csv", 0), 0u);
+  const std::string cli = fresh_dir("flexlab_sweeps_cli");
+  const SweepResult r = run_sweep(sweep_from_json(manifest(), kConfig), {cli, kConfig, 1, false, {}});
+  std::ifstream in(r.table);
+  std::stringstream want;
+  want << in.rdbuf();
+  EXPECT_EQ(csv.body, want.str());
+  EXPECT_EQ(json::parse(handle_api("GET", "/api/sweeps", "", ctx).body).size(), 1u);
+}
+
+TEST(SweepsApi, BadManifestsAndBudgetsAreRefusedByName) {
+  SweepStoreOptions o{fresh_dir("flexlab_sweeps_bad"), kConfig};
+  o.max_periods = 5000;  // the grid's 6 points of 1000 periods each: over it
+  SweepStore store(o);
+  const ApiContext ctx{kConfig, nullptr, nullptr, &store};
+  const auto refused = [&](const json& m, unsigned status) {
+    const HttpReply r = handle_api("POST", "/api/sweeps", m.dump(), ctx);
+    EXPECT_EQ(r.status, status) << r.body;
+    return json::parse(r.body).value("field", "");
+  };
+  json m = manifest();
+  m["axes"][1]["pointer"] = "/nope/E_scale";
+  EXPECT_EQ(refused(m, 400), "sweep.axes[1].pointer");
+  m = manifest();
+  m["base"] = "experiments/../../../etc/passwd.json";
+  EXPECT_EQ(refused(m, 400), "sweep.base");
+  m = manifest();
+  m["collect"] = 3;
+  EXPECT_EQ(refused(m, 400), "sweep.collect");
+  m = manifest();
+  m["axes"][1]["range"]["count"] = 1500;  // 3000 points, more than 2000
+  EXPECT_EQ(refused(m, 413), "sweep.axes");
+  EXPECT_EQ(refused(manifest(), 413), "sweep");  // 6000 periods > 5000
+  EXPECT_EQ(handle_api("POST", "/api/sweeps", "{not json", ctx).status, 400u);
+  EXPECT_EQ(handle_api("GET", "/api/sweeps/sweep-99", "", ctx).status, 404u);
+  EXPECT_EQ(handle_api("GET", "/api/sweeps/../../etc", "", ctx).status, 404u);
+  EXPECT_EQ(handle_api("DELETE", "/api/sweeps", "", ctx).status, 405u);
+  EXPECT_EQ(handle_api("POST", "/api/sweeps", manifest().dump(), ApiContext{kConfig}).status, 503u);
+}
+
+}  // namespace test_sweeps_api
