@@ -10,7 +10,8 @@ install(TARGETS flexlab flexlab-rig RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${FLEXLAB_SOURCE_DIR}/config/ DESTINATION ${FLEXLAB_DATA}/config)
 # The dashboard: its own files, and of its npm packages the files the page loads and their licences.
 install(FILES ${FLEXLAB_SOURCE_DIR}/web/index.html ${FLEXLAB_SOURCE_DIR}/web/instructor.html
-  ${FLEXLAB_SOURCE_DIR}/web/style.css DESTINATION ${FLEXLAB_DATA}/web)
+  ${FLEXLAB_SOURCE_DIR}/web/runs.html ${FLEXLAB_SOURCE_DIR}/web/sweeps.html ${FLEXLAB_SOURCE_DIR}/web/style.css
+  DESTINATION ${FLEXLAB_DATA}/web)
 install(DIRECTORY ${FLEXLAB_SOURCE_DIR}/web/js DESTINATION ${FLEXLAB_DATA}/web)
 foreach(package three uplot)
   if(NOT EXISTS ${FLEXLAB_SOURCE_DIR}/web/node_modules/${package})

@@ -650,7 +650,7 @@ json openapi_document() {
       {"/api/sweeps/{id}",
        {{"get", {{"summary", "a sweep's state and progress, or with format=csv its table (one row per point: id, the axes, the figures, error; \"not run\" for points not yet done)"},
                  {"parameters", json::array({path_param("id", "the sweep's id"), format})},
-                 {"responses", responses("{id, name, state, points, done, failed, error?} or the CSV table")}}}}},
+                 {"responses", responses("{id, name, state, points, done, failed, axes, collect, error?} or the CSV table")}}}}},
       {"/api/runs/{id}",
        {{"get", {{"summary", "a run's state and summary, or with format=csv&run=<label> one run's samples"},
                  {"parameters", json::array({path_param("id", "the run's id"), format,

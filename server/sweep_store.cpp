@@ -56,6 +56,8 @@ SweepStore::SweepStore(SweepStoreOptions o)
       e.points = st.value("points", std::size_t{0});
       e.done = st.value("done", std::size_t{0});
       e.failed = st.value("failed", std::size_t{0});
+      e.axes = st.value("axes", std::vector<std::string>{});
+      e.collect = st.value("collect", std::vector<std::string>{});
     } catch (const std::exception&) {
       e.state = "failed";
     }
@@ -111,6 +113,8 @@ std::string SweepStore::submit(const json& manifest) {
   e.name = m.name;
   e.manifest = manifest;
   e.points = points.size();
+  for (const SweepAxis& a : m.axes) e.axes.push_back(a.name);
+  e.collect = m.collect;
   const std::string id = e.id;
   sweeps_[n] = std::move(e);
   queue_.push_back(n);
@@ -120,7 +124,8 @@ std::string SweepStore::submit(const json& manifest) {
 
 json SweepStore::status_json(const Entry& e) const {
   json j = {{"id", e.id},       {"name", e.name},     {"state", e.state}, {"points", e.points},
-            {"done", e.done},   {"failed", e.failed}, {"href", "/api/sweeps/" + e.id}};
+            {"done", e.done},   {"failed", e.failed}, {"href", "/api/sweeps/" + e.id},
+            {"axes", e.axes},   {"collect", e.collect}};
   if (!e.error.empty()) j["error"] = e.error;
   return j;
 }

@@ -18,6 +18,7 @@
 #include <regex>
 #include <string>
 #include <thread>
+#include <vector>
 
 namespace flexlab {
 
@@ -51,6 +52,7 @@ class SweepStore {
     std::string id, name, state = "queued", error;
     nlohmann::json manifest;
     std::size_t points = 0, done = 0, failed = 0;
+    std::vector<std::string> axes, collect;  // the table's column names
   };
   void work();
   nlohmann::json status_json(const Entry& e) const;

@@ -311,6 +311,53 @@ try {
     console.log(`dashboard: run viewer: ${posted.id} (${st.runs.join(", ")}) overlaid, true.q and tau.0 equal to the CSV row for row, and its "${layout.title}"; steps ${steps.join(" | ")}`);
     await viewer.close();
   }
+  // The sweep viewer (sweeps.html): a sweep posted (fig3_2's LQR step, linear plant,
+  // 2 R × 3 E), opened by its id: its table is the server's CSV, the heat map's cells are
+  // its rows, one axis draws a line per value of the other; every control has a name.
+  {
+    const api = `http://127.0.0.1:${port}`;
+    const manifest = { name: "lqr_grid", base: "experiments/fig3_2_lqr_step.json",
+      patch: { plants: ["linear"], plant_overrides: { E_scale: 1.0 } },
+      axes: [{ name: "R", pointer: "/controller/R", values: [0.5, 2.0] },
+        { name: "E", pointer: "/plant_overrides/E_scale", range: { from: 0.9, to: 1.1, count: 3 } }],
+      collect: ["step.overshoot_percent", "step.rise_time_s"] };
+    const posted = await (await fetch(`${api}/api/sweeps`, { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(manifest) })).json();
+    assert.ok(posted.id, `the sweep was queued: ${JSON.stringify(posted)}`);
+    let st = null;
+    for (let i = 0; i < 300 && st?.state !== "done"; i++) {
+      await sleep(100);
+      st = await (await fetch(`${api}/api/sweeps/${posted.id}`)).json();
+    }
+    assert.equal(st.state, "done", `the sweep: ${JSON.stringify(st)}`);
+    const csv = (await (await fetch(`${api}/api/sweeps/${posted.id}?format=csv`)).text()).trim().split("\n").map((l) => l.split(","));
+    const viewer = await browser.newPage({ viewport: { width: 1400, height: 900 } });
+    viewer.on("pageerror", (e) => problems.push(`sweep viewer: ${e.message}`));
+    viewer.on("console", (m) => { if (m.type() === "error") problems.push(`sweep viewer console: ${m.text()}`); });
+    await viewer.goto(`${api}/sweeps.html?sweep=${posted.id}`);
+    await until(() => window.__sweeps.cells !== null, null, 15000, viewer);
+    assert.deepEqual(await viewer.evaluate(() => window.__sweeps.rows), csv.slice(1), "the table is the server's CSV");
+    const cells = await viewer.evaluate(() => window.__sweeps.cells);
+    const col = (n) => csv[0].indexOf(n);
+    assert.equal(cells.length, 6);
+    for (const r of csv.slice(1)) {
+      const c = cells.find((x) => x.id === r[0]);
+      assert.ok(c && c.x === Number(r[col("R")]) && c.y === Number(r[col("E")]) && c.value === Number(r[col("step.overshoot_percent")]), `cell ${r[0]}: ${JSON.stringify(c)}`);
+    }
+    assert.equal(await viewer.evaluate(() => document.querySelectorAll("#sweep-plot canvas").length), 1, "a heat map");
+    assert.equal(await viewer.evaluate(() => document.querySelectorAll("#sweep-rows tbody tr").length), 6, "a row per point");
+    await viewer.selectOption("#sweep-y", "");
+    await until(() => window.__sweeps.lines !== null, null, 15000, viewer);
+    const lines = await viewer.evaluate(() => window.__sweeps.lines);
+    assert.deepEqual(lines.xs, [0.5, 2], "x: the R values");
+    assert.equal(lines.series.length, 3, "a line per E");
+    assert.equal(await viewer.evaluate(() => document.querySelectorAll("#sweep-plot .uplot").length), 1, "a line chart");
+    const unnamedSweeps = await unnamedControls(viewer);
+    assert.deepEqual(unnamedSweeps, [], `sweep viewer controls without a name: ${unnamedSweeps.join(", ")}`);
+    await viewer.selectOption("#sweep-y", "E");
+    await viewer.screenshot({ path: `${outDir}/sweep-viewer.png`, fullPage: true });
+    console.log(`dashboard: sweep viewer: ${posted.id}, 6 points, the heat map's cells and the lines equal to the CSV`);
+    await viewer.close();
+  }
   // The deformation is exaggerated about the static sag: drawn = equilibrium + k·(pose −
   // equilibrium), the frame's own poses; with "the sag too", about the rigid pose.
   {
