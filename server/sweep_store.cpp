@@ -150,22 +150,7 @@ std::optional<std::string> SweepStore::table(const std::string& id) const {
       return std::string(std::istreambuf_iterator<char>(in), {});
     }
     // Running (or interrupted): the rows so far, from the points' records, not written to disk.
-    std::string t = sweep_csv_header(m);
-    for (const SweepPoint& p : sweep_points(m)) {
-      const fs::path rec = dir / "points" / (p.id + ".json");
-      std::vector<json> figures(m.collect.size());
-      std::string error = "not run";
-      try {
-        if (fs::exists(rec)) {
-          const json r = json_load_file(rec.string());
-          figures = r.at("figures").get<std::vector<json>>();
-          error = r.value("error", "");
-        }
-      } catch (const std::exception&) {
-      }
-      t += sweep_csv_row(m, p, figures, error);
-    }
-    return t;
+    return sweep_table_from_records(m, dir.string());
   } catch (const std::exception&) {
     return std::string();  // not started: no manifest in its folder yet
   }

@@ -293,14 +293,11 @@ bool sweep_point_done(const std::string& out_dir, const SweepPoint& p) {
   return done_record(fs::path(out_dir) / "points" / (p.id + ".json"), p).has_value();
 }
 
-SweepResult collect_sweep(const SweepManifest& m, const std::string& out_dir) {
-  const std::vector<SweepPoint> points = sweep_points(m);
-  const fs::path out = out_dir;
+std::string sweep_table_from_records(const SweepManifest& m, const std::string& out_dir, std::size_t* failed,
+                                     double* points_s) {
   std::string table = sweep_csv_header(m);
-  SweepResult res;
-  res.points = points.size();
-  for (const SweepPoint& p : points) {
-    const fs::path file = out / "points" / (p.id + ".json");
+  for (const SweepPoint& p : sweep_points(m)) {
+    const fs::path file = fs::path(out_dir) / "points" / (p.id + ".json");
     std::vector<json> figures(m.collect.size());
     std::string error = "not run";
     try {
@@ -308,15 +305,24 @@ SweepResult collect_sweep(const SweepManifest& m, const std::string& out_dir) {
         const json rec = json_load_file(file.string());
         figures = rec.at("figures").get<std::vector<json>>();
         error = rec.value("error", "no error field");
-        res.points_s += rec.value("wall_s", 0.0);
+        if (points_s) *points_s += rec.value("wall_s", 0.0);
       }
     } catch (const std::exception& e) {
       error = std::string("damaged record: ") + e.what();
     }
-    res.failed += !error.empty();
+    if (failed) *failed += !error.empty();
     table += sweep_csv_row(m, p, figures, error);
   }
-  res.table = (out / (m.name + ".csv")).string();
+  return table;
+}
+
+SweepResult collect_sweep(const SweepManifest& m, const std::string& out_dir) {
+  SweepResult res;
+  std::size_t points = 1;
+  for (const SweepAxis& a : m.axes) points *= a.values.size();
+  res.points = points;
+  const std::string table = sweep_table_from_records(m, out_dir, &res.failed, &res.points_s);
+  res.table = (fs::path(out_dir) / (m.name + ".csv")).string();
   write_atomically(res.table, table);
   return res;
 }

@@ -115,4 +115,9 @@ bool sweep_point_done(const std::string& out_dir, const SweepPoint& p);
 /// missing points in `failed`. The table run_sweep writes, from whichever executor ran them.
 SweepResult collect_sweep(const SweepManifest& m, const std::string& out_dir);
 
+/// collect_sweep's table as text, not written (a sweep still running: its rows so far);
+/// the failed or missing points and the points' own run times added to *failed, *points_s.
+std::string sweep_table_from_records(const SweepManifest& m, const std::string& out_dir,
+                                     std::size_t* failed = nullptr, double* points_s = nullptr);
+
 }  // namespace flexlab
