@@ -25,6 +25,7 @@
 #include "server/access.h"
 #include "server/compute_pool.h"
 #include "server/run_store.h"
+#include "hardware/experiment/sweep.h"
 #include "server/sweep_store.h"
 #include "server/run_series.h"
 #include "server/session_manager.h"
@@ -354,8 +355,11 @@ HttpReply sweeps_api(const std::string& method, const std::string& path, const Q
   if (!st) return error_reply(404, "not found", "id", "no sweep " + id.substr(0, 80));
   allow_only(q, {"format"});
   const std::string f = q.count("format") ? q.at("format") : "json";
-  if (f != "json" && f != "csv") throw BadRequest{"format", "expected json or csv, got " + f.substr(0, 40)};
+  if (f != "json" && f != "csv" && f != "table") {
+    throw BadRequest{"format", "expected json (the status), csv or table (the table as JSON), got " + f.substr(0, 40)};
+  }
   if (f == "json") return json_reply(200, *st);
+  if (f == "table") return json_reply(200, sweep_table_json(ctx.sweeps->table(id).value_or("")));
   HttpReply r;
   r.content_type = "text/csv; charset=utf-8";
   r.body = ctx.sweeps->table(id).value_or("");

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -232,6 +233,59 @@ std::vector<json> sweep_figures(const SweepManifest& m, const json& summary) {
     out.push_back(at && (at->is_primitive()) ? *at : json());
   }
   return out;
+}
+
+json sweep_table_json(const std::string& csv) {
+  json columns = json::array(), rows = json::array();
+  std::size_t at = 0;
+  while (at < csv.size()) {
+    std::size_t end = csv.find('\n', at);
+    if (end == std::string::npos) end = csv.size();
+    json cells = json::array();
+    for (std::size_t i = at; i <= end;) {
+      std::string v;
+      bool quoted = false;
+      if (i < end && csv[i] == '"') {  // "…" with "" for a quote (csv_cell)
+        quoted = true;
+        for (++i; i < end; ++i) {
+          if (csv[i] == '"' && i + 1 < end && csv[i + 1] == '"') {
+            v += '"';
+            ++i;
+          } else if (csv[i] == '"') {
+            ++i;
+            break;
+          } else {
+            v += csv[i];
+          }
+        }
+      } else {
+        const std::size_t comma = std::min(csv.find(',', i), end);
+        v = csv.substr(i, comma - i);
+        i = comma;
+      }
+      ++i;  // past the comma (or the line's end)
+      if (at == 0) {  // the header: names
+        cells.push_back(v);
+        continue;
+      }
+      char* stop = nullptr;
+      const double d = v.empty() ? 0.0 : std::strtod(v.c_str(), &stop);
+      if (v.empty()) {
+        cells.push_back(nullptr);
+      } else if (!quoted && stop && *stop == '\0' && std::isfinite(d)) {
+        cells.push_back(d);
+      } else {
+        cells.push_back(v);
+      }
+    }
+    if (at == 0) {
+      columns = std::move(cells);
+    } else if (!(cells.size() == 1 && cells[0].is_null())) {
+      rows.push_back(std::move(cells));
+    }
+    at = end + 1;
+  }
+  return {{"columns", columns}, {"rows", rows}};
 }
 
 std::string sweep_csv_header(const SweepManifest& m) {

@@ -63,6 +63,10 @@ std::vector<SweepPoint> sweep_points(const SweepManifest& m);
 /// One table row's figures from a point's experiment summary (NaN-free JSON: null when absent).
 std::vector<nlohmann::json> sweep_figures(const SweepManifest& m, const nlohmann::json& summary);
 
+/// A table written by sweep_csv_header/sweep_csv_row as JSON: {"columns": […], "rows":
+/// [[…], …]}, numbers as numbers, empty cells null, the rest strings.
+nlohmann::json sweep_table_json(const std::string& csv);
+
 /// The CSV header and one row (values printed with 17 significant digits).
 std::string sweep_csv_header(const SweepManifest& m);
 std::string sweep_csv_row(const SweepManifest& m, const SweepPoint& p, const std::vector<nlohmann::json>& figures,

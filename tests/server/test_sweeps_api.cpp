@@ -65,6 +65,26 @@ TEST(SweepsApi, APostedSweepsTableIsTheCommandLinesTable) {
   want << in.rdbuf();
   EXPECT_EQ(csv.body, want.str());
   EXPECT_EQ(json::parse(handle_api("GET", "/api/sweeps", "", ctx).body).size(), 1u);
+  // The table as JSON: the same cells, numbers as numbers, an empty error as null.
+  const json t = json::parse(handle_api("GET", "/api/sweeps/" + id + "?format=table", "", ctx).body);
+  EXPECT_EQ(t["columns"], json::parse(R"(["id", "R", "E", "step.overshoot_percent", "step.rise_time_s", "error"])"));
+  ASSERT_EQ(t["rows"].size(), 6u);
+  std::istringstream lines(csv.body);
+  std::string line;
+  std::getline(lines, line);
+  for (const json& row : t["rows"]) {
+    ASSERT_TRUE(std::getline(lines, line));
+    std::vector<std::string> cells;
+    for (std::size_t a = 0, b; a <= line.size(); a = b + 1) {
+      b = std::min(line.find(',', a), line.size());
+      cells.push_back(line.substr(a, b - a));
+    }
+    ASSERT_EQ(cells.size(), 6u);
+    EXPECT_EQ(row[0], cells[0]);
+    for (int k = 1; k <= 4; ++k) EXPECT_EQ(row[k].get<double>(), std::stod(cells[static_cast<std::size_t>(k)])) << line;
+    EXPECT_TRUE(row[5].is_null());
+  }
+  EXPECT_EQ(sweep_table_json("id,error\np0,\"a, \"\"b\"\"\"\n")["rows"][0][1], "a, \"b\"");  // a quoted error
 }
 
 TEST(SweepsApi, BadManifestsAndBudgetsAreRefusedByName) {
