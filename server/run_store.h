@@ -55,7 +55,7 @@ struct RunStoreOptions {
   double results_max_bytes = 1e10;   // the results folder
   std::chrono::seconds run_deadline{1800};
   int nice = 10;                     // the workers' CPU priority
-  std::string instance;              // ids "<instance>-run-<n>"; only those runs of the folder are its own
+  std::string instance{};            // ids "<instance>-run-<n>"; only those runs of the folder are its own
 };
 
 class RunStore {

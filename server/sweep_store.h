@@ -25,7 +25,7 @@ namespace flexlab {
 struct SweepStoreOptions {
   std::string results_dir;
   std::string config_dir;
-  std::string instance;
+  std::string instance{};
   double max_point_periods = 2e6;  // one point's control periods (as a scripted run's)
   double max_periods = 4e7;        // all points' together
   std::size_t max_points = 2000;   // points of one posted sweep (the CLI's cap is 10 000)
