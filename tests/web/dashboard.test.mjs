@@ -1365,15 +1365,17 @@ try {
     await on((e) => window.__flexlab.status?.epoch > e && window.__flexlab.status.state === "running" &&
       document.querySelector("#rig .rig-state").textContent === "disarmed", epoch);
   };
+  // (A stall can also fault it at once: the last command held over the stall carries the
+  // arm past its limits, rig.limits; CI saw q at 150.8° 0.15 s after arming.)
   let spurious = 0;
   const arm = async () => {
     for (;;) {
       await hw.click("#rig .rig-arm");
-      await on(stateIs, "ARMED", 3000);
-      await sleep(1000);
+      await on(() => ["ARMED", "faulted"].includes(document.querySelector("#rig .rig-state").textContent), null, 3000);
+      if (await hw.evaluate(() => document.querySelector("#rig .rig-state").textContent) === "ARMED") await sleep(1000);
       const s = await hw.evaluate(() => ({ state: document.querySelector("#rig .rig-state").textContent, error: window.__flexlab.status.error }));
       if (s.state === "ARMED") return;
-      assert.ok(++spurious <= 2 && /watchdog/.test(s.error), `armed, then ${s.state}: ${s.error}`);
+      assert.ok(++spurious <= 2 && /watchdog|rig\.limits/.test(s.error), `armed, then ${s.state}: ${s.error}`);
       console.log(`dashboard: rig: armed, then ${s.state} by itself (${s.error}): a loaded machine; clear, reset, arm again`);
       await recover();
     }
